@@ -114,3 +114,24 @@ def test_bad_arguments_of_two_argument_methods():
         arm.jacobian_dot(np.zeros((2, 3)), np.zeros((4, 3)))
     with pytest.raises(ValueError, match="task must be"):
         arm.manipulability([0, 0, 0], task="orientation")
+
+
+@FAST
+@given(arm=arms, q=joint_angles)
+def test_link_points_and_their_jacobians(arm, q):
+    _, ends, _ = link_geometry(arm.params, q)
+    np.testing.assert_allclose(arm.link_point(q, 1, arm.params.l[1]), ends[1], atol=1e-12)
+    np.testing.assert_allclose(arm.link_point(q, 2, arm.params.l[2]),
+                               arm.forward_kinematics(q)[:2], atol=1e-12)
+    for link in range(3):
+        s = 0.4 * arm.params.l[link]
+        expected = central_difference(lambda x, link=link, s=s: arm.link_point(x, link, s), q)
+        np.testing.assert_allclose(arm.link_point_jacobian(q, link, s), expected, atol=1e-8)
+
+
+def test_link_point_arguments():
+    arm = Arm()
+    with pytest.raises(ValueError, match="link must be 0, 1 or 2"):
+        arm.link_point([0, 0, 0], 3, 0.1)
+    with pytest.raises(ValueError, match="distance must be finite"):
+        arm.link_point_jacobian([0, 0, 0], 1, math.nan)

@@ -1,11 +1,16 @@
 """planar3dof: dynamics and control of a 3-DOF planar manipulator.
 
-The model of lab section 2.1 (:class:`Arm` with :class:`ArmParams`); angles
-in rad and SI units throughout.
+The model of lab section 2.1 (:class:`Arm` with :class:`ArmParams`), the
+closed-loop simulation (:func:`simulate`), controllers in
+:mod:`planar3dof.control`, disturbances in :mod:`planar3dof.disturbances`.
+Angles in rad and SI units throughout.
 """
 
+from .angles import wrap_angle
 from .arm import Arm
 from .params import ArmParams
+from .simulate import SimulationResult, simulate
+from .state import RobotState
 
-__all__ = ["Arm", "ArmParams"]
+__all__ = ["Arm", "ArmParams", "RobotState", "SimulationResult", "simulate", "wrap_angle"]
 __version__ = "0.1.0"

@@ -134,6 +134,65 @@ class KinematicsMixin:
         x1, y1 = l1 * c1 * w1 + x2, l1 * s1 * w1 + y2
         return matrix(((-x1, -x2, -x3), (-y1, -y2, -y3), (0.0, 0.0, 0.0)), shape)
 
+    def link_point(self, q, link: int, distance: float) -> np.ndarray:
+        """Position of a point on a link, ``distance`` m from that link's joint along the link.
+
+        Parameters
+        ----------
+        q : array_like, shape (3,) or (..., 3)
+            Joint angles in rad.
+        link : {0, 1, 2}
+            Index of the link (0 is the link next to the base).
+        distance : float
+            Distance in m from the link's joint (``l[link]`` is the link's far end).
+
+        Returns
+        -------
+        p : ndarray, shape (2,) or (..., 2)
+            ``[x, y]`` in the base frame, in m.
+        """
+        link, distance = self._link_and_distance(link, distance)
+        points = self.joint_positions(q)
+        theta = np.cumsum(np.asarray(checked("q", q)), axis=-1)[..., link]
+        return points[..., link, :] + distance * np.stack([np.cos(theta), np.sin(theta)], -1)
+
+    def link_point_jacobian(self, q, link: int, distance: float) -> np.ndarray:
+        r"""Translational Jacobian :math:`\partial p / \partial q` of a point on a link.
+
+        Its transpose maps a planar force on that point to joint torques,
+        :math:`\tau = J_p^T F`; joints beyond ``link`` get no torque.
+
+        Parameters
+        ----------
+        q : array_like, shape (3,) or (..., 3)
+            Joint angles in rad.
+        link : {0, 1, 2}
+            Index of the link carrying the point.
+        distance : float
+            Distance in m from the link's joint.
+
+        Returns
+        -------
+        Jp : ndarray, shape (2, 3) or (..., 2, 3)
+        """
+        link, distance = self._link_and_distance(link, distance)
+        p = self.link_point(q, link, distance)
+        points = self.joint_positions(q)
+        Jp = np.zeros(p.shape[:-1] + (2, 3))
+        for j in range(link + 1):  # joint j turns every point beyond it about itself
+            r = p - points[..., j, :]
+            Jp[..., 0, j] = -r[..., 1]
+            Jp[..., 1, j] = r[..., 0]
+        return Jp
+
+    def _link_and_distance(self, link, distance) -> tuple[int, float]:
+        if link not in (0, 1, 2) or isinstance(link, bool):
+            raise ValueError(f"link must be 0, 1 or 2, got {link!r}")
+        distance = float(distance)
+        if not math.isfinite(distance):
+            raise ValueError(f"distance must be finite, got {distance}")
+        return int(link), distance
+
     def manipulability(self, q, task: str = "pose") -> np.ndarray | float:
         r"""Manipulability index :math:`\sqrt{\det(J J^T)}`, lab eq. (14).
 

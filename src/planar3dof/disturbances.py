@@ -1,0 +1,134 @@
+"""External disturbances acting on the arm: pushes, contacts and collisions.
+
+A disturbance is a callable ``(t, state) -> tau_ext`` returning the external
+joint torque (shape ``(3,)``, N m) that enters the dynamics,
+``M ddq + C dq + g = tau + tau_f + tau_ext``. It sees the *true* state of the
+arm, never the measured one. Forces are given as functions of time; the
+classes here map them to joint torques with the transposed Jacobian.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .state import RobotState
+
+__all__ = ["Pulse", "JointTorque", "TcpForce", "LinkForce"]
+
+
+class Pulse:
+    """A rectangular pulse in time: ``value`` while ``start <= t < start + duration``, else 0.
+
+    Parameters
+    ----------
+    start, duration : float
+        Start time and length in s (``duration > 0``).
+    value : float or array_like
+        The value during the pulse (a force ``[F_x, F_y]`` in N, a torque, ...).
+    """
+
+    def __init__(self, start: float, duration: float, value) -> None:
+        start, duration = float(start), float(duration)
+        if not (math.isfinite(start) and math.isfinite(duration) and duration > 0.0):
+            raise ValueError(f"need a finite start and duration > 0, got start={start}, "
+                             f"duration={duration}")
+        value = np.asarray(value, dtype=float)
+        if not np.isfinite(value).all():
+            raise ValueError(f"value must be finite, got {value.tolist()}")
+        self.start, self.stop, self.value = start, start + duration, value
+
+    @property
+    def switch_times(self) -> tuple[float, float]:
+        """Where the pulse jumps; the simulation integrates up to each of them."""
+        return (self.start, self.stop)
+
+    def __call__(self, t: float) -> np.ndarray:
+        return self.value if self.start <= t < self.stop else np.zeros_like(self.value)
+
+    def __repr__(self) -> str:
+        return (f"Pulse(start={self.start}, duration={self.stop - self.start}, "
+                f"value={self.value.tolist()})")
+
+
+def _as_function(name: str, value, size: tuple[int, ...]) -> Callable[[float], np.ndarray]:
+    """A function of time from a constant or a callable, checked for shape ``size``."""
+    if callable(value):
+        return value
+    constant = np.asarray(value, dtype=float)
+    if constant.shape not in size or not np.isfinite(constant).all():
+        raise ValueError(f"{name} must be a function of t or finite values of length "
+                         f"{' or '.join(str(s[0]) for s in size)}, got {constant.tolist()}")
+    return lambda t: constant
+
+
+class _Disturbance:
+    """Shared plumbing: the wrapped time function's switching times."""
+
+    _function: Callable[[float], np.ndarray]
+
+    @property
+    def switch_times(self) -> tuple[float, ...]:
+        return tuple(getattr(self._function, "switch_times", ()))
+
+
+class JointTorque(_Disturbance):
+    r"""An external torque applied directly at the joints, :math:`\tau_{ext}(t)`.
+
+    Parameters
+    ----------
+    torque : callable ``t -> (3,)`` or array_like, shape (3,)
+        Joint torques in N m (for instance a :class:`Pulse`).
+    """
+
+    def __init__(self, torque) -> None:
+        self._function = _as_function("torque", torque, ((3,),))
+
+    def __call__(self, t: float, state: RobotState) -> np.ndarray:
+        return np.asarray(self._function(t), dtype=float)
+
+
+class TcpForce(_Disturbance):
+    r"""A force (or planar wrench) on the TCP, mapped to joints: :math:`\tau_{ext} = J^T F`.
+
+    Parameters
+    ----------
+    force : callable ``t -> (2,) or (3,)``, or array_like
+        ``[F_x, F_y]`` in N, or ``[F_x, F_y, M_z]`` with a moment in N m, in
+        the base frame.
+    """
+
+    def __init__(self, force) -> None:
+        self._function = _as_function("force", force, ((2,), (3,)))
+
+    def __call__(self, t: float, state: RobotState) -> np.ndarray:
+        F = np.asarray(self._function(t), dtype=float)
+        return state.J[: F.shape[0]].T @ F
+
+
+class LinkForce(_Disturbance):
+    r"""A force on a point of a link (a collision along the arm): :math:`\tau_{ext} = J_p^T F`.
+
+    Parameters
+    ----------
+    link : {0, 1, 2}
+        The link that is hit (0 is next to the base).
+    distance : float
+        Where, in m from that link's joint.
+    force : callable ``t -> (2,)`` or array_like, shape (2,)
+        ``[F_x, F_y]`` in N, in the base frame.
+    """
+
+    def __init__(self, link: int, distance: float, force) -> None:
+        if link not in (0, 1, 2) or isinstance(link, bool):
+            raise ValueError(f"link must be 0, 1 or 2, got {link!r}")
+        if not math.isfinite(float(distance)):
+            raise ValueError(f"distance must be finite, got {distance!r}")
+        self._function = _as_function("force", force, ((2,),))
+        self.link, self.distance = int(link), float(distance)
+
+    def __call__(self, t: float, state: RobotState) -> np.ndarray:
+        F = np.asarray(self._function(t), dtype=float)
+        return state.arm.link_point_jacobian(state.q, self.link, self.distance).T @ F
