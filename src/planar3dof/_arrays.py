@@ -57,8 +57,8 @@ def checked(name: str, value: object) -> State:
             raise ValueError(f"{name} must be finite, got {v}")
         return (v[0], v[1], v[2])
     if not np.isfinite(a).all():
-        bad = np.argwhere(~np.isfinite(a))[0]
-        raise ValueError(f"{name} must be finite; found NaN or inf at index {tuple(bad)}")
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise ValueError(f"{name} must be finite; found NaN or inf at index {bad}")
     return a
 
 

@@ -1,0 +1,91 @@
+"""Task 3 - TCP pose and velocity (lab 3.1).
+
+From the joint motion of the free fall of Task 2 you compute the Cartesian
+pose x = f(q) = [x, y, phi] of the tool centre point with the forward
+kinematics (eq. 19) and its velocity dx = J(q) dq with the Jacobian (eqs. 3
+and 20). Both are written from the geometry of the arm, for one
+configuration at a time. The script checks them two ways: against the
+library's model, and by differentiating the computed pose numerically in
+time, which must give the computed velocity.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, simulate
+from planar3dof.control import zero_torque
+from planar3dof.plotting import plot_errors, plot_tcp_position, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start of the free fall (Task 2)
+T_FINAL = 4.0  # s
+
+
+# %% Forward kinematics and Jacobian
+def tcp_pose(l, q) -> np.ndarray:
+    """TCP pose [x (m), y (m), phi (rad)] for link lengths l and joint angles q, shape (3,)."""
+    l1, l2, l3 = l
+    q1, q2, q3 = q
+    # BEGIN SOLUTION (Task 3) the forward kinematics f(q), eq. (19)
+    # HINT: link i points along the sum of the joint angles up to joint i; phi is their sum
+    a1, a12, a123 = q1, q1 + q2, q1 + q2 + q3
+    x = l1 * np.cos(a1) + l2 * np.cos(a12) + l3 * np.cos(a123)
+    y = l1 * np.sin(a1) + l2 * np.sin(a12) + l3 * np.sin(a123)
+    pose = np.array([x, y, a123])
+    # END SOLUTION
+    return pose
+
+
+def tcp_jacobian(l, q) -> np.ndarray:
+    """Jacobian J = df/dq (3 x 3) for link lengths l and joint angles q."""
+    l1, l2, l3 = l
+    q1, q2, q3 = q
+    # BEGIN SOLUTION (Task 3) the Jacobian of f(q), eq. (20)
+    # HINT: column j is the derivative of [x, y, phi] by q_j; joint j moves links j, j+1, ...
+    a1, a12, a123 = q1, q1 + q2, q1 + q2 + q3
+    x3, y3 = l3 * np.cos(a123), l3 * np.sin(a123)
+    x2, y2 = l2 * np.cos(a12) + x3, l2 * np.sin(a12) + y3
+    x1, y1 = l1 * np.cos(a1) + x2, l1 * np.sin(a1) + y2
+    J = np.array([[-y1, -y2, -y3], [x1, x2, x3], [1.0, 1.0, 1.0]])
+    # END SOLUTION
+    return J
+
+
+# %% Run, check and plot
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm()
+    l = arm.params.l
+    r = simulate(arm, zero_torque, np.deg2rad(Q_I_DEG), t_final=1.5 if quick else T_FINAL,
+                 t_eval=np.linspace(0.0, 1.5 if quick else T_FINAL, 1501 if quick else 4001),
+                 rtol=1e-10, atol=1e-12)
+    x = np.array([tcp_pose(l, q) for q in r.q])
+    dx = np.array([tcp_jacobian(l, q) @ dq for q, dq in zip(r.q, r.dq)])
+    dx_numeric = np.gradient(x, r.t, axis=0, edge_order=2)
+
+    fig, axes = task_figure(3, "TCP pose and velocity during the free fall of Task 2",
+                            nrows=3, figsize=(8.0, 8.0))
+    plot_tcp_position(axes[0], r.t, x, orientation=True)
+    axes[0].set_title("pose $x = f(q)$", fontsize=10)
+    plot_errors(axes[1], r.t, dx[:, :2], labels=[r"$\dot x$", r"$\dot y$"], unit="m/s",
+                quantity="TCP velocity", reference=dx_numeric[:, :2],
+                reference_label="d/dt of pose")
+    axes[1].set_title(r"velocity $J(q)\,\dot q$ (solid) and $d f(q)/dt$ by differences "
+                      "(dashed)", fontsize=10)
+    plot_errors(axes[2], r.t, np.rad2deg(dx[:, 2:]), labels=[r"$\dot\varphi$"], unit="deg/s",
+                quantity="TCP angular rate", reference=np.rad2deg(dx_numeric[:, 2:]),
+                reference_label="d/dt of pose")
+    figures = [save_figure(fig, out, "task03_cartesian_pose.png")]
+    return {
+        "pose_error": float(np.abs(x - r.x).max()),
+        "velocity_error": float(np.abs(dx - r.dx).max()),
+        "velocity_vs_pose_derivative": float(np.abs(dx - dx_numeric)[1:-1].max()),
+        "max_tcp_speed": float(np.linalg.norm(dx[:, :2], axis=1).max()),
+        "figures": figures,
+    }
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

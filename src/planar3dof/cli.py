@@ -1,0 +1,357 @@
+"""The ``planar3dof`` command: list, run and generate the lab's task scripts.
+
+::
+
+    planar3dof list                        the 25 tasks and which have a script
+    planar3dof run 2 5 7 [--quick]         run task scripts, figures to <root>/figures
+    planar3dof run all [--jobs 2]          every implemented task, in parallel
+    planar3dof make-exercises              regenerate exercises/ from solutions/
+    planar3dof demo                        the model at the start pose of Task 2
+
+``--root DIR`` names the project checkout (default: found from the working
+directory, see :func:`planar3dof.tasks.find_root`). Without a command the
+model printout of ``demo`` is shown. Exit status: 0 on success, 1 if a task
+or the generation failed, 2 for a usage error (unknown or unimplemented task,
+no checkout).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+from .tasks import (
+    TASKS,
+    _display_path,
+    _use_agg,
+    checkout_root,
+    figures_of,
+    get_task,
+    load_task,
+    solution_path,
+)
+
+__all__ = ["main", "build_parser", "TaskOutcome", "run_task"]
+
+_PROG = "planar3dof"
+
+
+class _UsageError(Exception):
+    """A mistake on the command line: reported in one line, exit status 2."""
+
+
+@dataclass
+class TaskOutcome:
+    """What running one task script gave (picklable, sent back by worker processes).
+
+    Attributes
+    ----------
+    number : int
+        The task.
+    ok : bool
+        Whether ``main`` returned a valid result.
+    seconds : float
+        Wall time of importing the script and running ``main``, in s.
+    figures : list of str
+        Paths of the figures written.
+    error : str
+        One-line description of the failure (empty if ``ok``).
+    details : str
+        The traceback of the failure (empty if ``ok``).
+    """
+
+    number: int
+    ok: bool
+    seconds: float
+    figures: list[str] = field(default_factory=list)
+    error: str = ""
+    details: str = ""
+
+
+def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) -> TaskOutcome:
+    """Import a task script and run its ``main(out_dir=out_dir, quick=quick)``.
+
+    Never raises for a failing script: the failure is described in the outcome.
+    Figures left open by the script are closed afterwards.
+    """
+    start = time.perf_counter()
+    try:
+        module = load_task(script)
+        result = module.main(out_dir=out_dir, quick=quick)
+        figures = [str(p) for p in figures_of(result, Path(script).name)]
+        return TaskOutcome(number, True, time.perf_counter() - start, figures)
+    except (Exception, SystemExit) as exc:
+        return TaskOutcome(number, False, time.perf_counter() - start,
+                           error=_one_line(exc), details=traceback.format_exc())
+    finally:
+        pyplot = sys.modules.get("matplotlib.pyplot")
+        if pyplot is not None:
+            pyplot.close("all")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``planar3dof`` command."""
+    root_help = "the planar3dof checkout (default: searched from the working directory upwards)"
+    parser = argparse.ArgumentParser(
+        prog=_PROG,
+        description="Dynamics and control of a 3-DOF planar arm: the lab's task scripts.",
+        epilog="Without a command, the model at the start pose of Task 2 is printed.")
+    parser.add_argument("--root", metavar="DIR", default=None, help=root_help)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    # --root may also follow the command; SUPPRESS keeps a value given before it.
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--root", metavar="DIR", default=argparse.SUPPRESS, help=root_help)
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    commands.add_parser("list", parents=[common], help="list the tasks and which are implemented",
+                        description="List the 25 lab tasks and whether a solution script exists.")
+
+    run = commands.add_parser(
+        "run", parents=[common], help="run task scripts and save their figures",
+        description="Run the solution scripts of the given tasks (or 'all' implemented ones); "
+                    "independent tasks run in parallel worker processes.")
+    run.add_argument("tasks", nargs="+", metavar="N", help="task numbers 1..25, or 'all'")
+    run.add_argument("--out", metavar="DIR", default=None,
+                     help="folder for the figures (default: <root>/figures)")
+    run.add_argument("--quick", action="store_true", help="short runs (fewer cases, shorter "
+                     "simulations)")
+    run.add_argument("--jobs", "-j", metavar="J", type=_positive_int, default=2,
+                     help="number of worker processes (default: 2)")
+    run.add_argument("--verbose", "-v", action="store_true",
+                     help="print the traceback of a failing task")
+
+    commands.add_parser("make-exercises", parents=[common],
+                        help="regenerate exercises/ from solutions/",
+                        description="Write the student version of every solutions/task*.py "
+                                    "to exercises/ (solution blocks replaced by "
+                                    "NotImplementedError) and remove stale exercises.")
+    commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
+                        description="Print kinematics and dynamics of the default arm at the "
+                                    "start pose of Task 2.")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``planar3dof`` command with ``argv`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 1 a task or the generation failed, 2 usage error.
+    """
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return _list(args)
+        if args.command == "run":
+            return _run(args)
+        if args.command == "make-exercises":
+            return _make_exercises(args)
+        _demo()
+        if args.command is None:
+            print(f"\nCommands: list, run, make-exercises, demo (see '{_PROG} --help').")
+        return 0
+    except (_UsageError, FileNotFoundError) as exc:
+        _error(str(exc))
+        return 2
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return 130
+    except BrokenPipeError:  # e.g. `planar3dof list | head`: stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+
+
+def _list(args: argparse.Namespace) -> int:
+    try:
+        root = checkout_root(args.root)
+    except FileNotFoundError as exc:
+        root = None
+        note = str(exc)
+    statuses = {}
+    for task in TASKS:
+        if root is None:
+            statuses[task.number] = "unknown"
+        else:
+            statuses[task.number] = ("implemented" if solution_path(task.number, root)
+                                     else "not implemented")
+    width = max(len(task.title) for task in TASKS)
+    print(f"{'task':>4}  {'title':<{width}}  section  status")
+    for task in TASKS:
+        print(f"{task.number:>4}  {task.title:<{width}}  {task.section:<7}  "
+              f"{statuses[task.number]}")
+    if root is None:
+        _error(f"cannot tell which tasks are implemented: {note}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    root = checkout_root(args.root)
+    numbers = _task_numbers(args.tasks, root)
+    scripts = {n: solution_path(n, root) for n in numbers}
+    out_dir = Path(args.out).expanduser().resolve() if args.out else root / "figures"
+    if out_dir.exists() and not out_dir.is_dir():
+        raise _UsageError(f"--out {args.out} exists and is not a folder")
+    _use_agg()  # before any task script imports pyplot
+    total = time.perf_counter()
+    outcomes = []
+    for outcome in _outcomes(numbers, scripts, out_dir, args.quick, args.jobs):
+        print(_progress_line(outcome), flush=True)
+        if not outcome.ok and args.verbose and outcome.details:
+            print(outcome.details.rstrip(), flush=True)
+        outcomes.append(outcome)
+    failed = [o.number for o in outcomes if not o.ok]
+    seconds = time.perf_counter() - total
+    if failed:
+        names = ", ".join(str(n) for n in failed)
+        hint = "" if args.verbose else "; --verbose shows the tracebacks"
+        print(f"{len(outcomes) - len(failed)} of {len(outcomes)} tasks ok, failed: {names} "
+              f"({seconds:.1f} s{hint})")
+        return 1
+    print(f"{len(outcomes)} task{'s' if len(outcomes) != 1 else ''} ok ({seconds:.1f} s)")
+    return 0
+
+
+def _task_numbers(tokens: Sequence[str], root: Path) -> list[int]:
+    """Sorted, distinct task numbers from the command line; every one has a script."""
+    implemented = [t.number for t in TASKS if solution_path(t.number, root)]
+    if [t.lower() for t in tokens] == ["all"]:
+        if not implemented:
+            raise _UsageError(f"no task is implemented yet: {root / 'solutions'} has no "
+                              f"taskNN_*.py script")
+        return implemented
+    numbers = set()
+    for token in tokens:
+        if token.lower() == "all":
+            raise _UsageError("'all' cannot be combined with task numbers")
+        try:
+            number = int(token)
+        except ValueError:
+            raise _UsageError(f"'{token}' is not a task number (1 to {len(TASKS)}) "
+                              f"or 'all'") from None
+        try:
+            get_task(number)
+        except ValueError as exc:
+            raise _UsageError(str(exc)) from None
+        numbers.add(number)
+    missing = sorted(numbers - set(implemented))
+    if missing:
+        which = ", ".join(str(n) for n in missing)
+        files = ", ".join(f"task{n:02d}_*.py" for n in missing)
+        raise _UsageError(f"task{'s' if len(missing) > 1 else ''} {which} not implemented yet "
+                          f"(no {files} in {root / 'solutions'}); see '{_PROG} list'")
+    return sorted(numbers)
+
+
+def _outcomes(numbers: list[int], scripts: dict, out_dir: Path, quick: bool, jobs: int):
+    """Outcomes in task order; with ``jobs > 1`` the tasks run in parallel processes."""
+    if jobs == 1 or len(numbers) == 1:
+        for n in numbers:
+            yield run_task(n, scripts[n], out_dir, quick)
+        return
+    workers = min(jobs, len(numbers))
+    executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                   initializer=_use_agg)
+    try:
+        futures: list[tuple[int, Future]] = [
+            (n, executor.submit(run_task, n, str(scripts[n]), str(out_dir), quick))
+            for n in numbers]
+        for n, future in futures:
+            try:
+                yield future.result()
+            except BrokenProcessPool as exc:
+                yield TaskOutcome(n, False, 0.0, error=f"the worker process died ({exc}); "
+                                  f"try '--jobs 1' to see the error")
+    finally:
+        executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _progress_line(outcome: TaskOutcome) -> str:
+    status = "ok" if outcome.ok else "FAILED"
+    head = f"task {outcome.number:02d}  {status:<6}  {outcome.seconds:6.2f} s  "
+    if not outcome.ok:
+        return head + outcome.error
+    if not outcome.figures:
+        return head + "(no figures)"
+    return head + ", ".join(_display_path(Path(p)) for p in outcome.figures)
+
+
+def _make_exercises(args: argparse.Namespace) -> int:
+    from .exercises import make_exercises, solution_blocks
+
+    root = checkout_root(args.root)
+    solutions, exercises = root / "solutions", root / "exercises"
+    before = {p.name for p in exercises.glob("task*.py")} if exercises.is_dir() else set()
+    try:
+        written = make_exercises(solutions, exercises)
+    except ValueError as exc:
+        _error(str(exc))
+        return 1
+    for path in written:
+        count = len(solution_blocks((solutions / path.name).read_text(encoding="utf-8")))
+        print(f"{_display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
+    for name in sorted(before - {p.name for p in written}):
+        print(f"removed {_display_path(exercises / name)} (its solution is gone)")
+    if not written:
+        print(f"no task scripts in {_display_path(solutions)} yet: no exercises to write")
+    return 0
+
+
+def _demo() -> None:
+    """The model printout at the start pose of Task 2."""
+    import numpy as np
+
+    from .arm import Arm
+
+    arm = Arm()
+    q = np.deg2rad([-60.0, -30.0, 20.0])  # start pose of Task 2
+    with np.printoptions(precision=4, suppress=True):
+        print(arm)
+        print(f"q = {np.rad2deg(q)} deg")
+        print("x = f(q) [m, m, rad]:", arm.forward_kinematics(q))
+        print("J(q):\n", arm.jacobian(q))
+        print("M(q) [kg m^2]:\n", arm.mass_matrix(q))
+        print("g(q) [N m]:", arm.gravity(q))
+        print("ddq with tau = 0 [rad/s^2]:", arm.forward_dynamics(q, np.zeros(3), np.zeros(3)))
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, SystemExit):
+        return f"the script exited with sys.exit({exc.code!r}) instead of returning from main"
+    message = " ".join(str(exc).split())
+    if isinstance(exc, NotImplementedError):
+        return message or "NotImplementedError"
+    return f"{type(exc).__name__}: {message}" if message else type(exc).__name__
+
+
+def _error(message: str) -> None:
+    print(f"{_PROG}: error: {message}", file=sys.stderr)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("planar3dof")
+    except PackageNotFoundError:
+        return "(not installed)"

@@ -1,0 +1,332 @@
+"""Student versions of the task scripts, generated from the reference solutions.
+
+One source, no drift (the nbgrader idea): the code a student has to write
+stands in the reference script ``solutions/taskNN_<name>.py`` between two
+marker comments, indented like the code around them::
+
+    # BEGIN SOLUTION (Problem 2.2.1) the PD law: torque from joint error and joint velocity
+    # HINT: the error is q_d - q; damping acts on dq
+    tau = Kp @ (q_d - state.q) - Kd @ state.dq
+    # END SOLUTION
+
+After ``BEGIN SOLUTION`` come an optional reference in parentheses,
+``(Problem x.y.z)`` or ``(Task N)``, and a short description of what to
+implement. :func:`make_exercise` replaces each block by its ``# HINT:`` lines
+(those directly after the ``BEGIN`` line) and a ``raise NotImplementedError``
+whose message names the task, the reference and the description, e.g.
+``Task 5 (Problem 2.2.1): the PD law: torque from joint error and joint
+velocity``. :func:`make_exercises` does this for every script in
+``solutions/`` and writes ``exercises/`` (``planar3dof make-exercises``).
+
+Markers are recognised only as comments on a line of their own (never inside
+strings). Blocks may appear several times in a file but never nest.
+"""
+
+from __future__ import annotations
+
+import ast
+import io
+import re
+import tokenize
+from dataclasses import dataclass
+from pathlib import Path
+
+from .tasks import get_task
+
+__all__ = ["SolutionBlock", "solution_blocks", "make_exercise", "make_exercises"]
+
+_BEGIN = re.compile(r"^#+\s*BEGIN SOLUTION\b(?P<rest>.*)$")
+_END = re.compile(r"^#+\s*END SOLUTION\b")
+_HINT = re.compile(r"^#\s*HINT:")
+_REFERENCE = re.compile(r"^\(\s*(?P<ref>(?:Problems?|Tasks?)\b[^)]*?)\s*\)(?P<desc>.*)$")
+_SCRIPT_NAME = re.compile(r"^task(?P<number>\d\d)_.+\.py$")
+_LINE_LENGTH = 100
+
+# Lint codes that removing solution code can raise in an exercise: an import used only
+# inside a block (F401), a name defined only inside a block and used after it (F821), a
+# variable assigned before a block and used only inside it (F841).
+_LINT_CODES = ("F401", "F821", "F841")
+
+
+@dataclass(frozen=True)
+class SolutionBlock:
+    """One marked solution block of a script.
+
+    Attributes
+    ----------
+    begin, end : int
+        Line numbers (1-based) of the ``BEGIN SOLUTION`` and ``END SOLUTION`` markers.
+    indent : str
+        Indentation of the ``BEGIN`` line; the replacement is written at it.
+    reference : str or None
+        The reference in parentheses, e.g. ``"Problem 2.2.1"``, or ``None``.
+    description : str
+        What the student has to implement.
+    hints : tuple of str
+        The ``# HINT:`` comment lines directly after ``BEGIN``, without indentation.
+    """
+
+    begin: int
+    end: int
+    indent: str
+    reference: str | None
+    description: str
+    hints: tuple[str, ...]
+
+    def message(self, task_number: int) -> str:
+        """The ``NotImplementedError`` message, e.g. ``"Task 5 (Problem 2.2.1): the PD law"``."""
+        if self.reference is None or self.reference == f"Task {task_number}":
+            return f"Task {task_number}: {self.description}"
+        return f"Task {task_number} ({self.reference}): {self.description}"
+
+
+def solution_blocks(source_text: str) -> list[SolutionBlock]:
+    """The solution blocks of a script, in order.
+
+    Parameters
+    ----------
+    source_text : str
+        Python source of a reference script.
+
+    Returns
+    -------
+    list of SolutionBlock
+
+    Raises
+    ------
+    ValueError
+        With the line number, if the source is not valid Python, a marker does
+        not stand on a line of its own, an ``END`` has no ``BEGIN``, a ``BEGIN``
+        is never closed, a ``BEGIN`` opens inside another block, or a block has
+        no description.
+    """
+    if not isinstance(source_text, str):
+        raise ValueError(f"source_text must be a str, got {type(source_text).__name__}")
+    _check_python(source_text, "source_text")
+    lines = source_text.splitlines()
+    blocks: list[SolutionBlock] = []
+    open_line = 0
+    open_rest = ""
+    for number, comment in _own_line_comments(source_text, lines):
+        begin, end = _BEGIN.match(comment), _END.match(comment)
+        if begin:
+            if open_line:
+                raise ValueError(f"line {number}: BEGIN SOLUTION inside the block opened at "
+                                 f"line {open_line}; solution blocks cannot nest")
+            open_line, open_rest = number, begin.group("rest")
+        elif end:
+            if not open_line:
+                raise ValueError(f"line {number}: END SOLUTION without a BEGIN SOLUTION "
+                                 f"before it")
+            blocks.append(_block(lines, open_line, number, open_rest))
+            open_line = 0
+    if open_line:
+        raise ValueError(f"line {open_line}: BEGIN SOLUTION is never closed by END SOLUTION")
+    return blocks
+
+
+def make_exercise(source_text: str, task_number: int, *, source_name: str | None = None) -> str:
+    """The student version of a reference script.
+
+    Every solution block becomes its hint lines followed by
+
+    ``raise NotImplementedError("Task N (Problem x.y.z): <description>")``
+
+    (``"Task N: <description>"`` without a reference) at the indentation of the
+    ``BEGIN`` line, and a header comment after the module docstring says that
+    the file is generated and what to fill in. A message too long for one line
+    is split into adjacent string literals, so the file keeps to 100 columns.
+
+    Parameters
+    ----------
+    source_text : str
+        Python source of the reference script.
+    task_number : int
+        The task, 1 ... 25, named in the messages.
+    source_name : str, optional
+        The script's file name, e.g. ``"task05_joint_pd.py"``, named in the header.
+
+    Returns
+    -------
+    str
+        The exercise's source, ending with a newline; the same input always
+        gives the same output.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``task_number``, the marker errors of :func:`solution_blocks`
+        (with line numbers), or if the exercise would not be valid Python.
+    """
+    get_task(task_number)
+    blocks = solution_blocks(source_text)
+    lines = source_text.splitlines()
+    header_at = _docstring_end(source_text, lines)
+    if blocks and blocks[0].begin <= header_at:
+        raise ValueError(f"line {blocks[0].begin}: solution blocks must come after the "
+                         f"module docstring")
+    header = _header(source_name, task_number, bool(blocks))
+    out = lines[:header_at] + ([""] if header_at else []) + header
+    position = header_at
+    for block in blocks:
+        out += lines[position:block.begin - 1]
+        out += [block.indent + hint for hint in block.hints]
+        out += _raise_lines(block.indent, block.message(task_number))
+        position = block.end
+    out += lines[position:]
+    text = "\n".join(out) + "\n"
+    _check_python(text, "the generated exercise")
+    return text
+
+
+def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path) -> list[Path]:
+    """Write the student version of every ``task*.py`` in ``solutions_dir`` to ``exercises_dir``.
+
+    Exercises keep the solution's file name. Files whose content would not
+    change are not rewritten, and ``task*.py`` files in ``exercises_dir``
+    without a solution of the same name are removed; nothing else there is
+    touched. All scripts are converted before anything is written, so a marker
+    error leaves ``exercises_dir`` as it was.
+
+    Parameters
+    ----------
+    solutions_dir, exercises_dir : str or Path
+        The two folders; ``exercises_dir`` is created if needed.
+
+    Returns
+    -------
+    list of Path
+        The exercise files, sorted by name.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``solutions_dir`` is not a folder.
+    ValueError
+        Naming the file, for a script name other than ``taskNN_<name>.py`` or
+        any error of :func:`make_exercise`.
+    """
+    solutions_dir, exercises_dir = Path(solutions_dir), Path(exercises_dir)
+    if not solutions_dir.is_dir():
+        raise FileNotFoundError(f"solutions_dir {solutions_dir} is not a folder")
+    generated: dict[str, str] = {}
+    for path in sorted(solutions_dir.glob("task*.py")):
+        match = _SCRIPT_NAME.match(path.name)
+        if match is None:
+            raise ValueError(f"{path}: task scripts must be named taskNN_<name>.py, "
+                             f"NN = 01 ... 25")
+        try:
+            generated[path.name] = make_exercise(
+                path.read_text(encoding="utf-8"), int(match.group("number")),
+                source_name=path.name)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+    exercises_dir.mkdir(parents=True, exist_ok=True)
+    for stale in sorted(exercises_dir.glob("task*.py")):
+        if stale.name not in generated:
+            stale.unlink()
+    written = []
+    for name, text in generated.items():
+        target = exercises_dir / name
+        data = text.encode("utf-8")
+        if not target.is_file() or target.read_bytes() != data:
+            target.write_bytes(data)
+        written.append(target)
+    return written
+
+
+def _check_python(text: str, what: str) -> None:
+    try:
+        ast.parse(text)
+    except SyntaxError as exc:
+        raise ValueError(f"line {exc.lineno}: {what} is not valid Python: {exc.msg}") from None
+
+
+def _own_line_comments(source_text: str, lines: list[str]):
+    """``(line number, comment)`` for every comment that stands on a line of its own."""
+    tokens = tokenize.generate_tokens(io.StringIO(source_text).readline)
+    for token in tokens:
+        if token.type != tokenize.COMMENT:
+            continue
+        number, column = token.start
+        marker = _BEGIN.match(token.string) or _END.match(token.string)
+        if lines[number - 1][:column].strip():
+            if marker:
+                raise ValueError(f"line {number}: a solution marker must stand on a line "
+                                 f"of its own")
+            continue
+        yield number, token.string
+
+
+def _block(lines: list[str], begin: int, end: int, rest: str) -> SolutionBlock:
+    begin_line = lines[begin - 1]
+    indent = begin_line[:len(begin_line) - len(begin_line.lstrip())]
+    rest = rest.strip()
+    reference = None
+    match = _REFERENCE.match(rest)
+    if match:
+        reference = " ".join(match.group("ref").split())
+        rest = match.group("desc")
+    description = rest.strip().lstrip(":-\u2013 ").strip()
+    if not description:
+        raise ValueError(f"line {begin}: BEGIN SOLUTION needs a short description of what to "
+                         f"implement, e.g. '# BEGIN SOLUTION (Problem 2.2.1) the PD law'")
+    hints = []
+    for line in lines[begin:end - 1]:
+        stripped = line.strip()
+        if not _HINT.match(stripped):
+            break
+        hints.append(stripped)
+    return SolutionBlock(begin, end, indent, reference, description, tuple(hints))
+
+
+def _docstring_end(source_text: str, lines: list[str]) -> int:
+    """Number of lines before the header: through the module docstring, or a shebang/coding line."""
+    body = ast.parse(source_text).body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+            and isinstance(body[0].value.value, str):
+        return body[0].end_lineno or 0
+    count = 0
+    for line in lines[:2]:
+        if line.startswith("#!") or re.match(r"^#.*coding[:=]", line):
+            count += 1
+        else:
+            break
+    return count
+
+
+def _header(source_name: str | None, task_number: int, has_blocks: bool) -> list[str]:
+    source = f"solutions/{source_name}" if source_name else f"the Task {task_number} solution"
+    lines = [
+        f"# Student version, generated from {source}",
+        "# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,",
+        "# then run this file. Running make-exercises again overwrites this file.",
+    ]
+    if has_blocks:
+        lines += [
+            "# The removed solution code leaves names unused or undefined until you fill it in:",
+            f"# ruff: noqa: {', '.join(_LINT_CODES)}",
+        ]
+    return lines
+
+
+def _quote(text: str) -> str:
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\t", "\\t")
+    return f'"{escaped}"'
+
+
+def _raise_lines(indent: str, message: str) -> list[str]:
+    single = f"{indent}raise NotImplementedError({_quote(message)})"
+    if len(single.expandtabs()) <= _LINE_LENGTH:
+        return [single]
+    inner = indent + "    "
+    room = _LINE_LENGTH - len(inner.expandtabs())
+    pieces: list[str] = []
+    for word in re.findall(r"\S+\s*", message):
+        if pieces and len(_quote(pieces[-1] + word)) <= room:
+            pieces[-1] += word
+        else:
+            pieces.append(word)
+    return [f"{indent}raise NotImplementedError(",
+            *(inner + _quote(piece) for piece in pieces),
+            f"{indent})"]

@@ -1,0 +1,408 @@
+"""The lab's 25 simulation tasks and the machinery that runs their scripts.
+
+Every simulation task of lab sections 3.1 to 3.7 has one reference script
+``solutions/taskNN_<name>.py`` (``NN`` = 01 ... 25) in the project checkout,
+and a generated student version with the same name in ``exercises/``. A task
+script defines ``main(out_dir=None, quick=False) -> dict``: it saves its
+figures as ``taskNN_*.png`` under ``out_dir`` and returns the numbers the task
+is about, with the list of figure paths under the key ``"figures"``. Its last
+lines are::
+
+    if __name__ == "__main__":
+        from planar3dof.tasks import run_script
+        run_script(main)
+
+This module holds the registry :data:`TASKS`, finds the checkout
+(:func:`find_root`) and a task's script (:func:`solution_path`), imports a
+script without running it (:func:`load_task`), chooses where figures go
+(:func:`output_dir`) and is the command-line entry of a script
+(:func:`run_script`). ``planar3dof run`` (:mod:`planar3dof.cli`) uses the same
+pieces.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import itertools
+import re
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+__all__ = [
+    "Task",
+    "TASKS",
+    "get_task",
+    "find_root",
+    "checkout_root",
+    "solution_path",
+    "load_task",
+    "output_dir",
+    "figures_of",
+    "run_script",
+]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One simulation task of the lab.
+
+    Attributes
+    ----------
+    number : int
+        Task number, 1 ... 25.
+    title : str
+        Short title (the project's own words).
+    section : str
+        Lab section the task belongs to, ``"3.1"`` ... ``"3.7"``.
+    """
+
+    number: int
+    title: str
+    section: str
+
+    @property
+    def prefix(self) -> str:
+        """File-name prefix of the task's script and figures, e.g. ``"task02"``."""
+        return f"task{self.number:02d}"
+
+
+def _registry() -> tuple[Task, ...]:
+    rows = [
+        ("3.1", "Dynamics block: torques in, joint motion out"),
+        ("3.1", "Free motion from the start pose"),
+        ("3.1", "TCP pose and velocity"),
+        ("3.2", "Gravity compensation"),
+        ("3.2", "Joint PD regulation"),
+        ("3.2", "Switching gravity compensation off"),
+        ("3.2", "PD gain study"),
+        ("3.2", "Damping design with square-root matrices"),
+        ("3.2", "Response for three damping factors"),
+        ("3.3", "Iterative inverse kinematics loops"),
+        ("3.3", "Inverse kinematics from two initial guesses"),
+        ("3.3", "Inverse kinematics in the control loop"),
+        ("3.4", "Translational Cartesian impedance"),
+        ("3.4", "Cartesian stiffness and damping study"),
+        ("3.5", "Nullspace damping"),
+        ("3.5", "Singularity avoidance torque"),
+        ("3.5", "Manipulability with and without singularity avoidance"),
+        ("3.6", "Rotation error as a quaternion"),
+        ("3.6", "Full Cartesian impedance"),
+        ("3.6", "Cartesian damping design"),
+        ("3.6", "Response for three Cartesian damping factors"),
+        ("3.7", "Momentum observer for external torques"),
+        ("3.7", "Detecting impacts"),
+        ("3.7", "Observer gain under measurement noise"),
+        ("3.7", "Observer behaviour for several gains"),
+    ]
+    return tuple(Task(n, title, section) for n, (section, title) in enumerate(rows, start=1))
+
+
+#: All 25 simulation tasks of lab sections 3.1 to 3.7, in order (``TASKS[n - 1].number == n``).
+TASKS: tuple[Task, ...] = _registry()
+
+_ROOT_HINT = "run from the planar3dof checkout or pass --root"
+_PROJECT_NAME = re.compile(r"""^\s*name\s*=\s*["']planar3dof["']""", re.MULTILINE)
+_module_counter = itertools.count(1)
+
+
+def get_task(number: int) -> Task:
+    """The registry entry of task ``number``.
+
+    Raises
+    ------
+    ValueError
+        If ``number`` is not an integer from 1 to 25.
+    """
+    if isinstance(number, bool) or not isinstance(number, int):
+        raise ValueError(f"task number must be an integer from 1 to {len(TASKS)}, "
+                         f"got {number!r}")
+    if not 1 <= number <= len(TASKS):
+        raise ValueError(f"there is no task {number}: the lab's tasks are numbered "
+                         f"1 to {len(TASKS)}")
+    return TASKS[number - 1]
+
+
+def _is_checkout(folder: Path) -> bool:
+    pyproject = folder / "pyproject.toml"
+    if not (folder / "solutions").is_dir() or not pyproject.is_file():
+        return False
+    try:
+        return bool(_PROJECT_NAME.search(pyproject.read_text(encoding="utf-8")))
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def find_root(start: str | Path | None = None) -> Path:
+    """The project checkout: a folder with ``solutions/`` and a ``pyproject.toml`` of planar3dof.
+
+    Searched from ``start`` (default: the current working directory) upwards,
+    then upwards from this package's own location (an editable install lives
+    inside the checkout).
+
+    Parameters
+    ----------
+    start : str or Path, optional
+        Folder (or file) to start the search from.
+
+    Returns
+    -------
+    Path
+        The checkout folder, absolute.
+
+    Raises
+    ------
+    FileNotFoundError
+        If neither search finds a checkout.
+    """
+    first = Path.cwd() if start is None else Path(start)
+    first = first.expanduser().resolve()
+    for origin in (first, Path(__file__).resolve().parent):
+        for folder in (origin, *origin.parents):
+            if _is_checkout(folder):
+                return folder
+    raise FileNotFoundError(
+        f"no planar3dof checkout (a folder with solutions/ and the project's pyproject.toml) "
+        f"above {first} or the installed package: {_ROOT_HINT}"
+    )
+
+
+def checkout_root(root: str | Path | None = None) -> Path:
+    """The checkout to work on: ``root`` if given (checked), otherwise :func:`find_root`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``root`` has no ``solutions/`` folder, or no checkout is found.
+    """
+    if root is None:
+        return find_root()
+    folder = Path(root).expanduser().resolve()
+    if not (folder / "solutions").is_dir():
+        raise FileNotFoundError(f"--root {root} is not a planar3dof checkout: it has no "
+                                f"solutions/ folder")
+    return folder
+
+
+def solution_path(number: int, root: str | Path) -> Path | None:
+    """The reference script ``<root>/solutions/taskNN_*.py`` of task ``number``, or ``None``.
+
+    Raises
+    ------
+    ValueError
+        If ``number`` is not a task number, or several scripts claim the task.
+    """
+    task = get_task(number)
+    matches = sorted((Path(root) / "solutions").glob(f"{task.prefix}_*.py"))
+    if len(matches) > 1:
+        names = ", ".join(p.name for p in matches)
+        raise ValueError(f"task {number} has several scripts in solutions/ ({names}); "
+                         f"keep exactly one")
+    return matches[0] if matches else None
+
+
+def load_task(path: str | Path) -> ModuleType:
+    """Import a task script by its path, without running its ``__main__`` block.
+
+    Each call imports the file afresh under a new, unique module name (so two
+    scripts with the same file name, e.g. a solution and its exercise, never
+    collide).
+
+    Parameters
+    ----------
+    path : str or Path
+        The script, e.g. ``solutions/task05_joint_pd.py``.
+
+    Returns
+    -------
+    module
+        The imported module; its ``main(out_dir=None, quick=False)`` is callable.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` is not a file.
+    ValueError
+        If the script does not define a callable ``main``.
+    """
+    path = Path(path).expanduser().resolve()
+    if not path.is_file():
+        raise FileNotFoundError(f"task script {path} does not exist")
+    stem = re.sub(r"\W", "_", path.stem)
+    name = f"_planar3dof_script_{stem}_{next(_module_counter)}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"path {path} cannot be imported as a Python script")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and pickle look the module up here
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    if not callable(getattr(module, "main", None)):
+        raise ValueError(f"task script {path.name} must define main(out_dir=None, quick=False)")
+    return module
+
+
+def output_dir(script_file: str | Path, out_dir: str | Path | None = None) -> Path:
+    """Folder a task script saves its figures in, created if needed.
+
+    ``out_dir`` if given. Otherwise a reference script (in a folder named
+    ``solutions``) writes to ``<root>/figures/``, and any other script, e.g. an
+    exercise, to ``figures/`` next to itself, so that a student's run never
+    overwrites the reference figures. Scripts call
+    ``out = output_dir(__file__, out_dir)`` at the top of ``main``.
+
+    Parameters
+    ----------
+    script_file : str or Path
+        The calling script, i.e. its ``__file__``.
+    out_dir : str or Path, optional
+        Explicit output folder.
+
+    Returns
+    -------
+    Path
+        The output folder (it exists on return).
+
+    Raises
+    ------
+    ValueError
+        If the chosen folder exists as a file.
+    """
+    if out_dir is not None:
+        folder = Path(out_dir).expanduser()
+    else:
+        script_folder = Path(script_file).resolve().parent
+        if script_folder.name == "solutions":
+            folder = script_folder.parent / "figures"
+        else:
+            folder = script_folder / "figures"
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"out_dir {folder} exists and is not a folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def figures_of(result: object, script: str = "the task script") -> list[Path]:
+    """The figure paths listed in the dict a task's ``main`` returned.
+
+    Raises
+    ------
+    ValueError
+        If ``result`` is not a dict, its ``"figures"`` entry is not a list of
+        paths, or a listed file does not exist.
+    """
+    if not isinstance(result, dict):
+        raise ValueError(f"main() of {script} must return a dict, got {type(result).__name__}")
+    figures = result.get("figures", [])
+    if isinstance(figures, (str, Path)) or not isinstance(figures, Sequence):
+        raise ValueError(f"main() of {script} must return the key 'figures' as a list of "
+                         f"paths, got {figures!r}")
+    paths = []
+    for entry in figures:
+        if not isinstance(entry, (str, Path)):
+            raise ValueError(f"main() of {script} listed {entry!r} in 'figures'; expected paths")
+        path = Path(entry)
+        if not path.is_file():
+            raise ValueError(f"main() of {script} listed the figure {path}, which was not written")
+        paths.append(path)
+    return paths
+
+
+def _display_path(path: Path) -> str:
+    """``path`` relative to the working directory if it lies below it, else absolute."""
+    absolute = Path(path).resolve()
+    try:
+        return str(absolute.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(absolute)
+
+
+def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> None:
+    """Command-line entry of a task script (its ``if __name__ == "__main__"`` block).
+
+    Options: ``--out DIR`` (figure folder, default see :func:`output_dir`),
+    ``--quick`` (short run) and ``--show`` (also show the figures on screen;
+    without it nothing opens a window and the Agg backend is used). Prints one
+    line per figure written. A ``NotImplementedError`` (an exercise place not
+    yet filled in) is reported as its message alone, on one line to stderr,
+    and the script exits with status 1; any other error keeps its traceback.
+
+    Parameters
+    ----------
+    main : callable ``main(out_dir=None, quick=False) -> dict``
+        The script's ``main``.
+    argv : sequence of str, optional
+        Arguments (default: ``sys.argv[1:]``).
+    """
+    module = sys.modules.get(getattr(main, "__module__", ""), None)
+    script = Path(getattr(module, "__file__", None) or sys.argv[0] or "task").name
+    parser = argparse.ArgumentParser(prog=script, description=_script_description(module))
+    parser.add_argument("--out", metavar="DIR", help="folder for the figures "
+                        "(default: figures/ of the checkout for solutions, figures/ next to "
+                        "the script otherwise)")
+    parser.add_argument("--quick", action="store_true", help="short run (fewer cases, "
+                        "shorter simulations)")
+    parser.add_argument("--show", action="store_true", help="also show the figures on screen")
+    args = parser.parse_args(argv)
+
+    import matplotlib
+
+    if not args.show:
+        _use_agg()
+    try:
+        result = main(out_dir=args.out, quick=args.quick)
+    except NotImplementedError as exc:
+        message = " ".join(str(exc).split()) or "NotImplementedError"
+        print(message, file=sys.stderr)
+        raise SystemExit(1) from None
+    figures = figures_of(result, script)
+    for path in figures:
+        print(f"wrote {_display_path(path)}")
+    if args.show:
+        if matplotlib.get_backend().lower() == "agg":
+            print("--show: no interactive Matplotlib backend (no display?); see the files above",
+                  file=sys.stderr)
+        else:
+            _show(figures)
+
+
+def _use_agg() -> None:
+    """Switch Matplotlib to the non-interactive Agg backend (before or after pyplot's import)."""
+    import matplotlib
+
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].switch_backend("Agg")
+    else:
+        matplotlib.use("Agg")
+
+
+def _script_description(module: ModuleType | None) -> str | None:
+    doc = getattr(module, "__doc__", None)
+    return doc.strip().splitlines()[0] if doc and doc.strip() else None
+
+
+def _show(figures: list[Path]) -> None:
+    """Show the open figures, or else the saved images (task scripts close what they save)."""
+    import matplotlib.pyplot as plt
+
+    if not plt.get_fignums():
+        for path in figures:
+            if path.suffix.lower() not in {".png", ".jpg", ".jpeg"}:
+                print(f"open {_display_path(path)} in an image viewer")
+                continue
+            image = plt.imread(path)
+            height, width = image.shape[:2]
+            fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
+            if fig.canvas.manager is not None:
+                fig.canvas.manager.set_window_title(path.name)
+            ax = fig.add_axes((0, 0, 1, 1))
+            ax.imshow(image)
+            ax.set_axis_off()
+    if plt.get_fignums():
+        plt.show()

@@ -1,0 +1,157 @@
+"""Tests of the ``planar3dof`` command (planar3dof.cli), in-process and as ``python -m``."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from planar3dof.cli import main
+from planar3dof.tasks import TASKS
+
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+ENV = {**os.environ, "MPLBACKEND": "Agg"}
+
+
+def make_checkout(folder: Path, scripts: dict[str, str]) -> Path:
+    (folder / "solutions").mkdir(parents=True)
+    (folder / "pyproject.toml").write_text('[project]\nname = "planar3dof"\n')
+    for name, fixture in scripts.items():
+        shutil.copy(FIXTURES / fixture, folder / "solutions" / name)
+    return folder
+
+
+@pytest.fixture
+def checkout(tmp_path):
+    """A temporary checkout with one working task (1) and one failing task (4)."""
+    return make_checkout(tmp_path / "checkout", {"task01_gravity_sweep.py": "task_gravity_sweep.py",
+                                                 "task04_failing.py": "task_failing.py"})
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "planar3dof", *args], cwd=cwd, env=ENV,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_list_shows_all_25_tasks_in_aligned_columns(checkout, capsys):
+    assert main(["--root", str(checkout), "list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = [line for line in out if re.match(r"^\s*\d+\s", line)]
+    assert len(rows) == 25
+    for task, row in zip(TASKS, rows):
+        status = "implemented" if task.number in (1, 4) else "not implemented"
+        assert row.split() == [str(task.number), *task.title.split(), task.section,
+                               *status.split()]
+    assert len({row.index(f" {task.section} ") for task, row in zip(TASKS, rows)}) == 1
+
+
+def test_root_may_also_follow_the_command(checkout, capsys):
+    assert main(["list", "--root", str(checkout)]) == 0
+    assert sum("not implemented" in line for line in capsys.readouterr().out.splitlines()) == 23
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["run", "99"], "there is no task 99"),
+    (["run", "0"], "there is no task 0"),
+    (["run", "two"], "'two' is not a task number"),
+    (["run", "all", "1"], "'all' cannot be combined"),
+    (["run", "3"], "task 3 not implemented yet"),
+    (["run", "1", "3", "7"], "tasks 3, 7 not implemented yet"),
+])
+def test_bad_task_requests_give_one_line_and_status_2(checkout, capsys, args, message):
+    assert main(["--root", str(checkout), *args]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert len(captured.err.splitlines()) == 1 and message in captured.err
+    assert not (checkout / "figures").exists()
+
+
+def test_a_folder_that_is_no_checkout_gives_one_line_and_status_2(tmp_path, capsys):
+    assert main(["--root", str(tmp_path), "run", "1"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "no solutions/ folder" in err
+
+
+def test_run_writes_the_figure_and_prints_its_progress_line(checkout):
+    out = cli("--root", str(checkout), "run", "1", "--quick", cwd=checkout)
+    assert out.returncode == 0, out.stderr
+    figure = checkout / "figures" / "task01_gravity_sweep.png"
+    assert figure.read_bytes().startswith(b"\x89PNG")
+    lines = out.stdout.splitlines()
+    assert re.fullmatch(r"task 01  ok\s+\d+\.\d\d s  figures/task01_gravity_sweep\.png", lines[0])
+    assert lines[1].startswith("1 task ok")
+    assert len(lines) == 2
+
+
+def test_run_all_in_parallel_reports_in_task_order_and_fails_for_a_failing_task(checkout):
+    out = cli("run", "all", "--jobs", "2", "--root", str(checkout), cwd=checkout)
+    assert out.returncode == 1
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("task 01  ok")
+    assert re.fullmatch(r"task 04  FAILED\s+\d+\.\d\d s  RuntimeError: the fixture task fails "
+                        r"on purpose", lines[1])
+    assert "1 of 2 tasks ok, failed: 4" in lines[2]
+    assert "Traceback" not in out.stdout + out.stderr
+    assert (checkout / "figures" / "task01_gravity_sweep.png").is_file()
+
+
+def test_verbose_shows_the_traceback_and_out_chooses_the_folder(checkout, tmp_path, capsys):
+    assert main(["--root", str(checkout), "run", "4", "1", "--jobs", "1", "--verbose",
+                 "--quick", "--out", str(tmp_path / "elsewhere")]) == 1
+    out = capsys.readouterr().out
+    assert out.index("task 01  ok") < out.index("task 04  FAILED") < out.index("Traceback")
+    assert 'raise RuntimeError("the fixture task fails on purpose")' in out
+    assert (tmp_path / "elsewhere" / "task01_gravity_sweep.png").is_file()
+    assert not (checkout / "figures" / "task01_gravity_sweep.png").exists()
+
+
+def test_a_script_that_cannot_be_imported_or_returns_nonsense_fails_in_one_line(checkout,
+                                                                                 capsys):
+    (checkout / "solutions" / "task05_syntax.py").write_text("def main(:\n")
+    (checkout / "solutions" / "task06_nodict.py").write_text(
+        "def main(out_dir=None, quick=False):\n    return 42\n")
+    assert main(["--root", str(checkout), "run", "5", "6", "--jobs", "1"]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("task 05  FAILED") and "SyntaxError" in lines[0]
+    assert lines[1].startswith("task 06  FAILED") and "must return a dict, got int" in lines[1]
+
+
+def test_make_exercises_writes_the_student_versions(checkout, capsys):
+    (checkout / "exercises").mkdir()
+    (checkout / "exercises" / "task09_old.py").write_text("stale")
+    assert main(["make-exercises", "--root", str(checkout)]) == 0
+    out = capsys.readouterr().out
+    assert "task01_gravity_sweep.py: 2 places to fill in" in out
+    assert "task04_failing.py: 0 places to fill in" in out
+    assert "removed" in out and "task09_old.py" in out
+    assert sorted(p.name for p in (checkout / "exercises").glob("task*.py")) == \
+        ["task01_gravity_sweep.py", "task04_failing.py"]
+    assert "NotImplementedError" in (checkout / "exercises" / "task01_gravity_sweep.py").read_text()
+
+
+def test_make_exercises_reports_a_marker_error_in_one_line(checkout, capsys):
+    (checkout / "solutions" / "task02_bad.py").write_text("x = 1\n# END SOLUTION\n")
+    assert main(["--root", str(checkout), "make-exercises"]) == 1
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "task02_bad.py: line 2: END SOLUTION" in err
+
+
+def test_python_m_planar3dof_lists_and_demo_prints_the_model(checkout):
+    listed = cli("list", cwd=checkout)  # root found from the working directory
+    assert listed.returncode == 0, listed.stderr
+    assert sum(bool(re.match(r"^\s*\d+\s", line)) for line in listed.stdout.splitlines()) == 25
+    assert "implemented" in listed.stdout.splitlines()[1]
+    demo = cli("demo", cwd=checkout)
+    assert demo.returncode == 0 and "M(q) [kg m^2]" in demo.stdout
+    assert "q = [-60. -30.  20.] deg" in demo.stdout
+
+
+def test_without_a_command_the_demo_and_a_pointer_to_the_commands_are_printed(capsys):
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    assert "M(q) [kg m^2]" in out and "Commands: list, run, make-exercises, demo" in out

@@ -1,0 +1,306 @@
+"""Tests of the exercise generator (planar3dof.exercises)."""
+
+from __future__ import annotations
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planar3dof.exercises import make_exercise, make_exercises, solution_blocks
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+
+
+def raised_messages(text: str) -> list[str]:
+    """Messages of all ``raise NotImplementedError("...")`` in the source, in line order."""
+    messages = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) \
+                and getattr(node.exc.func, "id", None) == "NotImplementedError":
+            (argument,) = node.exc.args
+            messages.append((node.lineno, ast.literal_eval(argument)))
+    return [message for _, message in sorted(messages)]
+
+
+PD_SCRIPT = textwrap.dedent('''\
+    """Task 5: a PD law.
+
+    The docstring shows a marker that must not count:
+    # BEGIN SOLUTION (Problem 9.9.9) not a block, it is inside a string
+    """
+
+    import numpy as np
+
+
+    class Law:
+        def torque(self, state, Kp, Kd, q_d):
+            if state is not None:
+                # BEGIN SOLUTION (Problem 2.2.1) the PD law: torque from joint error and velocity
+                # HINT: the error is q_d - q; damping acts on dq
+                #HINT: a second hint
+                tau = Kp @ (q_d - state.q) - Kd @ state.dq
+                # END SOLUTION
+                return tau
+            return np.zeros(3)
+
+
+    def gains():
+        # BEGIN SOLUTION (Task 4) stiffness matrix
+        Kp = np.diag([50.0, 30.0, 10.0])
+        # END SOLUTION
+        # BEGIN SOLUTION damping matrix
+        # HINT: diagonal
+        # not a hint: a comment of the solution
+        Kd = np.diag([5.0, 3.0, 1.0])
+        # END SOLUTION
+        # BEGIN SOLUTION (Task 5): a reference to the own task is dropped
+        total = Kp + Kd
+        # END SOLUTION
+        return total
+    ''')
+
+
+def test_blocks_are_found_with_reference_description_and_hints():
+    blocks = solution_blocks(PD_SCRIPT)
+    assert [(b.begin, b.end) for b in blocks] == [(13, 17), (23, 25), (26, 30), (31, 33)]
+    assert [b.indent for b in blocks] == [" " * 12, " " * 4, " " * 4, " " * 4]
+    assert [b.reference for b in blocks] == ["Problem 2.2.1", "Task 4", None, "Task 5"]
+    assert blocks[0].description == "the PD law: torque from joint error and velocity"
+    assert blocks[0].hints == ("# HINT: the error is q_d - q; damping acts on dq",
+                               "#HINT: a second hint")
+    assert blocks[2].hints == ("# HINT: diagonal",)
+
+
+def test_exercise_replaces_every_block_keeps_hints_and_indentation():
+    text = make_exercise(PD_SCRIPT, 5, source_name="task05_pd.py")
+    assert raised_messages(text) == [
+        "Task 5 (Problem 2.2.1): the PD law: torque from joint error and velocity",
+        "Task 5 (Task 4): stiffness matrix",
+        "Task 5: damping matrix",
+        "Task 5: a reference to the own task is dropped",
+    ]
+    lines = text.splitlines()
+    at = lines.index("            # HINT: the error is q_d - q; damping acts on dq")
+    assert lines[at + 1] == "            #HINT: a second hint"
+    assert lines[at + 2].startswith("            raise NotImplementedError(")
+    assert lines.index("            return tau") > at + 2  # code after the block is kept
+    assert "    # HINT: diagonal" in lines
+    for removed in ("Kp @ (q_d", "np.diag([50", "np.diag([5.0", "not a hint", "Kp + Kd",
+                    "BEGIN SOLUTION (Problem 2", "END SOLUTION"):
+        assert removed not in text
+    assert "# BEGIN SOLUTION (Problem 9.9.9) not a block" in text  # the docstring is untouched
+
+
+def test_header_follows_the_docstring_and_names_the_source():
+    text = make_exercise(PD_SCRIPT, 5, source_name="task05_pd.py")
+    tree = ast.parse(text)
+    assert ast.get_docstring(tree) == ast.get_docstring(ast.parse(PD_SCRIPT))
+    after_docstring = text.split('"""\n', 1)[1]
+    header = after_docstring.strip().split("\n\n")[0]
+    assert "solutions/task05_pd.py" in header and "planar3dof make-exercises" in header
+    assert all(line.startswith("# ") for line in header.splitlines())
+    no_docstring = make_exercise("#!/usr/bin/env python\nx = 1\n", 3, source_name="task03_a.py")
+    assert no_docstring.splitlines()[0] == "#!/usr/bin/env python"
+    assert "solutions/task03_a.py" in no_docstring.splitlines()[2]
+    assert no_docstring.endswith("x = 1\n")
+
+
+def bad(text: str) -> str:
+    return textwrap.dedent(text)
+
+
+@pytest.mark.parametrize(("source", "message"), [
+    (bad("""\
+        x = 1
+        # END SOLUTION
+        """), r"line 2: END SOLUTION without a BEGIN"),
+    (bad("""\
+        x = 1
+        def f():
+            # BEGIN SOLUTION something
+            return 1
+        """), r"line 3: BEGIN SOLUTION is never closed"),
+    (bad("""\
+        def f():
+            # BEGIN SOLUTION outer
+            x = 1
+            # BEGIN SOLUTION inner
+            return x
+            # END SOLUTION
+            # END SOLUTION
+        """), r"line 4: BEGIN SOLUTION inside the block opened at line 2"),
+    (bad("""\
+        # BEGIN SOLUTION one
+        a = 1
+        # END SOLUTION
+        # END SOLUTION
+        """), r"line 4: END SOLUTION without"),
+    (bad("""\
+        # BEGIN SOLUTION (Problem 2.2.1)
+        a = 1
+        # END SOLUTION
+        """), r"line 1: BEGIN SOLUTION needs a short description"),
+    (bad("""\
+        a = 1  # BEGIN SOLUTION trailing
+        # END SOLUTION
+        """), r"line 1: a solution marker must stand on a line of its own"),
+    ("def f(:\n    pass\n", r"line 1: source_text is not valid Python"),
+])
+def test_bad_markers_are_rejected_with_the_line_number(source, message):
+    with pytest.raises(ValueError, match=message):
+        make_exercise(source, 1)
+
+
+def test_a_block_that_breaks_the_syntax_is_rejected():
+    source = bad("""\
+        value = (
+            # BEGIN SOLUTION the sum
+            1 + 2
+            # END SOLUTION
+        )
+        """)
+    with pytest.raises(ValueError, match="generated exercise is not valid Python"):
+        make_exercise(source, 2)
+
+
+@pytest.mark.parametrize("number", [0, 26, "5"])
+def test_bad_task_number_is_rejected(number):
+    with pytest.raises(ValueError, match="task"):
+        make_exercise("x = 1\n", number)
+
+
+words = st.text("abcxyz0123456789'\"\\:().,-", min_size=0, max_size=14).map(lambda w: "w" + w)
+descriptions = st.lists(words, min_size=1, max_size=30).map(" ".join)
+references = st.one_of(st.none(), st.integers(1, 25).map(lambda k: f"Task {k}"),
+                       st.tuples(st.integers(1, 7), st.integers(1, 9), st.integers(1, 9))
+                       .map(lambda p: "Problem {}.{}.{}".format(*p)))
+segments = st.lists(st.tuples(st.booleans(), st.booleans(), references, descriptions,
+                              st.integers(0, 2), st.integers(0, 2)), min_size=1, max_size=6)
+
+
+@settings(max_examples=60, deadline=None)
+@given(segments=segments, task=st.integers(1, 25))
+def test_random_scripts_give_valid_exercises_with_the_expected_messages(segments, task):
+    # A script whose segments are plain lines or blocks, in a function body or in an if-branch
+    # inside it. Block code uses names "secret..." that must all disappear; the exercise lists
+    # the function body's lines first, then the branch's (a stable sort on `nested`).
+    body, branch, messages, kept, hints = [], [], [], [], []
+    for i, (is_block, nested, reference, description, n_hints, n_code) in enumerate(segments):
+        target, indent = (branch, " " * 8) if nested else (body, " " * 4)
+        if not is_block:
+            target.append(f"{indent}plain{i} = {i}")
+            kept.append((nested, f"{indent}plain{i} = {i}"))
+            continue
+        ref = f"({reference}) " if reference else ""
+        target.append(f"{indent}# BEGIN SOLUTION {ref}{description}")
+        for h in range(n_hints):
+            target.append(f"{indent}# HINT: hint {i}.{h}")
+            hints.append((nested, f"{indent}# HINT: hint {i}.{h}"))
+        target += [f"{indent}secret{i}_{c} = {c}" for c in range(n_code)]
+        target.append(f"{indent}# END SOLUTION")
+        if reference is None or reference == f"Task {task}":
+            messages.append((nested, f"Task {task}: {description}"))
+        else:
+            messages.append((nested, f"Task {task} ({reference}): {description}"))
+    source = "\n".join(['"""Random script."""', "", "", "def f(x):", *body, "    if x:",
+                        *branch, "        pass", "    return x", ""])
+    text = make_exercise(source, task)
+
+    def in_file_order(items):
+        return [item for _, item in sorted(items, key=lambda pair: pair[0])]
+
+    assert raised_messages(text) == in_file_order(messages)
+    assert "secret" not in text
+    lines = text.splitlines()
+    assert [line for line in lines if line.lstrip().startswith("plain")] == in_file_order(kept)
+    assert [line for line in lines if "# HINT:" in line] == in_file_order(hints)
+    assert max(len(line) for line in lines) <= 100
+    assert make_exercise(source, task) == text
+
+
+def checkout_with_fixture(folder: Path) -> Path:
+    (folder / "solutions").mkdir(parents=True)
+    (folder / "pyproject.toml").write_text('[project]\nname = "planar3dof"\n')
+    shutil.copy(FIXTURES / "task_gravity_sweep.py",
+                folder / "solutions" / "task01_gravity_sweep.py")
+    return folder
+
+
+def test_make_exercises_is_deterministic_removes_stale_files_and_keeps_others(tmp_path):
+    root = checkout_with_fixture(tmp_path)
+    exercises = root / "exercises"
+    exercises.mkdir()
+    (exercises / "README.md").write_text("keep me")
+    (exercises / "task09_gone.py").write_text("stale")
+    (exercises / "figures").mkdir()
+
+    written = make_exercises(root / "solutions", exercises)
+    assert written == [exercises / "task01_gravity_sweep.py"]
+    assert sorted(p.name for p in exercises.iterdir()) == \
+        ["README.md", "figures", "task01_gravity_sweep.py"]
+    first = written[0].read_bytes()
+    stamp = written[0].stat().st_mtime_ns
+    again = make_exercises(root / "solutions", tmp_path / "elsewhere")
+    assert again[0].read_bytes() == first  # same bytes from any location
+    make_exercises(root / "solutions", exercises)
+    assert written[0].stat().st_mtime_ns == stamp  # unchanged files are not rewritten
+    assert (exercises / "README.md").read_text() == "keep me"
+
+
+def test_make_exercises_rejects_bad_names_and_bad_markers_before_writing(tmp_path):
+    root = checkout_with_fixture(tmp_path)
+    (root / "solutions" / "task02_broken.py").write_text("# END SOLUTION\n")
+    with pytest.raises(ValueError, match=r"task02_broken.py: line 1: END SOLUTION"):
+        make_exercises(root / "solutions", root / "exercises")
+    assert not (root / "exercises").exists()
+    (root / "solutions" / "task02_broken.py").unlink()
+    (root / "solutions" / "taskhelpers.py").write_text("x = 1\n")
+    with pytest.raises(ValueError, match="taskNN_<name>.py"):
+        make_exercises(root / "solutions", root / "exercises")
+    with pytest.raises(FileNotFoundError):
+        make_exercises(root / "missing", root / "exercises")
+
+
+def test_generated_exercise_is_ruff_clean_with_the_project_config(tmp_path):
+    pytest.importorskip("ruff")
+    root = checkout_with_fixture(tmp_path)
+    (exercise,) = make_exercises(root / "solutions", root / "exercises")
+    out = subprocess.run(
+        [sys.executable, "-m", "ruff", "check", "--no-cache", "--config",
+         str(ROOT / "pyproject.toml"), "--config", 'lint.isort.known-first-party=["planar3dof"]',
+         str(exercise)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_exercise_run_as_a_script_stops_with_one_line_and_writes_no_reference_figure(tmp_path):
+    root = checkout_with_fixture(tmp_path)
+    (exercise,) = make_exercises(root / "solutions", root / "exercises")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, str(exercise)], cwd=root, env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1
+    assert out.stderr == "Task 1 (Problem 2.1.2): the joint configurations of the sweep\n"
+    assert "Traceback" not in out.stderr + out.stdout
+    assert out.stdout == ""
+    assert not (root / "figures").exists()
+    assert list((root / "exercises" / "figures").iterdir()) == []
+
+
+def test_repository_exercises_are_in_sync_with_the_solutions(tmp_path):
+    solutions = ROOT / "solutions"
+    if not sorted(solutions.glob("task*.py")):
+        pytest.skip("solutions/ has no task scripts yet")
+    regenerated = {p.name: p.read_bytes() for p in make_exercises(solutions, tmp_path)}
+    committed = {p.name: p.read_bytes() for p in (ROOT / "exercises").glob("task*.py")}
+    assert sorted(committed) == sorted(regenerated), "run 'planar3dof make-exercises'"
+    stale = [name for name in regenerated if committed[name] != regenerated[name]]
+    assert stale == [], f"exercises out of date, run 'planar3dof make-exercises': {stale}"

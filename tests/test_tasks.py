@@ -1,0 +1,251 @@
+"""Tests of the task registry and the script machinery (planar3dof.tasks)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from planar3dof import tasks
+from planar3dof.tasks import (
+    TASKS,
+    checkout_root,
+    figures_of,
+    find_root,
+    get_task,
+    load_task,
+    output_dir,
+    run_script,
+    solution_path,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+
+# Lab sections by task range, written out independently of the registry's table.
+SECTION_RANGES = {"3.1": (1, 3), "3.2": (4, 9), "3.3": (10, 12), "3.4": (13, 14),
+                  "3.5": (15, 17), "3.6": (18, 21), "3.7": (22, 25)}
+
+
+def make_checkout(folder: Path, scripts: dict[str, str] | None = None) -> Path:
+    """A minimal checkout: pyproject naming planar3dof, solutions/ with the given fixtures."""
+    (folder / "solutions").mkdir(parents=True)
+    (folder / "pyproject.toml").write_text('[project]\nname = "planar3dof"\n')
+    for name, fixture in (scripts or {}).items():
+        shutil.copy(FIXTURES / fixture, folder / "solutions" / name)
+    return folder
+
+
+def test_registry_lists_the_25_tasks_in_order_with_their_sections():
+    assert [t.number for t in TASKS] == list(range(1, 26))
+    for section, (first, last) in SECTION_RANGES.items():
+        assert [t.number for t in TASKS if t.section == section] == list(range(first, last + 1))
+    titles = [t.title for t in TASKS]
+    assert len(set(titles)) == 25 and all(t.strip() == t and t for t in titles)
+    assert TASKS[1].title == "Free motion from the start pose"
+    assert TASKS[24].title == "Observer behaviour for several gains"
+    assert get_task(7) is TASKS[6] and get_task(7).prefix == "task07"
+
+
+@pytest.mark.parametrize("bad", [0, 26, -1, "3", 2.0, True, None])
+def test_get_task_rejects_non_task_numbers(bad):
+    with pytest.raises(ValueError, match="task"):
+        get_task(bad)
+
+
+def test_find_root_searches_upwards_from_start(tmp_path):
+    root = make_checkout(tmp_path / "checkout")
+    deep = root / "solutions" / "a" / "b"
+    deep.mkdir(parents=True)
+    assert find_root(deep) == root.resolve()
+    assert find_root(root / "pyproject.toml") == root.resolve()
+
+
+def test_find_root_defaults_to_the_working_directory(tmp_path, monkeypatch):
+    root = make_checkout(tmp_path / "checkout")
+    monkeypatch.chdir(root / "solutions")
+    assert find_root() == root.resolve()
+
+
+def test_find_root_falls_back_to_the_package_location(tmp_path):
+    if ROOT not in Path(tasks.__file__).resolve().parents:
+        pytest.skip("planar3dof is not installed in editable mode from this checkout")
+    assert find_root(tmp_path) == ROOT  # tmp_path itself is outside any checkout
+
+
+def test_find_root_ignores_other_projects_and_says_what_to_do(tmp_path, monkeypatch):
+    other = tmp_path / "other"
+    (other / "solutions").mkdir(parents=True)
+    (other / "pyproject.toml").write_text('[project]\nname = "not-planar3dof"\n')
+    monkeypatch.setattr(tasks, "__file__", str(tmp_path / "site" / "planar3dof" / "tasks.py"))
+    with pytest.raises(FileNotFoundError, match="--root"):
+        find_root(other / "solutions")
+
+
+def test_checkout_root_checks_an_explicit_root(tmp_path):
+    root = make_checkout(tmp_path / "checkout")
+    assert checkout_root(root) == root.resolve()
+    with pytest.raises(FileNotFoundError, match="no solutions/ folder"):
+        checkout_root(tmp_path)
+
+
+def test_solution_path_finds_the_script_of_a_task(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
+    (root / "solutions" / "task10_notes.txt").write_text("not a script")
+    assert solution_path(1, root) == root / "solutions" / "task01_gravity_sweep.py"
+    assert solution_path(10, root) is None
+    assert solution_path(2, root) is None
+    with pytest.raises(ValueError):
+        solution_path(26, root)
+    shutil.copy(FIXTURES / "task_failing.py", root / "solutions" / "task01_other.py")
+    with pytest.raises(ValueError, match="several scripts"):
+        solution_path(1, root)
+
+
+def test_load_task_imports_without_running_main_block_and_keeps_copies_apart(tmp_path):
+    script = tmp_path / "task03_probe.py"
+    script.write_text(
+        "COUNTER = []\n"
+        "def main(out_dir=None, quick=False):\n"
+        "    COUNTER.append(1)\n"
+        "    return {'figures': [], 'calls': len(COUNTER)}\n"
+        "if __name__ == '__main__':\n"
+        "    open(__file__ + '.ran', 'w').close()\n")
+    first, second = load_task(script), load_task(script)
+    assert first is not second and first.__name__ != second.__name__
+    assert first.main() == {"figures": [], "calls": 1}
+    assert first.main()["calls"] == 2
+    assert second.main()["calls"] == 1  # a fresh module, not the cached one
+    assert not Path(str(script) + ".ran").exists()
+
+
+def test_load_task_reports_missing_files_and_missing_main(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_task(tmp_path / "task05_missing.py")
+    script = tmp_path / "task05_nomain.py"
+    script.write_text("x = 1\n")
+    with pytest.raises(ValueError, match="must define main"):
+        load_task(script)
+
+
+def test_output_dir_keeps_exercises_away_from_reference_figures(tmp_path):
+    root = make_checkout(tmp_path)
+    solution = root / "solutions" / "task02_x.py"
+    exercise = root / "exercises" / "task02_x.py"
+    assert output_dir(solution) == root / "figures"
+    assert output_dir(exercise) == root / "exercises" / "figures"
+    assert output_dir(tmp_path / "mine" / "script.py") == tmp_path / "mine" / "figures"
+    assert output_dir(solution, tmp_path / "out" / "deep") == tmp_path / "out" / "deep"
+    for folder in ("figures", "exercises/figures", "mine/figures", "out/deep"):
+        assert (root / folder).is_dir()
+    (tmp_path / "blocked").write_text("")
+    with pytest.raises(ValueError, match="out_dir"):
+        output_dir(solution, tmp_path / "blocked")
+
+
+def test_figures_of_checks_the_returned_dict(tmp_path):
+    png = tmp_path / "task01_a.png"
+    png.write_bytes(b"")
+    assert figures_of({"figures": [png, str(png)], "rms": 1.0}) == [png, png]
+    assert figures_of({"rms": 1.0}) == []
+    for bad in (None, [png], {"figures": str(png)}, {"figures": [1]},
+                {"figures": [tmp_path / "never_written.png"]}):
+        with pytest.raises(ValueError, match="main"):
+            figures_of(bad)
+
+
+def test_run_script_passes_options_and_prints_one_line_per_figure(tmp_path, capsys):
+    calls = []
+
+    def main(out_dir=None, quick=False):
+        calls.append((out_dir, quick))
+        paths = [Path(out_dir) / f"task04_{k}.png" for k in "ab"]
+        for path in paths:
+            path.write_bytes(b"png")
+        return {"figures": paths}
+
+    run_script(main, ["--out", str(tmp_path), "--quick"])
+    assert calls == [(str(tmp_path), True)]
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [f"wrote {tmp_path / 'task04_a.png'}", f"wrote {tmp_path / 'task04_b.png'}"]
+
+
+def test_run_script_reports_not_implemented_as_one_line_and_status_1(capsys):
+    def main(out_dir=None, quick=False):
+        raise NotImplementedError("Task 5 (Problem 2.2.1): the PD law")
+
+    with pytest.raises(SystemExit) as exit_info:
+        run_script(main, [])
+    assert exit_info.value.code == 1
+    captured = capsys.readouterr()
+    assert captured.err == "Task 5 (Problem 2.2.1): the PD law\n"
+    assert captured.out == ""
+
+
+def test_a_solution_script_run_directly_writes_the_reference_figures(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py", "--quick"],
+                         cwd=root, env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["wrote figures/task01_gravity_sweep.png"]
+    png = (root / "figures" / "task01_gravity_sweep.png").read_bytes()
+    assert png.startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_show_displays_the_saved_figures_when_a_display_is_there(tmp_path, monkeypatch, capsys):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    def main(out_dir=None, quick=False):
+        fig, ax = plt.subplots(figsize=(2, 1))
+        ax.plot([0, 1], [1, 0])
+        path = Path(out_dir) / "task07_a.png"
+        fig.savefig(path, dpi=50)
+        plt.close(fig)  # task scripts close what they save
+        return {"figures": [path]}
+
+    shown = []
+
+    def fake_show():
+        shown.append([plt.figure(n).axes[0].images[0].get_array().shape
+                      for n in plt.get_fignums()])
+        plt.close("all")
+
+    monkeypatch.setattr(matplotlib, "get_backend", lambda: "TkAgg")
+    monkeypatch.setattr(plt, "show", fake_show)
+    run_script(main, ["--show", "--out", str(tmp_path)])
+    assert [shape[:2] for shape in shown[0]] == [(50, 100)]  # the PNG, 2 x 1 in at 50 dpi
+    assert capsys.readouterr().out == f"wrote {tmp_path / 'task07_a.png'}\n"
+
+
+SCRIPT_BOTTOM = ('if __name__ == "__main__":\n'
+                 "    from planar3dof.tasks import run_script\n"
+                 "    run_script(main)\n")
+
+
+@pytest.mark.parametrize("folder", ["solutions", "exercises"])
+def test_repository_task_scripts_follow_the_conventions(folder):
+    import ast
+
+    scripts = sorted((ROOT / folder).glob("task*.py"))
+    if not scripts:
+        pytest.skip(f"{folder}/ has no task scripts yet")
+    for script in scripts:
+        number = int(script.name[4:6])
+        assert script.name.startswith(f"{get_task(number).prefix}_"), script.name
+        text = script.read_text(encoding="utf-8")
+        tree = ast.parse(text)
+        title_line = (ast.get_docstring(tree) or "").splitlines()[0]
+        assert get_task(number).title.lower() in title_line.lower(), script.name
+        tail = [line for line in text.splitlines() if line.strip()][-3:]
+        assert tail == SCRIPT_BOTTOM.splitlines(), f"{script.name} must end with run_script(main)"
+        (main,) = [node for node in tree.body
+                   if isinstance(node, ast.FunctionDef) and node.name == "main"]
+        arguments = [(a.arg, ast.literal_eval(d))
+                     for a, d in zip(main.args.args, main.args.defaults)]
+        assert arguments == [("out_dir", None), ("quick", False)], script.name
