@@ -3,13 +3,13 @@ import math
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
-from strategies import random_arm
 
 from planar3dof import Arm, ArmParams
 from planar3dof.control import ControllerSum, JointPD, Switched, gravity_compensation, zero_torque
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
 from planar3dof.simulate import simulate
 from planar3dof.state import RobotState
+from strategies import random_arm
 
 Q_I = np.deg2rad([-60.0, -30.0, 20.0])
 
