@@ -1,0 +1,399 @@
+r"""Damping design for a mass-spring system, and step-response measures (Problem 2.2.3, Tasks 8-9).
+
+A PD regulator with stiffness :math:`K` acting on a system of inertia :math:`M`
+behaves, near the set point and with the velocity terms neglected, like the
+linear oscillator
+
+.. math:: M\ddot x + D\dot x + K x = 0 .
+
+Given symmetric positive definite :math:`M` and :math:`K`, this module chooses
+the damping matrix :math:`D` so that the oscillator has a prescribed damping
+factor :math:`\zeta`. Two designs are offered (see :func:`damping_matrix`):
+the *factorization* (square-root matrices, Task 8) and the *double
+diagonalization* (simultaneous diagonalization of :math:`M` and :math:`K`).
+Nothing here is specific to three joints: the same functions design the
+Cartesian damping later, with the Cartesian inertia :math:`\Lambda(q)` in the
+place of :math:`M`.
+
+The second half measures what a design achieved on a recorded step response:
+:func:`overshoot`, :func:`settling_time`, and the textbook reference
+:func:`second_order_overshoot` (Task 9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+__all__ = ["damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS", "overshoot",
+           "settling_time", "second_order_overshoot"]
+
+DAMPING_METHODS = ("factorization", "double_diagonalization")
+
+# Relative tolerance for the symmetry test: matrices assembled in floating point
+# (e.g. Lambda = J^-T M J^-1) are symmetric only to rounding.
+_SYMMETRY_RTOL = 1e-8
+
+
+def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
+    r"""Damping matrix that gives :math:`M\ddot x + D\dot x + Kx = 0` the damping factor ``zeta``.
+
+    Parameters
+    ----------
+    M : array_like, shape (n, n)
+        Symmetric positive definite inertia (joint mass matrix :math:`M(q)` in
+        kg m^2, or a Cartesian inertia :math:`\Lambda(q)`).
+    K : array_like, shape (n, n)
+        Symmetric positive definite stiffness, in units of generalised force per
+        unit displacement (N m/rad for joints).
+    zeta : float or array_like, shape (n,)
+        Damping factor(s), finite and non-negative. A single number is the usual
+        choice; how ``n`` values are assigned depends on ``method`` (below).
+    method : {"factorization", "double_diagonalization"}
+        The design rule.
+
+    Returns
+    -------
+    D : ndarray, shape (n, n)
+        Symmetric damping matrix, in the units of ``K`` times seconds.
+
+    Raises
+    ------
+    ValueError
+        If ``M`` or ``K`` is not a finite, square, symmetric, positive definite
+        matrix (or their sizes differ), if ``zeta`` is negative, not finite or of
+        the wrong length, or if ``method`` is unknown.
+
+    Notes
+    -----
+    **Factorization** (method of the square-root matrices, Task 8). With the
+    symmetric positive definite square roots :math:`M = M_1 M_1` and
+    :math:`K = K_1 K_1` (from the eigendecompositions, so they are real and
+    symmetric),
+
+    .. math:: D = M_1 D_\zeta K_1 + K_1 D_\zeta M_1, \qquad D_\zeta = \mathrm{diag}(\zeta).
+
+    For one degree of freedom this is :math:`d = 2\zeta\sqrt{mk}`. It is exact
+    (every mode has damping factor :math:`\zeta_i`) when :math:`M`, :math:`K` and
+    :math:`D_\zeta` commute: a single ``zeta`` with :math:`K = kM`, or diagonal
+    :math:`M` and :math:`K` (then ``zeta[i]`` belongs to coordinate ``i``).
+    Otherwise it is an approximation whose error grows with how far :math:`M`
+    and :math:`K` are from commuting. For the default arm with
+    :math:`K = \mathrm{diag}(100, 60, 20)` N m/rad and ``zeta = 0.7`` the modal
+    damping factors measured over random configurations stay within 0.007 of
+    0.7; with other diagonal gains (drawn from 1 to 300 N m/rad) the deviation
+    reached 0.09, and for random arms with extreme link parameters 0.13.
+    :math:`D` is then not guaranteed to be positive definite: when :math:`M`
+    and :math:`K` are far from commuting the sum of the two products can have
+    a (small) negative eigenvalue. This happens for real arm inertias too, e.g. a
+    stretched arm with unequal links and a diagonal stiffness; the linear
+    closed loop then still decays, but the usual energy argument for the
+    stability of the nonlinear loop (which needs :math:`D > 0`) no longer
+    applies. The design needs no eigenvalue problem coupling :math:`M` and
+    :math:`K`, and :math:`K_1` can be computed once.
+
+    **Double diagonalization.** Solve the generalised eigenproblem
+    :math:`K v_i = \lambda_i M v_i` with :math:`V^T M V = I`; then
+    :math:`Q = V^{-1} = V^T M` satisfies :math:`M = Q^T Q` and
+    :math:`K = Q^T \mathrm{diag}(\lambda_i) Q`, and
+
+    .. math:: D = 2\, Q^T \mathrm{diag}\!\left(\zeta_i \sqrt{\lambda_i}\right) Q .
+
+    In the modal coordinates :math:`z = Qx` the oscillator falls apart into
+    :math:`\ddot z_i + 2\zeta_i\omega_i\dot z_i + \omega_i^2 z_i = 0` with
+    :math:`\omega_i = \sqrt{\lambda_i}`, so it is exact for any :math:`M` and
+    :math:`K`, and :math:`D` is positive definite whenever every
+    :math:`\zeta_i > 0`. With ``n`` values, ``zeta[i]`` is given to the mode
+    with the ``i``-th smallest natural frequency.
+
+    Both rules give the same :math:`D` for a single ``zeta`` when :math:`M` and
+    :math:`K` commute.
+
+    Examples
+    --------
+    >>> float(damping_matrix([[4.0]], [[9.0]], 0.5)[0, 0])  # 2 * 0.5 * sqrt(4 * 9)
+    6.0
+    """
+    M = _symmetric_matrix("M", M)
+    return DampingDesign(K, zeta, method, size=M.shape[0])(M)
+
+
+class DampingDesign:
+    r"""A damping rule for a fixed stiffness, applied to a varying inertia: ``D = design(M)``.
+
+    The quasi-stationary controllers (Task 8, and the Cartesian damping later)
+    keep :math:`K` and :math:`\zeta` fixed and redesign :math:`D` for the current
+    inertia at every evaluation. This object validates :math:`K`, ``zeta`` and
+    ``method`` once and, for the factorization, computes :math:`K^{1/2}` once;
+    each call then costs one symmetric eigendecomposition. The equations are
+    those of :func:`damping_matrix`.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n)
+        Symmetric positive definite stiffness.
+    zeta : float or array_like, shape (n,)
+        Damping factor(s), finite and non-negative.
+    method : {"factorization", "double_diagonalization"}
+        The design rule.
+    name : str
+        Name of the stiffness in error messages (e.g. ``"Kp"``).
+    size : int, optional
+        Required size ``n``; by default taken from ``K``.
+
+    Examples
+    --------
+    >>> design = DampingDesign(np.diag([100.0, 60.0, 20.0]), 0.7)
+    >>> design(np.eye(3)).round(3).diagonal().tolist()  # 2 * 0.7 * sqrt(k_i)
+    [14.0, 10.844, 6.261]
+    """
+
+    def __init__(self, K, zeta, method: str = "factorization", *, name: str = "K",
+                 size: int | None = None) -> None:
+        if method not in DAMPING_METHODS:
+            raise ValueError(f"method must be one of {DAMPING_METHODS}, got {method!r}")
+        K = _symmetric_matrix(name, K, size=size)
+        self.K = K
+        self.zeta = damping_factors(zeta, K.shape[0])
+        self.method = method
+        self._K_sqrt = _spd_sqrt(name, K)  # also the positive-definiteness check of K
+
+    def __call__(self, M) -> np.ndarray:
+        """Damping matrix ``D`` (n, n) for the symmetric positive definite inertia ``M`` (n, n)."""
+        M = _symmetric_matrix("M", M, size=self.K.shape[0])
+        if self.method == "factorization":
+            return _factorization(_spd_sqrt("M", M), self._K_sqrt, self.zeta)
+        return _double_diagonalization(M, self.K, self.zeta)
+
+    def __repr__(self) -> str:
+        return (f"DampingDesign(K={self.K.tolist()}, zeta={self.zeta.tolist()}, "
+                f"method={self.method!r})")
+
+
+def damping_factors(zeta, n: int) -> np.ndarray:
+    """Damping factors as ``n`` finite, non-negative values (a scalar is repeated).
+
+    Raises ``ValueError`` naming ``zeta`` otherwise.
+    """
+    try:
+        z = np.asarray(zeta, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"zeta must be a number or {n} numbers, got {zeta!r}") from None
+    if z.ndim == 0:
+        z = np.full(n, float(z))
+    elif z.shape != (n,):
+        raise ValueError(f"zeta must be a number or {n} numbers, got shape {z.shape}")
+    if not np.isfinite(z).all() or (z < 0.0).any():
+        raise ValueError(f"zeta must be finite and non-negative, got {z.tolist()}")
+    return z
+
+
+def overshoot(t, y, y_final) -> float | np.ndarray:
+    r"""Overshoot of a step response, as a fraction of the step.
+
+    .. math::
+        \mathrm{OS} = \max\!\left(0,\; \max_k \frac{(y_k - y_f)\,
+        \mathrm{sign}(y_f - y_0)}{|y_f - y_0|}\right)
+
+    The step goes from the first sample :math:`y_0` to ``y_final``; the
+    overshoot is the largest excursion beyond ``y_final`` in the direction of
+    the step (0 if the response never passes it). Multiply by 100 for percent.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Strictly increasing sample times in s (checked; not otherwise used).
+    y : array_like, shape (N,) or (N, k)
+        The response; each column of a 2-D ``y`` is a separate response (e.g.
+        the three joint angles).
+    y_final : float or array_like, shape (k,)
+        The value the response should settle at (e.g. the set point).
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+        Overshoot per response, dimensionless.
+    """
+    _, y, y_final, step = _step_response(t, y, y_final)
+    beyond = (y - y_final) * np.sign(step) / np.abs(step)
+    result = np.maximum(beyond.max(axis=0), 0.0)
+    return float(result) if result.ndim == 0 else result
+
+
+def settling_time(t, y, y_final, band: float = 0.02) -> float | np.ndarray:
+    r"""Time after which a step response stays within ``band`` of its final value.
+
+    .. math::
+        t_s = \min\{\tau : |y(t) - y_f| \le \beta\,|y_f - y_0|
+        \ \text{for all recorded}\ t \ge \tau\}
+
+    with :math:`\beta` = ``band`` and :math:`y_0` the first sample. The moment
+    the response last enters the band is found by linear interpolation between
+    the two samples around it. A response that is still outside the band at the
+    last sample has not settled within the record: the result is ``inf``.
+    The answer is only as good as the record: one that stops while a slow
+    oscillation happens to pass through the band reports that passage, so
+    record until the response has clearly decayed.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Strictly increasing sample times in s.
+    y : array_like, shape (N,) or (N, k)
+        The response; each column of a 2-D ``y`` is a separate response.
+    y_final : float or array_like, shape (k,)
+        The final value.
+    band : float
+        Half-width of the band as a fraction of the step, in (0, 1);
+        0.02 is the common 2 % criterion.
+
+    Returns
+    -------
+    float or ndarray, shape (k,)
+        Settling time(s) in s (``inf`` if not settled).
+    """
+    band = float(band)
+    if not 0.0 < band < 1.0:
+        raise ValueError(f"band must be a fraction in (0, 1), got {band}")
+    t, y, y_final, step = _step_response(t, y, y_final)
+    distance = np.abs(y - y_final) / np.abs(step)  # (N,) or (N, k), in units of the step
+    columns = distance.reshape(len(t), -1)
+    times = np.array([_last_entry(t, d, band) for d in columns.T])
+    return float(times[0]) if distance.ndim == 1 else times
+
+
+def second_order_overshoot(zeta) -> float | np.ndarray:
+    r"""Overshoot of the standard second-order step response, as a fraction.
+
+    For :math:`\ddot y + 2\zeta\omega\dot y + \omega^2 y = \omega^2` from rest at
+    0, the first peak is at :math:`t = \pi / (\omega\sqrt{1-\zeta^2})` and
+
+    .. math::
+        \mathrm{OS}(\zeta) = \exp\!\left(-\frac{\pi\zeta}{\sqrt{1-\zeta^2}}\right)
+        \quad (0 \le \zeta < 1), \qquad \mathrm{OS}(\zeta) = 0 \quad (\zeta \ge 1).
+
+    Parameters
+    ----------
+    zeta : float or array_like
+        Damping factor(s), finite and non-negative.
+
+    Returns
+    -------
+    float or ndarray
+        Same shape as ``zeta``.
+    """
+    try:
+        z = np.asarray(zeta, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"zeta must be a number or an array of numbers, got {zeta!r}") from None
+    if not np.isfinite(z).all() or (z < 0.0).any():
+        raise ValueError(f"zeta must be finite and non-negative, got {z.tolist()}")
+    under = z < 1.0
+    zu = np.where(under, z, 0.0)
+    result = np.where(under, np.exp(-math.pi * zu / np.sqrt(1.0 - zu**2)), 0.0)
+    return float(result) if result.ndim == 0 else result
+
+
+# -- private helpers -------------------------------------------------------------------
+
+
+def _factorization(M_sqrt: np.ndarray, K_sqrt: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``M1 Dz K1 + K1 Dz M1`` from precomputed symmetric square roots."""
+    A = M_sqrt @ (z[:, None] * K_sqrt)
+    return A + A.T
+
+
+def _double_diagonalization(M: np.ndarray, K: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``2 Q^T diag(z sqrt(lambda)) Q`` from the generalised eigenproblem ``K v = lambda M v``."""
+    try:
+        lam, V = scipy.linalg.eigh(K, M, check_finite=False)
+    except np.linalg.LinAlgError:
+        raise ValueError(_not_positive_definite("M", np.linalg.eigvalsh(M).min())) from None
+    if lam[0] <= _singular_level(lam):
+        raise ValueError(_not_positive_definite("K", np.linalg.eigvalsh(K).min()))
+    Q = V.T @ M  # = V^-1, because V^T M V = I
+    D = 2.0 * Q.T @ ((z * np.sqrt(lam))[:, None] * Q)
+    return 0.5 * (D + D.T)
+
+
+def _spd_sqrt(name: str, A: np.ndarray) -> np.ndarray:
+    """Symmetric positive definite square root of a symmetric matrix, via its eigenvectors.
+
+    NumPy's ``eigh`` (the same LAPACK routine as SciPy's) is used for its lower
+    overhead on small matrices: this runs at every controller evaluation.
+    """
+    w, V = np.linalg.eigh(A)
+    if w[0] <= _singular_level(w):
+        raise ValueError(_not_positive_definite(name, w[0]))
+    return (V * np.sqrt(w)) @ V.T
+
+
+def _singular_level(eigenvalues: np.ndarray) -> float:
+    """Eigenvalues at or below this are zero to rounding (or negative)."""
+    return len(eigenvalues) * np.finfo(float).eps * float(np.abs(eigenvalues).max())
+
+
+def _not_positive_definite(name: str, smallest: float) -> str:
+    return (f"{name} must be positive definite, but its smallest eigenvalue is {smallest:.3g}"
+            " (zero to rounding or negative)")
+
+
+def _symmetric_matrix(name: str, value, size: int | None = None) -> np.ndarray:
+    """A finite, square, symmetric float matrix (symmetrised), or ``ValueError`` naming it."""
+    expected = "a square matrix" if size is None else f"a {size}x{size} matrix"
+    try:
+        A = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {expected} of real numbers, got {value!r}") from None
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0 or (
+            size is not None and A.shape[0] != size):
+        raise ValueError(f"{name} must be {expected}, got shape {A.shape}")
+    scale = float(np.abs(A).max())  # NaN or inf if any entry is
+    if not math.isfinite(scale):
+        raise ValueError(f"{name} must be finite, got {A.tolist()}")
+    difference = A - A.T
+    asymmetry = float(np.abs(difference).max())
+    if asymmetry > _SYMMETRY_RTOL * scale:
+        raise ValueError(f"{name} must be symmetric, but |{name} - {name}^T| reaches "
+                         f"{asymmetry:.3g}")
+    return A if asymmetry == 0.0 else A - 0.5 * difference
+
+
+def _step_response(t, y, y_final):
+    """Validated ``t (N,)``, ``y (N,) | (N, k)``, ``y_final`` and the step ``y_final - y[0]``."""
+    try:
+        t = np.asarray(t, dtype=float)
+        y = np.asarray(y, dtype=float)
+        y_final = np.asarray(y_final, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("t, y and y_final must be arrays of real numbers") from None
+    if t.ndim != 1 or len(t) < 2:
+        raise ValueError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
+    if not np.isfinite(t).all() or (np.diff(t) <= 0.0).any():
+        raise ValueError("t must be finite and strictly increasing")
+    if y.ndim not in (1, 2) or y.shape[0] != len(t):
+        raise ValueError(f"y must have shape ({len(t)},) or ({len(t)}, k) to match t, "
+                         f"got shape {y.shape}")
+    if not np.isfinite(y).all():
+        raise ValueError("y must be finite")
+    columns = () if y.ndim == 1 else (y.shape[1],)
+    if y_final.shape not in ((), columns):
+        raise ValueError(f"y_final must be a number{' or shape ' + str(columns) if columns else ''}"
+                         f", got shape {y_final.shape}")
+    if not np.isfinite(y_final).all():
+        raise ValueError(f"y_final must be finite, got {y_final.tolist()}")
+    step = np.broadcast_to(y_final - y[0], y[0].shape)
+    if (step == 0.0).any():
+        raise ValueError("y_final equals the first sample y[0]: there is no step to measure")
+    return t, y, y_final, step
+
+
+def _last_entry(t: np.ndarray, distance: np.ndarray, band: float) -> float:
+    """When ``distance`` (in steps) last falls to ``band``; ``inf`` if it never stays inside."""
+    k = int(np.flatnonzero(distance > band)[-1])  # not empty: distance[0] is 1 > band
+    if k == len(t) - 1:
+        return math.inf
+    d0, d1 = distance[k], distance[k + 1]
+    return float(t[k] + (t[k + 1] - t[k]) * (d0 - band) / (d0 - d1))
