@@ -191,3 +191,19 @@ def test_bad_simulation_arguments(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         simulate(**args)
+
+
+def test_disturbance_sees_the_true_state_while_the_controller_sees_the_noisy_one():
+    arm = Arm()
+    seen = []
+
+    def recording_force(t, state):
+        seen.append(state.q.copy())
+        return np.zeros(3)
+
+    r = simulate(arm, gravity_compensation, Q_I, t_final=0.05, sample_rate=200.0,
+                 noise_std=(0.01, 0.0), tau_ext=recording_force)
+    # the disturbance logged at the samples was evaluated at the true joint angles
+    logged = np.array(seen[-1])
+    np.testing.assert_allclose(logged, r.q[-1], atol=1e-15)
+    assert np.abs(r.q_measured - r.q).max() > 1e-3

@@ -239,30 +239,34 @@ class _Run:
             return sol.t, states, f"the integrator failed after t = {t_fail:.4g} s: {sol.message}"
         return sol.t, states, None
 
-    def _plant(self, tau_of_t):
-        """Right-hand side of the plant for a given torque law ``tau_of_t(t, state)``."""
+    def _plant(self, torque, a, b):
+        """Right-hand side of the plant on the segment [a, b] for a torque law ``torque``.
+
+        Controller and disturbance see times up to just below ``b``: a switch at
+        ``b`` belongs to the next segment, so the right-hand side stays smooth here.
+        """
         arm, tau_ext = self.arm, self.tau_ext
+        t_hold = math.nextafter(b, a)
 
         def rhs(t, y):
             if not all(map(math.isfinite, y.tolist())):
                 raise _Diverged(t, "the state became NaN or infinite")
+            t = min(t, t_hold)
             q, dq = y[:3], y[3:]
             state = RobotState(arm, q, dq, t)
             ext = None if tau_ext is None else tau_ext(t, state)
-            return np.concatenate((dq, arm.forward_dynamics(q, dq, tau_of_t(t, state), ext)))
+            return np.concatenate((dq, arm.forward_dynamics(q, dq, torque(t, state), ext)))
 
         return rhs
 
     def continuous(self, y0, t_final, t_out, switches):
-        self._command(0.0, RobotState(self.arm, y0[:3], y0[3:], 0.0))  # fail early on bad output
+        start = RobotState(self.arm, y0[:3], y0[3:], 0.0)
+        self._command(0.0, start, start)  # fail early on a controller's wrong output shape
         breaks = [0.0, *switches, t_final]
         ts, ys, failure = [], [], None
         y = y0
         for a, b in zip(breaks[:-1], breaks[1:]):
-            # hold the regime of [a, b) up to b: a switch at b acts from the next segment on
-            t_hold = math.nextafter(b, a)
-            rhs = self._plant(lambda t, state, t_hold=t_hold:
-                              self.controller(min(t, t_hold), state))
+            rhs = self._plant(self.controller, a, b)
             out = t_out[(t_out >= a) & (t_out <= b)]
             t, states, failure = self._integrate(rhs, a, b, y, out)
             keep = np.isin(t, out)
@@ -275,8 +279,8 @@ class _Run:
         t, first = np.unique(t, return_index=True)
         states = np.concatenate(ys)[first]
         q, dq = states[:, :3], states[:, 3:]
-        logged = [self._command(tk, RobotState(self.arm, qk, dqk, tk))
-                  for tk, qk, dqk in zip(t, q, dq)]
+        states = (RobotState(self.arm, qk, dqk, tk) for tk, qk, dqk in zip(t, q, dq))
+        logged = [self._command(state.t, state, state) for state in states]
         return self._result(t, q, dq, q, dq, logged, failure, None)
 
     def sampled(self, y0, t_final, rate, switches, sigma_q, sigma_dq, rng):
@@ -289,17 +293,18 @@ class _Run:
             q, dq = y[:3].copy(), y[3:].copy()
             q_m = q + sigma_q * rng.standard_normal(3) if sigma_q is not None else q
             dq_m = dq + sigma_dq * rng.standard_normal(3) if sigma_dq is not None else dq
-            command = self._command(t_k, RobotState(self.arm, q_m, dq_m, t_k))
+            command = self._command(t_k, RobotState(self.arm, q_m, dq_m, t_k),
+                                    RobotState(self.arm, q, dq, t_k))
             for log, value in zip((t_log, q_log, dq_log, qm_log, dqm_log, logged),
                                   (t_k, q, dq, q_m, dq_m, command)):
                 log.append(value)
             if k == n:
                 break
             held = command[0]
-            rhs = self._plant(lambda t, state, held=held: held)
             t_next = times[k + 1]
             inner = [s for s in switches if t_k < s < t_next]
             for a, b in zip([t_k, *inner], [*inner, t_next]):
+                rhs = self._plant(lambda t, state, held=held: held, a, b)
                 _, states, failure = self._integrate(rhs, a, b, y, np.empty(0),
                                                      first_step=True)
                 if failure is not None:
@@ -312,15 +317,16 @@ class _Run:
 
     # -- logging ----------------------------------------------------------------------
 
-    def _command(self, t, state):
-        """(tau, parts, tau_ext) at one sample, as the loop sees it."""
+    def _command(self, t, measured, true):
+        """(tau, parts, tau_ext) at one sample: the controller sees the measured state,
+        the disturbance the true one."""
         if hasattr(self.controller, "torques"):
-            parts = self.controller.torques(t, state)
+            parts = self.controller.torques(t, measured)
         else:
-            parts = {"controller": self.controller(t, state)}
+            parts = {"controller": self.controller(t, measured)}
         parts = {name: _torque(name, tau) for name, tau in parts.items()}
         tau = sum(parts.values())
-        ext = np.zeros(3) if self.tau_ext is None else _torque("tau_ext", self.tau_ext(t, state))
+        ext = np.zeros(3) if self.tau_ext is None else _torque("tau_ext", self.tau_ext(t, true))
         return tau, parts, ext
 
     def _result(self, t, q, dq, q_m, dq_m, logged, failure, rate) -> SimulationResult:
