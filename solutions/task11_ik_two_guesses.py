@@ -1,0 +1,178 @@
+"""Task 11 - Inverse kinematics from two initial guesses (lab 3.3).
+
+The loops of Task 10 solve f(q) = x_d for x_d = [0.93 m, 0.19 m, 35 deg],
+once from q0 = [0, -15, 35] deg and once from q0 = [10, 0, 45] deg, each with
+Newton's method (gain 1) and the gradient method (a gain below its stability
+bound, see Task 10). The first figure shows |e_k| = |x_d - f(q_k)| at every
+iteration on a log scale; the second shows the arm at the guesses and at the
+solutions found. Each result is checked against the two closed-form
+solutions of the pose (elbow up, q2 < 0, and elbow down, q2 > 0).
+
+What to take away:
+
+* From the first guess both methods reach a true solution, f(q) = x_d to
+  1e-10. Newton takes 7 iterations, and near the end the exponent of the error
+  doubles at each step (quadratic convergence). The gradient method falls by
+  a constant factor per step (a straight line on the log scale) and needs
+  hundreds of iterations.
+* They need not find the same solution. The first Newton step is large and
+  lands on the other branch: Newton ends elbow down, the gradient method,
+  which creeps downhill, ends elbow up, on the side of the guess. Which
+  solution an iterative method returns depends on the guess and the method.
+* The second guess has q2 = 0: links 1 and 2 are aligned, det J = l1 l2 sin q2
+  = 0. Newton's step needs J^-1, which does not exist there. The solver
+  reports a singular Jacobian at iteration 0 and returns the guess unchanged.
+  The curve is one point, the error of the guess. (Near q2 = 0 the step would
+  exist but be huge.)
+* The gradient step J^T e needs no inverse. At q2 = 0 it only loses the part of
+  e that the stretched elbow cannot produce: moving the wrist (joint 3) along
+  the aligned links 1 and 2. The rest of e still gives a step, which moves q2
+  off zero, and from then on the method converges as from the first guess. A damped least
+  squares step (ik.damped_least_squares) also gets through, in a few
+  iterations; the script reports it for comparison.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ik, wrap_angle
+from planar3dof.plotting import draw_arm, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+X_D = [0.93, 0.19]  # desired TCP position in m
+PHI_D_DEG = 35.0  # desired TCP orientation
+GUESSES_DEG = {
+    "guess 1": [0.0, -15.0, 35.0],
+    "guess 2 (q2 = 0)": [10.0, 0.0, 45.0],
+}
+NEWTON_GAIN = 1.0  # stable for 0 < K < 2, quadratic at 1
+GRADIENT_GAIN = 0.3  # below the bound 2 / sigma_max^2 at both solutions (0.41, 0.46; Task 10)
+TOL = 1e-10  # stop when |e| <= TOL
+MAX_ITER = 5000  # for the gradient method; Newton stops after 100
+ZOOM = 15  # iterations shown in the left panel
+METHOD_COLORS = {"newton": "#0072B2", "gradient": "#D55E00"}
+METHOD_NAMES = {"newton": "Newton", "gradient": "gradient"}
+
+
+# %% Solve and check
+def solve(arm, x_d, q0) -> dict:
+    """Both methods of Task 10 from the initial guess q0 (rad): {"newton": ..., "gradient": ...}."""
+    # BEGIN SOLUTION (Task 11) run both iterative methods from the guess q0
+    # HINT: ik.newton(arm, x_d, q0, gain=...) and ik.gradient(...) return an IKResult each
+    newton = ik.newton(arm, x_d, q0, gain=NEWTON_GAIN, tol=TOL)
+    gradient = ik.gradient(arm, x_d, q0, gain=GRADIENT_GAIN, tol=TOL, max_iter=MAX_ITER)
+    # END SOLUTION
+    return {"newton": newton, "gradient": gradient}
+
+
+def which_solution(arm, x_d, q) -> str | None:
+    """Name of the closed-form solution equal to q ("elbow up"/"elbow down"), else None."""
+    # BEGIN SOLUTION (Task 11) compare q with the closed-form solutions of x_d
+    # HINT: ik.solutions(arm, x_d) lists [elbow up, elbow down]; compare angles modulo 2 pi
+    names = ("elbow up", "elbow down")
+    for name, solution in zip(names, ik.solutions(arm, x_d)):
+        if np.max(np.abs(wrap_angle(q - solution))) < 1e-6:
+            return name
+    return None
+    # END SOLUTION
+
+
+# %% Figures
+def plot_histories(ax, runs, last) -> None:
+    """|e_k| over the iterations 0 ... last, one curve per guess and method."""
+    for (guess, method), result in runs.items():
+        norms = np.linalg.norm(result.errors, axis=1)[: last + 1]
+        style = "-" if guess == next(iter(GUESSES_DEG)) else "--"
+        lone = len(norms) == 1
+        label = f"{METHOD_NAMES[method]}, {guess}"
+        if not result.success:
+            label += f": stopped, {result.reason.split(' at ')[0]}"
+        ax.plot(np.arange(len(norms)), norms, ls=style, color=METHOD_COLORS[method], lw=1.6,
+                marker="X" if lone else ("o" if method == "newton" else None),
+                ms=11 if lone else 4, label=label)
+    ax.set_yscale("log")
+    ax.set_xlabel("iteration k [-]")
+    ax.set_ylabel(r"$|e_k| = |x_d - f(q_k)|$ [m, rad]")
+    ax.axhline(TOL, color="0.4", lw=1.0, ls=":", label=f"tolerance {TOL:g}")
+    ax.grid(True, which="major", alpha=0.35)
+
+
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm()
+    x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
+    guesses = {name: np.deg2rad(q) for name, q in GUESSES_DEG.items()}
+    runs = {}
+    for guess, q0 in guesses.items():
+        for method, result in solve(arm, x_d, q0).items():
+            runs[guess, method] = result
+
+    fig, axes = task_figure(11, "Error per iteration for x_d = [0.93 m, 0.19 m, 35 deg]",
+                            ncols=2, figsize=(12.0, 5.4), sharex=False)
+    plot_histories(axes[0], runs, ZOOM)
+    axes[0].set_xlim(-0.5, ZOOM + 0.5)
+    axes[0].set_title(f"first {ZOOM} iterations", fontsize=10)
+    plot_histories(axes[1], runs, MAX_ITER)
+    axes[1].set_title("all iterations: Newton needs a few, the gradient method hundreds",
+                      fontsize=10)
+    axes[1].sharey(axes[0])
+    singular = runs[list(guesses)[1], "newton"]
+    arrow = dict(arrowstyle="->", color="0.3")
+    axes[0].annotate("Newton from guess 2: J is singular\nat q2 = 0, no step exists; the\n"
+                     "solver stops at iteration 0", xy=(0, np.linalg.norm(singular.errors[0])),
+                     xytext=(6.5, 1e-7), fontsize=9, arrowprops=arrow)
+    axes[0].annotate("gradient from guess 2: $J^T e \\neq 0$,\nthe first step leaves q2 = 0;\n"
+                     "then both gradient runs creep\ndown at a constant rate (right)",
+                     xy=(1, np.linalg.norm(runs[list(guesses)[1], "gradient"].errors[1])),
+                     xytext=(6.5, 1e-3), fontsize=9, arrowprops=arrow)
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=9)
+    figures = [save_figure(fig, out, "task11_error_per_iteration.png")]
+
+    fig, axes = task_figure(11, "Initial guesses (faint) and the solutions found",
+                            ncols=2, figsize=(11.0, 5.0), sharex=False)
+    for ax, (guess, q0) in zip(axes, guesses.items()):
+        draw_arm(ax, arm, q0, frame=False, alpha=0.3, label=f"{guess}: {GUESSES_DEG[guess]} deg")
+        for method in ("newton", "gradient"):
+            result = runs[guess, method]
+            if result.success:
+                name = which_solution(arm, x_d, result.q)
+                draw_arm(ax, arm, result.q, color=METHOD_COLORS[method], frame=False,
+                         alpha=0.9, label=f"{METHOD_NAMES[method]}: {name}, "
+                         f"{np.rad2deg(result.q).round(1).tolist()} deg")
+            else:
+                ax.plot([], [], color=METHOD_COLORS[method], lw=4,
+                        label=f"{METHOD_NAMES[method]}: no solution (singular start)")
+        ax.plot(*x_d[:2], "X", ms=12, color="#CC79A7", mec="white", label="target $x_d$")
+        ax.set_title(guess, fontsize=10)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8.5)
+    figures.append(save_figure(fig, out, "task11_configurations.png"))
+
+    cases = {}
+    for (guess, method), result in runs.items():
+        cases.setdefault(guess, {})[method] = {
+            "success": bool(result.success),
+            "iterations": result.iterations,
+            "final_error": float(np.linalg.norm(ik.pose_error(arm, x_d, result.q))),
+            "q_deg": np.rad2deg(result.q).tolist(),
+            "solution": which_solution(arm, x_d, result.q) if result.success else None,
+            "finite": bool(np.isfinite(result.q).all() and np.isfinite(result.errors).all()),
+            "reason": result.reason,
+        }
+    dls = ik.damped_least_squares(arm, x_d, guesses[list(guesses)[1]], tol=TOL)
+    up, down = ik.solutions(arm, x_d)
+    return {
+        "cases": cases,
+        "solutions_deg": {"elbow up": np.rad2deg(up).tolist(),
+                          "elbow down": np.rad2deg(down).tolist()},
+        "damped_least_squares_from_guess_2": {"success": bool(dls.success),
+                                              "iterations": dls.iterations,
+                                              "solution": which_solution(arm, x_d, dls.q)},
+        "figures": figures,
+    }
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)
