@@ -1,0 +1,215 @@
+"""Task 9 - Response for three damping factors (lab 3.2).
+
+The damped PD controller of Task 8 (damping matrix from the square-root
+method, redesigned from M(q) at every call, gravity compensated) runs for
+three damping factors zeta, in two experiments:
+
+1. The step of Tasks 5-8, from q_i = [-60, -30, 20] deg to q_d. First figure:
+   one panel per joint, one curve per zeta.
+2. A small step (1 deg at most) along the slowest mode shape of the loop at
+   q_d, i.e. a deflection q - q_d = a v with K_p v = omega^2 M(q_d) v. The loop
+   then moves in this one mode only and behaves like the textbook
+   oscillator x'' + 2 zeta omega x' + omega^2 x = 0, whose overshoot is
+   exp(-pi zeta / sqrt(1 - zeta^2)) (zero for zeta >= 1). Second figure.
+
+What the figures and numbers show:
+
+* Small zeta: a fast rise, but a large overshoot and a long ringing. zeta = 1:
+  no overshoot of the mode and a quick settling without oscillation. In
+  between, zeta = 0.7 gives a small overshoot and a settling time close to
+  that of zeta = 1.
+* Along a single mode the simulation follows the textbook curve (dashed in
+  the second figure), and every joint overshoots by the same fraction. What
+  is left of the difference comes from the factorization: its modal damping
+  is a few percent below zeta (Task 8). The textbook formula evaluated with
+  the damping the loop really has in this mode (from its eigenvalues) gives
+  the simulated overshoot almost exactly; METHOD = "double_diagonalization"
+  removes the difference altogether.
+* For zeta = 1 the factorization is exactly critical: M s^2 + Kd s + Kp then
+  equals (M1 s + K1)^2, so every mode has a double real root, at the
+  eigenvalues of M1^-1 K1 rather than at the undamped frequencies. Its
+  response is therefore a little faster than the textbook curve drawn with
+  the undamped omega.
+* For the large step the joints do not follow the textbook numbers: the step
+  excites all three modes at once, and each joint sees a mix of them with
+  different frequencies (the light wrist overshoots its goal even for
+  zeta = 1). The ordering stays: more damping, less overshoot.
+"""
+
+# Student version, generated from solutions/task09_damping_factors.py
+# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
+# then run this file. Running make-exercises again overwrites this file.
+# The removed solution code leaves names unused or undefined until you fill it in:
+# ruff: noqa: F401, F821, F841
+
+# %% Parameters a student may want to change
+import numpy as np
+import scipy.linalg
+
+from planar3dof import Arm, ArmParams, simulate
+from planar3dof.control import (
+    ControllerSum,
+    DampedJointPD,
+    damping_matrix,
+    gravity_compensation,
+    overshoot,
+    settling_time,
+)
+from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
+Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
+KP_DIAG = (180.0, 45.0, 5.0)  # N m/rad, Task 5's stiffness, rounded
+ZETAS = (0.2, 0.7, 1.0)  # the three damping factors
+METHOD = "factorization"  # Task 8's design; or "double_diagonalization"
+SMALL_STEP_DEG = 1.0  # largest joint deflection of the single-mode step
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad: only the designed damping acts
+T_FINAL = 5.0  # s
+ZETA_COLORS = ("#D55E00", "#0072B2", "#009E73")
+
+
+# %% The textbook oscillator
+def textbook_overshoot(zeta: float) -> float:
+    """Overshoot (fraction of the step) of x'' + 2 zeta omega x' + omega^2 x = omega^2 from rest."""
+    # HINT: the first maximum comes half a damped period after the start, at pi / omega_d
+    raise NotImplementedError("Task 9: the overshoot of the standard second-order step response")
+    return os
+
+
+def textbook_release(t, omega: float, zeta: float) -> np.ndarray:
+    """x(t) / x(0) for x'' + 2 zeta omega x' + omega^2 x = 0 released at rest at t = 0."""
+    t = np.asarray(t, dtype=float)
+    # HINT: characteristic roots s = -zeta omega +- omega sqrt(zeta^2 - 1); x(0) = 1, x'(0) = 0
+    raise NotImplementedError(
+        "Task 9: the free response from rest: under-, critically and over-damped"
+    )
+    return x
+
+
+# %% The slowest mode of the loop at q_d
+def slowest_mode(M: np.ndarray, Kp: np.ndarray) -> tuple[float, np.ndarray]:
+    """Natural frequency (rad/s) and shape v (M-normalised, v^T M v = 1) of the slowest mode.
+
+    From the generalised eigenproblem Kp v = omega^2 M v of the undamped loop.
+    """
+    lam, V = scipy.linalg.eigh(Kp, M)
+    return float(np.sqrt(lam[0])), V[:, 0]
+
+
+def slowest_mode_damping(M: np.ndarray, D: np.ndarray, Kp: np.ndarray, omega: float) -> float:
+    """Damping factor -Re(s)/|s| of the loop M x'' + D x' + Kp x = 0 in its slowest mode.
+
+    s is the eigenvalue (upper half plane) of the first-order form whose
+    magnitude is nearest omega, the undamped frequency of that mode; a real
+    eigenvalue gives 1 (no oscillation).
+    """
+    n = len(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(M, Kp), -np.linalg.solve(M, D)]])
+    s = np.linalg.eigvals(A)
+    s = s[s.imag >= 0.0]
+    nearest = s[np.argmin(np.abs(np.abs(s) - omega))]
+    return float(-nearest.real / abs(nearest))
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
+    Kp = np.diag(KP_DIAG)
+    M_d = arm.mass_matrix(q_d)
+    omega, v = slowest_mode(M_d, Kp)
+    a = np.deg2rad(SMALL_STEP_DEG) / np.abs(v).max()  # modal amplitude of the small step
+    t_final = 3.0 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+
+    def run(zeta, q0):
+        controller = ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method=METHOD),
+                                   gravity=gravity_compensation)
+        # tolerances relative to the size of the deflection (0.02 rad for the small step)
+        atol = 1e-9 * float(np.abs(q0 - q_d).max())
+        r = simulate(arm, controller, q0, t_final=t_final, t_eval=t, rtol=1e-8, atol=atol)
+        if not r.success:
+            raise RuntimeError(f"zeta = {zeta}: {r.message}")
+        return r
+
+    large = [run(zeta, q_i) for zeta in ZETAS]
+    small = [run(zeta, q_d + a * v) for zeta in ZETAS]
+    # modal coordinate z = v^T M (q - q_d) (the amount of the mode in the deflection), over a
+    z = [(r.q - q_d) @ (M_d @ v) / a for r in small]
+    textbook = [textbook_release(t, omega, zeta) for zeta in ZETAS]
+
+    measured_os = [overshoot(t, zi, 0.0) for zi in z]
+    predicted_os = [textbook_overshoot(zeta) for zeta in ZETAS]
+    # the damping the loop really has in this mode (below zeta for the factorization)
+    loop_zeta = [slowest_mode_damping(M_d, damping_matrix(M_d, Kp, zeta, method=METHOD), Kp,
+                                      omega) for zeta in ZETAS]
+    measured_ts = [settling_time(t, zi, 0.0) for zi in z]
+    predicted_ts = [settling_time(t, x, 0.0) for x in textbook]
+    large_os = [overshoot(r.t, r.q, q_d) for r in large]
+    large_ts = [settling_time(r.t, r.q, q_d) for r in large]
+
+    # figure 1: the step of Tasks 5-8, one panel per joint
+    fig, axes = task_figure(9, "Joint responses for three damping factors", nrows=3,
+                            figsize=(8.5, 8.4))
+    labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
+    for j, ax in enumerate(axes):
+        plot_errors(ax, t, np.rad2deg(np.column_stack([r.q[:, j] for r in large])),
+                    labels=labels, unit="deg", quantity=f"$q_{j + 1}$", colors=ZETA_COLORS)
+        ax.axhline(np.rad2deg(q_d[j]), color="0.3", lw=1.0, ls="--", label="desired")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        ax.set_title(f"joint {j + 1}: overshoot "
+                     + ", ".join(f"{100 * os[j]:.0f} %" for os in large_os)
+                     + "; settling " + ", ".join(_seconds(ts[j], t_final) for ts in large_ts),
+                     fontsize=10)
+    figures = [save_figure(fig, out, "task09_damping_factors.png")]
+
+    # figure 2: a small step along the slowest mode against the textbook oscillator
+    fig, axes = task_figure(9, f"A small step along the slowest mode ($\\omega$ = {omega:.2f} "
+                            "rad/s)", nrows=2, figsize=(8.5, 6.6))
+    plot_errors(axes[0], t, np.column_stack(z), labels=labels, unit="-",
+                quantity="modal deflection $z / z_0$", colors=ZETA_COLORS,
+                reference=np.column_stack(textbook), reference_label="textbook oscillator")
+    axes[0].axhline(0.0, color="0.3", lw=0.8)
+    axes[0].set_title("overshoot " + ", ".join(f"{100 * m:.1f} %" for m in measured_os)
+                      + ";  textbook " + ", ".join(f"{100 * p:.1f} %" for p in predicted_os)
+                      + f"\n(textbook with the loop's own modal damping {_numbers(loop_zeta)}: "
+                      + ", ".join(f"{100 * textbook_overshoot(zl):.1f} %" for zl in loop_zeta)
+                      + ")", fontsize=9.5)
+    first = int(np.argmin(ZETAS))
+    plot_joint_angles(axes[1], t, small[first].q - q_d)
+    axes[1].set_ylabel(r"$q - q_d$ [deg]")
+    axes[1].set_title(rf"the joints for $\zeta$ = {ZETAS[first]:g}: one shape, scaled by "
+                      "the mode's deflection", fontsize=9.5)
+    figures.append(save_figure(fig, out, "task09_single_mode.png"))
+
+    return {
+        "zetas": list(ZETAS),
+        "mode_frequency": omega,  # rad/s, slowest mode at q_d
+        "overshoot": [float(x) for x in measured_os],  # fraction, small single-mode step
+        "predicted_overshoot": predicted_os,  # exp(-pi zeta / sqrt(1 - zeta^2))
+        "loop_zeta": loop_zeta,  # damping factor of the slowest mode of the linear loop
+        "predicted_overshoot_loop_zeta": [textbook_overshoot(zl) for zl in loop_zeta],
+        "settling_time": [float(x) for x in measured_ts],  # s, 2 % band, small step
+        "predicted_settling_time": [float(x) for x in predicted_ts],  # s, textbook curve
+        "textbook_deviation": [float(np.abs(zi - x).max()) for zi, x in zip(z, textbook)],
+        "large_step_overshoot": [os.tolist() for os in large_os],  # per zeta, per joint
+        "large_step_settling_time": [ts.tolist() for ts in large_ts],  # s, per zeta, per joint
+        "figures": figures,
+    }
+
+
+def _numbers(values) -> str:
+    return ", ".join(f"{v:.3f}" for v in values)
+
+
+def _seconds(value: float, t_final: float) -> str:
+    return f"{value:.2f} s" if np.isfinite(value) else f"> {t_final:g} s"
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

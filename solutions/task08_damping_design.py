@@ -1,0 +1,231 @@
+"""Task 8 - Damping design with square-root matrices (lab 3.2).
+
+Instead of tuning a constant diagonal Kd by hand (Task 5), the damping matrix
+is designed for a prescribed damping factor zeta (Problem 2.2.3). Near the set
+point, with gravity compensated and the velocity terms neglected, the
+controlled arm is the linear oscillator (eq. 8)
+
+    M(q) ddq~ + Kd dq~ + Kp q~ = 0,    q~ = q_d - q,
+
+with M(q) treated as constant over a short time ("quasi-stationary").
+For one joint, d = 2 zeta sqrt(m k) gives the damping factor zeta. The method
+of the square-root matrices carries this over to matrices: with the symmetric
+positive definite square roots M = M1 M1 and Kp = K1 K1,
+
+    Kd = M1 Dz K1 + K1 Dz M1,    Dz = zeta I,
+
+which for 1 x 1 matrices is exactly 2 zeta sqrt(m k). Since M depends on q,
+the controller recomputes Kd from the current M(q) every time it is called.
+Friction is switched off (FRICTION), so that the designed damping is all the
+damping there is.
+
+What the figures and numbers show:
+
+* The arm reaches q_d with a response shaped by zeta, not by trial and error;
+  the damping matrix changes along the way because the inertia does (second
+  panel).
+* zeta is the damping of the closed loop's modes, not of each joint. A step
+  in joint space excites all three modes at once, and the light wrist takes
+  part in all of them: joint 3 is swung past its goal by about its whole
+  step, although every mode is damped with zeta ~ 0.7. This is linear
+  behaviour (a small step in the same direction shows it even more
+  strongly), not an effect of the large motion; Task 9 looks at one mode on
+  its own, which follows the textbook curve.
+* The damping factors actually obtained are measured on the closed loop
+  linearised at q_d (eigenvalues of its Jacobian, computed by finite
+  differences from the nonlinear model): they lie close to zeta but not on
+  it. The factorization is exact only if M and Kp commute (e.g. Kp
+  proportional to M), which a diagonal Kp and the coupled M(q) of the arm do
+  not. Here the modes come out up to about 5 % below zeta.
+* The double diagonalization (transform to the modal coordinates of M and
+  Kp, damp each mode, transform back) hits zeta exactly, at the cost of a
+  generalised eigenvalue problem at every controller call. For this arm the
+  two designs give a similar motion (dashed: double diagonalization); the
+  wrist, with the least inertia, shows the difference most.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ArmParams, RobotState, simulate
+from planar3dof.control import (
+    ControllerSum,
+    DampedJointPD,
+    damping_matrix,
+    gravity_compensation,
+    overshoot,
+    settling_time,
+)
+from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
+Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
+KP_DIAG = (180.0, 45.0, 5.0)  # N m/rad, Task 5's stiffness, rounded
+ZETA = 0.7  # desired damping factor
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
+ZETA_SWEEP = np.linspace(0.1, 0.9, 9)  # damping factors for the design-versus-measured plot
+T_FINAL = 4.0  # s
+
+
+# %% The damping design
+def symmetric_sqrt(A: np.ndarray) -> np.ndarray:
+    """The symmetric positive definite square root A1 of a symmetric positive definite A.
+
+    From the eigendecomposition A = V diag(w) V^T: A1 = V diag(sqrt(w)) V^T, so A1 A1 = A.
+    """
+    w, V = np.linalg.eigh(A)
+    if w.min() <= 0.0:
+        raise ValueError(f"the matrix must be positive definite, its eigenvalues are {w}")
+    return (V * np.sqrt(w)) @ V.T
+
+
+def factorization_damping(M: np.ndarray, Kp: np.ndarray, zeta: float) -> np.ndarray:
+    """Damping matrix Kd (3, 3) in N m s/rad for inertia M and stiffness Kp, square-root method."""
+    # BEGIN SOLUTION (Problem 2.2.3) the damping matrix by the method of the square-root matrices
+    # HINT: M1 = symmetric_sqrt(M), K1 = symmetric_sqrt(Kp); generalise d = 2 zeta sqrt(m) sqrt(k)
+    # HINT: so that the result stays symmetric (M1 and K1 do not commute)
+    M1 = symmetric_sqrt(M)
+    K1 = symmetric_sqrt(Kp)
+    Dz = zeta * np.eye(len(M))
+    Kd = M1 @ Dz @ K1 + K1 @ Dz @ M1
+    # END SOLUTION
+    return Kd
+
+
+def damped_pd_controller(Kp: np.ndarray, zeta: float, q_d: np.ndarray):
+    """PD regulator whose damping is redesigned from M(q) at every call: ``(t, state) -> tau``."""
+
+    def controller(t, state):
+        Kd = factorization_damping(state.M, Kp, zeta)
+        return Kp @ (q_d - state.q) - Kd @ state.dq
+
+    return controller
+
+
+# %% Measuring the damping the closed loop really has
+def linearised_damping(arm: Arm, controller, q_d: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """Damping factors -Re(s)/|s| of the oscillating modes of the loop at rest at q_d.
+
+    The closed-loop right-hand side x' = f(x), x = [q, dq], is built from the
+    nonlinear model and the controller and differentiated at [q_d, 0] by
+    central differences; s are the eigenvalues of that Jacobian, one complex
+    pair per oscillating mode, sorted by |s| (the slowest mode first).
+    """
+
+    def f(x):
+        q, dq = x[:3], x[3:]
+        tau = controller(0.0, RobotState(arm, q, dq))
+        return np.concatenate([dq, arm.forward_dynamics(q, dq, tau)])
+
+    x0 = np.concatenate([q_d, np.zeros(3)])
+    steps = h * np.eye(6)
+    A = np.stack([(f(x0 + e) - f(x0 - e)) / (2 * h) for e in steps], axis=1)
+    s = np.linalg.eigvals(A)
+    upper = s[s.imag > 1e-9 * np.abs(s)]
+    upper = upper[np.argsort(np.abs(upper))]
+    return -upper.real / np.abs(upper)
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
+    Kp = np.diag(KP_DIAG)
+    t_final = 2.5 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+
+    def closed_loop(zeta, method):
+        pd = (damped_pd_controller(Kp, zeta, q_d) if method == "factorization"
+              else DampedJointPD(Kp, zeta, q_d, method="double_diagonalization"))
+        return ControllerSum(pd=pd, gravity=gravity_compensation)
+
+    runs = {}
+    for method in ("factorization", "double_diagonalization"):
+        r = simulate(arm, closed_loop(ZETA, method), q_i, t_final=t_final, t_eval=t,
+                     rtol=1e-9, atol=1e-11)
+        if not r.success:
+            raise RuntimeError(f"{method}: {r.message}")
+        runs[method] = r
+    fact, ddiag = runs["factorization"], runs["double_diagonalization"]
+
+    # the damping matrices along the motion, and the script's formula against the library's
+    M_t = arm.mass_matrix(fact.q)
+    Kd_t = np.array([factorization_damping(M, Kp, ZETA) for M in M_t])
+    Kd_library = np.array([damping_matrix(M, Kp, ZETA, method="factorization") for M in M_t])
+    Kd_ddiag = np.array([damping_matrix(M, Kp, ZETA, method="double_diagonalization")
+                         for M in arm.mass_matrix(ddiag.q)])
+    formula_error = float(np.abs(Kd_t - Kd_library).max())
+    diagonal = np.diagonal(Kd_t, axis1=1, axis2=2)
+
+    sweep = ZETA_SWEEP[::4] if quick else ZETA_SWEEP
+    measured = {method: np.array([linearised_damping(arm, closed_loop(z, method), q_d)
+                                  for z in sweep])
+                for method in runs}
+    at_zeta = {method: linearised_damping(arm, closed_loop(ZETA, method), q_d)
+               for method in runs}
+
+    fig, axes = task_figure(8, rf"Damping designed for $\zeta$ = {ZETA:g} (square-root matrices)",
+                            nrows=2, figsize=(8.5, 6.6))
+    plot_joint_angles(axes[0], fact.t, fact.q, reference=ddiag.q,
+                      reference_label="double diagonalization")
+    for value in q_d:
+        axes[0].axhline(np.rad2deg(value), color="0.5", lw=0.8, ls=":")
+    os_fact, os_ddiag = overshoot(fact.t, fact.q, q_d), overshoot(ddiag.t, ddiag.q, q_d)
+    axes[0].set_title(f"solid: factorization, overshoot {_percent(os_fact)} % (joints 1, 2, 3)\n"
+                      f"dashed: double diagonalization, {_percent(os_ddiag)} %;  dotted: $q_d$",
+                      fontsize=9.5)
+    plot_errors(axes[1], fact.t, diagonal, labels=[f"$K_{{d,{i}{i}}}$" for i in (1, 2, 3)],
+                unit="N m s/rad", quantity="damping", reference=np.diagonal(Kd_ddiag, 0, 1, 2),
+                reference_label="double diagonalization")
+    axes[1].set_yscale("log")
+    axes[1].set_title(r"diagonal of $K_d(q)$, redesigned from $M(q)$ at every controller call",
+                      fontsize=9.5)
+    figures = [save_figure(fig, out, "task08_damping_design.png")]
+
+    fig, axes = task_figure(8, "Damping factors of the closed loop linearised at $q_d$", ncols=2,
+                            figsize=(12.0, 4.4), sharex=False)
+    labels = ["slow mode", "middle mode", "fast mode"]
+    plot_errors(axes[0], sweep, measured["factorization"], labels=labels, unit="-",
+                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$",
+                reference=measured["double_diagonalization"],
+                reference_label="double diagonalization")
+    axes[0].plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)
+    axes[0].set_title("solid: factorization, dashed: double diagonalization,\n"
+                      "grey: measured = designed", fontsize=10)
+    plot_errors(axes[1], sweep, (measured["factorization"] - sweep[:, None]) / sweep[:, None]
+                * 100.0, labels=labels, unit="%", quantity=r"$(\zeta_i - \zeta)/\zeta$",
+                xlabel=r"designed $\zeta$",
+                reference=(measured["double_diagonalization"] - sweep[:, None])
+                / sweep[:, None] * 100.0, reference_label="double diagonalization")
+    axes[1].set_title("relative deviation from the design", fontsize=10)
+    axes[0].get_legend().remove()  # the same legend as on the right
+    figures.append(save_figure(fig, out, "task08_damping_ratios.png"))
+
+    return {
+        "formula_vs_library": formula_error,  # N m s/rad, largest entry difference on the run
+        "damping_ratio_factorization": at_zeta["factorization"].tolist(),  # at ZETA, per mode
+        "damping_ratio_double_diagonalization": at_zeta["double_diagonalization"].tolist(),
+        "sweep_zeta": sweep.tolist(),
+        "sweep_factorization": measured["factorization"].tolist(),
+        "sweep_double_diagonalization": measured["double_diagonalization"].tolist(),
+        "overshoot_factorization": os_fact.tolist(),  # fraction of the step, per joint
+        "overshoot_double_diagonalization": os_ddiag.tolist(),
+        "settling_time_factorization": settling_time(fact.t, fact.q, q_d).tolist(),  # s
+        "settling_time_double_diagonalization": settling_time(ddiag.t, ddiag.q, q_d).tolist(),
+        "final_error": float(np.abs(q_d - fact.q[-1]).max()),  # rad
+        "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
+        "min_damping_eigenvalue": float(np.linalg.eigvalsh(Kd_t).min()),  # N m s/rad
+        "figures": figures,
+    }
+
+
+def _percent(values) -> str:
+    return ", ".join(f"{100 * v:.1f}" for v in values)
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)
