@@ -16,7 +16,7 @@ from planar3dof import Arm
 
 
 def per_call_us(fn, number: int) -> float:
-    best = min(timeit.repeat(fn, number=number, repeat=5))
+    best = min(timeit.repeat(fn, number=number, repeat=15))
     return best / number * 1e6
 
 
@@ -52,7 +52,7 @@ def main() -> None:
     q, dq, tau = rng.uniform(-2, 2, (3, 3))
     Q, dQ, T = rng.uniform(-2, 2, (3, 100_000, 3))
 
-    print("one state (us per call, best of 5)")
+    print("one state (us per call, best of 15 runs)")
     calls = {
         "forward_dynamics": lambda: arm.forward_dynamics(q, dq, tau),
         "mass_matrix": lambda: arm.mass_matrix(q),
@@ -62,11 +62,11 @@ def main() -> None:
         "forward_kinematics": lambda: arm.forward_kinematics(q),
     }
     for name, fn in calls.items():
-        print(f"  {name:<22s} {per_call_us(fn, 20_000):7.2f}")
+        print(f"  {name:<22s} {per_call_us(fn, 5_000):7.2f}")
     reference = pinocchio_forward_dynamics(arm)
     if reference is not None:
         assert np.allclose(reference(q, dq, tau), arm.forward_dynamics(q, dq, tau))
-        print(f"  {'pinocchio aba':<22s} {per_call_us(lambda: reference(q, dq, tau), 20_000):7.2f}"
+        print(f"  {'pinocchio aba':<22s} {per_call_us(lambda: reference(q, dq, tau), 5_000):7.2f}"
               "   (compiled reference, same arm, same result)")
     else:
         print("  (pinocchio not installed: 'pip install pin' to time the compiled reference)")

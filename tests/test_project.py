@@ -49,3 +49,10 @@ def test_ruff_is_clean():
     out = subprocess.run([sys.executable, "-m", "ruff", "check", str(ROOT)], capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_readme_links_only_to_committed_figures():
+    links = re.findall(r"\((figures/[^)]+)\)", (ROOT / "README.md").read_text())
+    assert links, "the README gallery links the reference figures"
+    missing = [link for link in links if not (ROOT / link).is_file()]
+    assert missing == []

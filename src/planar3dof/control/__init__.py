@@ -10,6 +10,7 @@ from .damping import (
     second_order_overshoot,
     settling_time,
 )
+from .ik_block import IK_METHODS, IKController, IKRecord
 from .joint import (
     DampedJointPD,
     JointPD,
@@ -22,4 +23,4 @@ from .joint import (
 __all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "JointPD", "DampedJointPD",
            "gain_matrix", "gravity_compensation", "pd_equilibrium", "steady_state_error",
            "damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS", "overshoot",
-           "settling_time", "second_order_overshoot"]
+           "settling_time", "second_order_overshoot", "IKController", "IKRecord", "IK_METHODS"]
