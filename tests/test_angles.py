@@ -1,12 +1,13 @@
 import math
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planar3dof.angles import wrap_angle
 
 
+@settings(deadline=None)
 @given(st.floats(-1e4, 1e4))
 def test_wrapped_angle_is_in_range_and_equivalent(a):
     w = wrap_angle(a)

@@ -68,7 +68,7 @@ def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
 
     Notes
     -----
-    **Factorization** (method of the square-root matrices, Task 8). With the
+    **Factorization** (square-root-matrix design, Task 8). With the
     symmetric positive definite square roots :math:`M = M_1 M_1` and
     :math:`K = K_1 K_1` (from the eigendecompositions, so they are real and
     symmetric),
