@@ -91,8 +91,7 @@ def factorization_damping(M: np.ndarray, Kp: np.ndarray, zeta: float) -> np.ndar
     # HINT: M1 = symmetric_sqrt(M), K1 = symmetric_sqrt(Kp); generalise d = 2 zeta sqrt(m) sqrt(k)
     # HINT: so that the result stays symmetric (M1 and K1 do not commute)
     raise NotImplementedError(
-        "Task 8 (Problem 2.2.3): the damping matrix by the square-root-matrix (factorization) "
-        "design"
+        "Task 8 (Problem 2.2.3): damping matrix of the square-root-matrix (factorization) design"
     )
     return Kd
 

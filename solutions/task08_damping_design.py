@@ -82,7 +82,7 @@ def symmetric_sqrt(A: np.ndarray) -> np.ndarray:
 
 def factorization_damping(M: np.ndarray, Kp: np.ndarray, zeta: float) -> np.ndarray:
     """Damping matrix Kd (3, 3) in N m s/rad for inertia M and stiffness Kp, square-root method."""
-    # BEGIN SOLUTION (Problem 2.2.3) the damping matrix by the square-root-matrix (factorization) design
+    # BEGIN SOLUTION (Problem 2.2.3) damping matrix of the square-root-matrix (factorization) design
     # HINT: M1 = symmetric_sqrt(M), K1 = symmetric_sqrt(Kp); generalise d = 2 zeta sqrt(m) sqrt(k)
     # HINT: so that the result stays symmetric (M1 and K1 do not commute)
     M1 = symmetric_sqrt(M)
