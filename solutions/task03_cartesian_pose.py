@@ -70,8 +70,9 @@ def main(out_dir=None, quick=False) -> dict:
     plot_errors(axes[1], r.t, dx[:, :2], labels=[r"$\dot x$", r"$\dot y$"], unit="m/s",
                 quantity="TCP velocity", reference=dx_numeric[:, :2],
                 reference_label="d/dt of pose")
+    gap = np.abs(dx - dx_numeric)[1:-1].max()
     axes[1].set_title(r"velocity $J(q)\,\dot q$ (solid) and $d f(q)/dt$ by differences "
-                      "(dashed)", fontsize=10)
+                      f"(dashed, on top): at most {gap:.1e} m/s or rad/s apart", fontsize=10)
     plot_errors(axes[2], r.t, np.rad2deg(dx[:, 2:]), labels=[r"$\dot\varphi$"], unit="deg/s",
                 quantity="TCP angular rate", reference=np.rad2deg(dx_numeric[:, 2:]),
                 reference_label="d/dt of pose")
