@@ -48,6 +48,13 @@ def random_arm(seed: int, friction=(0.0, 0.0, 0.0)) -> Arm:
     return Arm(ArmParams(l=l, lc=lc, m=m, I=inertia, friction=friction))
 
 
+def random_spd(rng, n=3, condition=100.0, scale=1.0):
+    """A random SPD matrix with eigenvalues spread log-uniformly over ``condition``."""
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    w = scale * np.exp(rng.uniform(0.0, math.log(condition), n))
+    return (Q * w) @ Q.T
+
+
 def link_geometry(params: ArmParams, q):
     """Centres of mass, link end points and absolute link angles, by walking the chain."""
     base = np.zeros(2)

@@ -28,7 +28,7 @@ from planar3dof.control.damping import (
     second_order_overshoot,
     settling_time,
 )
-from strategies import arms, joint_angles
+from strategies import arms, joint_angles, random_spd
 
 seeds = st.integers(0, 2**32 - 1)
 sizes = st.integers(1, 6)
@@ -59,13 +59,6 @@ def natural_frequencies(M, K):
     lam = np.linalg.eigvals(np.linalg.solve(M, K))
     assert np.abs(lam.imag).max() <= 1e-9 * np.abs(lam).max()
     return np.sqrt(np.sort(lam.real))
-
-
-def random_spd(rng, n, condition=100.0, scale=1.0):
-    """A random SPD matrix with eigenvalues spread log-uniformly over ``condition``."""
-    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-    w = scale * np.exp(rng.uniform(0.0, math.log(condition), n))
-    return (Q * w) @ Q.T
 
 
 def is_spd(A):

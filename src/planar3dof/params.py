@@ -18,7 +18,6 @@ class _Constants(NamedTuple):
 
     zeta: tuple[float, ...]  # zeta[0] is the lab's zeta_1, ..., zeta[8] is zeta_9
     gravity: Triple  # first moments of mass seen by joints 1, 2 and 3 along their links
-    inertia_about_com: Triple  # I_i - m_i lc_i^2
 
 
 @dataclass(frozen=True)
@@ -137,8 +136,7 @@ class ArmParams:
             I3,
         )
         gravity = (m1 * lc1 + (m2 + m3) * l1, m2 * lc2 + m3 * l2, m3 * lc3)
-        about_com = tuple(Ii - mi * lci**2 for Ii, mi, lci in zip(self.I, self.m, self.lc))
-        return _Constants(zeta, gravity, about_com)
+        return _Constants(zeta, gravity)
 
 
 def _triple(name: str, value: object) -> Triple:

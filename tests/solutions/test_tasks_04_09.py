@@ -24,34 +24,13 @@ from planar3dof.control import (
     second_order_overshoot,
 )
 from planar3dof.tasks import load_task, solution_path
+from strategies import central_difference, random_arm, random_spd
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def script(number: int):
     return load_task(solution_path(number, ROOT))
-
-
-def random_spd(rng, n=3, condition=100.0):
-    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-    return (Q * np.exp(rng.uniform(0.0, math.log(condition), n))) @ Q.T
-
-
-def random_arm(seed: int, friction=(0.0, 0.0, 0.0)) -> Arm:
-    """A seeded arm with unequal links, masses and inertias."""
-    rng = np.random.default_rng(seed)
-    l = rng.uniform(0.3, 0.9, 3)
-    lc = rng.uniform(0.2, 0.8, 3) * l
-    m = rng.uniform(0.5, 4.0, 3)
-    inertia = m * lc**2 + m * l**2 * rng.uniform(0.01, 0.2, 3)
-    return Arm(ArmParams(l=l, lc=lc, m=m, I=inertia, friction=friction))
-
-
-def central_difference(f, x, h=1e-6):
-    """Columns d f / d x_i by central differences."""
-    steps = h * np.eye(len(x))
-    return np.stack([(np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h) for e in steps],
-                    axis=-1)
 
 
 def closed_loop_eigenvalues(arm, controller, q_d):
