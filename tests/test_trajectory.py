@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial
 
@@ -52,6 +52,8 @@ def test_minimum_jerk_boundary_conditions(ends, t0, T):
 @given(ends=endpoints, t0=starts, T=durations)
 def test_minimum_jerk_derivatives_match_finite_differences(ends, t0, T):
     a, b = ends
+    # a move of a few ulps (b = a + 4e-16) leaves nothing for a finite difference to resolve
+    assume(np.abs(b - a).max() > 1e-9)
     move = minimum_jerk(a, b, t0, T)
     t = np.linspace(t0 - 0.1 * T, t0 + 1.1 * T, 241)
     h = 1e-6 * T

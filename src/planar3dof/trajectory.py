@@ -24,7 +24,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["Trajectory", "MinimumJerk", "Step", "Sequence", "minimum_jerk", "step", "sequence"]
+from .validation import vector
+
+__all__ = ["Trajectory", "MinimumJerk", "Step", "Sequence", "Reference", "minimum_jerk", "step",
+           "sequence"]
 
 #: What a trajectory returns: value, first and second time derivative.
 Trajectory = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -299,6 +302,86 @@ def sequence(*pieces) -> Sequence:
             raise ValueError(f"pieces[{i}] starts at {after.x_start.tolist()}, not where "
                              f"pieces[{i - 1}] ends ({before.x_end.tolist()})")
     return Sequence(pieces)
+
+
+class Reference:
+    r"""A desired value, constant or a function of time: the one way controllers take one.
+
+    Controllers (:class:`~planar3dof.control.JointPD`, the IK block, the Cartesian
+    controllers) accept their set point in any of three forms and read it through
+    this class:
+
+    * a constant array of shape ``(size,)``: velocity and acceleration are zero;
+    * a callable ``t -> x`` returning an array of shape ``(size,)``: velocity and
+      acceleration are taken as zero;
+    * a trajectory ``t -> (x, dx, ddx)`` such as :func:`minimum_jerk`, :func:`step`
+      or :func:`sequence`: all three are used.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for error messages (e.g. ``"q_d"``).
+    value : array_like, shape (size,), or callable
+        The reference.
+    size : int
+        Length of the value (3 for joint angles or a planar pose, 2 for a position).
+    what : str
+        What the value is, for error messages (e.g. ``"joint angles in rad"``).
+
+    Examples
+    --------
+    >>> r = Reference("q_d", [0.1, 0.2, 0.3], 3)
+    >>> r(5.0)[0].tolist(), r.is_constant
+    ([0.1, 0.2, 0.3], True)
+    >>> r = Reference("x_d", minimum_jerk([0.0, 0.0], [1.0, 2.0], 0.0, 2.0), 2)
+    >>> [v.round(4).tolist() for v in r(1.0)]
+    [[0.5, 1.0], [0.9375, 1.875], [0.0, 0.0]]
+    """
+
+    def __init__(self, name: str, value, size: int, what: str = "real numbers") -> None:
+        self.name, self.size, self.what = name, size, what
+        if callable(value):
+            self.function = value
+            self._constant = None
+        else:
+            self.function = None
+            self._constant = vector(name, value, size, what)
+            self._zero = np.zeros(size)
+
+    @property
+    def is_constant(self) -> bool:
+        """Whether the reference is a constant value."""
+        return self.function is None
+
+    @property
+    def value(self) -> np.ndarray | Callable:
+        """The constant (shape ``(size,)``) or the function as given."""
+        return self.function if self._constant is None else self._constant
+
+    @property
+    def switch_times(self) -> tuple[float, ...]:
+        """Times where the reference jumps (those of a :func:`step`, say); empty otherwise."""
+        return tuple(getattr(self.function, "switch_times", ()))
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, dx, ddx)`` at time ``t`` in s, each of shape ``(size,)`` and finite."""
+        if self._constant is not None:
+            return self._constant, self._zero, self._zero
+        out = self.function(t)
+        if isinstance(out, tuple):
+            if not 1 <= len(out) <= 3:
+                raise ValueError(f"{self.name}(t) must return x or a tuple (x, dx, ddx), got a "
+                                 f"tuple of {len(out)}")
+            values = [vector(f"{self.name}(t)" + ("", "'s velocity", "'s acceleration")[i], v,
+                             self.size, self.what) for i, v in enumerate(out)]
+            values += [np.zeros(self.size)] * (3 - len(values))
+            return values[0], values[1], values[2]
+        zero = np.zeros(self.size)
+        return vector(f"{self.name}(t)", out, self.size, self.what), zero, zero
+
+    def __repr__(self) -> str:
+        value = self._constant.tolist() if self._constant is not None else self.function
+        return f"Reference({self.name!r}, {value!r}, size={self.size})"
 
 
 # --------------------------------------------------------------------------- helpers
