@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from planar3dof import Arm, ArmParams, ik
 from planar3dof.angles import wrap_angle
+from planar3dof.ik import IKStatus
 from strategies import arms, central_difference, joint_angles, random_arm
 
 FAST = settings(max_examples=30, deadline=None)
@@ -189,6 +190,7 @@ def test_error_history_and_weighted_norms():
     x_d = arm.forward_kinematics([0.2, 0.8, 0.3])
     result = ik.newton(arm, x_d, [0.0, 0.6, 0.0], weights=weights, tol=1e-9)
     assert result.success and result.method == "newton" and result.reason is None
+    assert result.status is IKStatus.SUCCESS and result.status == 0
     assert result.errors.shape == (result.iterations + 1, 3)
     np.testing.assert_allclose(result.errors[0], ik.pose_error(arm, x_d, [0.0, 0.6, 0.0]))
     manual = np.sqrt((weights * result.errors**2).sum(axis=1))
@@ -329,6 +331,7 @@ def test_gradient_gain_limit_is_sharp_in_a_run(weights):
     np.testing.assert_allclose(na[1:20] / na[:19], 1.06, rtol=1e-4)  # |1 - 1.03 * 2|
     assert nb[-1] < 1e-3 * nb[0]
     assert not above.success and above.reason.startswith("diverged")
+    assert above.status is IKStatus.DIVERGED and below.status is IKStatus.MAX_ITER
     assert "above the stability bound" in above.reason
     assert na.max() > 100 * na[0]
     assert np.isfinite(above.q).all()
@@ -347,6 +350,7 @@ def test_newton_gain_limit_is_sharp():
     np.testing.assert_allclose(above.error_norms[1:] / above.error_norms[:-1], 1.05,
                                rtol=1e-3)
     assert above.reason.startswith("diverged") and "newton_gain_limit" in above.reason
+    assert above.status is IKStatus.DIVERGED
 
 
 # ---------------------------------------------------------------- the lab's Task 11
@@ -368,7 +372,7 @@ def test_task11_regular_start_converges_with_all_methods():
 def test_task11_singular_start():
     arm = Arm()
     newton = ik.newton(arm, TASK11_TARGET, TASK11_SINGULAR)
-    assert not newton.success
+    assert not newton.success and newton.status is IKStatus.SINGULAR
     assert "singular" in newton.reason and "damped_least_squares" in newton.reason
     assert newton.iterations == 0 and newton.errors.shape == (1, 3)
     np.testing.assert_allclose(newton.q, TASK11_SINGULAR)  # unchanged, not garbage
@@ -388,8 +392,10 @@ def test_steps_along_the_jacobian_stall_when_the_error_is_in_the_singular_direct
     for solver in (ik.gradient, ik.damped_least_squares):
         result = solver(arm, x_d, np.zeros(3))
         assert not result.success and result.iterations == 0
+        assert result.status is IKStatus.STALLED
         assert result.reason.startswith("stalled") and "singular" in result.reason
-    assert "singular" in ik.newton(arm, x_d, np.zeros(3)).reason
+    newton = ik.newton(arm, x_d, np.zeros(3))
+    assert newton.status is IKStatus.SINGULAR and "singular" in newton.reason
     # a nudge off the singularity lets damped least squares converge
     assert ik.damped_least_squares(arm, x_d, [0.0, 1e-3, 0.0]).success
 
@@ -407,7 +413,7 @@ def test_unreachable_target_is_reported_not_raised(lengths, x_d, words, solver):
     arm = Arm(ArmParams(l=lengths))
     assert ik.solutions(arm, x_d) == []
     result = solver(arm, x_d, [0.3, 0.5, -0.2], max_iter=300)
-    assert not result.success
+    assert not result.success and result.status is IKStatus.OUT_OF_REACH
     assert "out of reach" in result.reason and words in result.reason
     assert np.isfinite(result.q).all() and np.isfinite(result.errors).all()
     assert np.all(np.abs(result.q) <= math.pi)
@@ -420,8 +426,39 @@ def test_not_converged_within_max_iter_says_so():
     arm = Arm()
     result = ik.gradient(arm, TASK11_TARGET, TASK11_REGULAR, max_iter=50)
     assert not result.success and result.iterations == 50
+    assert result.status is IKStatus.MAX_ITER
     assert result.reason.startswith("not converged within max_iter = 50")
     assert "raise the gain" in result.reason
+
+
+def test_non_finite_step_ends_as_diverged(monkeypatch):
+    # a (broken) model whose Jacobian overflows makes the damped step non-finite
+    arm = Arm()
+    monkeypatch.setattr(arm, "jacobian", lambda q: np.full((3, 3), np.inf))
+    with np.errstate(invalid="ignore"):
+        result = ik.damped_least_squares(arm, TASK11_TARGET, TASK11_REGULAR)
+    assert result.status is IKStatus.DIVERGED and "not finite" in result.reason
+    assert np.isfinite(result.q).all()
+
+
+def failing_runs():
+    """One run of every failure kind, from the cases above."""
+    arm = Arm()
+    yield IKStatus.OUT_OF_REACH, ik.newton(arm, [1.2, 1.0, 0.0], TASK11_REGULAR)
+    yield IKStatus.SINGULAR, ik.newton(arm, TASK11_TARGET, TASK11_SINGULAR)
+    yield IKStatus.DIVERGED, ik.newton(arm, TASK11_TARGET, TASK11_REGULAR, gain=2.5)
+    yield IKStatus.STALLED, ik.gradient(arm, [1.4, 0.0, 0.0], np.zeros(3))
+    yield IKStatus.MAX_ITER, ik.gradient(arm, TASK11_TARGET, TASK11_REGULAR, max_iter=50)
+
+
+def test_every_failure_has_its_status_and_a_reason_starting_with_its_label():
+    seen = set()
+    for expected, result in failing_runs():
+        assert result.status is expected, result.reason
+        assert not result.success and result.reason.startswith(expected.label)
+        seen.add(result.status)
+    assert seen == set(IKStatus) - {IKStatus.SUCCESS}
+    assert [s.value for s in IKStatus] == [0, 1, 2, 3, 4, 5]  # stable codes, as documented
 
 
 # ------------------------------------------------------------------- helpers
@@ -450,7 +487,7 @@ def test_nearest_equivalent():
 def test_result_repr_is_short():
     result = ik.gradient(Arm(), TASK11_TARGET, TASK11_REGULAR)
     text = repr(result)
-    assert "gradient" in text and "success=True" in text and len(text) < 300
+    assert "gradient" in text and "status=SUCCESS" in text and len(text) < 300
 
 
 # ------------------------------------------------------------------ bad arguments

@@ -6,6 +6,7 @@ velocity reference with finite differences of the closed-form solution along the
 and the closed loop with forward kinematics and the known workspace boundary.
 """
 
+import dataclasses
 import math
 import warnings
 
@@ -14,7 +15,8 @@ import pytest
 
 from planar3dof import Arm, ArmParams, ik, simulate
 from planar3dof.angles import wrap_angle
-from planar3dof.control.ik_block import IKController
+from planar3dof.control.ik_block import IK_METHODS, IKController
+from planar3dof.ik import IKStatus
 from planar3dof.state import RobotState
 from planar3dof.trajectory import minimum_jerk, sequence
 from strategies import random_arm
@@ -83,7 +85,9 @@ def test_unreachable_target_is_held_and_reported_without_nan():
     assert r.success
     assert np.isfinite(r.q).all() and np.isfinite(r.tau).all()
     assert block.failures == len(r.t)
+    assert block.failure_statuses == [IKStatus.OUT_OF_REACH]
     assert block.failure_reasons == ["target out of reach"]
+    assert {rec.status for rec in block.records} == {IKStatus.OUT_OF_REACH}
     np.testing.assert_allclose(block.failure_times, r.t)
     # never a good q_d: each sample commands the current angles, so with gravity
     # compensated the arm at rest stays at rest
@@ -121,6 +125,7 @@ def test_singular_start_fails_with_newton_and_passes_with_damped_least_squares()
     state = RobotState(arm, q0, np.zeros(3), 0.0)
     newton = IKController(TARGET, KP, KD)
     tau = newton(0.0, state)
+    assert newton.failure_statuses == [IKStatus.SINGULAR]
     assert newton.failure_reasons == ["singular Jacobian"]
     np.testing.assert_allclose(tau, arm.gravity(q0), atol=1e-12)  # q_d = q, dq = 0
     dls = IKController(TARGET, KP, KD, method="damped_least_squares")
@@ -173,6 +178,39 @@ def test_a_plain_callable_pose_is_accepted():
     assert not dx.any()
 
 
+def reachable_until_1s(t):
+    """TARGET before t = 1 s, then a pose 1.56 m from the base (beyond the 1.5 m reach)."""
+    return TARGET if t < 1.0 else np.array([1.2, 1.0, 0.0])
+
+
+def test_failures_are_classified_by_status_not_by_wording(monkeypatch):
+    solver = IK_METHODS["newton"]
+
+    def reworded(*args, **kwargs):  # the same run, with the reason reworded
+        result = solver(*args, **kwargs)
+        if result.success:
+            return result
+        return dataclasses.replace(result, reason=f"Sorry ({len(block.records)}): no luck")
+
+    monkeypatch.setitem(IK_METHODS, "newton", reworded)
+    arm = Arm()
+    block = IKController(reachable_until_1s, KP, KD)
+    block(0.0, RobotState(arm, Q_START, np.zeros(3), 0.0))
+    for t in (1.0, 1.1):
+        block(t, RobotState(arm, Q_START, np.zeros(3), t))
+    block(1.2, RobotState(arm, np.deg2rad([10.0, 0.0, 45.0]), np.zeros(3), 1.2))
+    assert [r.status for r in block.records] == [IKStatus.SUCCESS, IKStatus.OUT_OF_REACH,
+                                                 IKStatus.OUT_OF_REACH, IKStatus.OUT_OF_REACH]
+    assert block.records[1].reason == "Sorry (1): no luck"
+    assert block.failure_statuses == [IKStatus.OUT_OF_REACH]
+    assert block.failure_reasons == ["target out of reach"]
+    # a singular start with a reachable target, reworded too
+    singular = IKController(TARGET, KP, KD)
+    singular(0.0, RobotState(arm, np.deg2rad([10.0, 0.0, 45.0]), np.zeros(3), 0.0))
+    assert singular.failure_statuses == [IKStatus.SINGULAR]
+    assert singular.records[0].reason.startswith("Sorry")
+
+
 def test_backwards_time_warns_and_reset_forgets():
     arm = Arm()
     block = IKController(TARGET, KP, KD)
@@ -185,6 +223,52 @@ def test_backwards_time_warns_and_reset_forgets():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         block(0.0, state)
+
+
+def test_reset_with_start_time_state_and_period_forgets_the_held_q_d():
+    arm = Arm()
+    block = IKController(reachable_until_1s, KP, KD)
+    here = RobotState(arm, Q_START, np.zeros(3), 0.0)
+    elsewhere = RobotState(arm, Q_START + 0.1, np.zeros(3), 2.0)
+    block(0.0, here)
+    solved = block.q_d[0]
+    block(2.0, elsewhere)
+    np.testing.assert_array_equal(block.q_d[1], solved)  # held
+    block.reset(1.5, elsewhere, 0.002)
+    assert block.records == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        block(2.0, elsewhere)
+    np.testing.assert_array_equal(block.q_d[0], elsewhere.q)  # nothing held any more
+    # an evaluation before the start time counts as time running backwards
+    block.reset(t0=3.0, period=None)
+    with pytest.warns(RuntimeWarning, match="sampled-data"):
+        block(2.5, elsewhere)
+    block.reset()  # still fine without arguments
+    assert block.records == []
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    ({"t0": np.nan}, "t0"), ({"t0": "start"}, "t0"), ({"period": 0.0}, "period"),
+    ({"period": -0.01}, "period"), ({"state": np.zeros(3)}, "state"),
+])
+def test_bad_reset_arguments(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        IKController(TARGET, KP, KD).reset(**kwargs)
+
+
+def test_simulate_resets_the_block_so_it_can_be_reused():
+    arm = Arm()
+    block = IKController(TARGET, KP, KD)
+    runs = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for _ in range(2):
+            r = simulate(arm, block, Q_START, t_final=0.2, sample_rate=250.0)
+            assert r.success and len(block.records) == len(r.t)
+            runs.append((r.q, block.q_d))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
 
 
 def test_continuous_simulation_is_flagged():

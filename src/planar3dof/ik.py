@@ -84,7 +84,8 @@ solutions.
 
 Iterates are wrapped to (-pi, pi] after every step (``f`` is 2 pi-periodic in each
 joint), so they stay bounded however a run behaves. A failed run never raises
-and never returns NaN: ``success`` is ``False`` and ``reason`` says why
+and never returns NaN: ``success`` is ``False``, ``status`` (an :class:`IKStatus`)
+says why for code to act on, and ``reason`` says it in a sentence for people
 (unreachable target, singular Jacobian, divergence, stall, or ``max_iter``).
 
 Examples
@@ -103,8 +104,8 @@ True
 
 from __future__ import annotations
 
+import enum
 import math
-import operator
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -112,9 +113,12 @@ import numpy as np
 
 from .angles import wrap_angle
 from .arm import Arm
+from .orientation import _planar_pose_error, planar_pose_error
+from .validation import check_arm, count, finite_array, positive, vector
 
 __all__ = [
     "IKResult",
+    "IKStatus",
     "newton",
     "gradient",
     "damped_least_squares",
@@ -133,6 +137,53 @@ __all__ = [
 _GROWTH = 1e3
 
 
+class IKStatus(enum.IntEnum):
+    r"""How an inverse kinematics run ended: :attr:`IKResult.status`.
+
+    Like ``scipy.optimize.OptimizeResult.status``, a code to branch on; the
+    sentence in :attr:`IKResult.reason` is for people and may change wording.
+    :attr:`label` names the kind in words (the start of ``reason``).
+
+    Attributes
+    ----------
+    SUCCESS : 0
+        :math:`\|e\|_W \le` ``tol`` was reached.
+    OUT_OF_REACH : 1
+        No configuration reaches the pose (checked for every failed run, and
+        reported in preference to the symptom the iteration showed).
+    SINGULAR : 2
+        Newton's method stopped at a singular Jacobian (``max_condition``).
+    DIVERGED : 3
+        The error grew, oscillated or the step was not finite.
+    STALLED : 4
+        The step no longer changed ``q`` although the error is above ``tol``.
+    MAX_ITER : 5
+        ``max_iter`` updates were used without meeting ``tol``.
+    """
+
+    SUCCESS = 0
+    OUT_OF_REACH = 1
+    SINGULAR = 2
+    DIVERGED = 3
+    STALLED = 4
+    MAX_ITER = 5
+
+    @property
+    def label(self) -> str:
+        """The kind of ending in words, e.g. ``"target out of reach"``."""
+        return _LABELS[self]
+
+
+_LABELS = {
+    IKStatus.SUCCESS: "converged",
+    IKStatus.OUT_OF_REACH: "target out of reach",
+    IKStatus.SINGULAR: "singular Jacobian",
+    IKStatus.DIVERGED: "diverged",
+    IKStatus.STALLED: "stalled",
+    IKStatus.MAX_ITER: "not converged within max_iter",
+}
+
+
 @dataclass(frozen=True, eq=False)
 class IKResult:
     r"""Outcome of an iterative inverse kinematics run.
@@ -143,8 +194,10 @@ class IKResult:
         Joint angles in rad, each wrapped to (-pi, pi]. On success the first iterate
         that met the stopping test; otherwise the iterate with the smallest weighted
         error (the best found, not the last).
+    status : IKStatus
+        How the run ended, ``IKStatus.SUCCESS`` or the kind of failure.
     success : bool
-        Whether :math:`\|e\|_W \le` ``tol`` was reached.
+        Whether :math:`\|e\|_W \le` ``tol`` was reached (``status`` is ``SUCCESS``).
     iterations : int
         Number of updates of ``q`` performed.
     errors : ndarray, shape (iterations + 1, 3)
@@ -152,8 +205,7 @@ class IKResult:
         (row 0) and after every update, for plotting.
     reason : str or None
         ``None`` on success, otherwise a sentence saying why and what to try. It
-        starts with ``"target out of reach"``, ``"singular Jacobian"``,
-        ``"diverged"``, ``"stalled"`` or ``"not converged within max_iter"``.
+        starts with ``status.label``; code should test ``status``, not this text.
     method : str
         ``"newton"``, ``"gradient"`` or ``"damped_least_squares"``.
     weights : ndarray, shape (3,)
@@ -161,16 +213,20 @@ class IKResult:
     """
 
     q: np.ndarray
-    success: bool
+    status: IKStatus
     iterations: int
     errors: np.ndarray
     reason: str | None
     method: str
     weights: np.ndarray
 
+    @property
+    def success(self) -> bool:
+        return self.status is IKStatus.SUCCESS
+
     def __repr__(self) -> str:
         q_deg = np.round(np.rad2deg(self.q), 4).tolist()
-        return (f"IKResult(method={self.method!r}, success={self.success}, "
+        return (f"IKResult(method={self.method!r}, status={self.status.name}, "
                 f"iterations={self.iterations}, q_deg={q_deg}, "
                 f"error_norm={self.error_norms[-1]:.3g}, reason={self.reason!r})")
 
@@ -182,6 +238,10 @@ class IKResult:
 
 def pose_error(arm: Arm, x_d, q) -> np.ndarray:
     r"""Pose error :math:`e = x_d - f(q)` with the orientation wrapped to (-pi, pi].
+
+    The error of every solver here:
+    :func:`planar3dof.orientation.planar_pose_error` from the TCP pose
+    :math:`f(q)` to ``x_d``.
 
     Parameters
     ----------
@@ -196,11 +256,8 @@ def pose_error(arm: Arm, x_d, q) -> np.ndarray:
     e : ndarray, shape (3,) or (..., 3)
         Position error in m and orientation error in rad.
     """
-    _check_arm(arm)
-    x_d = _finite_array("x_d", x_d)
-    e = x_d - arm.forward_kinematics(q)
-    e[..., 2] = wrap_angle(e[..., 2])
-    return e
+    check_arm(arm)
+    return planar_pose_error(arm.forward_kinematics(q), x_d)
 
 
 def newton(arm: Arm, x_d, q0, *, gain: float = 1.0, tol: float = 1e-10, max_iter: int = 100,
@@ -245,8 +302,8 @@ def newton(arm: Arm, x_d, q0, *, gain: float = 1.0, tol: float = 1e-10, max_iter
         For a bad argument (naming it). Unreachable targets, singularities and
         divergence are reported in the result, not raised.
     """
-    gain = _positive("gain", gain)
-    max_condition = _positive("max_condition", max_condition)
+    gain = positive("gain", gain)
+    max_condition = positive("max_condition", max_condition)
     if max_condition <= 1.0:
         raise ValueError(f"max_condition must be > 1, got {max_condition}")
 
@@ -254,7 +311,7 @@ def newton(arm: Arm, x_d, q0, *, gain: float = 1.0, tol: float = 1e-10, max_iter
         s = np.linalg.svd(Jw, compute_uv=False)
         cond = s[0] / s[-1] if s[-1] > 0.0 else math.inf
         if not cond <= max_condition:
-            return None, _singular_reason(k, q, cond, max_condition)
+            return None, (IKStatus.SINGULAR, _singular_reason(k, q, cond, max_condition))
         return gain * np.linalg.solve(Jw, ew), None
 
     def unstable(q: np.ndarray) -> str | None:
@@ -318,7 +375,7 @@ def gradient(arm: Arm, x_d, q0, *, gain: float | None = None, tol: float = 1e-10
         For a bad argument (naming it).
     """
     w = _weights(weights)
-    gain = gradient_safe_gain(arm, w) if gain is None else _positive("gain", gain)
+    gain = gradient_safe_gain(arm, w) if gain is None else positive("gain", gain)
 
     def step(k: int, q: np.ndarray, Jw: np.ndarray, ew: np.ndarray):
         return gain * (Jw.T @ ew), None
@@ -387,8 +444,8 @@ def damped_least_squares(arm: Arm, x_d, q0, *, damping: float = 0.05, gain: floa
     ValueError
         For a bad argument (naming it).
     """
-    damping = _positive("damping", damping)
-    gain = _positive("gain", gain)
+    damping = positive("damping", damping)
+    gain = positive("gain", gain)
     damping_sq = damping * damping
 
     def step(k: int, q: np.ndarray, Jw: np.ndarray, ew: np.ndarray):
@@ -432,8 +489,8 @@ def solutions(arm: Arm, x_d) -> list[np.ndarray]:
         ``q2 >= 0``. The two coincide on the boundary of the workspace. Empty if
         the pose cannot be reached.
     """
-    _check_arm(arm)
-    x_d = _vector("x_d", x_d)
+    check_arm(arm)
+    x_d = vector("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
     l1, l2, l3 = arm.params.l
     wx = x_d[0] - l3 * math.cos(x_d[2])
     wy = x_d[1] - l3 * math.sin(x_d[2])
@@ -538,7 +595,7 @@ def gradient_safe_gain(arm: Arm, weights=None) -> float:
     -------
     float
     """
-    _check_arm(arm)
+    check_arm(arm)
     w = _weights(weights)
     l = arm.params.l
     lever = (l[0] + l[1] + l[2], l[1] + l[2], l[2])
@@ -557,7 +614,7 @@ def elbow_configuration(q) -> str:
     q : array_like, shape (3,)
         Joint angles in rad.
     """
-    q2 = float(wrap_angle(_vector("q", q)[1]))
+    q2 = float(wrap_angle(vector("q", q, 3, "joint angles in rad")[1]))
     if abs(q2) <= 1e-9:
         return "stretched"
     if math.pi - abs(q2) <= 1e-9:
@@ -582,14 +639,15 @@ def nearest_equivalent(q, reference) -> np.ndarray:
     -------
     ndarray, shape (3,) or (..., 3)
     """
-    q = _finite_array("q", q)
-    reference = _finite_array("reference", reference)
+    q = finite_array("q", q, last=3, what="joint angles in rad")
+    reference = finite_array("reference", reference, last=3, what="joint angles in rad")
     return reference + wrap_angle(q - reference)
 
 
 # --------------------------------------------------------------------------- helpers
 
 
+# step(k, q, J_W, e_W) -> (dq, None), or (None, (status, reason)) to end the run
 Step = Callable[[int, np.ndarray, np.ndarray, np.ndarray], tuple]
 
 
@@ -605,59 +663,65 @@ class _Hints:
 def _iterate(method: str, arm: Arm, x_d, q0, tol, max_iter, weights, step: Step,
              hints: _Hints) -> IKResult:
     """The loop shared by the solvers: error, stopping test, step, diagnosis."""
-    _check_arm(arm)
-    x_d = _vector("x_d", x_d)
-    q = wrap_angle(_vector("q0", q0))
-    tol = _positive("tol", tol)
-    max_iter = _count("max_iter", max_iter)
+    check_arm(arm)
+    x_d = vector("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
+    q = wrap_angle(vector("q0", q0, 3, "joint angles in rad"))
+    tol = positive("tol", tol)
+    max_iter = count("max_iter", max_iter)
     w = _weights(weights)
     sqrt_w = np.sqrt(w)
 
     errors: list[np.ndarray] = []
     best_q, best_norm, best_k = q, math.inf, 0
-    success, reason = False, None
+    status, reason = IKStatus.MAX_ITER, None  # unless the loop ends early
     for k in range(max_iter + 1):
-        e = x_d - arm.forward_kinematics(q)
-        e[2] = wrap_angle(e[2])
+        e = _planar_pose_error(arm.forward_kinematics(q), x_d)
         norm = math.sqrt(float(e @ (w * e)))
         errors.append(e)
         if norm < best_norm:
             best_q, best_norm, best_k = q, norm, k
         if norm <= tol:
-            success = True
+            status = IKStatus.SUCCESS
             break
         if norm > _GROWTH * best_norm:
-            reason = (f"diverged: the weighted error grew from {best_norm:.3g} (iteration "
-                      f"{best_k}) to {norm:.3g} (iteration {k}); "
-                      f"{hints.unstable(best_q) or hints.wander}")
+            status, reason = IKStatus.DIVERGED, (
+                f"diverged: the weighted error grew from {best_norm:.3g} (iteration "
+                f"{best_k}) to {norm:.3g} (iteration {k}); "
+                f"{hints.unstable(best_q) or hints.wander}")
             break
         if k == max_iter:
             break
-        dq, reason = step(k, q, sqrt_w[:, None] * arm.jacobian(q), sqrt_w * e)
-        if reason is not None:
+        dq, stop = step(k, q, sqrt_w[:, None] * arm.jacobian(q), sqrt_w * e)
+        if stop is not None:
+            status, reason = stop
             break
         if not np.isfinite(dq).all():
-            reason = (f"diverged: the step at iteration {k} is not finite; "
-                      f"{hints.unstable(best_q) or hints.wander}")
+            status, reason = IKStatus.DIVERGED, (
+                f"diverged: the step at iteration {k} is not finite; "
+                f"{hints.unstable(best_q) or hints.wander}")
             break
         q_next = wrap_angle(q + dq)
         if np.array_equal(q_next, q):
-            reason = (f"stalled at iteration {k}: the step no longer changes q although the "
-                      f"weighted error is {norm:.3g}; "
-                      f"{_stall_cause(arm, q, e, w) or 'the gain is too small'}")
+            status, reason = IKStatus.STALLED, (
+                f"stalled at iteration {k}: the step no longer changes q although the "
+                f"weighted error is {norm:.3g}; "
+                f"{_stall_cause(arm, q, e, w) or 'the gain is too small'}")
             break
         q = q_next
 
-    if not success:
-        reason = _reach_problem(arm, x_d) or reason or _diagnose(
-            arm, np.array(errors), w, best_q, best_k, tol, hints)
-    return IKResult(q=np.array(best_q), success=success, iterations=len(errors) - 1,
+    if status is not IKStatus.SUCCESS:
+        unreachable = _reach_problem(arm, x_d)
+        if unreachable is not None:
+            status, reason = IKStatus.OUT_OF_REACH, unreachable
+        elif status is IKStatus.MAX_ITER:
+            status, reason = _diagnose(arm, np.array(errors), w, best_q, best_k, tol, hints)
+    return IKResult(q=np.array(best_q), status=status, iterations=len(errors) - 1,
                     errors=np.array(errors), reason=reason, method=method, weights=w)
 
 
 def _diagnose(arm: Arm, errors: np.ndarray, w: np.ndarray, best_q: np.ndarray, best_k: int,
-              tol: float, hints: _Hints) -> str:
-    """Why a run that used up max_iter did not converge."""
+              tol: float, hints: _Hints) -> tuple[IKStatus, str]:
+    """Status and reason of a run that used up max_iter without converging."""
     norms = np.sqrt(np.einsum("ki,i,ki->k", errors, w, errors))
     max_iter = len(norms) - 1
     best, final = norms[best_k], norms[-1]
@@ -666,21 +730,24 @@ def _diagnose(arm: Arm, errors: np.ndarray, w: np.ndarray, best_q: np.ndarray, b
                f"{final:.3g} after {max_iter}")
     stall = _stall_cause(arm, best_q, errors[best_k], w)
     if stall is not None:
-        return f"{head}: weighted error {final:.3g} > tol = {tol:.3g}; {stall}"
+        return IKStatus.MAX_ITER, f"{head}: weighted error {final:.3g} > tol = {tol:.3g}; {stall}"
     # Near a solution with a stable gain every mode of the linearised recursion decays,
     # and the weighted norm (in which the modes are orthogonal) falls at every step.
     recent = norms[-min(10, max_iter) - 1:]
     if np.all(np.diff(recent) < 0.0):
-        return (f"{head}: weighted error {final:.3g} > tol = {tol:.3g} and still decreasing; "
-                f"raise the gain (staying below its stability bound) or max_iter."
-                f"{hints.slow(best_q, errors[best_k], best)}")
+        return IKStatus.MAX_ITER, (
+            f"{head}: weighted error {final:.3g} > tol = {tol:.3g} and still decreasing; "
+            f"raise the gain (staying below its stability bound) or max_iter."
+            f"{hints.slow(best_q, errors[best_k], best)}")
     unstable = hints.unstable(best_q)
     if unstable is not None:
-        return f"diverged: the error oscillates instead of settling ({history}); {unstable}"
+        return IKStatus.DIVERGED, (f"diverged: the error oscillates instead of settling "
+                                   f"({history}); {unstable}")
     if final > 2.0 * best:
-        return f"diverged: the error stopped decreasing ({history}); {hints.wander}"
-    return (f"{head}: the weighted error no longer decreases steadily ({history}), the "
-            f"iterates cycle or wander; {hints.wander}")
+        return IKStatus.DIVERGED, (f"diverged: the error stopped decreasing ({history}); "
+                                   f"{hints.wander}")
+    return IKStatus.MAX_ITER, (f"{head}: the weighted error no longer decreases steadily "
+                               f"({history}), the iterates cycle or wander; {hints.wander}")
 
 
 def _stall_cause(arm: Arm, q: np.ndarray, e: np.ndarray, w: np.ndarray) -> str | None:
@@ -734,7 +801,7 @@ def _linear_rate(arm: Arm, q: np.ndarray, w: np.ndarray, gain: float) -> float:
 
 def _weighted_singular_values(arm: Arm, q, weights) -> np.ndarray:
     """Singular values of W^1/2 J(q), descending, shape (..., 3)."""
-    _check_arm(arm)
+    check_arm(arm)
     w = _weights(weights)
     J = arm.jacobian(q)
     return np.linalg.svd(np.sqrt(w)[:, None] * J, compute_uv=False)
@@ -744,65 +811,11 @@ def _scalar_or_array(a: np.ndarray) -> float | np.ndarray:
     return float(a) if np.ndim(a) == 0 else a
 
 
-def _check_arm(arm: object) -> None:
-    if not isinstance(arm, Arm):
-        raise ValueError(f"arm must be a planar3dof.Arm, got {type(arm).__name__}")
-
-
-def _finite_array(name: str, value: object) -> np.ndarray:
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be real numbers of shape (3,) or (..., 3), "
-                         f"got {value!r}") from None
-    if a.ndim == 0 or a.shape[-1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
-    return a
-
-
-def _vector(name: str, value: object) -> np.ndarray:
-    a = _finite_array(name, value)
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {a.shape}")
-    return a
-
-
-def _positive(name: str, value: object) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not (math.isfinite(x) and x > 0.0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return x
-
-
-def _count(name: str, value: object) -> int:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    try:
-        n = operator.index(value)  # type: ignore[arg-type]
-    except TypeError:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}") from None
-    if n < 1:
-        raise ValueError(f"{name} must be a positive integer, got {n}")
-    return n
-
-
 def _weights(weights: object) -> np.ndarray:
+    """The diagonal of the error weight W: 3 positive numbers, ones by default."""
     if weights is None:
         return np.ones(3)
-    try:
-        w = np.array(weights, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"weights must be 3 positive numbers, got {weights!r}") from None
-    if w.shape != (3,):
-        raise ValueError(f"weights must be 3 positive numbers (the diagonal of W), got shape "
-                         f"{w.shape}")
-    if not (np.isfinite(w).all() and (w > 0.0).all()):
-        raise ValueError(f"weights must be positive and finite, got {w.tolist()}")
+    w = vector("weights", weights, 3, "positive numbers (the diagonal of W)")
+    if not (w > 0.0).all():
+        raise ValueError(f"weights must be positive, got {w.tolist()}")
     return w

@@ -3,8 +3,9 @@ r"""Cartesian set points through inverse kinematics and a joint PD (lab Fig. 2 a
 :class:`IKController` is the inverse kinematics block in the control loop. At
 every evaluation it
 
-1. reads the desired TCP pose :math:`x_d(t)` (a constant or a trajectory from
-   :mod:`planar3dof.trajectory`),
+1. reads the desired TCP pose :math:`x_d(t)` (a constant, a function of time or a
+   trajectory from :mod:`planar3dof.trajectory`, read through
+   :class:`~planar3dof.trajectory.Reference`),
 2. solves :math:`f(q_d) = x_d` with an iterative solver of :mod:`planar3dof.ik`
    (Newton's method by default), started from the current joint angles
    ``state.q``, as the lab asks,
@@ -27,8 +28,10 @@ IK failure
 If the solver fails (target out of reach, singular Jacobian, no convergence),
 the block keeps the last ``q_d`` that was solved (before the first success it
 uses the joint angles of that moment, so the PD only damps the motion) and
-records the failure with its time and the solver's reason. It never passes NaN on. Every
-evaluation is recorded in :attr:`IKController.records`.
+records the failure with its time, the solver's :class:`~planar3dof.ik.IKStatus`
+and its reason. It never passes NaN on. Every evaluation is recorded in
+:attr:`IKController.records`; :attr:`IKController.failure_statuses` lists the kinds
+of failure, read from the status codes (never from the wording of the reasons).
 
 Which simulation mode
 ---------------------
@@ -40,8 +43,12 @@ of the integrator and, afterwards, again at the logged samples, so the held
 value and the records would depend on the solver's internals. (As long as no
 failure occurs the torque is a function of ``(t, state)`` alone, so a continuous
 run is then valid too, only slower and with cluttered records.)
-The block warns when it is called at an earlier time than before; call
-:meth:`IKController.reset` between simulations.
+
+:func:`planar3dof.simulate` calls :meth:`IKController.reset` with the start time,
+the initial state and the sample period before the first evaluation, so one
+block can be used for several simulations. Within a run the block warns once
+if it is called at an earlier time than before (or than the start time), the
+sign of a continuous-mode simulation.
 
 Joint angles from the solvers are wrapped to (-pi, pi]; ``q_d`` is the
 equivalent angle nearest to the current one
@@ -51,15 +58,17 @@ equivalent angle nearest to the current one
 from __future__ import annotations
 
 import inspect
-import math
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import ik
+from ..ik import IKStatus
 from ..state import RobotState
-from .joint import JointPD, gain_matrix, gravity_compensation
+from ..trajectory import Reference
+from ..validation import check_flag, finite_number, positive
+from .joint import JointPD, gravity_compensation
 
 __all__ = ["IKController", "IKRecord", "IK_METHODS"]
 
@@ -72,8 +81,6 @@ IK_METHODS = {
 
 
 _SINGULAR = 1e-9  # J(q_d) counts as singular when |det J| < _SINGULAR * max|J_ij|^3
-_FAILURE_KINDS = ("target out of reach", "singular Jacobian", "diverged", "stalled",
-                  "not converged within max_iter")
 
 
 @dataclass(frozen=True)
@@ -91,21 +98,27 @@ class IKRecord:
     dq_d : ndarray, shape (3,)
         Joint velocity reference (rad/s): :math:`J(q_d)^{-1} \dot x_d` with
         ``velocity_feedforward``, zero otherwise (and whenever the IK failed).
+    status : IKStatus
+        How the solver's run ended (:attr:`planar3dof.ik.IKResult.status`).
     success : bool
-        Whether the solver converged at this evaluation.
+        Whether the solver converged at this evaluation (``status`` is ``SUCCESS``).
     iterations : int
         Solver iterations used.
     reason : str or None
-        The solver's reason for a failure, ``None`` on success.
+        The solver's sentence about a failure, ``None`` on success.
     """
 
     t: float
     x_d: np.ndarray
     q_d: np.ndarray
     dq_d: np.ndarray
-    success: bool
+    status: IKStatus
     iterations: int
     reason: str | None
+
+    @property
+    def success(self) -> bool:
+        return self.status is IKStatus.SUCCESS
 
 
 class IKController:
@@ -123,10 +136,11 @@ class IKController:
 
     Parameters
     ----------
-    x_d : array_like, shape (3,), or callable ``t -> (x, dx, ddx)``
-        Desired TCP pose ``[x, y, phi]`` in m, m, rad: constant, or a trajectory
-        such as :func:`planar3dof.trajectory.minimum_jerk` (the pose ``x`` is
-        solved for; the velocity ``dx`` is used only with ``velocity_feedforward``).
+    x_d : array_like, shape (3,), or callable ``t -> x`` or ``t -> (x, dx, ddx)``
+        Desired TCP pose ``[x, y, phi]`` in m, m, rad: constant, a function of time,
+        or a trajectory such as :func:`planar3dof.trajectory.minimum_jerk` (the pose
+        ``x`` is solved for; the velocity ``dx`` is used only with
+        ``velocity_feedforward``). Read through :class:`~planar3dof.trajectory.Reference`.
     Kp : float, array_like (3,) or (3, 3)
         Joint stiffness in N m/rad.
     Kd : float, array_like (3,) or (3, 3)
@@ -144,6 +158,8 @@ class IKController:
 
     Attributes
     ----------
+    x_d : ndarray, shape (3,), or callable
+        The desired pose as given (the constant checked).
     records : list of IKRecord
         Every evaluation since construction or the last :meth:`reset`.
 
@@ -168,23 +184,16 @@ class IKController:
 
     def __init__(self, x_d, Kp, Kd, *, method: str = "newton", gravity: bool = True,
                  velocity_feedforward: bool = False, **ik_options) -> None:
-        if callable(x_d):
-            self._target = x_d
-            self.x_d = x_d
-        else:
-            pose = _pose("x_d", x_d)
-            self._target = None
-            self.x_d = pose
+        self._reference = Reference("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
+        self.x_d = self._reference.value
         if method not in IK_METHODS:
             raise ValueError(f"method must be one of {sorted(IK_METHODS)}, got {method!r}")
         self.method = method
-        self.Kp = gain_matrix("Kp", Kp)
-        self.Kd = gain_matrix("Kd", Kd)
-        for name, flag in (("gravity", gravity), ("velocity_feedforward", velocity_feedforward)):
-            if not isinstance(flag, bool):
-                raise ValueError(f"{name} must be True or False, got {flag!r}")
-        self.gravity = gravity
-        self.velocity_feedforward = velocity_feedforward
+        # the PD follows the latest IK output (q_d, dq_d), which __call__ stores in _latest
+        self._latest = (np.zeros(3), np.zeros(3))
+        self._pd = JointPD(Kp, Kd, lambda t: self._latest)
+        self.gravity = check_flag("gravity", gravity)
+        self.velocity_feedforward = check_flag("velocity_feedforward", velocity_feedforward)
         self._solver = IK_METHODS[method]
         try:
             inspect.signature(self._solver).bind(None, None, None, **ik_options)
@@ -193,9 +202,17 @@ class IKController:
             raise ValueError(f"ik_options {sorted(ik_options)} are not all options of "
                              f"ik.{method}; it takes {allowed}") from None
         self.ik_options = dict(ik_options)
-        self.records: list[IKRecord] = []
-        self._held: np.ndarray | None = None
-        self._warned = False
+        self.reset()
+
+    @property
+    def Kp(self) -> np.ndarray:
+        """Joint stiffness in N m/rad, shape (3, 3)."""
+        return self._pd.Kp
+
+    @property
+    def Kd(self) -> np.ndarray:
+        """Joint damping in N m s/rad, shape (3, 3)."""
+        return self._pd.Kd
 
     # -- the block ----------------------------------------------------------------------
 
@@ -205,14 +222,8 @@ class IKController:
         The velocity is zero for a constant ``x_d`` or a callable that returns the
         pose alone.
         """
-        if self._target is None:
-            return self.x_d, np.zeros(3)
-        value = self._target(t)
-        if isinstance(value, tuple):
-            pose = _pose("x_d(t)", value[0])
-            velocity = _pose("dx_d(t)", value[1]) if len(value) > 1 else np.zeros(3)
-            return pose, velocity
-        return _pose("x_d(t)", value), np.zeros(3)
+        x_d, dx_d, _ = self._reference(t)
+        return x_d, dx_d
 
     def solve(self, t: float, state: RobotState) -> IKRecord:
         """Run the IK for ``x_d(t)`` from ``state.q``; record and return the outcome.
@@ -220,14 +231,15 @@ class IKController:
         On failure ``q_d`` is the last good solution (or ``state.q`` if there is
         none yet).
         """
-        if self.records and t < self.records[-1].t and not self._warned:
+        if t < self._t_last and not self._warned:
             self._warned = True
             warnings.warn(
-                f"IKController evaluated at t = {t:.6g} s after t = {self.records[-1].t:.6g} s: "
-                "it holds the last good q_d (memory), so simulate it in sampled-data mode "
-                "(sample_rate=...) and call reset() before reusing it", RuntimeWarning,
-                stacklevel=3)
-        x_d, dx_d = self.reference(t)
+                f"IKController evaluated at t = {t:.6g} s after t = {self._t_last:.6g} s within "
+                "one run: it holds the last good q_d (memory), so the result depends on the "
+                "order of evaluation; simulate it in sampled-data mode (sample_rate=...)",
+                RuntimeWarning, stacklevel=3)
+        self._t_last = max(self._t_last, t)
+        x_d, dx_d, _ = self._reference(t)
         q = np.asarray(state.q, dtype=float)
         result = self._solver(state.arm, x_d, q, **self.ik_options)
         dq_d = np.zeros(3)
@@ -238,23 +250,45 @@ class IKController:
                 dq_d = _joint_velocity(state.arm, q_d, dx_d)
         else:
             q_d = q.copy() if self._held is None else self._held
-        record = IKRecord(t=float(t), x_d=x_d, q_d=q_d, dq_d=dq_d,
-                          success=bool(result.success), iterations=int(result.iterations),
-                          reason=result.reason)
+        record = IKRecord(t=float(t), x_d=x_d, q_d=q_d, dq_d=dq_d, status=result.status,
+                          iterations=result.iterations, reason=result.reason)
         self.records.append(record)
         return record
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         record = self.solve(t, state)
-        tau = JointPD(self.Kp, self.Kd, record.q_d)(t, state) + self.Kd @ record.dq_d
+        self._latest = (record.q_d, record.dq_d)
+        tau = self._pd(t, state)
         if self.gravity:
             tau = tau + gravity_compensation(t, state)
         return tau
 
-    def reset(self) -> None:
-        """Forget the records and the held ``q_d`` (before another simulation)."""
-        self.records = []
-        self._held = None
+    def reset(self, t0: float | None = None, state: RobotState | None = None,
+              period: float | None = None) -> None:
+        """Start a new run: forget the records and the held ``q_d``.
+
+        :func:`planar3dof.simulate` calls it before the first evaluation of every
+        run; call it by hand (without arguments) when driving the block yourself.
+
+        Parameters
+        ----------
+        t0 : float, optional
+            Start time of the run in s. An evaluation before it counts as time
+            running backwards (a warning, see the module notes).
+        state : RobotState, optional
+            The measured state at ``t0``. Not needed: before its first successful
+            solve the block commands the joint angles of the moment anyway.
+        period : float, optional
+            Sample period ``1 / sample_rate`` in s, ``None`` in continuous mode. Not
+            needed: the block solves at every evaluation.
+        """
+        self._t_last = -np.inf if t0 is None else finite_number("t0", t0, "s")
+        if state is not None and not isinstance(state, RobotState):
+            raise ValueError(f"state must be a RobotState or None, got {type(state).__name__}")
+        if period is not None:
+            positive("period", period, "s")
+        self.records: list[IKRecord] = []
+        self._held: np.ndarray | None = None
         self._warned = False
 
     # -- what happened --------------------------------------------------------------------
@@ -262,7 +296,7 @@ class IKController:
     @property
     def switch_times(self) -> tuple[float, ...]:
         """Jump times of the desired pose (e.g. of a :func:`~planar3dof.trajectory.step`)."""
-        return tuple(getattr(self._target, "switch_times", ()))
+        return self._reference.switch_times
 
     @property
     def times(self) -> np.ndarray:
@@ -285,21 +319,20 @@ class IKController:
         return np.array([r.t for r in self.records if not r.success])
 
     @property
-    def failure_reasons(self) -> list[str]:
-        """The kinds of failure that occurred, in order of first appearance.
+    def failure_statuses(self) -> list[IKStatus]:
+        """The kinds of failure that occurred (:class:`~planar3dof.ik.IKStatus`), in order."""
+        return list(dict.fromkeys(r.status for r in self.records if not r.success))
 
-        Each is the start of the solver's reason (see :class:`~planar3dof.ik.IKResult`):
-        ``"target out of reach"``, ``"singular Jacobian"``, ``"diverged"``,
-        ``"stalled"`` or ``"not converged within max_iter"``. The full sentences are
-        in :attr:`records`.
+    @property
+    def failure_reasons(self) -> list[str]:
+        """:attr:`failure_statuses` in words (their :attr:`~planar3dof.ik.IKStatus.label`).
+
+        E.g. ``["target out of reach"]``; one of ``"target out of reach"``,
+        ``"singular Jacobian"``, ``"diverged"``, ``"stalled"``,
+        ``"not converged within max_iter"``. The solver's full sentences are in
+        :attr:`records`.
         """
-        seen: list[str] = []
-        for r in self.records:
-            if r.reason is not None:
-                kind = next((k for k in _FAILURE_KINDS if r.reason.startswith(k)), r.reason)
-                if kind not in seen:
-                    seen.append(kind)
-        return seen
+        return [status.label for status in self.failure_statuses]
 
     def __repr__(self) -> str:
         return (f"IKController(x_d={self.x_d!r}, Kp={self.Kp.tolist()}, Kd={self.Kd.tolist()}, "
@@ -314,15 +347,3 @@ def _joint_velocity(arm, q_d: np.ndarray, dx_d: np.ndarray) -> np.ndarray:
     if not abs(np.linalg.det(J)) > _SINGULAR * np.abs(J).max() ** 3:
         return np.zeros(3)
     return np.linalg.solve(J, dx_d)
-
-
-def _pose(name: str, value) -> np.ndarray:
-    try:
-        pose = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pose [x, y, phi] in m, m, rad, got {value!r}") from None
-    if pose.shape != (3,):
-        raise ValueError(f"{name} must be a pose [x, y, phi] of shape (3,), got shape {pose.shape}")
-    if not all(math.isfinite(v) for v in pose.tolist()):
-        raise ValueError(f"{name} must be finite, got {pose.tolist()}")
-    return pose
