@@ -41,7 +41,8 @@ What the figures and numbers show:
 import numpy as np
 
 from planar3dof import Arm, ArmParams, simulate
-from planar3dof.control import ControllerSum, gravity_compensation, overshoot, settling_time
+from planar3dof.analysis import modes, state_matrix, step_info
+from planar3dof.control import ControllerSum, gravity_compensation
 from planar3dof.plotting import (
     plot_joint_angles,
     plot_stroboscopic,
@@ -83,42 +84,6 @@ def pd_controller(Kp: np.ndarray, Kd: np.ndarray, q_d: np.ndarray):
     return controller
 
 
-# %% Step-response numbers
-def rise_time(t, y, y_final, low: float = 0.1, high: float = 0.9) -> np.ndarray:
-    """Time (s) each column of ``y`` (N, k) takes from ``low`` to ``high`` of its step.
-
-    Measured between the first samples at which the response has covered
-    these fractions of the way from ``y[0]`` to ``y_final`` (``inf`` if it
-    never gets there within the record).
-    """
-    y = np.asarray(y, dtype=float)
-    progress = (y - y[0]) / (np.asarray(y_final) - y[0])  # 0 at the start, 1 at the goal
-    times = []
-    for p in progress.T:
-        reached_low, reached_high = np.flatnonzero(p >= low), np.flatnonzero(p >= high)
-        if len(reached_high) == 0:
-            times.append(np.inf)
-        else:
-            times.append(float(t[reached_high[0]] - t[reached_low[0]]))
-    return np.array(times)
-
-
-def oscillating_modes(M: np.ndarray, D: np.ndarray, K: np.ndarray):
-    """Frequencies |s| (rad/s) and damping factors -Re(s)/|s| of oscillating modes, slowest first.
-
-    For the linear loop M x'' + D x' + K x = 0, from the eigenvalues s of its
-    first-order form [x, x']; every complex pair s, s* is one oscillating
-    mode (modes with real eigenvalues do not oscillate and are left out).
-    """
-    n = len(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
-    s = np.linalg.eigvals(A)
-    upper = s[s.imag > 1e-9 * np.abs(s)]
-    upper = upper[np.argsort(np.abs(upper))]
-    return np.abs(upper), -upper.real / np.abs(upper)
-
-
 # %% Simulation and figures
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
@@ -133,11 +98,14 @@ def main(out_dir=None, quick=False) -> dict:
     if not r.success:
         raise RuntimeError(r.message)
 
-    # linearised at q_d with gravity compensated: M ddq + (Kd + K_f) dq + Kp q = 0
-    omega, zeta = oscillating_modes(M_d, Kd + np.diag(arm.params.friction), Kp)
-    rise = rise_time(r.t, r.q, q_d)
-    settle = settling_time(r.t, r.q, q_d)
-    over = overshoot(r.t, r.q, q_d)
+    # linearised at q_d with gravity compensated: M ddq + (Kd + K_f) dq + Kp q = 0. Its
+    # modes come from the eigenvalues s of the first-order form [q, dq]: a complex pair
+    # s, s* is an oscillating mode (|s|, -Re(s)/|s|); the others here are overdamped
+    loop_modes = modes(state_matrix(M_d, Kd + np.diag(arm.params.friction), Kp))
+    oscillating = loop_modes.oscillating
+    omega, zeta = loop_modes.frequency[oscillating], loop_modes.damping[oscillating]
+    step = step_info(r.t, r.q, q_d)  # 10-90 % rise time, 2 % settling time, overshoot
+    rise, settle, over = step.rise_time, step.settling_time, step.overshoot
     error = float(np.abs(q_d - r.q[-1]).max())
 
     fig, axes = task_figure(5, "Joint PD control with gravity compensation", nrows=2,

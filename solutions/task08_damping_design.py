@@ -47,15 +47,9 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, simulate
-from planar3dof.control import (
-    ControllerSum,
-    DampedJointPD,
-    damping_matrix,
-    gravity_compensation,
-    overshoot,
-    settling_time,
-)
+from planar3dof import Arm, ArmParams, simulate
+from planar3dof.analysis import linearize, modes, overshoot, settling_time
+from planar3dof.control import ControllerSum, DampedJointPD, damping_matrix, gravity_compensation
 from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
 from planar3dof.tasks import output_dir
 
@@ -103,30 +97,6 @@ def damped_pd_controller(Kp: np.ndarray, zeta: float, q_d: np.ndarray):
     return controller
 
 
-# %% Measuring the damping the closed loop really has
-def linearised_damping(arm: Arm, controller, q_d: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """Damping factors -Re(s)/|s| of the oscillating modes of the loop at rest at q_d.
-
-    The closed-loop right-hand side x' = f(x), x = [q, dq], is built from the
-    nonlinear model and the controller and differentiated at [q_d, 0] by
-    central differences; s are the eigenvalues of that Jacobian, one complex
-    pair per oscillating mode, sorted by |s| (the slowest mode first).
-    """
-
-    def f(x):
-        q, dq = x[:3], x[3:]
-        tau = controller(0.0, RobotState(arm, q, dq))
-        return np.concatenate([dq, arm.forward_dynamics(q, dq, tau)])
-
-    x0 = np.concatenate([q_d, np.zeros(3)])
-    steps = h * np.eye(6)
-    A = np.stack([(f(x0 + e) - f(x0 - e)) / (2 * h) for e in steps], axis=1)
-    s = np.linalg.eigvals(A)
-    upper = s[s.imag > 1e-9 * np.abs(s)]
-    upper = upper[np.argsort(np.abs(upper))]
-    return -upper.real / np.abs(upper)
-
-
 # %% Simulation and figures
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
@@ -140,6 +110,15 @@ def main(out_dir=None, quick=False) -> dict:
         pd = (damped_pd_controller(Kp, zeta, q_d) if method == "factorization"
               else DampedJointPD(Kp, zeta, q_d, method="double_diagonalization"))
         return ControllerSum(pd=pd, gravity=gravity_compensation)
+
+    def measured_damping(zeta, method):
+        """Damping factors the closed loop really has, per mode, slowest first.
+
+        The nonlinear loop (model + controller) is linearised at rest at q_d by
+        central differences; each mode's damping factor comes from a pair of
+        eigenvalues of that Jacobian, -Re(s)/|s| for an oscillating pair s, s*.
+        """
+        return modes(linearize(arm, closed_loop(zeta, method), q_d)).damping
 
     runs = {}
     for method in ("factorization", "double_diagonalization"):
@@ -160,11 +139,8 @@ def main(out_dir=None, quick=False) -> dict:
     diagonal = np.diagonal(Kd_t, axis1=1, axis2=2)
 
     sweep = ZETA_SWEEP[::4] if quick else ZETA_SWEEP
-    measured = {method: np.array([linearised_damping(arm, closed_loop(z, method), q_d)
-                                  for z in sweep])
-                for method in runs}
-    at_zeta = {method: linearised_damping(arm, closed_loop(ZETA, method), q_d)
-               for method in runs}
+    measured = {method: np.array([measured_damping(z, method) for z in sweep]) for method in runs}
+    at_zeta = {method: measured_damping(ZETA, method) for method in runs}
 
     fig, axes = task_figure(8, rf"Damping designed for $\zeta$ = {ZETA:g} (square-root matrices)",
                             nrows=2, figsize=(8.5, 6.6))

@@ -41,14 +41,8 @@ import numpy as np
 import scipy.linalg
 
 from planar3dof import Arm, ArmParams, simulate
-from planar3dof.control import (
-    ControllerSum,
-    DampedJointPD,
-    damping_matrix,
-    gravity_compensation,
-    overshoot,
-    settling_time,
-)
+from planar3dof.analysis import modes, overshoot, settling_time, state_matrix
+from planar3dof.control import ControllerSum, DampedJointPD, damping_matrix, gravity_compensation
 from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
 from planar3dof.tasks import output_dir
 
@@ -104,22 +98,6 @@ def slowest_mode(M: np.ndarray, Kp: np.ndarray) -> tuple[float, np.ndarray]:
     return float(np.sqrt(lam[0])), V[:, 0]
 
 
-def slowest_mode_damping(M: np.ndarray, D: np.ndarray, Kp: np.ndarray, omega: float) -> float:
-    """Damping factor -Re(s)/|s| of the loop M x'' + D x' + Kp x = 0 in its slowest mode.
-
-    s is the eigenvalue (upper half plane) of the first-order form whose
-    magnitude is nearest omega, the undamped frequency of that mode; a real
-    eigenvalue gives 1 (no oscillation).
-    """
-    n = len(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(M, Kp), -np.linalg.solve(M, D)]])
-    s = np.linalg.eigvals(A)
-    s = s[s.imag >= 0.0]
-    nearest = s[np.argmin(np.abs(np.abs(s) - omega))]
-    return float(-nearest.real / abs(nearest))
-
-
 # %% Simulation and figures
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
@@ -150,9 +128,12 @@ def main(out_dir=None, quick=False) -> dict:
 
     measured_os = [overshoot(t, zi, 0.0) for zi in z]
     predicted_os = [textbook_overshoot(zeta) for zeta in ZETAS]
-    # the damping the loop really has in this mode (below zeta for the factorization)
-    loop_zeta = [slowest_mode_damping(M_d, damping_matrix(M_d, Kp, zeta, method=METHOD), Kp,
-                                      omega) for zeta in ZETAS]
+    # the damping the linear loop M x'' + Kd x' + Kp x = 0 really has in its slowest mode
+    # (below zeta for the factorization), from the eigenvalues of its first-order form
+    loop_zeta = []
+    for zeta in ZETAS:
+        Kd = damping_matrix(M_d, Kp, zeta, method=METHOD)
+        loop_zeta.append(float(modes(state_matrix(M_d, Kd, Kp)).damping[0]))  # slowest first
     measured_ts = [settling_time(t, zi, 0.0) for zi in z]
     predicted_ts = [settling_time(t, x, 0.0) for x in textbook]
     large_os = [overshoot(r.t, r.q, q_d) for r in large]

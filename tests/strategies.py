@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 from hypothesis import strategies as st
 
 from planar3dof import Arm, ArmParams
@@ -127,3 +128,20 @@ def coriolis_vector_from_lagrange(arm: Arm, q, dq, h=1e-6):
             for j in range(3):
                 c[k] += (dM[i][k, j] - 0.5 * dM[k][i, j]) * dq[i] * dq[j]
     return c
+
+
+def oscillator_modes(M, D, K):
+    """Modes of M x'' + D x' + K x = 0 from the generalised eigenproblem of its pencil.
+
+    The eigenvalues s solve [[0, I], [-K, -D]] w = s [[I, 0], [0, M]] w (scipy.linalg.eig,
+    no inverse of M is formed). Returns ``(omega, zeta, s)``: |s| and -Re(s)/|s| of the
+    oscillating modes (one per conjugate pair, Im s > 0), sorted by omega, and all 2n
+    eigenvalues sorted by real part. Undamped natural frequencies: ``D = 0``.
+    """
+    M, D, K = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (M, D, K))
+    n = len(M)
+    zero, one = np.zeros((n, n)), np.eye(n)
+    s = scipy.linalg.eigvals(np.block([[zero, one], [-K, -D]]), np.block([[one, zero], [zero, M]]))
+    upper = s[s.imag > 1e-9 * np.abs(s)]
+    upper = upper[np.argsort(np.abs(upper))]
+    return np.abs(upper), -upper.real / np.abs(upper), s[np.argsort(s.real)]

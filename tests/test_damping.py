@@ -1,11 +1,11 @@
-"""Damping design and step-response measures, checked by independent routes.
+"""Damping design, checked by independent routes.
 
 The designs are checked on the eigenvalues of the linear closed loop
-``M x'' + D x' + K x = 0`` written as a first-order system (not on the formulas
-that built ``D``); the natural frequencies come from ``eig(M^-1 K)`` with NumPy's
-general eigensolver, not from the generalised symmetric solver the design uses.
-The step-response measures are checked on responses integrated with
-``solve_ivp`` and on the textbook closed-form response.
+``M x'' + D x' + K x = 0``, from the generalised eigenproblem of its pencil
+(``strategies.oscillator_modes``), not on the formulas that built ``D``; the
+undamped natural frequencies come from the same pencil with ``D = 0``, not
+from the generalised symmetric solver the design uses. The step-response
+measures that judge a design are tested in ``test_analysis.py``.
 """
 
 from __future__ import annotations
@@ -14,21 +14,12 @@ import math
 
 import numpy as np
 import pytest
-import scipy.integrate
-import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planar3dof import Arm, ArmParams
-from planar3dof.control.damping import (
-    DAMPING_METHODS,
-    DampingDesign,
-    damping_matrix,
-    overshoot,
-    second_order_overshoot,
-    settling_time,
-)
-from strategies import arms, joint_angles, random_spd
+from planar3dof.control.damping import DAMPING_METHODS, DampingDesign, damping_matrix
+from strategies import arms, joint_angles, oscillator_modes, random_spd
 
 seeds = st.integers(0, 2**32 - 1)
 sizes = st.integers(1, 6)
@@ -38,27 +29,20 @@ underdamped = st.floats(0.05, 0.95)
 # -- independent references --------------------------------------------------------------
 
 
-def state_matrix(M, D, K):
-    """First-order form of M x'' + D x' + K x = 0, state [x, x']."""
-    n = len(M)
-    return np.block([[np.zeros((n, n)), np.eye(n)],
-                     [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
-
-
 def modes(M, D, K):
-    """(omega, zeta) of every underdamped mode, sorted by omega: |s| and -Re(s)/|s|."""
-    s = np.linalg.eigvals(state_matrix(M, D, K))
-    upper = s[s.imag > 0]
-    assert len(upper) == len(M), f"expected {len(M)} oscillating modes, eigenvalues {s}"
-    upper = upper[np.argsort(np.abs(upper))]
-    return np.abs(upper), -upper.real / np.abs(upper)
+    """(omega, zeta) of every mode, all underdamped, sorted by omega (from the pencil)."""
+    omega, zeta, s = oscillator_modes(M, D, K)
+    assert len(omega) == len(M), f"expected {len(M)} oscillating modes, eigenvalues {s}"
+    return omega, zeta
 
 
 def natural_frequencies(M, K):
-    """sqrt of the eigenvalues of M^-1 K (general eigensolver), ascending."""
-    lam = np.linalg.eigvals(np.linalg.solve(M, K))
-    assert np.abs(lam.imag).max() <= 1e-9 * np.abs(lam).max()
-    return np.sqrt(np.sort(lam.real))
+    """Undamped natural frequencies, ascending: the pencil with D = 0."""
+    return oscillator_modes(M, np.zeros_like(M), K)[0]
+
+
+def eigenvalues(M, D, K):
+    return oscillator_modes(M, D, K)[2]
 
 
 def is_spd(A):
@@ -112,8 +96,7 @@ def test_double_diagonalization_critical_and_overdamped_roots(zeta, seed):
     # each mode of frequency w has the real roots -w (zeta -+ sqrt(zeta^2 - 1)); a double root
     # at zeta = 1 (critical damping), which a general eigensolver finds to ~sqrt(eps) only
     M, K, _ = mass_and_stiffness(seed, 3)
-    s = np.linalg.eigvals(state_matrix(M, damping_matrix(M, K, zeta, "double_diagonalization"),
-                                      K))
+    s = eigenvalues(M, damping_matrix(M, K, zeta, "double_diagonalization"), K)
     w = natural_frequencies(M, K)
     root = math.sqrt(zeta**2 - 1.0)
     expected = np.sort(np.concatenate([-w * (zeta - root), -w * (zeta + root)]))
@@ -235,7 +218,7 @@ def test_one_degree_of_freedom_is_the_textbook_damping(method, m, k, zeta):
 def test_critical_damping_in_commuting_case_has_double_real_roots(method):
     M = np.diag([2.0, 0.5, 0.1])
     K = 30.0 * M
-    s = np.linalg.eigvals(state_matrix(M, damping_matrix(M, K, 1.0, method), K))
+    s = eigenvalues(M, damping_matrix(M, K, 1.0, method), K)
     np.testing.assert_allclose(s, -math.sqrt(30.0), rtol=1e-6)
 
 
@@ -297,123 +280,3 @@ def test_design_object_names_its_stiffness():
         DampingDesign(-GOOD, 0.7, name="Kp")
     with pytest.raises(ValueError, match="M must be a 3x3 matrix"):
         DampingDesign(GOOD, 0.7)(np.eye(2))
-
-
-# -- step-response measures ------------------------------------------------------------
-
-
-def integrated_step_response(zeta, omega=3.0, dt=5e-4):
-    """y'' + 2 zeta w y' + w^2 y = w^2 from rest, by numerical integration.
-
-    The record lasts until the oscillation has decayed to 0.1 % of the step.
-    """
-    def rhs(t, x):
-        return [x[1], omega**2 * (1.0 - x[0]) - 2 * zeta * omega * x[1]]
-
-    t_final = max(6.0 / omega, math.log(1e3) / (zeta * omega))
-    t = np.arange(0.0, t_final, dt)
-    sol = scipy.integrate.solve_ivp(rhs, (0.0, t_final), [0.0, 0.0], t_eval=t, rtol=1e-11,
-                                    atol=1e-13, method="DOP853")
-    assert sol.success
-    return t, sol.y[0]
-
-
-def exact_settling_time(zeta, omega, band):
-    """Last time |y - 1| = band for the underdamped step, from its extrema.
-
-    The deviation is e(t) = -exp(-s t) (cos wd t + s/wd sin wd t), s = zeta w; its extrema
-    are at t_k = k pi / wd with |e(t_k)| = exp(-s t_k). The last crossing lies after the
-    last extremum above the band, where |e| falls through it once.
-    """
-    s, wd = zeta * omega, omega * math.sqrt(1 - zeta**2)
-
-    def excess(t):
-        return abs(math.exp(-s * t) * (math.cos(wd * t) + s / wd * math.sin(wd * t))) - band
-
-    k = math.floor(math.log(1 / band) * wd / (s * math.pi))  # exp(-s k pi/wd) > band
-    return scipy.optimize.brentq(excess, k * math.pi / wd, (k + 1) * math.pi / wd, xtol=1e-14)
-
-
-@pytest.mark.parametrize("zeta", [0.1, 0.3, 0.5, 0.7, 0.9])
-def test_overshoot_of_integrated_response_matches_textbook_formula(zeta):
-    t, y = integrated_step_response(zeta)
-    assert overshoot(t, y, 1.0) == pytest.approx(second_order_overshoot(zeta), abs=1e-6)
-    # the same response going down from 2 to 1, and two columns at once
-    assert overshoot(t, 2.0 - y, 1.0) == pytest.approx(second_order_overshoot(zeta), abs=1e-6)
-    both = overshoot(t, np.column_stack([y, 3.0 * y]), [1.0, 3.0])
-    np.testing.assert_allclose(both, second_order_overshoot(zeta), atol=1e-6)
-
-
-@pytest.mark.parametrize("zeta", [1.0, 1.8])
-def test_no_overshoot_without_oscillation(zeta):
-    t, y = integrated_step_response(zeta)
-    assert overshoot(t, y, 1.0) == pytest.approx(0.0, abs=1e-9)
-    assert second_order_overshoot(zeta) == 0.0
-
-
-@pytest.mark.parametrize("zeta", [0.1, 0.3, 0.5, 0.7, 0.9])
-@pytest.mark.parametrize("band", [0.02, 0.05])
-def test_settling_time_of_integrated_response_matches_exact_crossing(zeta, band):
-    omega = 3.0
-    t, y = integrated_step_response(zeta, omega)
-    expected = exact_settling_time(zeta, omega, band)
-    assert settling_time(t, y, 1.0, band=band) == pytest.approx(expected, abs=1e-5)
-    # and it is bounded by the envelope estimate, at most half a period earlier
-    envelope = math.log(1 / (band * math.sqrt(1 - zeta**2))) / (zeta * omega)
-    assert envelope - math.pi / (omega * math.sqrt(1 - zeta**2)) <= expected <= envelope
-
-
-def test_settling_time_of_first_order_response():
-    T = 0.4
-    t = np.linspace(0.0, 5.0, 5001)
-    y = 2.0 * (1.0 - np.exp(-t / T))
-    assert settling_time(t, y, 2.0) == pytest.approx(T * math.log(50.0), abs=1e-6)
-    assert settling_time(t, y, 2.0, band=0.05) == pytest.approx(T * math.log(20.0), abs=1e-6)
-    np.testing.assert_allclose(settling_time(t, np.column_stack([y, -y]), [2.0, -2.0]),
-                               T * math.log(50.0), atol=1e-6)
-
-
-def test_settling_time_is_infinite_when_not_settled_in_the_record():
-    t = np.linspace(0.0, 1.0, 101)
-    assert settling_time(t, 1.0 - np.exp(-t), 1.0) == math.inf
-    assert settling_time(t, np.column_stack([1 - np.exp(-t), 1 - np.exp(-20 * t)]),
-                         [1.0, 1.0])[0] == math.inf
-
-
-def test_second_order_overshoot_values():
-    assert second_order_overshoot(0.0) == 1.0
-    assert second_order_overshoot(1.0) == 0.0
-    zeta = np.linspace(0.0, 1.5, 31)
-    values = second_order_overshoot(zeta)
-    assert values.shape == zeta.shape
-    assert (np.diff(values[zeta < 1]) < 0).all() and (values[zeta >= 1] == 0).all()
-    # 0.7 gives the familiar 4.6 %
-    assert second_order_overshoot(0.7) == pytest.approx(0.04599, abs=1e-5)
-
-
-@pytest.mark.parametrize(("args", "kwargs", "message"), [
-    (([0.0, 1.0, 1.0], [0.0, 1.0, 1.0], 1.0), {}, "t must be finite and strictly increasing"),
-    (([0.0], [0.0], 1.0), {}, "t must be 1-D with at least 2 samples"),
-    (([0.0, 1.0, 2.0], [0.0, 1.0], 1.0), {}, r"y must have shape \(3,\)"),
-    (([0.0, 1.0], [0.0, np.nan], 1.0), {}, "y must be finite"),
-    (([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]], [1.0, 1.0, 1.0]), {}, "y_final must be a number"),
-    (([0.0, 1.0], [0.0, 1.0], np.inf), {}, "y_final must be finite"),
-    (([0.0, 1.0], [1.0, 1.0], 1.0), {}, "no step to measure"),
-    (([0.0, 1.0], ["a", "b"], 1.0), {}, "must be arrays of real numbers"),
-])
-@pytest.mark.parametrize("measure", [overshoot, settling_time])
-def test_step_measures_reject_bad_input(measure, args, kwargs, message):
-    with pytest.raises(ValueError, match=message):
-        measure(*args, **kwargs)
-
-
-@pytest.mark.parametrize("band", [0.0, 1.0, -0.1, np.nan])
-def test_settling_time_rejects_bad_band(band):
-    with pytest.raises(ValueError, match="band must be a fraction"):
-        settling_time([0.0, 1.0], [0.0, 1.0], 1.0, band=band)
-
-
-@pytest.mark.parametrize("zeta", [-0.1, np.nan, np.inf, "x"])
-def test_second_order_overshoot_rejects_bad_zeta(zeta):
-    with pytest.raises(ValueError, match="zeta must be"):
-        second_order_overshoot(zeta)

@@ -1,4 +1,4 @@
-r"""Damping design for a mass-spring system, and step-response measures (Problem 2.2.3, Tasks 8-9).
+r"""Damping design for a mass-spring system (Problem 2.2.3, Tasks 8-9).
 
 A PD regulator with stiffness :math:`K` acting on a system of inertia :math:`M`
 behaves, near the set point and with the velocity terms neglected, like the
@@ -15,26 +15,20 @@ Nothing here is specific to three joints: the same functions design the
 Cartesian damping later, with the Cartesian inertia :math:`\Lambda(q)` in the
 place of :math:`M`.
 
-The second half measures what a design achieved on a recorded step response:
-:func:`overshoot`, :func:`settling_time`, and the textbook reference
-:func:`second_order_overshoot` (Task 9).
+What a design achieved (the modes of the linearised loop, overshoot and
+settling time of a step response) is measured with :mod:`planar3dof.analysis`.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import scipy.linalg
 
-__all__ = ["damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS", "overshoot",
-           "settling_time", "second_order_overshoot"]
+from ..validation import symmetric_matrix
+
+__all__ = ["damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS"]
 
 DAMPING_METHODS = ("factorization", "double_diagonalization")
-
-# Relative tolerance for the symmetry test: matrices assembled in floating point
-# (e.g. Lambda = J^-T M J^-1) are symmetric only to rounding.
-_SYMMETRY_RTOL = 1e-8
 
 
 def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
@@ -116,7 +110,7 @@ def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
     >>> float(damping_matrix([[4.0]], [[9.0]], 0.5)[0, 0])  # 2 * 0.5 * sqrt(4 * 9)
     6.0
     """
-    M = _symmetric_matrix("M", M)
+    M = symmetric_matrix("M", M)
     return DampingDesign(K, zeta, method, size=M.shape[0])(M)
 
 
@@ -154,7 +148,7 @@ class DampingDesign:
                  size: int | None = None) -> None:
         if method not in DAMPING_METHODS:
             raise ValueError(f"method must be one of {DAMPING_METHODS}, got {method!r}")
-        K = _symmetric_matrix(name, K, size=size)
+        K = symmetric_matrix(name, K, size=size)
         self.K = K
         self.zeta = damping_factors(zeta, K.shape[0])
         self.method = method
@@ -162,7 +156,7 @@ class DampingDesign:
 
     def __call__(self, M) -> np.ndarray:
         """Damping matrix ``D`` (n, n) for the symmetric positive definite inertia ``M`` (n, n)."""
-        M = _symmetric_matrix("M", M, size=self.K.shape[0])
+        M = symmetric_matrix("M", M, size=self.K.shape[0])
         if self.method == "factorization":
             return _factorization(_spd_sqrt("M", M), self._K_sqrt, self.zeta)
         return _double_diagonalization(M, self.K, self.zeta)
@@ -188,112 +182,6 @@ def damping_factors(zeta, n: int) -> np.ndarray:
     if not np.isfinite(z).all() or (z < 0.0).any():
         raise ValueError(f"zeta must be finite and non-negative, got {z.tolist()}")
     return z
-
-
-def overshoot(t, y, y_final) -> float | np.ndarray:
-    r"""Overshoot of a step response, as a fraction of the step.
-
-    .. math::
-        \mathrm{OS} = \max\!\left(0,\; \max_k \frac{(y_k - y_f)\,
-        \mathrm{sign}(y_f - y_0)}{|y_f - y_0|}\right)
-
-    The step goes from the first sample :math:`y_0` to ``y_final``; the
-    overshoot is the largest excursion beyond ``y_final`` in the direction of
-    the step (0 if the response never passes it). Multiply by 100 for percent.
-
-    Parameters
-    ----------
-    t : array_like, shape (N,)
-        Strictly increasing sample times in s (checked; not otherwise used).
-    y : array_like, shape (N,) or (N, k)
-        The response; each column of a 2-D ``y`` is a separate response (e.g.
-        the three joint angles).
-    y_final : float or array_like, shape (k,)
-        The value the response should settle at (e.g. the set point).
-
-    Returns
-    -------
-    float or ndarray, shape (k,)
-        Overshoot per response, dimensionless.
-    """
-    _, y, y_final, step = _step_response(t, y, y_final)
-    beyond = (y - y_final) * np.sign(step) / np.abs(step)
-    result = np.maximum(beyond.max(axis=0), 0.0)
-    return float(result) if result.ndim == 0 else result
-
-
-def settling_time(t, y, y_final, band: float = 0.02) -> float | np.ndarray:
-    r"""Time after which a step response stays within ``band`` of its final value.
-
-    .. math::
-        t_s = \min\{\tau : |y(t) - y_f| \le \beta\,|y_f - y_0|
-        \ \text{for all recorded}\ t \ge \tau\}
-
-    with :math:`\beta` = ``band`` and :math:`y_0` the first sample. The moment
-    the response last enters the band is found by linear interpolation between
-    the two samples around it. A response that is still outside the band at the
-    last sample has not settled within the record: the result is ``inf``.
-    The answer is only as good as the record: one that stops while a slow
-    oscillation happens to pass through the band reports that passage, so
-    record until the response has clearly decayed.
-
-    Parameters
-    ----------
-    t : array_like, shape (N,)
-        Strictly increasing sample times in s.
-    y : array_like, shape (N,) or (N, k)
-        The response; each column of a 2-D ``y`` is a separate response.
-    y_final : float or array_like, shape (k,)
-        The final value.
-    band : float
-        Half-width of the band as a fraction of the step, in (0, 1);
-        0.02 is the common 2 % criterion.
-
-    Returns
-    -------
-    float or ndarray, shape (k,)
-        Settling time(s) in s (``inf`` if not settled).
-    """
-    band = float(band)
-    if not 0.0 < band < 1.0:
-        raise ValueError(f"band must be a fraction in (0, 1), got {band}")
-    t, y, y_final, step = _step_response(t, y, y_final)
-    distance = np.abs(y - y_final) / np.abs(step)  # (N,) or (N, k), in units of the step
-    columns = distance.reshape(len(t), -1)
-    times = np.array([_last_entry(t, d, band) for d in columns.T])
-    return float(times[0]) if distance.ndim == 1 else times
-
-
-def second_order_overshoot(zeta) -> float | np.ndarray:
-    r"""Overshoot of the standard second-order step response, as a fraction.
-
-    For :math:`\ddot y + 2\zeta\omega\dot y + \omega^2 y = \omega^2` from rest at
-    0, the first peak is at :math:`t = \pi / (\omega\sqrt{1-\zeta^2})` and
-
-    .. math::
-        \mathrm{OS}(\zeta) = \exp\!\left(-\frac{\pi\zeta}{\sqrt{1-\zeta^2}}\right)
-        \quad (0 \le \zeta < 1), \qquad \mathrm{OS}(\zeta) = 0 \quad (\zeta \ge 1).
-
-    Parameters
-    ----------
-    zeta : float or array_like
-        Damping factor(s), finite and non-negative.
-
-    Returns
-    -------
-    float or ndarray
-        Same shape as ``zeta``.
-    """
-    try:
-        z = np.asarray(zeta, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"zeta must be a number or an array of numbers, got {zeta!r}") from None
-    if not np.isfinite(z).all() or (z < 0.0).any():
-        raise ValueError(f"zeta must be finite and non-negative, got {z.tolist()}")
-    under = z < 1.0
-    zu = np.where(under, z, 0.0)
-    result = np.where(under, np.exp(-math.pi * zu / np.sqrt(1.0 - zu**2)), 0.0)
-    return float(result) if result.ndim == 0 else result
 
 
 # -- private helpers -------------------------------------------------------------------
@@ -338,62 +226,3 @@ def _singular_level(eigenvalues: np.ndarray) -> float:
 def _not_positive_definite(name: str, smallest: float) -> str:
     return (f"{name} must be positive definite, but its smallest eigenvalue is {smallest:.3g}"
             " (zero to rounding or negative)")
-
-
-def _symmetric_matrix(name: str, value, size: int | None = None) -> np.ndarray:
-    """A finite, square, symmetric float matrix (symmetrised), or ``ValueError`` naming it."""
-    expected = "a square matrix" if size is None else f"a {size}x{size} matrix"
-    try:
-        A = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {expected} of real numbers, got {value!r}") from None
-    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0 or (
-            size is not None and A.shape[0] != size):
-        raise ValueError(f"{name} must be {expected}, got shape {A.shape}")
-    scale = float(np.abs(A).max())  # NaN or inf if any entry is
-    if not math.isfinite(scale):
-        raise ValueError(f"{name} must be finite, got {A.tolist()}")
-    difference = A - A.T
-    asymmetry = float(np.abs(difference).max())
-    if asymmetry > _SYMMETRY_RTOL * scale:
-        raise ValueError(f"{name} must be symmetric, but |{name} - {name}^T| reaches "
-                         f"{asymmetry:.3g}")
-    return A if asymmetry == 0.0 else A - 0.5 * difference
-
-
-def _step_response(t, y, y_final):
-    """Validated ``t (N,)``, ``y (N,) | (N, k)``, ``y_final`` and the step ``y_final - y[0]``."""
-    try:
-        t = np.asarray(t, dtype=float)
-        y = np.asarray(y, dtype=float)
-        y_final = np.asarray(y_final, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError("t, y and y_final must be arrays of real numbers") from None
-    if t.ndim != 1 or len(t) < 2:
-        raise ValueError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
-    if not np.isfinite(t).all() or (np.diff(t) <= 0.0).any():
-        raise ValueError("t must be finite and strictly increasing")
-    if y.ndim not in (1, 2) or y.shape[0] != len(t):
-        raise ValueError(f"y must have shape ({len(t)},) or ({len(t)}, k) to match t, "
-                         f"got shape {y.shape}")
-    if not np.isfinite(y).all():
-        raise ValueError("y must be finite")
-    columns = () if y.ndim == 1 else (y.shape[1],)
-    if y_final.shape not in ((), columns):
-        raise ValueError(f"y_final must be a number{' or shape ' + str(columns) if columns else ''}"
-                         f", got shape {y_final.shape}")
-    if not np.isfinite(y_final).all():
-        raise ValueError(f"y_final must be finite, got {y_final.tolist()}")
-    step = np.broadcast_to(y_final - y[0], y[0].shape)
-    if (step == 0.0).any():
-        raise ValueError("y_final equals the first sample y[0]: there is no step to measure")
-    return t, y, y_final, step
-
-
-def _last_entry(t: np.ndarray, distance: np.ndarray, band: float) -> float:
-    """When ``distance`` (in steps) last falls to ``band``; ``inf`` if it never stays inside."""
-    k = int(np.flatnonzero(distance > band)[-1])  # not empty: distance[0] is 1 > band
-    if k == len(t) - 1:
-        return math.inf
-    d0, d1 = distance[k], distance[k + 1]
-    return float(t[k] + (t[k + 1] - t[k]) * (d0 - band) / (d0 - d1))

@@ -1,0 +1,527 @@
+"""The analysis module: linearised closed loop, modes, step-response measures.
+
+Independent routes: the linearisation is compared with the closed-loop matrix
+derived by hand (joint PD at rest), with the gravity Jacobian differenced on
+its own, and with the Euler-Lagrange velocity terms of ``strategies``; the
+modes with the roots of the characteristic polynomial, with the pencil
+eigenvalues of ``strategies.oscillator_modes`` and with the damping factors a
+double diagonalization was designed for; the step measures with responses
+integrated by ``solve_ivp`` and with closed-form responses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.optimize
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planar3dof import Arm
+from planar3dof.analysis import (
+    linearize,
+    modes,
+    overshoot,
+    rise_time,
+    second_order_overshoot,
+    settling_time,
+    state_matrix,
+    step_info,
+)
+from planar3dof.control import (
+    ControllerSum,
+    DampedJointPD,
+    JointPD,
+    damping_matrix,
+    gravity_compensation,
+    pd_equilibrium,
+    zero_torque,
+)
+from strategies import (
+    arms,
+    central_difference,
+    coriolis_vector_from_lagrange,
+    joint_angles,
+    oscillator_modes,
+    random_arm,
+    random_spd,
+)
+
+seeds = st.integers(0, 2**32 - 1)
+
+
+def arm_without_gravity(seed):
+    arm = random_arm(seed, friction=tuple(np.random.default_rng(seed).uniform(0.05, 0.5, 3)))
+    return Arm(dataclasses.replace(arm.params, g0=0.0))
+
+
+def pd_state_matrix(M, Kp, Kd):
+    """[[0, I], [-M^-1 Kp, -M^-1 Kd]] with an explicit inverse (derived by hand at rest)."""
+    Minv = np.linalg.inv(M)
+    return np.block([[np.zeros((3, 3)), np.eye(3)], [-Minv @ Kp, -Minv @ Kd]])
+
+
+def assert_same_eigenvalues(actual, desired, rtol):
+    """Equal as multisets, to ``rtol`` of the largest magnitude (matched by nearest value)."""
+    actual, desired = np.ravel(actual), np.ravel(desired)
+    assert actual.shape == desired.shape
+    distance = np.abs(actual[:, None] - desired[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(distance)
+    assert distance[rows, cols].max() <= rtol * np.abs(desired).max(), (actual, desired)
+
+
+# -- linearize ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_linearize_joint_pd_without_gravity_is_the_analytic_loop(seed):
+    # at rest the velocity terms are quadratic in dq and drop out of the Jacobian
+    arm = arm_without_gravity(seed)
+    rng = np.random.default_rng(seed + 10)
+    Kp, Kd = random_spd(rng, scale=50.0), random_spd(rng, scale=5.0)
+    q_d = rng.uniform(-math.pi, math.pi, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # q_d is a rest point: no warning
+        A = linearize(arm, JointPD(Kp, Kd, q_d), q_d)
+    expected = pd_state_matrix(arm.mass_matrix(q_d), Kp, Kd + np.diag(arm.params.friction))
+    np.testing.assert_allclose(A, expected, rtol=0, atol=1e-7 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_linearize_gravity_compensation_plus_pd_is_the_analytic_loop(seed):
+    arm = random_arm(seed, friction=(0.3, 0.1, 0.2))
+    rng = np.random.default_rng(seed + 20)
+    Kp, Kd = random_spd(rng, scale=80.0), random_spd(rng, scale=3.0)
+    q_d = rng.uniform(-math.pi, math.pi, 3)
+    loop = ControllerSum(pd=JointPD(Kp, Kd, q_d), g=gravity_compensation)
+    A = linearize(arm, loop, q_d, dq_eq=np.zeros(3))
+    expected = pd_state_matrix(arm.mass_matrix(q_d), Kp, Kd + np.diag(arm.params.friction))
+    np.testing.assert_allclose(A, expected, rtol=0, atol=1e-7 * np.abs(expected).max())
+
+
+def test_linearize_at_the_sagged_pd_equilibrium_adds_the_gravity_stiffness():
+    # without compensation the loop rests at q*, where Kp (q_d - q*) = g(q*), and there
+    # d ddq / dq = -M^-1 (Kp + dg/dq): gravity acts as an extra (configuration) stiffness
+    arm = random_arm(3, friction=(0.2, 0.2, 0.2))
+    Kp, Kd = np.diag([400.0, 250.0, 90.0]), np.diag([8.0, 5.0, 2.0])
+    q_d = np.array([0.4, -0.7, 1.1])
+    q_star = pd_equilibrium(arm, Kp, q_d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        A = linearize(arm, JointPD(Kp, Kd, q_d), q_star)
+    G = central_difference(arm.gravity, q_star)
+    expected = pd_state_matrix(arm.mass_matrix(q_star), Kp + G, Kd + 0.2 * np.eye(3))
+    np.testing.assert_allclose(A, expected, rtol=0, atol=1e-6 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_linearize_velocity_block_at_a_moving_state_matches_lagrange(seed):
+    # free arm without gravity: ddq = -M^-1 (c(q, dq) + Kf dq), c quadratic in dq, so a
+    # central difference of the Lagrange route with a large step is exact
+    arm = arm_without_gravity(seed)
+    rng = np.random.default_rng(seed + 30)
+    q, dq = rng.uniform(-math.pi, math.pi, 3), rng.uniform(-2.0, 2.0, 3)
+    with pytest.warns(RuntimeWarning, match="not an equilibrium"):
+        linearize(arm, zero_torque, q, dq)
+    A = linearize(arm, zero_torque, q, dq, check_equilibrium=False)
+    M, Kf = arm.mass_matrix(q), np.diag(arm.params.friction)
+
+    def ddq(v):
+        return -np.linalg.solve(M, coriolis_vector_from_lagrange(arm, q, v) + Kf @ v)
+
+    np.testing.assert_array_equal(A[:3], np.hstack([np.zeros((3, 3)), np.eye(3)]))
+    np.testing.assert_allclose(A[3:, 3:], central_difference(ddq, dq, h=0.5), atol=1e-7)
+
+
+def test_linearize_evaluates_the_controller_at_the_given_time():
+    seen = []
+
+    def controller(t, state):
+        seen.append((t, state.t))
+        return -10.0 * state.q - state.dq
+
+    arm = arm_without_gravity(0)
+    A = linearize(arm, controller, np.zeros(3), t=2.5)
+    assert len(seen) == 13 and set(seen) == {(2.5, 2.5)}  # 12 differences, 1 residual
+    np.testing.assert_allclose(A, linearize(arm, controller, np.zeros(3)), atol=0)
+
+
+def test_linearize_warns_where_gravity_pulls_the_arm_away():
+    arm = Arm()
+    q_d = np.deg2rad([0.0, 30.0, -30.0])
+    with pytest.warns(RuntimeWarning, match=r"not an equilibrium .* \|f\(x_eq\)\| reaches"):
+        linearize(arm, JointPD(100.0, 10.0, q_d), q_d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        linearize(arm, JointPD(100.0, 10.0, q_d), q_d, check_equilibrium=False)
+
+
+def test_linearize_steps_are_relative_to_each_coordinate():
+    # h_i = step * max(1, |x_i|): 1 rad or 1 rad/s at the least, larger for large values
+    seen = []
+
+    def controller(t, state):
+        seen.append(np.concatenate([state.q, state.dq]))
+        return np.zeros(3)
+
+    arm = arm_without_gravity(2)
+    q, dq = np.array([0.2, -40.0, 3.0]), np.array([0.0, 5.0, -0.5])
+    x0 = np.concatenate([q, dq])
+    linearize(arm, controller, q, dq, step=1e-5, check_equilibrium=False)
+    offsets = np.array(seen) - x0
+    expected = 1e-5 * np.maximum(1.0, np.abs(x0))
+    steps = sorted((int(np.argmax(np.abs(d))), float(np.sign(d[np.argmax(np.abs(d))])), d)
+                   for d in offsets if np.abs(d).max() > 0.0)
+    assert [(i, sign) for i, sign, _ in steps] == [(i, sign) for i in range(6)
+                                                   for sign in (-1.0, 1.0)]
+    for i, sign, d in steps:  # one coordinate moved by +-h_i at a time
+        np.testing.assert_allclose(d, sign * expected[i] * np.eye(6)[i], rtol=1e-9, atol=1e-15)
+
+
+def test_linearize_far_from_zero_equals_the_same_pose_modulo_two_pi():
+    arm = arm_without_gravity(1)
+    q_d = np.array([0.3, -1.2, 0.8])
+    far = q_d + 2 * math.pi * np.array([16.0, -15.0, 16.0])  # many turns: larger steps
+    Kp = np.diag([90.0, 40.0, 10.0])
+    A = linearize(arm, JointPD(Kp, 2.0, q_d), q_d)
+    A_far = linearize(arm, JointPD(Kp, 2.0, far), far)
+    np.testing.assert_allclose(A_far, A, rtol=0, atol=1e-6 * np.abs(A).max())
+
+
+@pytest.mark.parametrize(("args", "kwargs", "message"), [
+    (("arm", zero_torque, np.zeros(3)), {}, "model must be a planar3dof.Arm"),
+    ((Arm(), "pd", np.zeros(3)), {}, r"controller must be callable \(t, state\) -> tau"),
+    ((Arm(), zero_torque, np.zeros(2)), {}, "q_eq must have shape"),
+    ((Arm(), zero_torque, [0.0, np.nan, 0.0]), {}, "q_eq must be finite"),
+    ((Arm(), zero_torque, np.zeros(3), [1.0, 2.0]), {}, "dq_eq must have shape"),
+    ((Arm(), zero_torque, np.zeros(3)), {"t": math.inf}, "t must be finite"),
+    ((Arm(), zero_torque, np.zeros(3)), {"step": 0.0}, "step must be positive"),
+    ((Arm(), zero_torque, np.zeros(3)), {"check_equilibrium": 1}, "check_equilibrium must be"),
+    ((Arm(), lambda t, s: np.zeros(2), np.zeros(3)), {}, r"controller returned shape \(2,\)"),
+])
+def test_linearize_rejects_bad_input(args, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        linearize(*args, **kwargs)
+
+
+# -- state_matrix and modes -------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("m", "k", "zeta"), [(2.0, 50.0, 0.2), (0.3, 12.0, 0.95), (1.5, 6.0, 1.0),
+                                              (0.7, 30.0, 1.6), (4.0, 1.0, 6.0)])
+def test_one_degree_of_freedom_modes_are_the_characteristic_roots(m, k, zeta):
+    d = 2.0 * zeta * math.sqrt(k * m)
+    result = modes(state_matrix([[m]], [[d]], [[k]]))
+    roots = np.roots([m, d, k])  # m s^2 + d s + k = 0
+    assert result.frequency[0] == pytest.approx(math.sqrt(k / m), rel=1e-12)
+    assert result.damping[0] == pytest.approx(zeta, rel=1e-12)
+    assert bool(result.oscillating[0]) == (zeta < 1.0)
+    # the double root of critical damping is found only to ~sqrt(eps)
+    assert_same_eigenvalues(result.eigenvalues[0], roots, 1e-12 if zeta != 1.0 else 1e-7)
+    assert result.eigenvalues.shape == (1, 2)
+
+
+def test_diagonal_three_dof_pairs_interleaved_overdamped_roots_by_mode():
+    # mode 1 (w = 1, zeta = 5) has the roots -0.10 and -9.90, which enclose those of mode 3
+    # (w = 10, zeta = 1.1: -5.42 and -18.58); sorting the real eigenvalues would mix them
+    w = np.array([1.0, 4.0, 10.0])
+    zeta = np.array([5.0, 0.3, 1.1])
+    m = np.array([2.5, 0.4, 1.2])
+    M, D, K = np.diag(m), np.diag(2 * zeta * w * m), np.diag(w**2 * m)
+    result = modes(state_matrix(M, D, K))
+    np.testing.assert_allclose(result.frequency, w, rtol=1e-12)
+    np.testing.assert_allclose(result.damping, zeta, rtol=1e-12)
+    assert result.oscillating.tolist() == [False, True, False]
+    for pair, mi, di, ki in zip(result.eigenvalues, m, np.diag(D), np.diag(K)):
+        assert_same_eigenvalues(pair, np.roots([mi, di, ki]), 1e-12)
+    assert abs(result.eigenvalues[0, 0]) < abs(result.eigenvalues[0, 1])  # slower root first
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds, st.integers(1, 5))
+def test_modes_of_a_double_diagonalization_have_the_designed_damping(seed, n):
+    # classical damping: under-, near-critically and overdamped modes, coupled M and K
+    rng = np.random.default_rng(seed)
+    M = random_spd(rng, n, scale=rng.uniform(0.1, 5.0))
+    K = random_spd(rng, n, 1e3, 10.0)
+    zeta = rng.choice([rng.uniform(0.05, 0.95), rng.uniform(1.05, 3.0)], size=n)
+    D = damping_matrix(M, K, zeta, method="double_diagonalization")
+    result = modes(state_matrix(M, D, K))
+    undamped, _, _ = oscillator_modes(M, np.zeros((n, n)), K)
+    np.testing.assert_allclose(result.frequency, undamped, rtol=1e-8)
+    np.testing.assert_allclose(result.damping, zeta, rtol=1e-8)
+    assert result.oscillating.tolist() == (zeta < 1.0).tolist()
+    _, _, s = oscillator_modes(M, D, K)
+    assert_same_eigenvalues(result.eigenvalues, s, 1e-8)
+
+
+@settings(max_examples=30, deadline=None)
+@given(arms, joint_angles, seeds)
+def test_modes_of_a_non_classical_loop_match_the_pencil(arm, q, seed):
+    # factorization with a diagonal stiffness on an arm inertia: M and K do not commute
+    M = arm.mass_matrix(q)
+    K = np.diag(np.random.default_rng(seed).uniform(5.0, 200.0, 3))
+    D = damping_matrix(M, K, 0.5, method="factorization")
+    result = modes(state_matrix(M, D, K))
+    omega, zeta, _ = oscillator_modes(M, D, K)
+    assert result.oscillating.all()
+    np.testing.assert_allclose(result.frequency, omega, rtol=1e-9)
+    np.testing.assert_allclose(result.damping, zeta, atol=1e-9)
+
+
+def test_modes_of_the_critically_damped_commuting_loop():
+    # K = k M and the factorization with zeta = 1: every mode has the double root -sqrt(k)
+    M = random_spd(np.random.default_rng(4), 3)
+    K = 30.0 * M
+    result = modes(state_matrix(M, damping_matrix(M, K, 1.0), K))
+    np.testing.assert_allclose(result.frequency, math.sqrt(30.0), rtol=1e-7)
+    np.testing.assert_allclose(result.damping, 1.0, rtol=1e-7)
+    assert not result.oscillating.any()
+
+
+def test_modes_without_stiffness_and_with_negative_stiffness_or_damping():
+    saddle = modes(state_matrix([[1.0]], [[0.5]], [[-4.0]]))  # roots of opposite sign
+    assert np.isnan(saddle.frequency[0]) and np.isnan(saddle.damping[0])
+    np.testing.assert_allclose(np.sort(saddle.eigenvalues[0].real),
+                               np.sort(np.roots([1.0, 0.5, -4.0])), rtol=1e-12)
+    free = modes(state_matrix([[2.0]], [[1.0]], [[0.0]]))  # s = 0 and s = -1/2
+    assert free.frequency[0] == 0.0 and np.isnan(free.damping[0])
+    unstable = modes(state_matrix([[2.0]], [[-1.2]], [[8.0]]))  # negative damping
+    assert unstable.damping[0] == pytest.approx(-1.2 / (2 * math.sqrt(16.0)), rel=1e-12)
+    # NaN frequencies sort last
+    mixed = modes(state_matrix(np.eye(2), np.diag([0.5, 0.5]), np.diag([-4.0, 9.0])))
+    assert mixed.frequency[0] == pytest.approx(3.0) and np.isnan(mixed.frequency[1])
+
+
+def test_state_matrix_expands_gains_and_has_the_pencil_eigenvalues():
+    M = random_spd(np.random.default_rng(1), 3)
+    A = state_matrix(M, 2.0, [10.0, 20.0, 30.0])
+    _, _, s = oscillator_modes(M, 2.0 * np.eye(3), np.diag([10.0, 20.0, 30.0]))
+    assert_same_eigenvalues(np.linalg.eigvals(A), s, 1e-10)
+    np.testing.assert_array_equal(A[:3], np.hstack([np.zeros((3, 3)), np.eye(3)]))
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ((np.ones((2, 3)), 1.0, 1.0), "M must be a square matrix"),
+    ((np.diag([1.0, 0.0]), 1.0, 1.0), "M must be invertible"),
+    ((np.eye(2) + np.triu(np.ones((2, 2)), 1), 1.0, 1.0), "M must be symmetric"),
+    ((np.eye(2), np.ones(3), 1.0), "D must be a number, 2 numbers or a 2x2 matrix"),
+    ((np.eye(2), 1.0, np.nan), "K must be finite"),
+])
+def test_state_matrix_rejects_bad_input(args, message):
+    with pytest.raises(ValueError, match=message):
+        state_matrix(*args)
+
+
+@pytest.mark.parametrize(("A", "message"), [
+    (np.eye(3), "A must be a square matrix of even size"),
+    (np.ones((2, 4)), "A must be a square matrix of even size"),
+    (np.ones(4), "A must be a square matrix of even size"),
+    ([[0.0, 1.0], [np.inf, 0.0]], "A must be finite"),
+    ("A", "A must be real numbers"),
+])
+def test_modes_rejects_bad_input(A, message):
+    with pytest.raises(ValueError, match=message):
+        modes(A)
+
+
+# -- step-response measures -------------------------------------------------------------
+
+
+def integrated_step_response(zeta, omega=3.0, dt=5e-4):
+    """y'' + 2 zeta w y' + w^2 y = w^2 from rest, by numerical integration.
+
+    The record lasts until the oscillation has decayed to 0.1 % of the step.
+    """
+    def rhs(t, x):
+        return [x[1], omega**2 * (1.0 - x[0]) - 2 * zeta * omega * x[1]]
+
+    t_final = max(6.0 / omega, math.log(1e3) / (zeta * omega))
+    t = np.arange(0.0, t_final, dt)
+    sol = scipy.integrate.solve_ivp(rhs, (0.0, t_final), [0.0, 0.0], t_eval=t, rtol=1e-11,
+                                    atol=1e-13, method="DOP853")
+    assert sol.success
+    return t, sol.y[0]
+
+
+def exact_settling_time(zeta, omega, band):
+    """Last time |y - 1| = band for the underdamped step, from its extrema.
+
+    The deviation is e(t) = -exp(-s t) (cos wd t + s/wd sin wd t), s = zeta w; its extrema
+    are at t_k = k pi / wd with |e(t_k)| = exp(-s t_k). The last crossing lies after the
+    last extremum above the band, where |e| falls through it once.
+    """
+    s, wd = zeta * omega, omega * math.sqrt(1 - zeta**2)
+
+    def excess(t):
+        return abs(math.exp(-s * t) * (math.cos(wd * t) + s / wd * math.sin(wd * t))) - band
+
+    k = math.floor(math.log(1 / band) * wd / (s * math.pi))  # exp(-s k pi/wd) > band
+    return scipy.optimize.brentq(excess, k * math.pi / wd, (k + 1) * math.pi / wd, xtol=1e-14)
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.3, 0.5, 0.7, 0.9])
+def test_overshoot_of_integrated_response_matches_textbook_formula(zeta):
+    t, y = integrated_step_response(zeta)
+    assert overshoot(t, y, 1.0) == pytest.approx(second_order_overshoot(zeta), abs=1e-6)
+    # the same response going down from 2 to 1, and two columns at once
+    assert overshoot(t, 2.0 - y, 1.0) == pytest.approx(second_order_overshoot(zeta), abs=1e-6)
+    both = overshoot(t, np.column_stack([y, 3.0 * y]), [1.0, 3.0])
+    np.testing.assert_allclose(both, second_order_overshoot(zeta), atol=1e-6)
+
+
+@pytest.mark.parametrize("zeta", [1.0, 1.8])
+def test_no_overshoot_without_oscillation(zeta):
+    t, y = integrated_step_response(zeta)
+    assert overshoot(t, y, 1.0) == pytest.approx(0.0, abs=1e-9)
+    assert second_order_overshoot(zeta) == 0.0
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.3, 0.5, 0.7, 0.9])
+@pytest.mark.parametrize("band", [0.02, 0.05])
+def test_settling_time_of_integrated_response_matches_exact_crossing(zeta, band):
+    omega = 3.0
+    t, y = integrated_step_response(zeta, omega)
+    expected = exact_settling_time(zeta, omega, band)
+    assert settling_time(t, y, 1.0, band=band) == pytest.approx(expected, abs=1e-5)
+    # and it is bounded by the envelope estimate, at most half a period earlier
+    envelope = math.log(1 / (band * math.sqrt(1 - zeta**2))) / (zeta * omega)
+    assert envelope - math.pi / (omega * math.sqrt(1 - zeta**2)) <= expected <= envelope
+
+
+def test_settling_time_of_first_order_response():
+    T = 0.4
+    t = np.linspace(0.0, 5.0, 5001)
+    y = 2.0 * (1.0 - np.exp(-t / T))
+    assert settling_time(t, y, 2.0) == pytest.approx(T * math.log(50.0), abs=1e-6)
+    assert settling_time(t, y, 2.0, band=0.05) == pytest.approx(T * math.log(20.0), abs=1e-6)
+    np.testing.assert_allclose(settling_time(t, np.column_stack([y, -y]), [2.0, -2.0]),
+                               T * math.log(50.0), atol=1e-6)
+
+
+def test_settling_time_is_infinite_when_not_settled_in_the_record():
+    t = np.linspace(0.0, 1.0, 101)
+    assert settling_time(t, 1.0 - np.exp(-t), 1.0) == math.inf
+    assert settling_time(t, np.column_stack([1 - np.exp(-t), 1 - np.exp(-20 * t)]),
+                         [1.0, 1.0])[0] == math.inf
+
+
+def test_rise_time_of_first_order_response():
+    # y = y_f (1 - exp(-t/T)) reaches the fraction c at -T ln(1 - c): t_90 - t_10 = T ln 9
+    T = 0.4
+    t = np.linspace(0.0, 5.0, 5001)
+    y = 2.0 * (1.0 - np.exp(-t / T))
+    assert rise_time(t, y, 2.0) == pytest.approx(T * math.log(9.0), abs=1e-6)
+    assert rise_time(t, y, 2.0, low=0.05, high=0.95) == pytest.approx(T * math.log(19.0),
+                                                                        abs=1e-6)
+    # falling from 1 to -1, and two columns at once (the second three times as fast)
+    np.testing.assert_allclose(rise_time(t, 1.0 - y, -1.0), T * math.log(9.0), atol=1e-6)
+    both = rise_time(t, np.column_stack([y, 1.0 - np.exp(-3.0 * t / T)]), [2.0, 1.0])
+    np.testing.assert_allclose(both, [T * math.log(9.0), T * math.log(9.0) / 3.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("zeta", [0.2, 0.5, 0.8])
+def test_rise_time_to_the_first_crossing_of_an_underdamped_response(zeta):
+    # y(t) = 1 - exp(-s t)(cos wd t + s/wd sin wd t) first equals 1 where tan(wd t) = -wd/s,
+    # i.e. at t = (pi - arccos zeta) / wd
+    omega = 3.0
+    t, y = integrated_step_response(zeta, omega)
+    expected = (math.pi - math.acos(zeta)) / (omega * math.sqrt(1 - zeta**2))
+    assert rise_time(t, y, 1.0, low=0.0, high=1.0) == pytest.approx(expected, abs=1e-6)
+
+
+def test_rise_time_interpolates_linearly_between_samples():
+    t = [0.0, 1.0, 2.0, 3.0]
+    y = [1.0, 1.5, 2.0, 2.0]  # progress 0, 0.5, 1, 1: 10 % at 0.2 s, 90 % at 1.8 s
+    assert rise_time(t, y, 2.0) == pytest.approx(1.6, abs=1e-14)
+    assert rise_time(t, y, 2.0, low=0.0, high=0.25) == pytest.approx(0.5, abs=1e-14)
+
+
+def test_rise_time_is_infinite_when_the_high_level_is_not_reached():
+    t = np.linspace(0.0, 1.0, 101)
+    assert rise_time(t, 1.0 - np.exp(-t), 1.0) == math.inf  # 63 % at the end
+    assert rise_time(t, 1.0 - np.exp(-0.01 * t), 1.0) == math.inf  # not even 10 %
+    assert rise_time(t, 1.0 - np.exp(-t), 1.0, high=0.6) < math.inf
+
+
+@pytest.mark.parametrize(("low", "high"), [(0.5, 0.5), (0.9, 0.1), (-0.1, 0.9), (0.1, 1.1),
+                                           (np.nan, 0.9)])
+def test_rise_time_rejects_bad_levels(low, high):
+    with pytest.raises(ValueError, match="low|high"):
+        rise_time([0.0, 1.0], [0.0, 1.0], 1.0, low=low, high=high)
+
+
+def test_step_info_collects_the_three_measures():
+    t, y = integrated_step_response(0.5)
+    info = step_info(t, y, 1.0)
+    assert info.rise_time == rise_time(t, y, 1.0)
+    assert info.settling_time == settling_time(t, y, 1.0)
+    assert info.overshoot == overshoot(t, y, 1.0)
+    columns = step_info(t, np.column_stack([y, 2 * y]), [1.0, 2.0])
+    np.testing.assert_allclose(columns.overshoot, second_order_overshoot(0.5), atol=1e-6)
+
+
+def test_second_order_overshoot_values():
+    assert second_order_overshoot(0.0) == 1.0
+    assert second_order_overshoot(1.0) == 0.0
+    zeta = np.linspace(0.0, 1.5, 31)
+    values = second_order_overshoot(zeta)
+    assert values.shape == zeta.shape
+    assert (np.diff(values[zeta < 1]) < 0).all() and (values[zeta >= 1] == 0).all()
+    # 0.7 gives the familiar 4.6 %
+    assert second_order_overshoot(0.7) == pytest.approx(0.04599, abs=1e-5)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (([0.0, 1.0, 1.0], [0.0, 1.0, 1.0], 1.0), "t must be strictly increasing"),
+    (([0.0, np.nan], [0.0, 1.0], 1.0), "t must be finite"),
+    (([0.0], [0.0], 1.0), "t must be 1-D with at least 2 samples"),
+    (([0.0, 1.0, 2.0], [0.0, 1.0], 1.0), r"y must have shape \(3,\)"),
+    (([0.0, 1.0], [0.0, np.nan], 1.0), "y must be finite"),
+    (([0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]], [1.0, 1.0, 1.0]), "y_final must be a number"),
+    (([0.0, 1.0], [0.0, 1.0], np.inf), "y_final must be finite"),
+    (([0.0, 1.0], [1.0, 1.0], 1.0), "no step to measure"),
+    (([0.0, 1.0], ["a", "b"], 1.0), "y must be an array of real numbers"),
+])
+@pytest.mark.parametrize("measure", [overshoot, settling_time, rise_time, step_info])
+def test_step_measures_reject_bad_input(measure, args, message):
+    with pytest.raises(ValueError, match=message):
+        measure(*args)
+
+
+@pytest.mark.parametrize("band", [0.0, 1.0, -0.1, np.nan])
+def test_settling_time_rejects_bad_band(band):
+    with pytest.raises(ValueError, match="band must be"):
+        settling_time([0.0, 1.0], [0.0, 1.0], 1.0, band=band)
+
+
+@pytest.mark.parametrize("zeta", [-0.1, np.nan, np.inf, "x"])
+def test_second_order_overshoot_rejects_bad_zeta(zeta):
+    with pytest.raises(ValueError, match="zeta must be"):
+        second_order_overshoot(zeta)
+
+
+def test_metrics_stay_importable_from_control():
+    import planar3dof.control as control
+
+    assert control.overshoot is overshoot and control.settling_time is settling_time
+    assert control.second_order_overshoot is second_order_overshoot
+
+
+def test_linearized_double_diagonalization_loop_has_the_designed_modes():
+    # the whole chain on the nonlinear arm: design, controller, linearize, modes
+    arm = random_arm(7)
+    q_d = np.array([0.5, -1.0, 0.7])
+    Kp = np.diag([150.0, 60.0, 15.0])
+    zeta = [0.3, 1.4, 0.8]
+    loop = ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method="double_diagonalization"),
+                         g=gravity_compensation)
+    result = modes(linearize(arm, loop, q_d))
+    undamped, _, _ = oscillator_modes(arm.mass_matrix(q_d), np.zeros((3, 3)), Kp)
+    np.testing.assert_allclose(result.frequency, undamped, rtol=1e-6)
+    np.testing.assert_allclose(result.damping, zeta, atol=1e-6)
