@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from planar3dof import Arm, ArmParams
+from planar3dof import POSITION, Arm, ArmParams
 from strategies import arms, central_difference, joint_angles, joint_rates, link_geometry
 
 FAST = settings(max_examples=40, deadline=None)
@@ -63,6 +63,8 @@ def test_stretched_arm_reaches_sum_of_lengths_and_is_singular():
     # the translational Jacobian loses rank only with q2 = q3 = 0 (whole arm on a line)
     assert arm.manipulability([0.3, 0.0, 0.0], task="position") == pytest.approx(0.0, abs=1e-12)
     assert arm.manipulability([0.3, 0.0, 0.8], task="position") > 0.05
+    assert arm.manipulability([0.3, 0.0, 0.8], task=POSITION) == arm.manipulability(
+        [0.3, 0.0, 0.8], task="position")
 
 
 def test_folded_arm():
@@ -114,6 +116,8 @@ def test_bad_arguments_of_two_argument_methods():
         arm.jacobian_dot(np.zeros((2, 3)), np.zeros((4, 3)))
     with pytest.raises(ValueError, match="task must be"):
         arm.manipulability([0, 0, 0], task="orientation")
+    with pytest.raises(ValueError, match="task must be"):
+        arm.manipulability([0, 0, 0], task=None)
 
 
 @FAST

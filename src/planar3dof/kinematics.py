@@ -12,6 +12,7 @@ import numpy as np
 
 from ._arrays import State, checked, combine, matrix, split, vector
 from .params import ArmParams
+from .taskspace import POSE, Task, manipulability
 
 __all__ = ["KinematicsMixin"]
 
@@ -193,37 +194,27 @@ class KinematicsMixin:
             raise ValueError(f"distance must be finite, got {distance}")
         return int(link), distance
 
-    def manipulability(self, q, task: str = "pose") -> np.ndarray | float:
+    def manipulability(self, q, task: Task | str = POSE) -> np.ndarray | float:
         r"""Manipulability index :math:`\sqrt{\det(J J^T)}`, lab eq. (14).
+
+        See :func:`planar3dof.taskspace.manipulability` for the closed forms.
 
         Parameters
         ----------
         q : array_like, shape (3,) or (..., 3)
             Joint angles in rad.
-        task : {"pose", "position"}
-            ``"pose"`` uses the full 3x3 Jacobian of ``[x, y, phi]``, for which
-            the index is :math:`|\det J| = l_1 l_2 |\sin q_2|` (eq. 14; it depends
-            on ``q2`` only). ``"position"`` uses the 2x3 Jacobian of ``[x, y]``
-            (the translational task of section 2.4), a different function of
-            ``q2`` and ``q3`` that vanishes only when the whole arm is stretched
-            or folded onto one line.
+        task : Task or {"pose", "position"}
+            ``"pose"`` (:data:`~planar3dof.POSE`) uses the full 3x3 Jacobian of
+            ``[x, y, phi]``, for which the index is
+            :math:`|\det J| = l_1 l_2 |\sin q_2|` (eq. 14; it depends on ``q2``
+            only). ``"position"`` (:data:`~planar3dof.POSITION`) uses the 2x3
+            Jacobian of ``[x, y]`` (the translational task of section 2.4), a
+            different function of ``q2`` and ``q3`` that vanishes only when the
+            whole arm is stretched or folded onto one line.
 
         Returns
         -------
-        w : float or ndarray, shape (...)
+        m : float or ndarray, shape (...)
+            In m^2.
         """
-        if task == "pose":
-            q = checked("q", q)
-            l1, l2, _ = self.params.l
-            if isinstance(q, tuple):
-                return l1 * l2 * abs(math.sin(q[1]))
-            return l1 * l2 * np.abs(np.sin(q[..., 1]))
-        if task == "position":
-            # Cauchy-Binet: det(Jt Jt^T) is the sum of the squared 2x2 minors of Jt,
-            # which stays accurate near the singularity where det(Jt Jt^T) -> 0.
-            J = self.jacobian(q)
-            x, y = J[..., 0, :], J[..., 1, :]
-            minors = x * np.roll(y, -1, axis=-1) - np.roll(x, -1, axis=-1) * y
-            w = np.sqrt(np.sum(minors**2, axis=-1))
-            return float(w) if w.ndim == 0 else w
-        raise ValueError(f"task must be 'pose' or 'position', got {task!r}")
+        return manipulability(self, q, task)

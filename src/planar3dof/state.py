@@ -2,13 +2,39 @@
 
 from __future__ import annotations
 
-from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .arm import Arm
+from .taskspace import POSE, POSITION, Task, TaskState, as_task
+
+if TYPE_CHECKING:
+    from .arm import Arm
 
 __all__ = ["RobotState"]
+
+
+class _cached:  # noqa: N801 (used like functools.cached_property)
+    """Compute an attribute on first access and store it on the instance.
+
+    Like :func:`functools.cached_property`, without the lock that Python 3.11's
+    version takes on every first access: a state is built at every evaluation
+    of the simulation's right-hand side, so its first accesses are the hot path.
+    """
+
+    def __init__(self, function) -> None:
+        self.function = function
+        self.name = function.__name__
+        self.__doc__ = function.__doc__
+
+    def __set_name__(self, owner, name) -> None:
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.function(instance)
+        return value
 
 
 class RobotState:
@@ -17,15 +43,19 @@ class RobotState:
     The lab's Controller block receives the joint state and everything derived
     from it. Here those quantities are computed on first use and then cached,
     so each is evaluated at most once per controller evaluation, and not at
-    all if no controller asks for it.
+    all if no controller asks for it; building a state only stores its inputs.
 
     Parameters
     ----------
     arm : Arm
-        The model used to derive the quantities (the controller's "online model").
+        The controller's online model: every quantity below is derived from it,
+        not from the plant. :func:`~planar3dof.simulate` builds the states on its
+        ``model`` argument, which may differ from the simulated arm (Task 4).
     q, dq : ndarray, shape (3,)
         Joint angles in rad and velocities in rad/s, as the controller sees them
         (in sampled-data simulations: sampled, possibly with measurement noise).
+        For analysis, a batch of states of shape ``(..., 3)`` works as well; every
+        attribute then carries the same leading axes.
     t : float
         Time in s.
 
@@ -41,6 +71,12 @@ class RobotState:
         Mass and Coriolis matrices.
     g : ndarray, shape (3,)
         Gravity torques.
+    position, pose : TaskState
+        The task-space quantities (Cartesian inertia, generalised inverses,
+        nullspace projectors, manipulability and its gradient) of the
+        translational task ``[x, y]`` (section 2.4) and of the full pose
+        ``[x, y, phi]`` (section 2.6). They reuse ``J``, ``dJ``, ``x``, ``dx``
+        and ``M`` of this state.
     """
 
     def __init__(self, arm: Arm, q, dq, t: float = 0.0) -> None:
@@ -49,33 +85,47 @@ class RobotState:
         self.q = np.asarray(q, dtype=float)
         self.dq = np.asarray(dq, dtype=float)
 
-    @cached_property
+    @_cached
     def x(self) -> np.ndarray:
         return self.arm.forward_kinematics(self.q)
 
-    @cached_property
+    @_cached
     def J(self) -> np.ndarray:  # noqa: N802 (the lab's symbol)
         return self.arm.jacobian(self.q)
 
-    @cached_property
+    @_cached
     def dx(self) -> np.ndarray:
-        return self.J @ self.dq
+        if self.dq.ndim == 1:
+            return self.J @ self.dq
+        return (self.J @ self.dq[..., None])[..., 0]
 
-    @cached_property
+    @_cached
     def dJ(self) -> np.ndarray:  # noqa: N802
         return self.arm.jacobian_dot(self.q, self.dq)
 
-    @cached_property
+    @_cached
     def M(self) -> np.ndarray:  # noqa: N802
         return self.arm.mass_matrix(self.q)
 
-    @cached_property
+    @_cached
     def C(self) -> np.ndarray:  # noqa: N802
         return self.arm.coriolis_matrix(self.q, self.dq)
 
-    @cached_property
+    @_cached
     def g(self) -> np.ndarray:
         return self.arm.gravity(self.q)
+
+    @_cached
+    def position(self) -> TaskState:
+        return TaskState(self, POSITION)
+
+    @_cached
+    def pose(self) -> TaskState:
+        return TaskState(self, POSE)
+
+    def task_state(self, task: Task | str) -> TaskState:
+        """The cached :attr:`position` or :attr:`pose`; ``task`` as for :class:`Task`."""
+        return self.position if as_task(task) is POSITION else self.pose
 
     def __repr__(self) -> str:
         return f"RobotState(t={self.t:.4g}, q={self.q.tolist()}, dq={self.dq.tolist()})"
