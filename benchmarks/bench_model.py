@@ -3,7 +3,8 @@
 Run with the installed package:  python benchmarks/bench_model.py
 
 If Pinocchio (PyPI package ``pin``) is importable, its forward dynamics (ABA)
-for the same planar arm is timed too, as the compiled reference.
+for the same planar arm is timed too, called directly, as the compiled reference
+(``forward_dynamics`` also adds the joint friction, which Pinocchio's model lacks).
 """
 
 from __future__ import annotations
@@ -20,30 +21,29 @@ def per_call_us(fn, number: int) -> float:
     return best / number * 1e6
 
 
-def pinocchio_forward_dynamics(arm: Arm):
-    """A callable running Pinocchio's ABA on the same arm, or None without Pinocchio."""
+def pinocchio_aba(arm: Arm):
+    """Pinocchio's ABA on the same arm, called directly, or None without Pinocchio.
+
+    Returns ``(aba, check)``: ``aba(q, dq, tau)`` is the bare compiled call (Pinocchio's
+    model has no joint friction); ``check(q, dq, tau)`` adds the friction torque so that
+    its result can be compared with ``Arm.forward_dynamics``.
+    """
     try:
         import pinocchio as pin
     except ImportError:
         return None
-    p = arm.params
-    model = pin.Model()
-    parent = 0
-    for i in range(3):
-        placement = pin.SE3(np.eye(3), np.array([p.l[i - 1] if i else 0.0, 0.0, 0.0]))
-        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
-        about_com = p.I[i] - p.m[i] * p.lc[i] ** 2
-        inertia = pin.Inertia(p.m[i], np.array([p.lc[i], 0.0, 0.0]),
-                              np.diag([about_com, about_com, about_com]))
-        model.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
-    model.gravity.linear = -p.g0 * np.asarray(p.e_g)
-    data = model.createData()
-    kf = np.asarray(p.friction)
+    from bench_sim import pinocchio_model
 
-    def fd(q, dq, tau):
+    _, model, data = pinocchio_model(arm)
+    kf = np.asarray(arm.params.friction)
+
+    def aba(q, dq, tau):
+        return pin.aba(model, data, q, dq, tau)
+
+    def check(q, dq, tau):
         return pin.aba(model, data, q, dq, tau - kf * dq)
 
-    return fd
+    return aba, check
 
 
 def main() -> None:
@@ -63,11 +63,14 @@ def main() -> None:
     }
     for name, fn in calls.items():
         print(f"  {name:<22s} {per_call_us(fn, 5_000):7.2f}")
-    reference = pinocchio_forward_dynamics(arm)
+    reference = pinocchio_aba(arm)
     if reference is not None:
-        assert np.allclose(reference(q, dq, tau), arm.forward_dynamics(q, dq, tau))
-        print(f"  {'pinocchio aba':<22s} {per_call_us(lambda: reference(q, dq, tau), 5_000):7.2f}"
-              "   (compiled reference, same arm, same result)")
+        aba, check = reference
+        assert np.allclose(check(q, dq, tau), arm.forward_dynamics(q, dq, tau))
+        ours = per_call_us(lambda: arm.forward_dynamics(q, dq, tau), 5_000)
+        theirs = per_call_us(lambda: aba(q, dq, tau), 5_000)
+        print(f"  {'pinocchio aba':<22s} {theirs:7.2f}   (compiled reference called directly, "
+              f"same arm; forward_dynamics / aba = {ours / theirs:.2f})")
     else:
         print("  (pinocchio not installed: 'pip install pin' to time the compiled reference)")
 

@@ -1,13 +1,26 @@
-"""Cost of the closed-loop simulation against the integrator's own floor.
+"""Cost of the closed-loop simulation against reference libraries, in the same process.
 
 Run with the installed package:  python benchmarks/bench_sim.py
 
 The loop: 5 s from q_i = [-60, -30, 20] deg under joint PD (Kp = 100 I,
-Kd = 20 I) plus gravity compensation. For each integrator we print the wall
-time and the right-hand-side evaluations, next to solve_ivp integrating a
-zero right-hand side with the same number of evaluations (forced through
-max_step): that is the integrator's own overhead, which our model and
-controller should not exceed.
+Kd = 20 I) plus gravity compensation on the default arm. Printed, best of
+several runs each (this machine's timings are noisy: compare ratios, taken in
+the same process, not absolute numbers between runs):
+
+* continuous mode: ``simulate`` (LSODA, rtol 1e-7, atol 1e-9, 501 logged
+  samples) against ``solve_ivp`` with the same method, tolerances and output
+  grid on a Pinocchio right-hand side (``pin.aba``), (a) with the same
+  controller object, given a :class:`RobotState`, and (b) with a controller
+  written for Pinocchio (NumPy PD plus ``computeGeneralizedGravity``). The
+  reference logs no torques; ``simulate`` evaluates the controller again at
+  every logged sample, so it is also timed with only two samples logged;
+* sampled-data mode at 1 kHz: ``simulate`` against a MuJoCo loop with its RK4
+  integrator at 1 ms and the same controller called from Python once per step;
+  and against the previous design, one ``solve_ivp`` call per hold interval,
+  with the largest difference of the joint angles between the two.
+
+Pinocchio (PyPI ``pin``) and MuJoCo (``mujoco``) are optional: a reference
+that is not installed is skipped.
 """
 
 from __future__ import annotations
@@ -20,11 +33,15 @@ from scipy.integrate import solve_ivp
 from planar3dof import Arm
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.simulate import simulate
+from planar3dof.state import RobotState
 
 T_FINAL = 5.0
+RATE = 1000.0
+Q_I = np.deg2rad([-60.0, -30.0, 20.0])
+KP, KD = 100.0, 20.0
 
 
-def best_time(fn, repeat: int = 3):
+def best_time(fn, repeat: int = 5):
     best, out = np.inf, None
     for _ in range(repeat):
         start = time.perf_counter()
@@ -33,39 +50,143 @@ def best_time(fn, repeat: int = 3):
     return best, out
 
 
-def zero_rhs_floor(method: str, nfev: int, rtol: float, atol: float):
-    """Time of solve_ivp on a zero right-hand side forced to about ``nfev`` evaluations."""
-    zero = np.zeros(6)
-    steps = max(nfev // (6 if method == "RK45" else 2), 1)
-    def run():
-        return solve_ivp(lambda t, y: zero, (0.0, T_FINAL), np.ones(6), method=method,
-                         rtol=rtol, atol=atol, max_step=T_FINAL / steps,
-                         t_eval=np.linspace(0, T_FINAL, 501))
-    return best_time(run)
+def pinocchio_model(arm: Arm):
+    """The arm as a Pinocchio model (three revolute z joints), or None without Pinocchio."""
+    try:
+        import pinocchio as pin
+    except ImportError:
+        return None
+    p = arm.params
+    model = pin.Model()
+    parent = 0
+    for i in range(3):
+        placement = pin.SE3(np.eye(3), np.array([p.l[i - 1] if i else 0.0, 0.0, 0.0]))
+        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
+        about_com = p.I[i] - p.m[i] * p.lc[i] ** 2
+        inertia = pin.Inertia(p.m[i], np.array([p.lc[i], 0.0, 0.0]),
+                              np.diag([about_com, about_com, about_com]))
+        model.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
+    model.gravity.linear = -p.g0 * np.asarray(p.e_g)
+    return pin, model, model.createData()
+
+
+def mujoco_model(arm: Arm):
+    """The arm as a MuJoCo model (RK4 at 1 ms, no contacts), or None without MuJoCo."""
+    try:
+        import mujoco
+    except ImportError:
+        return None
+    p = arm.params
+    gravity = -p.g0 * np.asarray(p.e_g)
+    bodies, close = "", ""
+    for i in range(3):
+        about_com = p.I[i] - p.m[i] * p.lc[i] ** 2
+        offset = p.l[i - 1] if i else 0.0
+        bodies += (f'<body pos="{offset} 0 0"><joint type="hinge" axis="0 0 1" '
+                   f'damping="{p.friction[i]}"/><inertial pos="{p.lc[i]} 0 0" mass="{p.m[i]}" '
+                   f'diaginertia="{about_com} {about_com} {about_com}"/>')
+        close += "</body>"
+    xml = (f'<mujoco><option timestep="{1.0 / RATE}" integrator="RK4" '
+           f'gravity="{gravity[0]} {gravity[1]} {gravity[2]}"><flag contact="disable"/></option>'
+           f"<worldbody>{bodies}{close}</worldbody></mujoco>")
+    model = mujoco.MjModel.from_xml_string(xml)
+    return mujoco, model, mujoco.MjData(model)
+
+
+def hold_loop_with_solve_ivp(arm: Arm, controller, n: int) -> np.ndarray:
+    """The previous design: one solve_ivp (RK45) call per hold interval, first step = interval."""
+    y = np.concatenate([Q_I, np.zeros(3)])
+    q_log = np.empty((n, 3))
+    for k in range(n):
+        t, t_next = k / RATE, (k + 1) / RATE
+        q_log[k] = y[:3]
+        tau = controller(t, RobotState(arm, y[:3], y[3:], t))
+
+        def rhs(s, u, tau=tau):
+            return np.concatenate((u[3:], arm.forward_dynamics(u[:3], u[3:], tau)))
+
+        y = solve_ivp(rhs, (t, t_next), y, method="RK45", rtol=1e-7, atol=1e-9,
+                      first_step=t_next - t, t_eval=[t_next]).y[:, -1]
+    return q_log
+
+
+def continuous(arm: Arm, controller) -> None:
+    print(f"continuous mode, {T_FINAL:g} s, LSODA rtol 1e-7 atol 1e-9, 501 samples")
+    ours, r = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL), repeat=11)
+    print(f"  simulate                              {ours * 1e3:7.1f} ms  {r.nfev:5d} evaluations")
+    bare, r2 = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL,
+                                          t_eval=[0.0, T_FINAL]), repeat=11)
+    print(f"  simulate, 2 samples logged            {bare * 1e3:7.1f} ms  {r2.nfev:5d} evaluations"
+          "   (the integration without re-evaluating the controller for the log)")
+    ref = pinocchio_model(arm)
+    if ref is None:
+        print("  (Pinocchio not installed: reference skipped)")
+        return
+    pin, model, data = ref
+    kf = np.asarray(arm.params.friction)
+    y0 = np.concatenate([Q_I, np.zeros(3)])
+    t_eval = np.linspace(0.0, T_FINAL, 501)
+    Kp, Kd = KP * np.eye(3), KD * np.eye(3)
+
+    def same_controller(t, y):
+        q, dq = y[:3], y[3:]
+        tau = controller(t, RobotState(arm, q, dq, t))
+        return np.concatenate((dq, pin.aba(model, data, q, dq, tau - kf * dq)))
+
+    def native_controller(t, y):
+        q, dq = y[:3], y[3:]
+        tau = Kp @ -q - Kd @ dq + pin.computeGeneralizedGravity(model, data, q)
+        return np.concatenate((dq, pin.aba(model, data, q, dq, tau - kf * dq)))
+
+    for label, rhs in (("same controller", same_controller),
+                       ("Pinocchio-native controller", native_controller)):
+        wall, sol = best_time(lambda rhs=rhs: solve_ivp(rhs, (0.0, T_FINAL), y0, method="LSODA",
+                                                        rtol=1e-7, atol=1e-9, t_eval=t_eval),
+                              repeat=11)
+        print(f"  solve_ivp + pin.aba, {label:<28s} {wall * 1e3:7.1f} ms  {sol.nfev:5d} "
+              f"evaluations   simulate / this = {ours / wall:.2f} "
+              f"(2 samples logged: {bare / wall:.2f})")
+
+
+def sampled(arm: Arm, controller) -> None:
+    print(f"\nsampled-data mode, {RATE:g} Hz, {T_FINAL:g} s")
+    ours, r = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL,
+                                         sample_rate=RATE))
+    n = len(r.t)
+    print(f"  simulate (built-in RK45 pair)         {ours * 1e3:7.1f} ms  {ours / n * 1e6:5.1f} "
+          f"us per sample, {r.nfev} evaluations")
+    old, q_old = best_time(lambda: hold_loop_with_solve_ivp(arm, controller, n), repeat=2)
+    print(f"  one solve_ivp call per hold interval  {old * 1e3:7.1f} ms  {old / n * 1e6:5.1f} "
+          f"us per sample; max |q - q_solve_ivp| = {np.abs(r.q - q_old).max():.2g} rad")
+    ref = mujoco_model(arm)
+    if ref is None:
+        print("  (MuJoCo not installed: reference skipped)")
+        return
+    mujoco, model, data = ref
+
+    def mujoco_loop():
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = Q_I
+        q_log = np.empty((n, 3))
+        for k in range(n):
+            t = k / RATE
+            q_log[k] = data.qpos
+            tau = controller(t, RobotState(arm, data.qpos.copy(), data.qvel.copy(), t))
+            data.qfrc_applied[:] = tau
+            mujoco.mj_step(model, data)
+        return q_log
+
+    wall, q_mj = best_time(mujoco_loop)
+    print(f"  MuJoCo RK4 at 1 ms, same controller   {wall * 1e3:7.1f} ms  {wall / n * 1e6:5.1f} "
+          f"us per sample   simulate / MuJoCo = {ours / wall:.2f}; "
+          f"max |q - q_MuJoCo| = {np.abs(r.q - q_mj).max():.2g} rad")
 
 
 def main() -> None:
     arm = Arm()
-    q_i = np.deg2rad([-60.0, -30.0, 20.0])
-    controller = ControllerSum(g=gravity_compensation, pd=JointPD(100.0, 20.0, np.zeros(3)))
-    print(f"closed loop, {T_FINAL:g} s, PD Kp=100 Kd=20 + gravity compensation")
-    print(f"{'integrator':<28s} {'wall [ms]':>9s} {'evals':>7s} {'floor [ms]':>10s} "
-          f"{'floor evals':>11s} {'us/eval ours':>12s} {'us/eval floor':>13s}")
-    for label, method, rtol, atol in [("RK45, rtol 1e-8", "RK45", 1e-8, 1e-10),
-                                      ("LSODA, rtol 1e-8", "LSODA", 1e-8, 1e-10),
-                                      ("default (LSODA, rtol 1e-7)", None, 1e-7, 1e-9)]:
-        wall, r = best_time(lambda method=method, rtol=rtol, atol=atol: simulate(
-            arm, controller, q_i, t_final=T_FINAL, method=method, rtol=rtol, atol=atol))
-        floor, f = zero_rhs_floor(method or "LSODA", r.nfev, rtol, atol)
-        ours = (wall - floor) / r.nfev * 1e6
-        print(f"{label:<28s} {wall * 1e3:9.1f} {r.nfev:7d} {floor * 1e3:10.1f} {f.nfev:11d} "
-              f"{ours:12.1f} {floor / f.nfev * 1e6:13.1f}")
-
-    print("\nsampled-data mode, 1 kHz controller, same loop")
-    wall, r = best_time(lambda: simulate(arm, controller, q_i, t_final=T_FINAL,
-                                         sample_rate=1000.0))
-    print(f"  wall {wall * 1e3:.0f} ms, {r.nfev} evaluations, {len(r.t)} samples, "
-          f"{wall / len(r.t) * 1e6:.0f} us per sample")
+    controller = ControllerSum(g=gravity_compensation, pd=JointPD(KP, KD, np.zeros(3)))
+    continuous(arm, controller)
+    sampled(arm, controller)
 
 
 if __name__ == "__main__":

@@ -56,13 +56,13 @@ def compensation_torque(model: Arm, q: np.ndarray) -> np.ndarray:
     return tau
 
 
-def gravity_compensation_controller(model: Arm):
-    """The compensation as a controller ``(t, state) -> tau`` for :func:`simulate`."""
+def gravity_compensation_controller(t: float, state) -> np.ndarray:
+    """The compensation as a controller ``(t, state) -> tau`` for :func:`simulate`.
 
-    def controller(t, state):
-        return compensation_torque(model, state.q)
-
-    return controller
+    ``state.arm`` is the controller's online model: the plant itself unless
+    :func:`simulate` is given another one with ``model=...``.
+    """
+    return compensation_torque(state.arm, state.q)
 
 
 def online_model(arm: Arm, mass_scale: float) -> Arm:
@@ -79,8 +79,8 @@ def main(out_dir=None, quick=False) -> dict:
     q_i = np.deg2rad(Q_I_DEG)
     t_final = 2.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int(100 * t_final) + 1)
-    held = simulate(arm, gravity_compensation_controller(online_model(arm, MODEL_MASS_SCALE)),
-                    q_i, t_final=t_final, t_eval=t, rtol=1e-10, atol=1e-12)
+    held = simulate(arm, gravity_compensation_controller, q_i, t_final=t_final, t_eval=t,
+                    model=online_model(arm, MODEL_MASS_SCALE), rtol=1e-10, atol=1e-12)
     free = simulate(arm, zero_torque, q_i, t_final=t_final, t_eval=t, rtol=1e-10, atol=1e-12)
     for r in (held, free):
         if not r.success:

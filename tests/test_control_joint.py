@@ -1,12 +1,12 @@
 """Joint-space controllers (Tasks 4-8) and the PD equilibrium without gravity compensation (Task 6).
 
-The damped PD is checked on the real nonlinear arm: the closed-loop right-hand
-side built from ``arm.forward_dynamics`` and the controllers is linearised at
-the set point by finite differences, and its eigenvalues give the damping
-ratios; a small-amplitude simulation of one mode is checked against the
-textbook overshoot. The PD equilibrium is checked by its residual, by the
-forward dynamics at rest, by its asymptotic expansion in 1/Kp, and by a
-simulation that settles there.
+The damped PD is checked on the real nonlinear arm: the closed loop of
+``arm.forward_dynamics`` and the controllers is linearised at the set point
+(``planar3dof.analysis.linearize``, tested on its own in ``test_analysis.py``),
+and its modes give the damping ratios; a small-amplitude simulation of one
+mode is checked against the textbook overshoot. The PD equilibrium is
+checked by its residual, by the forward dynamics at rest, by its asymptotic
+expansion in 1/Kp, and by a simulation that settles there.
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planar3dof import Arm, ArmParams
+from planar3dof.analysis import linearize, modes, overshoot, second_order_overshoot
 from planar3dof.control import ControllerSum
-from planar3dof.control.damping import damping_matrix, overshoot, second_order_overshoot
+from planar3dof.control.damping import damping_matrix
 from planar3dof.control.joint import (
     DampedJointPD,
     JointPD,
@@ -32,7 +33,7 @@ from planar3dof.control.joint import (
     steady_state_error,
 )
 from planar3dof.state import RobotState
-from strategies import arm_params, arms, central_difference, random_arm
+from strategies import arm_params, arms, central_difference, oscillator_modes, random_arm
 
 Q_I = np.deg2rad([-60.0, -30.0, 20.0])
 KP = np.diag([100.0, 60.0, 20.0])
@@ -49,19 +50,17 @@ def closed_loop(arm, controller):
 
 
 def linearised_modes(arm, controller, q_d):
-    """(omega, zeta) of the closed loop linearised at rest at q_d (finite differences)."""
-    rhs = closed_loop(arm, controller)
-    x0 = np.concatenate([q_d, np.zeros(3)])
-    np.testing.assert_allclose(rhs(x0), 0.0, atol=1e-10)  # q_d is an equilibrium
-    s = np.linalg.eigvals(central_difference(rhs, x0))
-    upper = s[s.imag > 0]
-    assert len(upper) == 3, f"expected 3 oscillating modes, eigenvalues {s}"
-    upper = upper[np.argsort(np.abs(upper))]
-    return np.abs(upper), -upper.real / np.abs(upper)
+    """(omega, zeta) of the closed loop linearised at rest at q_d, all three oscillating."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # q_d must be an equilibrium of the loop
+        result = modes(linearize(arm, controller, q_d))
+    assert result.oscillating.all(), f"expected 3 oscillating modes, got {result}"
+    return result.frequency, result.damping
 
 
 def natural_frequencies(M, K):
-    return np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real))
+    """Undamped natural frequencies, ascending (the reference pencil with D = 0)."""
+    return oscillator_modes(M, np.zeros((3, 3)), K)[0]
 
 
 # -- gain_matrix and JointPD ------------------------------------------------------------------
@@ -103,9 +102,9 @@ def test_joint_pd_torque_reference_value():
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"Kp": [1, 2]}, "Kp must be"),
     ({"Kd": "x"}, "Kd must be"),
-    ({"q_d": [0.0, 0.0]}, "q_d must be 3 finite joint angles"),
-    ({"q_d": [0.0, np.nan, 0.0]}, "q_d must be 3 finite joint angles"),
-    ({"q_d": "up"}, "q_d must be 3 finite joint angles"),
+    ({"q_d": [0.0, 0.0]}, r"q_d must be 3 joint angles in rad \(shape \(3,\)\)"),
+    ({"q_d": [0.0, np.nan, 0.0]}, "q_d must be finite"),
+    ({"q_d": "up"}, "q_d must be 3 joint angles in rad"),
 ])
 def test_joint_pd_rejects_bad_input(kwargs, message):
     args = {"Kp": 10.0, "Kd": 1.0, "q_d": [0.0, 0.0, 0.0]} | kwargs
@@ -138,14 +137,9 @@ def test_damped_pd_factorization_linearised_arm_is_close_to_designed_damping(arm
     np.testing.assert_allclose(ratios, zeta, atol=0.1)  # a scan at zeta = 0.7: at most 0.022
     # the nonlinear arm linearised at rest is the quasi-stationary model M x'' + D x' + Kp x = 0
     M = arm.mass_matrix(Q_I)
-    D = damping_matrix(M, KP, zeta)
-    model = np.block([[np.zeros((3, 3)), np.eye(3)],
-                      [-np.linalg.solve(M, KP), -np.linalg.solve(M, D)]])
-    s = np.linalg.eigvals(model)
-    s = s[s.imag > 0]
-    s = s[np.argsort(np.abs(s))]
-    np.testing.assert_allclose(np.abs(s), omega, rtol=1e-6)
-    np.testing.assert_allclose(-s.real / np.abs(s), ratios, atol=1e-6)
+    model_omega, model_zeta, _ = oscillator_modes(M, damping_matrix(M, KP, zeta), KP)
+    np.testing.assert_allclose(model_omega, omega, rtol=1e-6)
+    np.testing.assert_allclose(model_zeta, ratios, atol=1e-6)
 
 
 def test_damped_pd_factorization_on_default_arm_at_initial_pose():
@@ -201,7 +195,7 @@ def test_damped_pd_uses_the_current_inertia():
     ({"Kp": [1, 2]}, "Kp must be a number"),
     ({"zeta": -0.5}, "zeta must be finite and non-negative"),
     ({"zeta": [0.5, 0.5]}, "zeta must be a number or 3 numbers"),
-    ({"q_d": [0.0, 0.0]}, "q_d must be 3 finite joint angles"),
+    ({"q_d": [0.0, 0.0]}, "q_d must be 3 joint angles in rad"),
     ({"method": "sqrtm"}, "method must be one of"),
 ])
 def test_damped_pd_rejects_bad_input(kwargs, message):
@@ -292,11 +286,11 @@ def test_non_convergence_is_reported_with_a_hint():
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (("arm", KP, Q_I), "arm must be an Arm"),
-    ((None, KP, Q_I), "arm must be an Arm"),
+    (("arm", KP, Q_I), "arm must be a planar3dof.Arm"),
+    ((None, KP, Q_I), "arm must be a planar3dof.Arm"),
     ((Arm(), [1, 2], Q_I), "Kp must be"),
-    ((Arm(), KP, [0.0, 0.0]), "q_d must be 3 finite joint angles"),
-    ((Arm(), KP, Q_I, [np.inf, 0.0, 0.0]), "q0 must be 3 finite joint angles"),
+    ((Arm(), KP, [0.0, 0.0]), "q_d must be 3 joint angles in rad"),
+    ((Arm(), KP, Q_I, [np.inf, 0.0, 0.0]), "q0 must be finite"),
 ])
 def test_pd_equilibrium_rejects_bad_input(args, message):
     with pytest.raises(ValueError, match=message):

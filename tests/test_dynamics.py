@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from scipy.integrate import solve_ivp
 
-from planar3dof import Arm, ArmParams
+from planar3dof import POSITION, Arm, ArmParams, SingularityError
 from strategies import (
     arms,
     central_difference,
@@ -172,9 +172,11 @@ def test_cartesian_mass_matrix_is_the_inertia_felt_at_the_tcp():
     F = np.array([1.0, -2.0])
     ddq = np.linalg.solve(arm.mass_matrix(q), J[:2].T @ F)
     np.testing.assert_allclose(J[:2] @ ddq, np.linalg.solve(Lt, F), rtol=1e-10)
-    with pytest.raises(ValueError, match="singular"):
+    with pytest.raises(SingularityError, match="singular") as info:
         arm.cartesian_mass_matrix([0.2, 0.0, 0.5])
-    with pytest.raises(ValueError, match="task"):
+    assert isinstance(info.value, ValueError)  # old callers catch ValueError
+    np.testing.assert_allclose(arm.cartesian_mass_matrix(q, task=POSITION), Lt, rtol=1e-15)
+    with pytest.raises(ValueError, match="task must be"):
         arm.cartesian_mass_matrix(q, task="x")
 
 

@@ -1,4 +1,5 @@
 import math
+import re
 
 import numpy as np
 import pytest
@@ -169,7 +170,7 @@ def test_measurement_noise_is_seeded_and_has_the_requested_size():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"arm": "arm"}, "arm must be an Arm"),
+        ({"arm": "arm"}, "arm must be a planar3dof.Arm"),
         ({"controller": 3}, "controller must be callable"),
         ({"q0": [0, 0]}, r"q0 must have shape \(3,\)"),
         ({"q0": np.zeros((2, 3))}, r"q0 must have shape \(3,\)"),
@@ -207,3 +208,219 @@ def test_disturbance_sees_the_true_state_while_the_controller_sees_the_noisy_one
     logged = np.array(seen[-1])
     np.testing.assert_allclose(logged, r.q[-1], atol=1e-15)
     assert np.abs(r.q_measured - r.q).max() > 1e-3
+
+
+# -- sampled blocks, online model, options, singularities (issue: simulation core) -----------
+
+
+class Recorder:
+    """A block that records what the loop gives it and outputs the sample count and time."""
+
+    def __init__(self):
+        self.resets, self.calls, self.output = [], [], None
+
+    def reset(self, t0, state, period):
+        self.resets.append((t0, state.q.copy(), period))
+        self.count = 0
+
+    def update(self, t, state, tau):
+        self.calls.append((t, state.q.copy(), state.dq.copy(), np.array(tau)))
+        self.count += 1
+        self.output = np.array([self.count, t])
+        return self.output
+
+
+def test_a_block_sees_every_sample_once_in_order_with_the_torque_of_the_last_interval():
+    arm = random_arm(11)
+    block = Recorder()
+    c = ControllerSum(g=gravity_compensation, pd=JointPD([30, 20, 5], [6, 4, 1], [0.2, 0, 0]))
+    r = simulate(arm, c, Q_I, t_final=0.3, sample_rate=200.0, blocks={"rec": block},
+                 noise_std=(1e-3, 1e-2), seed=4)
+    assert r.success, r.message
+    assert len(block.resets) == 1
+    t0, q0, period = block.resets[0]
+    assert t0 == 0.0 and period == pytest.approx(1 / 200.0)
+    np.testing.assert_array_equal(q0, r.q_measured[0])  # reset sees the first measurement
+    times = [call[0] for call in block.calls]
+    np.testing.assert_array_equal(times, r.t)  # once per sample, in order
+    np.testing.assert_array_equal([call[1] for call in block.calls], r.q_measured)
+    np.testing.assert_array_equal([call[2] for call in block.calls], r.dq_measured)
+    applied = np.array([call[3] for call in block.calls])
+    np.testing.assert_array_equal(applied[0], np.zeros(3))
+    np.testing.assert_array_equal(applied[1:], r.tau[:-1])  # the torque held before each sample
+    assert r.signals["rec"].shape == (len(r.t), 2)
+    np.testing.assert_array_equal(r.signals["rec"][:, 0], np.arange(1, len(r.t) + 1))
+
+
+def test_a_controller_reads_a_blocks_output_of_the_same_sample():
+    block = Recorder()
+
+    def controller(t, state):  # acts on what the block said at this very sample
+        return np.full(3, block.output[1])
+
+    r = simulate(Arm(), controller, Q_I, t_final=0.05, sample_rate=100.0, blocks={"b": block})
+    np.testing.assert_allclose(r.tau[:, 0], r.t)
+
+
+def test_a_controller_with_memory_is_reset_by_simulate_in_both_modes():
+    class Counting:
+        def __init__(self):
+            self.resets = []
+
+        def reset(self, t0, state, period):
+            self.resets.append((t0, period))
+
+        def __call__(self, t, state):
+            return state.g
+
+    c = Counting()
+    simulate(Arm(), ControllerSum(part=Switched(c, off_at=0.5)), Q_I, t_final=0.1,
+             sample_rate=100.0)
+    simulate(Arm(), c, Q_I, t_final=0.1)
+    assert c.resets == [(0.0, pytest.approx(0.01)), (0.0, None)]
+
+
+@pytest.mark.parametrize(("blocks", "sample_rate", "message"), [
+    ({"obs": Recorder()}, None, "block 'obs' runs once per sample and needs sample_rate"),
+    ({"obs": object()}, 100.0, r"block 'obs' has no reset\(\) method"),
+    ([Recorder()], 100.0, "blocks must be a dict"),
+])
+def test_bad_blocks_are_refused_with_their_name(blocks, sample_rate, message):
+    with pytest.raises(ValueError, match=message):
+        simulate(Arm(), zero_torque, Q_I, t_final=0.1, blocks=blocks, sample_rate=sample_rate)
+
+
+def test_a_block_with_a_bad_output_is_named():
+    class Flat(Recorder):
+        def update(self, t, state, tau):
+            return np.zeros((2, 2))
+
+    with pytest.raises(ValueError, match="block 'flat' returned shape"):
+        simulate(Arm(), zero_torque, Q_I, t_final=0.1, sample_rate=100.0, blocks={"flat": Flat()})
+
+
+@pytest.mark.parametrize("option", ["blokcs", "sample_rte", "tolerance"])
+def test_an_unknown_keyword_is_refused_with_its_name(option):
+    with pytest.raises(ValueError, match=f"unknown keyword argument.*'{option}'"):
+        simulate(Arm(), zero_torque, Q_I, t_final=0.1, **{option: 1})
+
+
+@pytest.mark.parametrize("sample_rate", [None, 500.0])
+def test_a_lighter_online_model_leaves_the_offset_pd_equilibrium_predicts(sample_rate):
+    """With a model 10 % too light, 10 % of gravity is left for the PD to carry."""
+    arm = random_arm(12, friction=(0.2, 0.2, 0.2))
+    p = arm.params
+
+    def scaled(s):
+        return Arm(ArmParams(l=p.l, lc=p.lc, m=tuple(s * m for m in p.m),
+                             I=tuple(s * i for i in p.I), friction=p.friction))
+
+    Kp, q_d = np.array([150.0, 100.0, 40.0]), np.array([0.3, -0.5, 0.4])
+    c = ControllerSum(g=gravity_compensation, pd=JointPD(Kp, [40, 25, 8], q_d))
+    r = simulate(arm, c, q_d, t_final=8.0, model=scaled(0.9), sample_rate=sample_rate)
+    assert r.success, r.message
+    # gravity is linear in the masses: plant minus model gravity is that of a 0.1-mass arm
+    from planar3dof.control import pd_equilibrium
+    expected = pd_equilibrium(scaled(0.1), Kp, q_d)
+    np.testing.assert_allclose(r.q[-1], expected, atol=2e-6)
+    assert np.abs(expected - q_d).max() > 1e-2  # the offset is real
+    # the controller saw the model: its gravity part is the lighter arm's
+    np.testing.assert_allclose(r.tau_parts["g"][-1], 0.9 * arm.gravity(r.q_measured[-1]),
+                               rtol=1e-9)
+    np.testing.assert_allclose(r.potential_energy, arm.potential_energy(r.q))  # the plant's
+
+
+def test_model_must_be_an_arm():
+    with pytest.raises(ValueError, match="model must be a planar3dof.Arm"):
+        simulate(Arm(), zero_torque, Q_I, model="light")
+
+
+def _singular_controller(at):
+    from planar3dof import SingularityError
+
+    def controller(t, state):
+        if t >= at:
+            raise SingularityError("the Cartesian inertia", state.q, 0.0)
+        return state.g
+
+    return controller
+
+
+@pytest.mark.parametrize("sample_rate", [None, 200.0])
+@pytest.mark.parametrize("at", [0.0, 0.137])
+def test_a_singularity_in_the_controller_ends_the_run_with_a_message(sample_rate, at):
+    r = simulate(Arm(), _singular_controller(at), Q_I, t_final=0.5, sample_rate=sample_rate)
+    assert not r.success
+    assert "singularity" in r.message and "task Jacobian is singular" in r.message
+    stopped = float(re.search(r"stopped at t = ([0-9.e+-]+) s", r.message).group(1))
+    assert at <= stopped <= at + 0.011  # within one output or sample interval
+    assert np.all(r.t < stopped)
+    if at > 0:
+        assert r.t[-1] >= at - 0.011  # what came before the singularity is kept
+
+
+def test_a_singularity_in_a_block_ends_the_run():
+    class Singular(Recorder):
+        def update(self, t, state, tau):
+            if t > 0.05:
+                _singular_controller(0.0)(t, state)
+            return super().update(t, state, tau)
+
+    r = simulate(Arm(), gravity_compensation, Q_I, t_final=0.2, sample_rate=100.0,
+                 blocks={"s": Singular()})
+    assert not r.success and "stopped at t = 0.06 s" in r.message
+    np.testing.assert_allclose(r.t, [0.0, 0.01, 0.02, 0.03, 0.04, 0.05])
+
+
+# -- the sampled-data integrator against solve_ivp ---------------------------------------------
+
+
+def _hold_loop_with_solve_ivp(arm, controller, q0, t_final, rate, rtol=1e-7, atol=1e-9):
+    """The reference: one solve_ivp(RK45) call per hold interval, first step = the interval."""
+    from scipy.integrate import solve_ivp
+
+    n = int(round(t_final * rate))
+    y = np.concatenate([q0, np.zeros(3)])
+    out = [y]
+    for k in range(n):
+        t = k / rate
+        tau = controller(t, RobotState(arm, y[:3], y[3:], t))
+        t_next = (k + 1) / rate
+
+        def rhs(s, u, tau=tau):
+            return np.concatenate((u[3:], arm.forward_dynamics(u[:3], u[3:], tau)))
+
+        sol = solve_ivp(rhs, (t, t_next), y, method="RK45", rtol=rtol, atol=atol,
+                        first_step=t_next - t)
+        y = sol.y[:, -1]
+        out.append(y)
+    return np.array(out)
+
+
+@pytest.mark.parametrize(("rtol", "atol"), [(1e-7, 1e-9), (1e-11, 1e-13)])
+def test_the_sampled_loop_equals_solve_ivp_per_hold_interval(rtol, atol):
+    arm = random_arm(13, friction=(0.1, 0.3, 0.2))
+    c = ControllerSum(g=gravity_compensation, pd=JointPD([80, 50, 10], [15, 9, 2], [0.4, 0.2, 0]))
+    r = simulate(arm, c, Q_I, t_final=1.0, sample_rate=250.0, rtol=rtol, atol=atol)
+    ref = _hold_loop_with_solve_ivp(arm, c, Q_I, 1.0, 250.0, rtol, atol)
+    np.testing.assert_allclose(r.q, ref[:, :3], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.dq, ref[:, 3:], rtol=0, atol=1e-10)
+
+
+def test_the_sampled_loop_honours_max_step_and_other_methods():
+    arm = random_arm(14)
+    c = ControllerSum(g=gravity_compensation, pd=JointPD(50, 10, [0.3, 0.1, 0.0]))
+    plain = simulate(arm, c, Q_I, t_final=0.5, sample_rate=100.0)
+    small = simulate(arm, c, Q_I, t_final=0.5, sample_rate=100.0, max_step=1e-3)
+    other = simulate(arm, c, Q_I, t_final=0.5, sample_rate=100.0, method="DOP853", rtol=1e-10)
+    assert small.nfev >= 10 * 6 * 50  # at least ten steps per 10 ms interval
+    assert plain.nfev < small.nfev
+    for r in (small, other):
+        assert r.success
+        np.testing.assert_allclose(r.q, plain.q, atol=1e-6)
+
+
+def test_the_sampled_loop_reports_divergence():
+    r = simulate(Arm(), JointPD(2000.0, 200.0, [0, 0, 0]), Q_I, t_final=2.0, sample_rate=100.0)
+    assert not r.success and "diverged" in r.message and "sample rate" in r.message
+    assert r.t[-1] < 2.0

@@ -8,9 +8,12 @@ Angles in rad and SI units throughout.
 
 from .angles import wrap_angle
 from .arm import Arm
+from .errors import SingularityError
 from .params import ArmParams
 from .simulate import SimulationResult, simulate
 from .state import RobotState
+from .taskspace import POSE, POSITION, Task, TaskState
 
-__all__ = ["Arm", "ArmParams", "RobotState", "SimulationResult", "simulate", "wrap_angle"]
+__all__ = ["POSE", "POSITION", "Arm", "ArmParams", "RobotState", "SimulationResult",
+           "SingularityError", "Task", "TaskState", "simulate", "wrap_angle"]
 __version__ = "0.1.0"

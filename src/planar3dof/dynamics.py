@@ -16,14 +16,18 @@ The methods live on :class:`planar3dof.Arm`; this module holds them as a mixin.
 from __future__ import annotations
 
 import math
+from functools import cached_property
 
 import numpy as np
 
 from ._arrays import State, checked, combine, matrix, split, vector
 from .kinematics import _absolute_trig
 from .params import ArmParams
+from .taskspace import POSE, Task, _operational_space, as_task
 
 __all__ = ["DynamicsMixin"]
+
+_ARRAY = np.ndarray
 
 
 def _relative_trig(q: State):
@@ -67,62 +71,67 @@ def _gravity_entries(k, g0, e_g, trig):
     return k1 * (ey * c1 - ex * s1) + t2, t2, t3
 
 
-def _solve_spd3(M, b):
-    """Solve ``M x = b`` for one symmetric positive definite 3x3 ``M`` (Cholesky).
+def _single_state_dynamics(p: ArmParams):
+    """Forward dynamics of one state on plain floats, compiled for one parameter set.
 
-    ``M`` is given as its upper triangle ``(M11, M12, M13, M22, M23, M33)``.
-    Plain floats: for one state this is several times faster than
-    ``np.linalg.solve``, and it forms no inverse.
+    Returns ``fd(q1, q2, q3, d1, d2, d3, t1, t2, t3) -> (a1, a2, a3)``: the joint
+    accelerations of :meth:`DynamicsMixin.forward_dynamics` for the joint angles
+    ``q``, velocities ``d`` and total joint torque ``t`` (commanded plus external),
+    friction included. The constants are bound once, so that a call is only the
+    arithmetic: this is the simulation's hot path. The Coriolis term is formed
+    directly as the vector ``C(q, dq) dq`` of the Christoffel form of
+    :func:`_coriolis_entries`; each gravity term ``k (e_y cos a - e_x sin a)`` is
+    written as ``k r cos(a + delta)`` with ``r = |(e_x, e_y)|``, ``tan delta = e_x / e_y``;
+    and ``M ddq = b`` is solved by a square-root-free Cholesky (L D L^T) factorization.
     """
-    m11, m12, m13, m22, m23, m33 = M
-    L11 = math.sqrt(m11)
-    L21 = m12 / L11
-    L31 = m13 / L11
-    L22 = math.sqrt(m22 - L21 * L21)
-    L32 = (m23 - L31 * L21) / L22
-    L33 = math.sqrt(m33 - L31 * L31 - L32 * L32)
-    y1 = b[0] / L11
-    y2 = (b[1] - L21 * y1) / L22
-    y3 = (b[2] - L31 * y1 - L32 * y2) / L33
-    x3 = y3 / L33
-    x2 = (y2 - L32 * x3) / L22
-    return ((y1 - L21 * x2 - L31 * x3) / L11, x2, x3)
-
-
-def _forward_dynamics_single(p: ArmParams, q, dq, tau, tau_ext=(0.0, 0.0, 0.0)):
-    """Forward dynamics of one state on plain floats (the simulation's hot path).
-
-    Same equation as :meth:`DynamicsMixin.forward_dynamics`; the Coriolis term
-    is formed directly as the vector ``C(q, dq) dq`` instead of the matrix.
-    """
-    const = p.constants
-    q1, q2, q3 = q
-    d1, d2, d3 = dq
-    c2, s2, c3, s3 = math.cos(q2), math.sin(q2), math.cos(q3), math.sin(q3)
-    c23, s23 = math.cos(q2 + q3), math.sin(q2 + q3)
-    z = const.zeta
-    # C(q, dq) dq, from the Christoffel form of _coriolis_entries
-    h3 = -z[4] * s23
-    h4 = -z[5] * s3
-    h5 = -(z[2] + z[6]) * s2 + h3
-    h6 = h3 + h4
-    d12 = d1 + d2
-    d123 = d12 + d3
-    cv1 = h5 * (d2 * d1 + d12 * d2) + h6 * d3 * (d1 + d2 + d123)
-    cv2 = -h5 * d1 * d1 + h4 * d3 * (d1 + d2 + d123)
-    cv3 = -h6 * d1 * d1 - h4 * d2 * (d1 + d12)
-    k1, k2, k3 = const.gravity
+    z1, z2, z3, z4, z5, z6, z7, z8, z9 = p.constants.zeta
+    k1, k2, k3 = p.constants.gravity
     ex, ey = p.g0 * p.e_g[0], p.g0 * p.e_g[1]
-    a12 = q1 + q2
-    a123 = a12 + q3
-    g3 = k3 * (ey * math.cos(a123) - ex * math.sin(a123))
-    g2 = k2 * (ey * math.cos(a12) - ex * math.sin(a12)) + g3
-    g1 = k1 * (ey * math.cos(q1) - ex * math.sin(q1)) + g2
+    r, delta = math.hypot(ex, ey), math.atan2(ex, ey)
+    r1, r2, r3 = k1 * r, k2 * r, k3 * r
     kf1, kf2, kf3 = p.friction
-    b = (tau[0] + tau_ext[0] - kf1 * d1 - cv1 - g1,
-         tau[1] + tau_ext[1] - kf2 * d2 - cv2 - g2,
-         tau[2] + tau_ext[2] - kf3 * d3 - cv3 - g3)
-    return _solve_spd3(_mass_entries(z, c2, c3, c23), b)
+    z37 = z3 + z7
+    m22_const = z2 + z8
+    m11_const = z1 + z2 + z4
+    cos, sin = math.cos, math.sin
+
+    def fd(q1, q2, q3, d1, d2, d3, t1, t2, t3):
+        c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
+        c23 = c2 * c3 - s2 * s3
+        s23 = s2 * c3 + c2 * s3
+        # C(q, dq) dq
+        h3 = -z5 * s23
+        h4 = -z6 * s3
+        h5 = -z37 * s2 + h3
+        h6 = h3 + h4
+        d12 = d1 + d2
+        w = d3 * (d12 + d12 + d3)
+        dd = d1 * d1
+        # b = tau - K_f dq - C dq - g
+        a1 = q1 + delta
+        a12 = a1 + q2
+        g3 = r3 * cos(a12 + q3)
+        g2 = r2 * cos(a12) + g3
+        b1 = t1 - kf1 * d1 - h5 * d2 * (d1 + d12) - h6 * w - r1 * cos(a1) - g2
+        b2 = t2 - kf2 * d2 + h5 * dd - h4 * w - g2
+        b3 = t3 - kf3 * d3 + h6 * dd + h4 * d2 * (d1 + d12) - g3
+        # M(q) = L D L^T
+        m23 = z9 + z6 * c3
+        m13 = m23 + z5 * c23
+        m22 = m22_const + 2.0 * z6 * c3
+        m12 = m22 + z37 * c2 + z5 * c23
+        m11 = m11_const + 2.0 * (z37 * c2 + z5 * c23 + z6 * c3)
+        l21 = m12 / m11
+        l31 = m13 / m11
+        D2 = m22 - l21 * m12
+        l32 = (m23 - l31 * m12) / D2
+        D3 = z9 - l31 * m13 - l32 * l32 * D2
+        y2 = b2 - l21 * b1
+        x3 = (b3 - l31 * b1 - l32 * y2) / D3
+        x2 = y2 / D2 - l32 * x3
+        return b1 / m11 - l21 * x2 - l31 * x3, x2, x3
+
+    return fd
 
 
 def _shape(v: State):
@@ -138,6 +147,17 @@ class DynamicsMixin:
     """Mass, Coriolis and gravity terms, energies and forward/inverse dynamics."""
 
     params: ArmParams
+
+    @cached_property
+    def single_state_dynamics(self):
+        """Unchecked forward dynamics of one state on floats (the simulation's hot path).
+
+        ``fd(q1, q2, q3, dq1, dq2, dq3, tau1, tau2, tau3) -> (ddq1, ddq2, ddq3)`` with
+        ``tau`` the total joint torque (commanded plus external), in the units of
+        :meth:`forward_dynamics`; no input checks. Use :meth:`forward_dynamics`
+        unless the call sits in a loop that has checked its inputs.
+        """
+        return _single_state_dynamics(self.params)
 
     # -- terms of eq. (4) -------------------------------------------------------------
 
@@ -198,8 +218,20 @@ class DynamicsMixin:
             In N m: the torques that gravity demands from the joints; a
             controller commanding ``tau = g(q)`` holds the arm still.
         """
-        q = checked("q", q)
         p = self.params
+        if type(q) is _ARRAY and q.shape == (3,):  # one state: the controllers' hot path
+            q1, q12, q123 = q.tolist()
+            q12 += q1
+            q123 += q12
+            try:
+                g = _gravity_entries(p.constants.gravity, p.g0, p.e_g, (
+                    math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12),
+                    math.cos(q123), math.sin(q123)))
+            except (TypeError, ValueError):  # not real numbers, or inf: checked below
+                g = (math.nan,)
+            if math.isfinite(sum(g)):
+                return np.array(g)
+        q = checked("q", q)
         return vector(_gravity_entries(p.constants.gravity, p.g0, p.e_g, _absolute_trig(q)),
                       _shape(q))
 
@@ -245,12 +277,28 @@ class DynamicsMixin:
         ddq : ndarray, shape (3,) or (..., 3)
             In rad/s^2.
         """
+        if tau_ext is None and type(q) is _ARRAY and type(dq) is _ARRAY and type(tau) is _ARRAY:
+            # the common case, one state as three arrays: no per-argument checks. A NaN or
+            # inf input cannot give a finite result, and other shapes or dtypes fail here;
+            # both go to the checked path below, which names the argument.
+            a, b, c = q.tolist(), dq.tolist(), tau.tolist()
+            if len(a) == 3 and len(b) == 3 and len(c) == 3:
+                try:
+                    r = self.single_state_dynamics(*a, *b, *c)
+                except (TypeError, ValueError):
+                    r = None
+                if r is not None and math.isfinite(r[0] + r[1] + r[2]):
+                    return np.array(r)
         q, dq, tau = checked("q", q), checked("dq", dq), checked("tau", tau)
         values = [q, dq, tau] if tau_ext is None else [q, dq, tau, checked("tau_ext", tau_ext)]
+        if type(q) is tuple and type(dq) is tuple and type(tau) is tuple:
+            if tau_ext is None:
+                return np.array(self.single_state_dynamics(*q, *dq, *tau))
+            e = values[3]
+            if type(e) is tuple:
+                return np.array(self.single_state_dynamics(
+                    *q, *dq, tau[0] + e[0], tau[1] + e[1], tau[2] + e[2]))
         p = self.params
-        if type(q) is tuple and type(dq) is tuple and type(tau) is tuple and (
-                tau_ext is None or type(values[3]) is tuple):
-            return np.array(_forward_dynamics_single(p, *values))
         values, shape = combine(*values)
         q, dq, tau = values[:3]
         const = p.constants
@@ -334,41 +382,36 @@ class DynamicsMixin:
 
     # -- operational space ------------------------------------------------------------
 
-    def cartesian_mass_matrix(self, q, task: str = "pose") -> np.ndarray:
+    def cartesian_mass_matrix(self, q, task: Task | str = POSE) -> np.ndarray:
         r"""Cartesian (operational-space) mass matrix, Problem 2.6.5.
 
         .. math:: \Lambda(q) = \left(J(q) M(q)^{-1} J(q)^T\right)^{-1}
 
-        computed with linear solves, not explicit inverses.
+        with ``J`` the task's rows of the Jacobian, computed with a linear solve
+        (no inverse of ``M``); :math:`\tfrac12 \dot x^T \Lambda \dot x` is the
+        kinetic energy of the arm moving its TCP at :math:`\dot x` (with the
+        least kinetic energy, if the task is redundant).
 
         Parameters
         ----------
         q : array_like, shape (3,) or (..., 3)
             Joint angles in rad.
-        task : {"pose", "position"}
+        task : Task or {"pose", "position"}
             ``"pose"``: 3x3, for ``[x, y, phi]``; ``"position"``: 2x2, for
             ``[x, y]`` (the translational impedance of section 2.4).
 
         Returns
         -------
         Lambda : ndarray, shape (k, k) or (..., k, k)
+            In kg for the ``x, y`` block (kg m^2 for ``phi``, kg m for the coupling).
 
         Raises
         ------
-        ValueError
-            If the task Jacobian is singular at ``q`` (Lambda is unbounded there).
+        SingularityError
+            A ``ValueError``: the task Jacobian is singular at ``q`` (or at one
+            configuration of the batch), see
+            :data:`planar3dof.taskspace.CONDITION_LIMIT`.
         """
-        if task not in ("pose", "position"):
-            raise ValueError(f"task must be 'pose' or 'position', got {task!r}")
-        J = self.jacobian(q)
-        if task == "position":
-            J = J[..., :2, :]
-        Jt = np.swapaxes(J, -1, -2)
-        inverse = J @ np.linalg.solve(self.mass_matrix(q), Jt)
-        if np.any(np.linalg.cond(inverse) > 1e12):
-            raise ValueError(
-                f"the {task} Jacobian is singular at q = {np.asarray(q).tolist()}: the "
-                "Cartesian mass matrix is unbounded there; evaluate it away from the "
-                "singular configurations (see Arm.manipulability)"
-            )
-        return np.linalg.solve(inverse, np.broadcast_to(np.eye(J.shape[-2]), inverse.shape))
+        t = as_task(task)
+        q = checked("q", q)
+        return _operational_space(t.rows(self.jacobian(q)), self.mass_matrix(q), self, q, t)[0]

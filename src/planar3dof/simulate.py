@@ -6,35 +6,48 @@ r"""Closed-loop simulation: the Dynamics block and the Controller block (lab Fig
     M(q)\ddot q + C(q, \dot q)\dot q + g(q) = \tau + \tau_f + \tau_{ext},
     \qquad \tau = \text{controller}(t, \text{state})
 
-with :func:`scipy.integrate.solve_ivp` and returns a :class:`SimulationResult`
-of arrays over time. Two modes:
+and returns a :class:`SimulationResult` of arrays over time. Two modes:
 
 * **continuous** (default): the controller is evaluated inside the
-  right-hand side, as an analogue controller would act;
+  right-hand side of :func:`scipy.integrate.solve_ivp`, as an analogue
+  controller would act;
 * **sampled-data** (``sample_rate=...``): the controller runs at a fixed rate
   and its torque is held between samples (zero-order hold); it sees the state
   sampled at that rate, optionally with measurement noise drawn there from a
-  seeded generator. The plant is integrated between the samples. Controllers
-  with memory (observers, filters) need this mode: they are called exactly
-  once per sample, in order.
+  seeded generator. Sampled blocks (:mod:`planar3dof.blocks`: observers,
+  filters) run here, once per sample, before the controller. Between two
+  samples the plant is integrated by an embedded Runge-Kutta pair, by default
+  scipy's RK45 pair (Dormand-Prince 5(4)) with scipy's step-size control,
+  written out on floats (see :func:`_dp45_interval`): the same results as one
+  ``solve_ivp`` call per hold interval at a fraction of its fixed cost.
+
+Who sees what: the controller and the blocks see states built on the online
+``model`` (the plant unless another is given), measured with noise in
+sampled-data mode; the disturbance, the integration and the logged energies
+use the plant and the true state.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._arrays import checked
 from .arm import Arm
+from .control.base import ControllerSum, reset, switch_times
+from .errors import SingularityError
 from .state import RobotState
+from .validation import check_arm, check_callable, joint_vector, positive, torque
 
 __all__ = ["simulate", "SimulationResult"]
 
 LOG_RATE = 100.0  # Hz: default output grid of continuous simulations
+
+# solve_ivp options simulate passes on; anything else is refused with its name
+_SOLVER_OPTIONS = ("max_step", "first_step", "min_step", "jac", "jac_sparsity", "lband", "uband")
 
 
 @dataclass(frozen=True)
@@ -60,15 +73,17 @@ class SimulationResult:
     q_measured, dq_measured : ndarray, shape (N, 3)
         The state the controller saw (with noise, in sampled-data mode).
     kinetic_energy, potential_energy : ndarray, shape (N,)
-        In J; ``energy`` is their sum.
+        In J, of the plant; ``energy`` is their sum.
     success : bool
-        False if the run stopped early (divergence, solver failure).
+        False if the run stopped early (divergence, singularity, solver failure).
     message : str
         Why it stopped, with a hint when it failed.
     nfev : int
-        Evaluations of the right-hand side (model + controller).
+        Evaluations of the plant's right-hand side.
     sample_rate : float or None
         The controller rate in Hz, ``None`` for continuous simulations.
+    signals : dict of str to ndarray, shape (N, k)
+        Output of each sampled block at the sample times, by the block's name.
     """
 
     t: np.ndarray
@@ -87,7 +102,8 @@ class SimulationResult:
     success: bool
     message: str
     nfev: int
-    sample_rate: float | None = field(default=None)
+    sample_rate: float | None = None
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def energy(self) -> np.ndarray:
@@ -95,10 +111,12 @@ class SimulationResult:
         return self.kinetic_energy + self.potential_energy
 
 
-class _Diverged(Exception):
-    def __init__(self, t: float, reason: str) -> None:
-        super().__init__(reason)
-        self.t, self.reason = t, reason
+class _Stop(Exception):
+    """Raised inside the loop to end a run early, with the time and the full message."""
+
+    def __init__(self, t: float, message: str) -> None:
+        super().__init__(message)
+        self.t, self.message = t, message
 
 
 def simulate(
@@ -108,6 +126,8 @@ def simulate(
     dq0=None,
     t_final: float = 5.0,
     *,
+    model: Arm | None = None,
+    blocks: Mapping[str, object] | None = None,
     t_eval=None,
     tau_ext: Callable | None = None,
     sample_rate: float | None = None,
@@ -124,12 +144,14 @@ def simulate(
     Parameters
     ----------
     arm : Arm
-        The plant (and the controller's online model, through the state).
+        The plant: its dynamics are integrated.
     controller : callable ``(t, state) -> tau``
         Joint torques in N m from the time in s and a :class:`RobotState`.
         Sub-controllers are combined with :class:`~planar3dof.control.ControllerSum`;
-        switching times of :class:`~planar3dof.control.Switched` parts are
-        integration breakpoints. In continuous mode it must be a pure function
+        switching times of its parts (:class:`~planar3dof.control.Switched`,
+        references that jump) are integration breakpoints. A controller with a
+        ``reset(t0, state, period)`` method (memory, e.g. the IK block) is
+        reset before the run. In continuous mode it must be a pure function
         of ``(t, state)``: it is also re-evaluated at the logged samples.
     q0 : array_like, shape (3,)
         Initial joint angles in rad.
@@ -137,11 +159,19 @@ def simulate(
         Initial joint velocities in rad/s (zero by default).
     t_final : float
         Duration in s.
+    model : Arm, optional
+        The controller's online model: controllers and blocks see states
+        built on it (Task 4: a model whose masses differ from the plant's).
+        Default: the plant.
+    blocks : dict of str to block, optional
+        Sampled blocks (see :mod:`planar3dof.blocks`), updated in this order
+        at every sample before the controller; their outputs are logged in
+        ``SimulationResult.signals``. Needs ``sample_rate``.
     t_eval : array_like, optional
         Output times within ``[0, t_final]`` (continuous mode). Default: every
         10 ms. In sampled-data mode the output is at the sample times.
     tau_ext : callable ``(t, state) -> tau_ext``, optional
-        External joint torque, given the *true* state (see
+        External joint torque, given the *true* state on the plant (see
         :mod:`planar3dof.disturbances`: joint torques, TCP forces, forces on a
         link).
     sample_rate : float, optional
@@ -157,41 +187,52 @@ def simulate(
         ``Kd = 20`` costs it about a seventh of RK45's evaluations; see
         ``benchmarks/bench_sim.py``). Sampled-data default: RK45, started with
         one step per hold interval (between samples the plant has no feedback,
-        so it is not stiff, and a step per interval keeps the per-call overhead
-        of ``solve_ivp`` low).
+        so it is not stiff); it runs on the built-in floating-point
+        Dormand-Prince pair, any other method through ``solve_ivp``.
     rtol, atol : float
-        Tolerances passed to ``solve_ivp``.
+        Relative and absolute tolerances, with ``solve_ivp``'s meaning.
     max_speed : float
         Joint speed in rad/s above which the run counts as diverged and stops.
     **solver_options
-        Passed to ``solve_ivp`` (for instance ``max_step``).
+        ``solve_ivp`` options: ``max_step``, ``first_step``, ``min_step``,
+        ``jac``, ``jac_sparsity``, ``lband``, ``uband``. Any other keyword is
+        refused with a ``ValueError`` naming it.
 
     Returns
     -------
     SimulationResult
-        With ``success=False`` and an explanatory ``message`` if the run diverged;
-        the arrays then end where it stopped.
+        With ``success=False`` and an explanatory ``message`` if the run
+        diverged, met a singularity (:class:`~planar3dof.SingularityError`
+        raised by a controller or block) or the solver failed; the arrays then
+        end where it stopped.
     """
-    if not isinstance(arm, Arm):
-        raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
-    if not callable(controller):
-        raise ValueError(f"controller must be callable (t, state) -> tau, got {controller!r}")
-    if tau_ext is not None and not callable(tau_ext):
-        raise ValueError(f"tau_ext must be callable (t, state) -> tau_ext, got {tau_ext!r}")
-    q0 = _single("q0", q0)
-    dq0 = np.zeros(3) if dq0 is None else _single("dq0", dq0)
-    t_final = _positive("t_final", t_final)
-    max_speed = _positive("max_speed", max_speed)
+    check_arm(arm)
+    model = arm if model is None else check_arm(model, "model")
+    check_callable("controller", controller, "(t, state) -> tau")
+    if tau_ext is not None:
+        check_callable("tau_ext", tau_ext, "(t, state) -> tau_ext")
+    unknown = sorted(set(solver_options) - set(_SOLVER_OPTIONS))
+    if unknown:
+        raise ValueError(f"simulate() got unknown keyword argument(s) {unknown}; its options are "
+                         "model, blocks, t_eval, tau_ext, sample_rate, noise_std, seed, method, "
+                         f"rtol, atol, max_speed and the solve_ivp options {list(_SOLVER_OPTIONS)}")
+    q0 = joint_vector("q0", q0)
+    dq0 = np.zeros(3) if dq0 is None else joint_vector("dq0", dq0)
+    t_final = positive("t_final", t_final, "s")
+    max_speed = positive("max_speed", max_speed, "rad/s")
+    rtol = positive("rtol", rtol)
+    atol = positive("atol", atol)
+    blocks = _blocks(blocks, sample_rate)
     switches = _switch_times(controller, tau_ext, t_final)
-    options = dict(rtol=rtol, atol=atol, **solver_options)
-    run = _Run(arm, controller, tau_ext, method or ("LSODA" if sample_rate is None else "RK45"),
-               max_speed, options)
+    run = _Run(arm, model, controller, tau_ext, blocks, max_speed,
+               method or ("LSODA" if sample_rate is None else "RK45"),
+               dict(rtol=rtol, atol=atol, **solver_options))
     y0 = np.concatenate([q0, dq0])
     if sample_rate is None:
         if noise_std is not None:
             raise ValueError("noise_std needs sample_rate: noise is drawn at the sample times")
         return run.continuous(y0, t_final, _output_times(t_eval, t_final), switches)
-    sample_rate = _positive("sample_rate", sample_rate)
+    sample_rate = positive("sample_rate", sample_rate, "Hz")
     if t_eval is not None:
         raise ValueError("t_eval is not used with sample_rate: the output is at the samples")
     sigma_q, sigma_dq = _noise(noise_std)
@@ -202,185 +243,437 @@ def simulate(
 class _Run:
     """One simulation: right-hand side, segment integration and logging."""
 
-    def __init__(self, arm, controller, tau_ext, method, max_speed, options):
-        self.arm, self.controller, self.tau_ext = arm, controller, tau_ext
-        self.method, self.max_speed, self.options = method, max_speed, options
+    def __init__(self, plant, model, controller, tau_ext, blocks, max_speed, method, options):
+        self.plant, self.model, self.controller = plant, model, controller
+        self.tau_ext, self.blocks = tau_ext, blocks
+        self.max_speed, self.method, self.options = max_speed, method, options
         self.nfev = 0
 
-        def too_fast(t, y):
-            _, _, _, a, b, c = y.tolist()
-            return max_speed - max(abs(a), abs(b), abs(c))
+    # -- the plant ------------------------------------------------------------------
 
-        too_fast.terminal = True
-        too_fast.direction = -1
-        self.events = [too_fast]
+    def _accelerations(self, t, y, tau, state=None):
+        """``ddq`` of the plant (floats) for the torque ``tau`` (floats) at the true state ``y``.
 
-    # -- integration ----------------------------------------------------------------
+        Only for runs with a disturbance, which sees the true state on the plant.
+        """
+        if state is None:
+            state = RobotState(self.plant, np.array(y[:3]), np.array(y[3:]), t)
+        e = torque("tau_ext", self.tau_ext(t, state)).tolist()
+        return self.plant.single_state_dynamics(*y, tau[0] + e[0], tau[1] + e[1], tau[2] + e[2])
 
-    def _integrate(self, rhs, a, b, y, t_out, first_step=False):
-        """Integrate over [a, b]; returns (times, states, failure message or None)."""
-        t_eval = np.unique(np.append(t_out, b))
-        options = self.options
-        if first_step and "first_step" not in options:
-            options = {**options, "first_step": b - a}
-        try:
-            sol = solve_ivp(rhs, (a, b), y, method=self.method, t_eval=t_eval,
-                            events=self.events, **options)
-        except _Diverged as err:
-            return np.empty(0), np.empty((0, 6)), _diverged_message(err.t, err.reason)
-        self.nfev += sol.nfev
-        states = np.asarray(sol.y, dtype=float).reshape(6, -1).T  # empty if stopped early
-        if sol.status == 1:
-            t_stop = float(sol.t_events[0][0])
-            return sol.t, states, _diverged_message(
-                t_stop, f"a joint speed exceeded max_speed = {self.max_speed:g} rad/s")
-        if sol.status < 0:
-            t_fail = sol.t[-1] if sol.t.size else a
-            return sol.t, states, f"the integrator failed after t = {t_fail:.4g} s: {sol.message}"
-        return sol.t, states, None
+    def _check(self, t: float, y: list[float]) -> None:
+        """Stop the run if the state is not finite or a joint is faster than ``max_speed``."""
+        if not math.isfinite(sum(y)):
+            raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+        if max(abs(y[3]), abs(y[4]), abs(y[5])) > self.max_speed:
+            raise _Stop(t, _diverged(
+                t, f"a joint speed exceeded max_speed = {self.max_speed:g} rad/s"))
 
-    def _plant(self, torque, a, b):
-        """Right-hand side of the plant on the segment [a, b] for a torque law ``torque``.
+    def _controlled(self, a: float, b: float):
+        """Right-hand side on [a, b] with the controller in the loop (continuous mode).
 
         Controller and disturbance see times up to just below ``b``: a switch at
         ``b`` belongs to the next segment, so the right-hand side stays smooth here.
         """
-        arm, tau_ext = self.arm, self.tau_ext
         t_hold = math.nextafter(b, a)
+        model, controller, check = self.model, self.controller, self._check
+        fd = self.plant.single_state_dynamics
+        disturbed = self.tau_ext is not None
+        same = model is self.plant
+        array, isfinite, ndarray = np.array, math.isfinite, np.ndarray
 
         def rhs(t, y):
-            if not all(map(math.isfinite, y.tolist())):
-                raise _Diverged(t, "the state became NaN or infinite")
-            t = min(t, t_hold)
-            q, dq = y[:3], y[3:]
-            state = RobotState(arm, q, dq, t)
-            ext = None if tau_ext is None else tau_ext(t, state)
-            return np.concatenate((dq, arm.forward_dynamics(q, dq, torque(t, state), ext)))
+            yl = y.tolist()
+            if not isfinite(sum(yl)) or max(abs(yl[3]), abs(yl[4]), abs(yl[5])) > max_speed:
+                check(t, yl)
+            if t > t_hold:
+                t = t_hold
+            state = RobotState(model, y[:3], y[3:], t)
+            try:
+                tau = controller(t, state)
+            except SingularityError as err:
+                raise _Stop(t, _singular(t, err)) from None
+            if type(tau) is not ndarray or tau.shape != (3,):
+                tau = torque("the controller", tau)
+            tau = tau.tolist()
+            if disturbed:
+                a = self._accelerations(t, yl, tau, state if same else None)
+            else:
+                a = fd(*yl, *tau)
+            return array((yl[3], yl[4], yl[5], a[0], a[1], a[2]))
+
+        max_speed = self.max_speed
+        return rhs
+
+    def _held(self, held: list[float], b: float):
+        """Right-hand side for a torque held constant until ``b`` (sampled-data mode)."""
+        t_hold = math.nextafter(b, -math.inf)
+        fd = self.plant.single_state_dynamics
+        t1, t2, t3 = held
+        isfinite = math.isfinite
+
+        if self.tau_ext is not None:
+            def rhs(t, y):
+                if not isfinite(sum(y)):
+                    raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+                a = self._accelerations(min(t, t_hold), y, held)
+                return [y[3], y[4], y[5], a[0], a[1], a[2]]
+        else:
+            def rhs(t, y):
+                if not isfinite(sum(y)):
+                    raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+                a = fd(*y, t1, t2, t3)
+                return [y[3], y[4], y[5], a[0], a[1], a[2]]
 
         return rhs
 
+    # -- integration ----------------------------------------------------------------
+
+    def _solve_ivp(self, rhs, a, b, y, t_out, first_step=False):
+        """Integrate over [a, b] with solve_ivp; returns (times, states)."""
+        options = self.options
+        if first_step and "first_step" not in options:
+            options = {**options, "first_step": b - a}
+        sol = solve_ivp(rhs, (a, b), y, method=self.method, t_eval=t_out, **options)
+        self.nfev += sol.nfev
+        if sol.status < 0:
+            t_fail = float(sol.t[-1]) if sol.t.size else a
+            raise _Stop(t_fail, f"the integrator failed after t = {t_fail:.4g} s: {sol.message}")
+        return sol.t, np.asarray(sol.y, dtype=float).reshape(6, -1).T
+
     def continuous(self, y0, t_final, t_out, switches):
-        start = RobotState(self.arm, y0[:3], y0[3:], 0.0)
-        self._command(0.0, start, start)  # fail early on a controller's wrong output shape
-        breaks = [0.0, *switches, t_final]
+        start = RobotState(self.model, y0[:3], y0[3:], 0.0)
         ts, ys, failure = [], [], None
+        try:
+            _reset(self.controller, 0.0, start, None)
+            self._command(0.0, start, None)  # fail early on a controller's wrong output shape
+        except _Stop as stop:
+            return self._result(np.empty(0), np.empty((0, 6)), [], [], stop.message, None)
+        breaks = [0.0, *switches, t_final]
         y = y0
         for a, b in zip(breaks[:-1], breaks[1:]):
-            rhs = self._plant(self.controller, a, b)
             out = t_out[(t_out >= a) & (t_out <= b)]
-            t, states, failure = self._integrate(rhs, a, b, y, out)
+            grid = np.unique(np.append(out, b))
+            try:
+                t, states = self._solve_ivp(self._controlled(a, b), a, b, y, grid)
+            except _Stop as stop:
+                failure, t, states = self._before(stop, a, y, grid)
             keep = np.isin(t, out)
             ts.append(t[keep])
             ys.append(states[keep])
             if failure is not None:
                 break
             y = states[-1]
-        t = np.concatenate(ts)
-        t, first = np.unique(t, return_index=True)
+        t, first = np.unique(np.concatenate(ts), return_index=True)
         states = np.concatenate(ys)[first]
-        q, dq = states[:, :3], states[:, 3:]
-        states = (RobotState(self.arm, qk, dqk, tk) for tk, qk, dqk in zip(t, q, dq))
-        logged = [self._command(state.t, state, state) for state in states]
-        return self._result(t, q, dq, q, dq, logged, failure, None)
+        logged = []
+        for tk, yk in zip(t, states):
+            state = RobotState(self.model, yk[:3], yk[3:], tk)
+            try:
+                logged.append(self._command(tk, state, None))
+            except _Stop as stop:
+                failure = failure or stop.message
+                break
+        states = states[: len(logged)]
+        return self._result(t[: len(logged)], states, states, logged, failure, None)
+
+    def _before(self, stop: _Stop, a: float, y, grid: np.ndarray):
+        """What a continuous segment from ``a`` computed before it stopped at ``stop``.
+
+        The failure showed at the evaluation time ``stop.t``, which the solver may
+        have reached with a large trial step. Bisect over the output times to find
+        the last one up to which the segment integrates without failing; return the
+        earliest failure message met, and the outputs up to that time.
+        """
+        good = (np.empty(0), np.empty((0, 6)))
+        candidates = grid[(grid > a) & (grid < stop.t)]
+        while candidates.size:
+            mid = candidates[(candidates.size - 1) // 2]
+            try:
+                good = self._solve_ivp(self._controlled(a, mid), a, mid, y,
+                                       grid[grid <= mid])
+                candidates = candidates[candidates > mid]
+            except _Stop as again:
+                stop = again if again.t < stop.t else stop
+                candidates = candidates[(candidates < mid) & (candidates < stop.t)]
+        return stop.message, good[0], good[1]
 
     def sampled(self, y0, t_final, rate, switches, sigma_q, sigma_dq, rng):
         n = int(math.floor(t_final * rate + 1e-9))
         times = np.arange(n + 1) / rate
-        t_log, q_log, dq_log, qm_log, dqm_log, logged = [], [], [], [], [], []
+        period = 1.0 / rate
+        fast = self.method == "RK45"  # the built-in pair; other methods through solve_ivp
+        options = self.options
+        rtol, atol = options["rtol"], options["atol"]
+        max_step = options.get("max_step", math.inf)
+        first_step = options.get("first_step", math.inf)
+        noisy = sigma_q is not None
+        t_log, true_log, measured_log, logged = [], [], [], []
         failure = None
-        y = y0
-        for k, t_k in enumerate(times):
-            q, dq = y[:3].copy(), y[3:].copy()
-            q_m = q + sigma_q * rng.standard_normal(3) if sigma_q is not None else q
-            dq_m = dq + sigma_dq * rng.standard_normal(3) if sigma_dq is not None else dq
-            command = self._command(t_k, RobotState(self.arm, q_m, dq_m, t_k),
-                                    RobotState(self.arm, q, dq, t_k))
-            for log, value in zip((t_log, q_log, dq_log, qm_log, dqm_log, logged),
-                                  (t_k, q, dq, q_m, dq_m, command)):
-                log.append(value)
+        y = y0.tolist()
+        applied = np.zeros(3)
+        for k, t_k in enumerate(times.tolist()):
+            q, dq = np.array(y[:3]), np.array(y[3:])
+            if noisy:
+                q = q + sigma_q * rng.standard_normal(3)
+                dq = dq + sigma_dq * rng.standard_normal(3)
+            measured = RobotState(self.model, q, dq, t_k)
+            try:
+                if k == 0:
+                    _reset(self.controller, t_k, measured, period)
+                    for block in self.blocks.values():
+                        block.reset(t_k, measured, period)
+                signals = {name: _output(name, block.update(t_k, measured, applied))
+                           for name, block in self.blocks.items()}
+                command = self._command(t_k, measured, y)
+            except _Stop as stop:
+                failure = stop.message
+                break
+            except SingularityError as err:  # raised by a block
+                failure = _singular(t_k, err)
+                break
+            t_log.append(t_k)
+            true_log.append(y)
+            measured_log.append(np.concatenate((q, dq)) if noisy else y)
+            logged.append((*command, signals))
             if k == n:
                 break
-            held = command[0]
-            t_next = times[k + 1]
-            inner = [s for s in switches if t_k < s < t_next]
-            for a, b in zip([t_k, *inner], [*inner, t_next]):
-                rhs = self._plant(lambda t, state, held=held: held, a, b)
-                _, states, failure = self._integrate(rhs, a, b, y, np.empty(0),
-                                                     first_step=True)
-                if failure is not None:
-                    break
-                y = states[-1]
-            if failure is not None:
+            applied = command[0]
+            held = applied.tolist()
+            t_next = float(times[k + 1])
+            inner = [s for s in switches if t_k < s < t_next] if switches else []
+            try:
+                for a, b in zip([t_k, *inner], [*inner, t_next]):
+                    if fast:
+                        y, nfev = _dp45_interval(self._held(held, b), a, b, y,
+                                                 min(first_step, b - a), rtol, atol, max_step,
+                                                 self._check)
+                        self.nfev += nfev
+                    else:
+                        rhs = self._held(held, b)
+                        _, states = self._solve_ivp(lambda t, u, rhs=rhs: rhs(t, u.tolist()), a,
+                                                    b, np.array(y), np.array([b]),
+                                                    first_step=True)
+                        y = states[-1].tolist()
+                        self._check(b, y)
+            except _Stop as stop:
+                failure = stop.message
                 break
-        return self._result(np.array(t_log), np.array(q_log), np.array(dq_log),
-                            np.array(qm_log), np.array(dqm_log), logged, failure, rate)
+        return self._result(np.array(t_log), np.array(true_log).reshape(-1, 6),
+                            np.array(measured_log).reshape(-1, 6), logged, failure, rate)
 
     # -- logging ----------------------------------------------------------------------
 
-    def _command(self, t, measured, true):
+    def _command(self, t, measured, y_true):
         """(tau, parts, tau_ext) at one sample: the controller sees the measured state,
-        the disturbance the true one."""
-        if hasattr(self.controller, "torques"):
-            parts = self.controller.torques(t, measured)
+        the disturbance the true one (``y_true``, or the measured state if ``None``)."""
+        controller = self.controller
+        try:
+            if isinstance(controller, ControllerSum):  # checks the shape of each part
+                parts = controller.torques(t, measured)
+            elif hasattr(controller, "torques"):
+                parts = {name: torque(f"controller {name!r}", tau)
+                         for name, tau in controller.torques(t, measured).items()}
+            else:
+                parts = {"controller": torque("the controller", controller(t, measured))}
+        except SingularityError as err:
+            raise _Stop(t, _singular(t, err)) from None
+        tau = None
+        for part in parts.values():
+            tau = part if tau is None else tau + part
+        if self.tau_ext is None:
+            return tau, parts, np.zeros(3)
+        if y_true is None and measured.arm is self.plant:
+            true = measured
         else:
-            parts = {"controller": self.controller(t, measured)}
-        parts = {name: _torque(name, tau) for name, tau in parts.items()}
-        tau = sum(parts.values())
-        ext = np.zeros(3) if self.tau_ext is None else _torque("tau_ext", self.tau_ext(t, true))
-        return tau, parts, ext
+            y = (np.concatenate((measured.q, measured.dq)) if y_true is None
+                 else np.asarray(y_true))
+            true = RobotState(self.plant, y[:3], y[3:], t)
+        return tau, parts, torque("tau_ext", self.tau_ext(t, true))
 
-    def _result(self, t, q, dq, q_m, dq_m, logged, failure, rate) -> SimulationResult:
-        arm = self.arm
+    def _result(self, t, states, measured, logged, failure, rate) -> SimulationResult:
+        plant = self.plant
         if len(logged) == 0:
             empty = np.empty((0, 3))
+            names = {name: np.empty((0, 0)) for name in self.blocks}
             return SimulationResult(t, empty, empty, empty, empty, {}, empty, empty, empty,
                                     empty, empty, np.empty(0), np.empty(0), False,
-                                    failure or "no samples", self.nfev, rate)
+                                    failure or "no samples", self.nfev, rate, names)
+        q, dq = states[:, :3], states[:, 3:]
         tau = np.array([c[0] for c in logged])
-        names = logged[0][1].keys()
-        parts = {name: np.array([c[1][name] for c in logged]) for name in names}
+        parts = {name: np.array([c[1][name] for c in logged]) for name in logged[0][1]}
         ext = np.array([c[2] for c in logged])
-        ddq = arm.forward_dynamics(q, dq, tau, ext)
-        J = arm.jacobian(q)
+        signals = ({name: np.array([c[3][name] for c in logged]) for name in self.blocks}
+                   if rate is not None else {})
+        J = plant.jacobian(q)
         return SimulationResult(
-            t=t, q=q, dq=dq, ddq=ddq, tau=tau, tau_parts=parts, tau_ext=ext,
-            x=arm.forward_kinematics(q), dx=(J @ dq[..., None])[..., 0],
-            q_measured=q_m, dq_measured=dq_m,
-            kinetic_energy=arm.kinetic_energy(q, dq), potential_energy=arm.potential_energy(q),
+            t=t, q=q, dq=dq, ddq=plant.forward_dynamics(q, dq, tau, ext), tau=tau,
+            tau_parts=parts, tau_ext=ext,
+            x=plant.forward_kinematics(q), dx=(J @ dq[..., None])[..., 0],
+            q_measured=measured[:, :3], dq_measured=measured[:, 3:],
+            kinetic_energy=plant.kinetic_energy(q, dq),
+            potential_energy=plant.potential_energy(q),
             success=failure is None,
             message=failure or f"completed {t[-1]:g} s",
-            nfev=self.nfev, sample_rate=rate,
+            nfev=self.nfev, sample_rate=rate, signals=signals,
         )
 
 
-def _diverged_message(t: float, reason: str) -> str:
+# -- the embedded Runge-Kutta pair ----------------------------------------------------
+
+# Dormand-Prince 5(4), the tableau of scipy.integrate.RK45: nodes c, stage weights a,
+# fifth-order weights b (b2 = 0) and the error weights e = b - b_hat (e2 = 0, e7 for the
+# FSAL stage).
+_C2, _C3, _C4, _C5 = 0.2, 0.3, 0.8, 8.0 / 9.0
+_A21 = 0.2
+_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
+_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+_A61, _A62, _A63, _A64, _A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0,
+                                -5103.0 / 18656.0)
+_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+_E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
+                                17253.0 / 339200.0, -22.0 / 525.0, 1.0 / 40.0)
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -0.2
+
+
+def _dp45_interval(rhs, a, b, y, h, rtol, atol, max_step=math.inf, check=None):
+    r"""Integrate ``y' = rhs(t, y)`` from ``a`` to ``b`` with the Dormand-Prince 5(4) pair.
+
+    The same method as :class:`scipy.integrate.RK45`, step by step: the fifth-order
+    solution is propagated, the embedded fourth-order one gives the error estimate
+
+    .. math::
+        \mathrm{err} = \sqrt{\tfrac1n \sum_i \left(\frac{h \sum_j e_j k_{j,i}}
+        {\mathrm{atol} + \mathrm{rtol}\,\max(|y_i|, |y_{\mathrm{new},i}|)}\right)^2}
+
+    a step is accepted when ``err < 1``, and the next step is scaled by
+    ``0.9 err^(-1/5)`` within [0.2, 10] (no growth right after a rejection), as in
+    scipy. Plain floats: for six states this avoids the fixed cost of a
+    ``solve_ivp`` call (its set-up, the initial evaluation bookkeeping, the dense
+    output), which dominates a hold interval of one millisecond.
+
+    Parameters
+    ----------
+    rhs : callable ``(t, y) -> list of floats``
+    a, b : float
+        Interval in s, ``b > a``.
+    y : list of float
+        State at ``a``.
+    h : float
+        First step to try (the whole interval, as the sampled loop asks).
+    rtol, atol : float
+        Tolerances, with ``solve_ivp``'s meaning.
+    max_step : float
+        Upper bound of the step.
+    check : callable ``(t, y)``, optional
+        Called on every accepted state (the divergence test).
+
+    Returns
+    -------
+    y : list of float
+        State at ``b``.
+    nfev : int
+        Evaluations of ``rhs``.
+    """
+    n = len(y)
+    t = a
+    f = rhs(t, y)
+    nfev = 1
+    h_abs = min(h, max_step)
+    while t < b:
+        min_step = 10.0 * (math.nextafter(t, math.inf) - t)
+        h_abs = max(h_abs, min_step)
+        rejected = False
+        while True:
+            h_abs = min(h_abs, max_step)
+            t_new = min(t + h_abs, b)
+            h = t_new - t
+            k1 = f
+            k2 = rhs(t + _C2 * h, [u + h * (_A21 * p) for u, p in zip(y, k1)])
+            k3 = rhs(t + _C3 * h, [u + h * (_A31 * p + _A32 * r)
+                                   for u, p, r in zip(y, k1, k2)])
+            k4 = rhs(t + _C4 * h, [u + h * (_A41 * p + _A42 * r + _A43 * s)
+                                   for u, p, r, s in zip(y, k1, k2, k3)])
+            k5 = rhs(t + _C5 * h, [u + h * (_A51 * p + _A52 * r + _A53 * s + _A54 * v)
+                                   for u, p, r, s, v in zip(y, k1, k2, k3, k4)])
+            k6 = rhs(t + h, [u + h * (_A61 * p + _A62 * r + _A63 * s + _A64 * v + _A65 * w)
+                             for u, p, r, s, v, w in zip(y, k1, k2, k3, k4, k5)])
+            y_new = [u + h * (_B1 * p + _B3 * s + _B4 * v + _B5 * w + _B6 * x)
+                     for u, p, s, v, w, x in zip(y, k1, k3, k4, k5, k6)]
+            f_new = rhs(t_new, y_new)
+            nfev += 6
+            total = 0.0
+            for u, un, p, s, v, w, x, z in zip(y, y_new, k1, k3, k4, k5, k6, f_new):
+                e = h * (_E1 * p + _E3 * s + _E4 * v + _E5 * w + _E6 * x + _E7 * z)
+                e /= atol + max(abs(u), abs(un)) * rtol
+                total += e * e
+            error = math.sqrt(total / n)
+            if error < 1.0:
+                factor = _MAX_FACTOR if error == 0.0 else min(_MAX_FACTOR,
+                                                              _SAFETY * error**_EXPONENT)
+                h_abs *= min(1.0, factor) if rejected else factor
+                break
+            if not math.isfinite(error):
+                raise _Stop(t_new, _diverged(t_new, "the integration step produced NaN or inf"))
+            h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
+            rejected = True
+            if h_abs < min_step:
+                raise _Stop(t, f"the integrator failed after t = {t:.4g} s: the required step "
+                            "fell below the smallest step the time resolution allows")
+        t, y, f = t_new, y_new, f_new
+        if check is not None:
+            check(t, y)
+    return y, nfev
+
+
+# -- helpers --------------------------------------------------------------------------
+
+
+def _reset(controller, t0, state, period) -> None:
+    """Reset a controller with memory (wrappers pass it on to their parts)."""
+    try:
+        reset(controller, t0, state, period)
+    except SingularityError as err:
+        raise _Stop(t0, _singular(t0, err)) from None
+
+
+def _output(name: str, value) -> np.ndarray:
+    out = np.asarray(value, dtype=float)
+    if out.ndim != 1:
+        raise ValueError(f"block {name!r} returned shape {out.shape} from update(); expected a "
+                         "1-D array of its outputs")
+    return out
+
+
+def _blocks(blocks, sample_rate) -> dict:
+    if blocks is None:
+        return {}
+    if not isinstance(blocks, Mapping):
+        raise ValueError(f"blocks must be a dict of name to block, got {type(blocks).__name__}")
+    for name, block in blocks.items():
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"block names must be non-empty strings, got {name!r}")
+        for method in ("reset", "update"):
+            if not callable(getattr(block, method, None)):
+                raise ValueError(f"block {name!r} has no {method}() method; a block needs "
+                                 "reset(t0, state, period) and update(t, state, tau) "
+                                 "(see planar3dof.blocks)")
+        if sample_rate is None:
+            raise ValueError(f"block {name!r} runs once per sample and needs sample_rate=...; "
+                             "continuous mode has no samples")
+    return dict(blocks)
+
+
+def _diverged(t: float, reason: str) -> str:
     return (f"diverged at t = {t:.4g} s: {reason}. Likely causes: controller gains too high "
             "(for the sample rate, in sampled-data mode), or an integration step too large "
             "(lower max_step or rtol).")
 
 
-def _torque(name: str, tau) -> np.ndarray:
-    tau = np.asarray(tau, dtype=float)
-    if tau.shape != (3,):
-        raise ValueError(f"{name} returned shape {tau.shape}, expected joint torques of shape (3,)")
-    return tau
-
-
-def _single(name: str, value) -> np.ndarray:
-    v = checked(name, value)
-    if not isinstance(v, tuple):
-        raise ValueError(f"{name} must have shape (3,), got shape {np.shape(value)}")
-    return np.array(v)
-
-
-def _positive(name: str, value) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be positive and finite, got {value}")
-    return value
+def _singular(t: float, err: SingularityError) -> str:
+    return (f"stopped at t = {t:.4g} s at a singularity: {err}. The controller needs a "
+            "task-space quantity that does not exist there.")
 
 
 def _output_times(t_eval, t_final: float) -> np.ndarray:
@@ -395,7 +688,7 @@ def _output_times(t_eval, t_final: float) -> np.ndarray:
 
 
 def _switch_times(controller, tau_ext, t_final: float) -> list[float]:
-    times = set(getattr(controller, "switch_times", ())) | set(getattr(tau_ext, "switch_times", ()))
+    times = set(switch_times(controller)) | set(switch_times(tau_ext))
     return sorted(s for s in times if 0.0 < s < t_final)
 
 

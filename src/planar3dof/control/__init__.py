@@ -1,15 +1,8 @@
 """Controllers: callables ``(t, state) -> tau`` that add up (lab Fig. 5b), and damping design."""
 
+from ..analysis import overshoot, second_order_overshoot, settling_time
 from .base import Controller, ControllerSum, Switched, zero_torque
-from .damping import (
-    DAMPING_METHODS,
-    DampingDesign,
-    damping_factors,
-    damping_matrix,
-    overshoot,
-    second_order_overshoot,
-    settling_time,
-)
+from .damping import DAMPING_METHODS, DampingDesign, damping_factors, damping_matrix
 from .ik_block import IK_METHODS, IKController, IKRecord
 from .joint import (
     DampedJointPD,

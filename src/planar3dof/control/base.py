@@ -5,6 +5,14 @@ and a :class:`~planar3dof.RobotState` to joint torques of shape ``(3,)`` in N m.
 It never integrates or plots. Sub-controllers add up (:class:`ControllerSum`)
 and each can be switched on or off, also at given times (:class:`Switched`),
 like the Enable ports of the lab's Simulink subsystems.
+
+Two optional attributes connect a controller to the simulation loop, and the
+wrappers here pass both on from the controllers they wrap, however deeply nested:
+
+* ``switch_times``: times in s at which the output jumps (a switch, a step in
+  the reference); :func:`~planar3dof.simulate` stops its integration there;
+* ``reset(t0, state, period)``: forget the memory before a run (see
+  :mod:`planar3dof.blocks`); :func:`~planar3dof.simulate` calls it.
 """
 
 from __future__ import annotations
@@ -15,8 +23,9 @@ from collections.abc import Callable
 import numpy as np
 
 from ..state import RobotState
+from ..validation import check_callable, torque
 
-__all__ = ["Controller", "ControllerSum", "Switched", "zero_torque"]
+__all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "reset", "switch_times"]
 
 Controller = Callable[[float, RobotState], np.ndarray]
 
@@ -40,8 +49,7 @@ class Switched:
 
     def __init__(self, controller: Controller, on_at: float = 0.0,
                  off_at: float = math.inf) -> None:
-        if not callable(controller):
-            raise ValueError(f"controller must be callable (t, state) -> tau, got {controller!r}")
+        check_callable("controller", controller, "(t, state) -> tau")
         on_at, off_at = float(on_at), float(off_at)
         if math.isnan(on_at) or math.isnan(off_at) or off_at < on_at:
             raise ValueError(f"need on_at <= off_at, got on_at={on_at}, off_at={off_at}")
@@ -55,12 +63,20 @@ class Switched:
 
     @property
     def switch_times(self) -> tuple[float, ...]:
-        """Finite times in s at which the output jumps (the simulation stops there)."""
-        return tuple(s for s in (self.on_at, self.off_at) if math.isfinite(s) and s > 0.0)
+        """Sorted times in s at which the output jumps: the switching times and those of
+        the wrapped controller while it is on (the simulation stops there)."""
+        own = {s for s in (self.on_at, self.off_at) if math.isfinite(s) and s > 0.0}
+        inner = {s for s in switch_times(self.controller) if self.on_at <= s < self.off_at}
+        return tuple(sorted(own | inner))
+
+    def reset(self, t0: float | None = None, state: RobotState | None = None,
+              period: float | None = None) -> None:
+        """Pass a reset on to the wrapped controller (see the module notes)."""
+        reset(self.controller, t0, state, period)
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
-        if self.is_on(t):
-            return np.asarray(self.controller(t, state), dtype=float)
+        if self.on_at <= t < self.off_at:
+            return self.controller(t, state)
         return np.zeros(3)
 
     def __repr__(self) -> str:
@@ -87,34 +103,47 @@ class ControllerSum:
         if not parts:
             raise ValueError("ControllerSum needs at least one sub-controller")
         for name, part in parts.items():
-            if not callable(part):
-                raise ValueError(f"sub-controller {name!r} must be callable (t, state) -> tau")
+            check_callable(f"sub-controller {name!r}", part, "(t, state) -> tau")
         self.parts = dict(parts)
+        self._first, *self._rest = self.parts.values()
+        self._labels = {name: f"controller {name!r}" for name in self.parts}
 
     def torques(self, t: float, state: RobotState) -> dict[str, np.ndarray]:
-        """Each sub-controller's torque, by name."""
-        return {name: _torque(name, part(t, state)) for name, part in self.parts.items()}
+        """Each sub-controller's torque, by name, checked for shape ``(3,)``."""
+        labels = self._labels
+        return {name: torque(labels[name], part(t, state)) for name, part in self.parts.items()}
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
-        # hot path: no per-part checks here (simulate checks the parts' shapes once up front)
-        total = np.zeros(3)
-        for part in self.parts.values():
-            total += part(t, state)
+        # hot path: no per-part checks here (simulate checks the parts' shapes up front)
+        total = np.asarray(self._first(t, state), dtype=float)
+        for part in self._rest:
+            total = total + part(t, state)
         return total
 
     @property
     def switch_times(self) -> tuple[float, ...]:
-        """Sorted times in s at which any sub-controller switches."""
-        return tuple(sorted({s for p in self.parts.values()
-                             for s in getattr(p, "switch_times", ())}))
+        """Sorted times in s at which any sub-controller's output jumps."""
+        return tuple(sorted({s for p in self.parts.values() for s in switch_times(p)}))
+
+    def reset(self, t0: float | None = None, state: RobotState | None = None,
+              period: float | None = None) -> None:
+        """Pass a reset on to every sub-controller that has memory (see the module notes)."""
+        for part in self.parts.values():
+            reset(part, t0, state, period)
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={v!r}" for k, v in self.parts.items())
         return f"ControllerSum({inner})"
 
 
-def _torque(name: str, tau) -> np.ndarray:
-    tau = np.asarray(tau, dtype=float)
-    if tau.shape != (3,):
-        raise ValueError(f"controller {name!r} returned shape {tau.shape}, expected (3,)")
-    return tau
+def switch_times(controller) -> tuple[float, ...]:
+    """The times in s at which a controller's output jumps; ``()`` if it declares none."""
+    return tuple(getattr(controller, "switch_times", ()))
+
+
+def reset(controller, t0: float | None = None, state: RobotState | None = None,
+          period: float | None = None) -> None:
+    """Call ``controller.reset(t0, state, period)`` if it has memory to forget; else nothing."""
+    method = getattr(controller, "reset", None)
+    if method is not None:
+        method(t0, state, period)

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import scipy.optimize
 
-from ..arm import Arm
 from ..state import RobotState
+from ..trajectory import Reference
+from ..validation import check_arm, gain_matrix, vector
 from .damping import DampingDesign
 
 __all__ = ["gravity_compensation", "JointPD", "DampedJointPD", "gain_matrix", "pd_equilibrium",
@@ -25,31 +27,12 @@ def gravity_compensation(t: float, state: RobotState) -> np.ndarray:
     return state.g
 
 
-def gain_matrix(name: str, value, size: int = 3) -> np.ndarray:
-    """A gain given as a scalar, a diagonal (``size`` values) or a ``size x size`` matrix.
-
-    Returns the ``(size, size)`` matrix; raises ``ValueError`` naming ``name``
-    for another shape or a non-finite entry.
-    """
-    try:
-        K = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
-                         f"got {value!r}") from None
-    if K.ndim == 0:
-        K = K * np.eye(size)
-    elif K.shape == (size,):
-        K = np.diag(K)
-    elif K.shape != (size, size):
-        raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
-                         f"got shape {K.shape}")
-    if not np.isfinite(K).all():
-        raise ValueError(f"{name} must be finite, got {K.tolist()}")
-    return K
-
-
 class JointPD:
-    r"""Joint PD regulator (Problem 2.2.1): :math:`\tau = K_p (q_d - q) - K_d \dot q`.
+    r"""Joint PD controller (Problem 2.2.1): :math:`\tau = K_p (q_d - q) + K_d (\dot q_d - \dot q)`.
+
+    For a constant set point (regulation, :math:`\dot q_d = 0`) this is the lab's
+    :math:`\tau = K_p (q_d - q) - K_d \dot q`. Given a trajectory, it also tracks the
+    trajectory's velocity.
 
     Parameters
     ----------
@@ -57,20 +40,54 @@ class JointPD:
         Stiffness in N m/rad (scalar or diagonal values are expanded).
     Kd : float, array_like (3,) or (3, 3)
         Damping in N m s/rad.
-    q_d : array_like, shape (3,)
-        Desired joint angles in rad.
+    q_d : array_like, shape (3,), or callable
+        Desired joint angles in rad: constant, a function ``t -> q_d``, or a
+        trajectory ``t -> (q_d, dq_d, ddq_d)`` (see
+        :class:`~planar3dof.trajectory.Reference`).
     """
 
     def __init__(self, Kp, Kd, q_d) -> None:
-        self.Kp = gain_matrix("Kp", Kp)
-        self.Kd = gain_matrix("Kd", Kd)
-        self.q_d = _joint_angles("q_d", q_d)
+        self._Kp = gain_matrix("Kp", Kp)
+        self._Kd = gain_matrix("Kd", Kd)
+        self.reference = Reference("q_d", q_d, 3, "joint angles in rad")
+        # diagonal gains (the usual case) act element by element: cheaper than a matrix product
+        diagonal = all(np.count_nonzero(K - np.diag(np.diag(K))) == 0
+                       for K in (self._Kp, self._Kd))
+        self._kp = np.diag(self._Kp).copy() if diagonal else None
+        self._kd = np.diag(self._Kd).copy() if diagonal else None
+        self._constant = self.reference.value if self.reference.is_constant else None
+
+    @property
+    def Kp(self) -> np.ndarray:  # noqa: N802 (the lab's symbol)
+        """Stiffness matrix, shape (3, 3), N m/rad."""
+        return self._Kp
+
+    @property
+    def Kd(self) -> np.ndarray:  # noqa: N802
+        """Damping matrix, shape (3, 3), N m s/rad."""
+        return self._Kd
+
+    @property
+    def q_d(self) -> np.ndarray | Callable:
+        """The set point as given: joint angles (3,) in rad or a function of time."""
+        return self.reference.value
+
+    @property
+    def switch_times(self) -> tuple[float, ...]:
+        """Times in s at which the set point jumps (a :func:`~planar3dof.trajectory.step`)."""
+        return self.reference.switch_times
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
-        return self.Kp @ (self.q_d - state.q) - self.Kd @ state.dq
+        if self._constant is not None and self._kp is not None:  # the common case, fast
+            return self._kp * (self._constant - state.q) - self._kd * state.dq
+        q_d, dq_d, _ = self.reference(t)
+        if self._kp is not None:
+            return self._kp * (q_d - state.q) + self._kd * (dq_d - state.dq)
+        return self._Kp @ (q_d - state.q) + self._Kd @ (dq_d - state.dq)
 
     def __repr__(self) -> str:
-        return f"JointPD(Kp={self.Kp.tolist()}, Kd={self.Kd.tolist()}, q_d={self.q_d.tolist()})"
+        q_d = self.q_d.tolist() if self.reference.is_constant else self.q_d
+        return f"JointPD(Kp={self._Kp.tolist()}, Kd={self._Kd.tolist()}, q_d={q_d!r})"
 
 
 class DampedJointPD:
@@ -106,7 +123,7 @@ class DampedJointPD:
     def __init__(self, Kp, zeta, q_d, method: str = "factorization") -> None:
         self.Kp = gain_matrix("Kp", Kp)
         self.design = DampingDesign(self.Kp, zeta, method, name="Kp")
-        self.q_d = _joint_angles("q_d", q_d)
+        self.q_d = vector("q_d", q_d, 3, "joint angles in rad")
 
     @property
     def zeta(self) -> np.ndarray:
@@ -129,7 +146,7 @@ class DampedJointPD:
                 f"q_d={self.q_d.tolist()}, method={self.method!r})")
 
 
-def pd_equilibrium(arm: Arm, Kp, q_d, q0=None) -> np.ndarray:
+def pd_equilibrium(arm, Kp, q_d, q0=None) -> np.ndarray:
     r"""Joint angles at which a PD regulator without gravity compensation comes to rest (Task 6).
 
     At rest (:math:`\dot q = \ddot q = 0`) the closed loop of Problem 2.2.2 keeps
@@ -172,11 +189,10 @@ def pd_equilibrium(arm: Arm, Kp, q_d, q0=None) -> np.ndarray:
     RuntimeError
         If the solver does not converge.
     """
-    if not isinstance(arm, Arm):
-        raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
+    check_arm(arm)
     Kp = gain_matrix("Kp", Kp)
-    q_d = _joint_angles("q_d", q_d)
-    start = q_d if q0 is None else _joint_angles("q0", q0)
+    q_d = vector("q_d", q_d, 3, "joint angles in rad")
+    start = q_d if q0 is None else vector("q0", q0, 3, "joint angles in rad")
 
     def residual(q):
         return Kp @ (q_d - q) - arm.gravity(q)
@@ -205,7 +221,7 @@ def pd_equilibrium(arm: Arm, Kp, q_d, q0=None) -> np.ndarray:
     return q
 
 
-def steady_state_error(arm: Arm, Kp, q_d, q0=None) -> np.ndarray:
+def steady_state_error(arm, Kp, q_d, q0=None) -> np.ndarray:
     r"""Remaining joint error of a PD regulator without gravity compensation (Task 6).
 
     .. math:: e = q_d - q^*, \qquad K_p\, e = g(q^*)
@@ -224,21 +240,11 @@ def steady_state_error(arm: Arm, Kp, q_d, q0=None) -> np.ndarray:
     e : ndarray, shape (3,)
         Error in rad.
     """
-    q_d = _joint_angles("q_d", q_d)
+    q_d = vector("q_d", q_d, 3, "joint angles in rad")
     return q_d - pd_equilibrium(arm, Kp, q_d, q0)
 
 
-def _joint_angles(name: str, value) -> np.ndarray:
-    try:
-        q = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 finite joint angles in rad, got {value!r}") from None
-    if q.shape != (3,) or not np.isfinite(q).all():
-        raise ValueError(f"{name} must be 3 finite joint angles in rad, got {q.tolist()}")
-    return q
-
-
-def _gravity_jacobian(arm: Arm, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+def _gravity_jacobian(arm, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
     """``d g / d q`` (3, 3) by central differences."""
     steps = h * np.eye(3)
     return np.stack([(arm.gravity(q + s) - arm.gravity(q - s)) / (2 * h) for s in steps], axis=1)
