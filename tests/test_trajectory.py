@@ -39,11 +39,14 @@ def dense(move, n=20001):
 def test_minimum_jerk_boundary_conditions(ends, t0, T):
     a, b = ends
     move = minimum_jerk(a, b, t0, T)
+    # t0 + T - t0 need not round to T: the normalised time at the end can miss 1 by an ulp,
+    # which the acceleration (scale |b - a| / T^2) shows at about 1e-14 of its scale
+    scale = 1.0 + np.abs(b - a).max() / T**2
     for t, value in ((t0, a), (t0 - 1.0, a), (t0 + T, b), (t0 + T + 3.0, b)):
         x, dx, ddx = move(t)
         np.testing.assert_allclose(x, value, atol=1e-12)
         np.testing.assert_allclose(dx, 0.0, atol=1e-12)
-        np.testing.assert_allclose(ddx, 0.0, atol=1e-12)
+        np.testing.assert_allclose(ddx, 0.0, atol=1e-12 * scale)
     # half way in time it is half way in value (the profile is point-symmetric)
     np.testing.assert_allclose(move(t0 + T / 2)[0], (a + b) / 2, atol=1e-12)
 

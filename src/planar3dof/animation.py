@@ -18,6 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
+from . import validation
 from .plotting import PATH_COLOR, _reach, _samples, _target, _times, draw_arm, update_arm
 
 __all__ = ["animate_motion", "frame_times"]
@@ -209,13 +210,5 @@ class _CanvasPillowWriter(PillowWriter):
 
 
 def _rates(fps, max_frames) -> tuple[float, int]:
-    try:
-        fps = float(fps)
-    except (TypeError, ValueError):
-        raise ValueError(f"fps must be a positive number, got {fps!r}") from None
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be positive and finite, got {fps}")
-    if (isinstance(max_frames, bool) or not isinstance(max_frames, (int, np.integer))
-            or max_frames < 2):
-        raise ValueError(f"max_frames must be an integer >= 2, got {max_frames!r}")
-    return fps, int(max_frames)
+    return validation.positive("fps", fps, "frames per second"), validation.count(
+        "max_frames", max_frames, minimum=2)

@@ -9,11 +9,11 @@ classes here map them to joint torques with the transposed Jacobian.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
+from . import validation
 from .state import RobotState
 
 __all__ = ["Pulse", "JointTorque", "TcpForce", "LinkForce"]
@@ -31,13 +31,9 @@ class Pulse:
     """
 
     def __init__(self, start: float, duration: float, value) -> None:
-        start, duration = float(start), float(duration)
-        if not (math.isfinite(start) and math.isfinite(duration) and duration > 0.0):
-            raise ValueError(f"need a finite start and duration > 0, got start={start}, "
-                             f"duration={duration}")
-        value = np.asarray(value, dtype=float)
-        if not np.isfinite(value).all():
-            raise ValueError(f"value must be finite, got {value.tolist()}")
+        start = validation.finite_number("start", start, "s")
+        duration = validation.positive("duration", duration, "s")
+        value = validation.finite_array("value", value)
         self.start, self.stop, self.value = start, start + duration, value
 
     @property
@@ -122,12 +118,9 @@ class LinkForce(_Disturbance):
     """
 
     def __init__(self, link: int, distance: float, force) -> None:
-        if link not in (0, 1, 2) or isinstance(link, bool):
-            raise ValueError(f"link must be 0, 1 or 2, got {link!r}")
-        if not math.isfinite(float(distance)):
-            raise ValueError(f"distance must be finite, got {distance!r}")
+        self.link = validation.link("link", link)
+        self.distance = validation.finite_number("distance", distance, "m")
         self._function = _as_function("force", force, ((2,),))
-        self.link, self.distance = int(link), float(distance)
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         F = np.asarray(self._function(t), dtype=float)

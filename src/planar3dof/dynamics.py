@@ -80,15 +80,12 @@ def _single_state_dynamics(p: ArmParams):
     friction included. The constants are bound once, so that a call is only the
     arithmetic: this is the simulation's hot path. The Coriolis term is formed
     directly as the vector ``C(q, dq) dq`` of the Christoffel form of
-    :func:`_coriolis_entries`; each gravity term ``k (e_y cos a - e_x sin a)`` is
-    written as ``k r cos(a + delta)`` with ``r = |(e_x, e_y)|``, ``tan delta = e_x / e_y``;
-    and ``M ddq = b`` is solved by a square-root-free Cholesky (L D L^T) factorization.
+    :func:`_coriolis_entries`, and ``M ddq = b`` is solved by a square-root-free
+    Cholesky (L D L^T) factorization.
     """
     z1, z2, z3, z4, z5, z6, z7, z8, z9 = p.constants.zeta
     k1, k2, k3 = p.constants.gravity
     ex, ey = p.g0 * p.e_g[0], p.g0 * p.e_g[1]
-    r, delta = math.hypot(ex, ey), math.atan2(ex, ey)
-    r1, r2, r3 = k1 * r, k2 * r, k3 * r
     kf1, kf2, kf3 = p.friction
     z37 = z3 + z7
     m22_const = z2 + z8
@@ -107,14 +104,17 @@ def _single_state_dynamics(p: ArmParams):
         d12 = d1 + d2
         w = d3 * (d12 + d12 + d3)
         dd = d1 * d1
+        # g(q), with the arithmetic of _gravity_entries: a gravity compensation computed by
+        # Arm.gravity then cancels it exactly
+        a12 = q1 + q2
+        a123 = a12 + q3
+        g3 = k3 * (ey * cos(a123) - ex * sin(a123))
+        g2 = k2 * (ey * cos(a12) - ex * sin(a12)) + g3
+        g1 = k1 * (ey * cos(q1) - ex * sin(q1)) + g2
         # b = tau - K_f dq - C dq - g
-        a1 = q1 + delta
-        a12 = a1 + q2
-        g3 = r3 * cos(a12 + q3)
-        g2 = r2 * cos(a12) + g3
-        b1 = t1 - kf1 * d1 - h5 * d2 * (d1 + d12) - h6 * w - r1 * cos(a1) - g2
-        b2 = t2 - kf2 * d2 + h5 * dd - h4 * w - g2
-        b3 = t3 - kf3 * d3 + h6 * dd + h4 * d2 * (d1 + d12) - g3
+        b1 = t1 - kf1 * d1 - (h5 * d2 * (d1 + d12) + h6 * w) - g1
+        b2 = t2 - kf2 * d2 - (h4 * w - h5 * dd) - g2
+        b3 = t3 - kf3 * d3 + (h6 * dd + h4 * d2 * (d1 + d12)) - g3
         # M(q) = L D L^T
         m23 = z9 + z6 * c3
         m13 = m23 + z5 * c23

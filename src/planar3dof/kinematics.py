@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from . import validation
 from ._arrays import State, checked, combine, matrix, split, vector
 from .params import ArmParams
 from .taskspace import POSE, Task, manipulability
@@ -187,12 +188,7 @@ class KinematicsMixin:
         return Jp
 
     def _link_and_distance(self, link, distance) -> tuple[int, float]:
-        if link not in (0, 1, 2) or isinstance(link, bool):
-            raise ValueError(f"link must be 0, 1 or 2, got {link!r}")
-        distance = float(distance)
-        if not math.isfinite(distance):
-            raise ValueError(f"distance must be finite, got {distance}")
-        return int(link), distance
+        return validation.link("link", link), validation.finite_number("distance", distance, "m")
 
     def manipulability(self, q, task: Task | str = POSE) -> np.ndarray | float:
         r"""Manipulability index :math:`\sqrt{\det(J J^T)}`, lab eq. (14).

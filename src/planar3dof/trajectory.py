@@ -19,12 +19,11 @@ side you want the move to take (from 170 deg to 190 deg, not to -170 deg).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
-from .validation import vector
+from .validation import finite_number, positive, vector
 
 __all__ = ["Trajectory", "MinimumJerk", "Step", "Sequence", "Reference", "minimum_jerk", "step",
            "sequence"]
@@ -61,8 +60,8 @@ class MinimumJerk:
 
     def __init__(self, x_start, x_end, t_start: float, duration: float) -> None:
         self.x_start, self.x_end = _endpoints(x_start, x_end)
-        self.t_start = _finite_time("t_start", t_start)
-        self.duration = _positive_time("duration", duration)
+        self.t_start = finite_number("t_start", t_start, "s")
+        self.duration = positive("duration", duration, "s")
 
     @property
     def t_end(self) -> float:
@@ -110,7 +109,7 @@ class Step:
 
     def __init__(self, x_start, x_end, t_switch: float) -> None:
         self.x_start, self.x_end = _endpoints(x_start, x_end)
-        self.t_switch = _finite_time("t_switch", t_switch)
+        self.t_switch = finite_number("t_switch", t_switch, "s")
 
     @property
     def t_start(self) -> float:
@@ -404,25 +403,6 @@ def _endpoints(x_start, x_end) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"x_start and x_end must have the same length, got {out[0].size} "
                          f"and {out[1].size}")
     return out[0], out[1]
-
-
-def _finite_time(name: str, value) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a time in s, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a time in s, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive_time(name: str, value) -> float:
-    v = _finite_time(name, value)
-    if v <= 0.0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
-    return v
 
 
 def _times(t) -> float | np.ndarray:

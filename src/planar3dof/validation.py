@@ -28,6 +28,7 @@ __all__ = [
     "finite_number",
     "gain_matrix",
     "joint_vector",
+    "link",
     "non_negative",
     "positive",
     "symmetric_matrix",
@@ -42,28 +43,13 @@ SYMMETRY_RTOL = 1e-8
 
 def finite_number(name: str, value: object, unit: str = "") -> float:
     """``value`` as a finite float; ``ValueError`` naming ``name`` otherwise (bools rejected)."""
-    what = f"a number{' in ' + unit if unit else ''}"
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {what}, got {value!r}") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return x
+    return _real(name, value, "a number", unit)
 
 
 def positive(name: str, value: object, unit: str = "") -> float:
     """``value`` as a positive finite float; ``ValueError`` naming ``name`` otherwise."""
-    what = f"a positive number{' in ' + unit if unit else ''}"
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {what}, got {value!r}") from None
-    if not (math.isfinite(x) and x > 0.0):
+    x = _real(name, value, "a positive number", unit)
+    if not x > 0.0:
         raise ValueError(f"{name} must be positive and finite, got {value!r}")
     return x
 
@@ -87,6 +73,14 @@ def count(name: str, value: object, minimum: int = 1) -> int:
     if n < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {n}")
     return n
+
+
+def link(name: str, value: object) -> int:
+    """A link index ``0, 1`` or ``2`` (0 is the link next to the base); bools rejected."""
+    if isinstance(value, bool) or value not in (0, 1, 2):
+        raise ValueError(f"{name} must be 0, 1 or 2 (0 is the link next to the base), "
+                         f"got {value!r}")
+    return int(value)  # type: ignore[call-overload]
 
 
 def check_flag(name: str, value: object) -> bool:
@@ -229,3 +223,17 @@ def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.nd
         raise ValueError(f"{name} must be symmetric, but |{name} - {name}^T| reaches "
                          f"{asymmetry:.3g}")
     return A if asymmetry == 0.0 else A - 0.5 * difference
+
+
+def _real(name: str, value: object, what: str, unit: str) -> float:
+    """``value`` as a finite float, or a ``ValueError`` saying it must be ``what``."""
+    what = f"{what} in {unit}" if unit else what
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return x

@@ -1,19 +1,46 @@
-"""Controllers: callables ``(t, state) -> tau`` that add up (lab Fig. 5b), and damping design."""
+"""Controllers: callables ``(t, state) -> tau`` that add up (lab Fig. 5b), and their design.
 
-from ..analysis import overshoot, second_order_overshoot, settling_time
-from .base import Controller, ControllerSum, Switched, zero_torque
+* controllers and their composition: :class:`ControllerSum`, :class:`Switched`,
+  :func:`gravity_compensation`, :class:`JointPD`, :class:`DampedJointPD`,
+  :class:`IKController`;
+* design: :func:`damping_matrix` and :class:`DampingDesign` (Problem 2.2.3),
+  :func:`pd_equilibrium` and :func:`steady_state_error` (Task 6);
+* metrics of a step response (from :mod:`planar3dof.analysis`).
+"""
+
+from ..analysis import overshoot, rise_time, second_order_overshoot, settling_time, step_info
+from ..validation import gain_matrix
+from .base import Controller, ControllerSum, Switched, reset, switch_times, zero_torque
 from .damping import DAMPING_METHODS, DampingDesign, damping_factors, damping_matrix
 from .ik_block import IK_METHODS, IKController, IKRecord
-from .joint import (
-    DampedJointPD,
-    JointPD,
-    gain_matrix,
-    gravity_compensation,
-    pd_equilibrium,
-    steady_state_error,
-)
+from .joint import DampedJointPD, JointPD, gravity_compensation, pd_equilibrium, steady_state_error
 
-__all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "JointPD", "DampedJointPD",
-           "gain_matrix", "gravity_compensation", "pd_equilibrium", "steady_state_error",
-           "damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS", "overshoot",
-           "settling_time", "second_order_overshoot", "IKController", "IKRecord", "IK_METHODS"]
+__all__ = [
+    # controllers and their composition
+    "Controller",
+    "ControllerSum",
+    "DampedJointPD",
+    "IKController",
+    "IKRecord",
+    "IK_METHODS",
+    "JointPD",
+    "Switched",
+    "gravity_compensation",
+    "reset",
+    "switch_times",
+    "zero_torque",
+    # design
+    "DAMPING_METHODS",
+    "DampingDesign",
+    "damping_factors",
+    "damping_matrix",
+    "gain_matrix",
+    "pd_equilibrium",
+    "steady_state_error",
+    # metrics
+    "overshoot",
+    "rise_time",
+    "second_order_overshoot",
+    "settling_time",
+    "step_info",
+]

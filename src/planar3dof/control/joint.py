@@ -18,7 +18,7 @@ from ..trajectory import Reference
 from ..validation import check_arm, gain_matrix, vector
 from .damping import DampingDesign
 
-__all__ = ["gravity_compensation", "JointPD", "DampedJointPD", "gain_matrix", "pd_equilibrium",
+__all__ = ["gravity_compensation", "JointPD", "DampedJointPD", "pd_equilibrium",
            "steady_state_error"]
 
 
