@@ -104,7 +104,8 @@ def main(out_dir=None, quick=False) -> dict:
                  fontsize=10)
     n = 6
     plot_stroboscopic(axes[1, 0], arm, held.q, n=n, t=held.t,
-                      title=r"with $\tau = g(q)$: the arm stays at $q_i$")
+                      title=(r"with $\tau = g(q)$: the arm stays at $q_i$" if drift < 1e-3 else
+                             rf"model masses $\times$ {MODEL_MASS_SCALE:g}: the arm sinks"))
     first = free.t <= 1.0
     plot_stroboscopic(axes[1, 1], arm, free.q[first], n=n, t=free.t[first],
                       title=r"$\tau = 0$: the arm falls (first second)")

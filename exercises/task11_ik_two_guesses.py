@@ -83,7 +83,7 @@ def plot_histories(ax, runs, last) -> None:
         lone = len(norms) == 1
         label = f"{METHOD_NAMES[method]}, {guess}"
         if not result.success:
-            label += f": stopped, {result.reason.split(' at ')[0]}"
+            label += f": stopped, {result.status.label}"
         ax.plot(np.arange(len(norms)), norms, ls=style, color=METHOD_COLORS[method], lw=1.6,
                 marker="X" if lone else ("o" if method == "newton" else None),
                 ms=11 if lone else 4, label=label)

@@ -299,10 +299,20 @@ def test_a_block_with_a_bad_output_is_named():
         simulate(Arm(), zero_torque, Q_I, t_final=0.1, sample_rate=100.0, blocks={"flat": Flat()})
 
 
-@pytest.mark.parametrize("option", ["blokcs", "sample_rte", "tolerance"])
+@pytest.mark.parametrize("option", ["blokcs", "sample_rte", "tolerance", "events"])
 def test_an_unknown_keyword_is_refused_with_its_name(option):
     with pytest.raises(ValueError, match=f"unknown keyword argument.*'{option}'"):
         simulate(Arm(), zero_torque, Q_I, t_final=0.1, **{option: 1})
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"sample_rate": 100.0, "min_step": 1e-6}, r"method 'RK45' does not use .*'min_step'"),
+    ({"method": "DOP853", "jac": None}, r"method 'DOP853' does not use .*'jac'"),
+    ({"method": "Euler"}, "method must be one of"),
+])
+def test_an_option_the_method_does_not_use_is_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        simulate(Arm(), zero_torque, Q_I, t_final=0.1, **kwargs)
 
 
 @pytest.mark.parametrize("sample_rate", [None, 500.0])

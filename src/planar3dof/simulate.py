@@ -46,8 +46,15 @@ __all__ = ["simulate", "SimulationResult"]
 
 LOG_RATE = 100.0  # Hz: default output grid of continuous simulations
 
-# solve_ivp options simulate passes on; anything else is refused with its name
-_SOLVER_OPTIONS = ("max_step", "first_step", "min_step", "jac", "jac_sparsity", "lband", "uband")
+# solve_ivp options simulate passes on, by method; anything else is refused with its name
+_STEP_OPTIONS = ("max_step", "first_step")
+_METHOD_OPTIONS = {
+    "RK45": _STEP_OPTIONS, "RK23": _STEP_OPTIONS, "DOP853": _STEP_OPTIONS,
+    "Radau": (*_STEP_OPTIONS, "jac", "jac_sparsity"),
+    "BDF": (*_STEP_OPTIONS, "jac", "jac_sparsity"),
+    "LSODA": (*_STEP_OPTIONS, "min_step", "jac", "lband", "uband"),
+}
+_SOLVER_OPTIONS = tuple(dict.fromkeys(o for opts in _METHOD_OPTIONS.values() for o in opts))
 
 
 @dataclass(frozen=True)
@@ -194,9 +201,11 @@ def simulate(
     max_speed : float
         Joint speed in rad/s above which the run counts as diverged and stops.
     **solver_options
-        ``solve_ivp`` options: ``max_step``, ``first_step``, ``min_step``,
-        ``jac``, ``jac_sparsity``, ``lband``, ``uband``. Any other keyword is
-        refused with a ``ValueError`` naming it.
+        ``solve_ivp`` options of the chosen method: ``max_step`` and
+        ``first_step`` for all; ``jac`` and ``jac_sparsity`` for Radau and BDF;
+        ``min_step``, ``jac``, ``lband`` and ``uband`` for LSODA. Any other
+        keyword, or one the method does not use, is refused with a
+        ``ValueError`` naming it.
 
     Returns
     -------
@@ -216,6 +225,13 @@ def simulate(
         raise ValueError(f"simulate() got unknown keyword argument(s) {unknown}; its options are "
                          "model, blocks, t_eval, tau_ext, sample_rate, noise_std, seed, method, "
                          f"rtol, atol, max_speed and the solve_ivp options {list(_SOLVER_OPTIONS)}")
+    method = method or ("LSODA" if sample_rate is None else "RK45")
+    if method not in _METHOD_OPTIONS:
+        raise ValueError(f"method must be one of {list(_METHOD_OPTIONS)}, got {method!r}")
+    unused = sorted(set(solver_options) - set(_METHOD_OPTIONS[method]))
+    if unused:
+        raise ValueError(f"method {method!r} does not use the option(s) {unused}; it takes "
+                         f"{list(_METHOD_OPTIONS[method])}")
     q0 = joint_vector("q0", q0)
     dq0 = np.zeros(3) if dq0 is None else joint_vector("dq0", dq0)
     t_final = positive("t_final", t_final, "s")
@@ -224,8 +240,7 @@ def simulate(
     atol = positive("atol", atol)
     blocks = _blocks(blocks, sample_rate)
     switches = _switch_times(controller, tau_ext, t_final)
-    run = _Run(arm, model, controller, tau_ext, blocks, max_speed,
-               method or ("LSODA" if sample_rate is None else "RK45"),
+    run = _Run(arm, model, controller, tau_ext, blocks, max_speed, method,
                dict(rtol=rtol, atol=atol, **solver_options))
     y0 = np.concatenate([q0, dq0])
     if sample_rate is None:
