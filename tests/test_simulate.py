@@ -434,3 +434,26 @@ def test_the_sampled_loop_reports_divergence():
     r = simulate(Arm(), JointPD(2000.0, 200.0, [0, 0, 0]), Q_I, t_final=2.0, sample_rate=100.0)
     assert not r.success and "diverged" in r.message and "sample rate" in r.message
     assert r.t[-1] < 2.0
+
+
+@pytest.mark.parametrize(("rtol", "atol"), [(1e-7, 1e-9), (1e-10, 1e-12)])
+def test_the_built_in_pair_takes_the_steps_of_scipys_rk45(rtol, atol):
+    """Over a long interval (many steps, rejected ones among them) the pair and scipy's
+    RK45 agree step for step: the same end state to rounding and the same evaluations."""
+    from scipy.integrate import solve_ivp
+
+    from planar3dof.simulate import _dp45_interval
+
+    def rhs(t, y):  # a damped oscillator with a forcing term, six states like the arm
+        return [y[3], y[4], y[5], -400.0 * y[0] - 2.0 * y[3] + math.sin(7 * t),
+                -30.0 * y[1] - 0.5 * y[4], -y[2] ** 3 - 0.1 * y[5]]
+
+    y0 = [1.0, -0.5, 0.3, 0.0, 2.0, -1.0]
+    ours, nfev = _dp45_interval(rhs, 0.0, 2.0, y0, 2.0, rtol, atol)
+    ref = solve_ivp(lambda t, y: rhs(t, y), (0.0, 2.0), y0, method="RK45", rtol=rtol, atol=atol,
+                    first_step=2.0)
+    assert nfev == ref.nfev and nfev > 200
+    np.testing.assert_allclose(ours, ref.y[:, -1], rtol=1e-9, atol=1e-12)
+    exact = solve_ivp(lambda t, y: rhs(t, y), (0.0, 2.0), y0, method="DOP853", rtol=1e-13,
+                      atol=1e-14).y[:, -1]
+    assert np.abs(np.array(ours) - exact).max() < 1e3 * rtol  # and it is accurate

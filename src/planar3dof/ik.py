@@ -388,8 +388,7 @@ def gradient(arm: Arm, x_d, q0, *, gain: float | None = None, tol: float = 1e-10
                 f"{bound:.4g} at the best iterate (see gradient_gain_limit); lower it")
 
     def slow(q: np.ndarray, e: np.ndarray, norm: float) -> str:
-        s = _weighted_singular_values(arm, q, w)
-        rate = float(np.max(np.abs(1.0 - gain * s**2)))
+        rate = _linear_rate(arm, q, w, gain)
         more = math.ceil(math.log(tol / norm) / math.log(rate))
         return (f" The linear rate at the best iterate is {rate:.4g} per step, so about "
                 f"{more} more iterations are needed.")

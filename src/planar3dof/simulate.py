@@ -296,6 +296,7 @@ class _Run:
         disturbed = self.tau_ext is not None
         same = model is self.plant
         array, isfinite, ndarray = np.array, math.isfinite, np.ndarray
+        max_speed = self.max_speed
 
         def rhs(t, y):
             yl = y.tolist()
@@ -317,7 +318,6 @@ class _Run:
                 a = fd(*yl, *tau)
             return array((yl[3], yl[4], yl[5], a[0], a[1], a[2]))
 
-        max_speed = self.max_speed
         return rhs
 
     def _held(self, held: list[float], b: float):
@@ -347,8 +347,8 @@ class _Run:
     def _solve_ivp(self, rhs, a, b, y, t_out, first_step=False):
         """Integrate over [a, b] with solve_ivp; returns (times, states)."""
         options = self.options
-        if first_step and "first_step" not in options:
-            options = {**options, "first_step": b - a}
+        if first_step:  # one step per hold interval to start with, as the built-in pair
+            options = {**options, "first_step": min(options.get("first_step", math.inf), b - a)}
         sol = solve_ivp(rhs, (a, b), y, method=self.method, t_eval=t_out, **options)
         self.nfev += sol.nfev
         if sol.status < 0:
