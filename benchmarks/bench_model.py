@@ -16,8 +16,8 @@ import numpy as np
 from planar3dof import Arm
 
 
-def per_call_us(fn, number: int) -> float:
-    best = min(timeit.repeat(fn, number=number, repeat=15))
+def per_call_us(fn, number: int, repeat: int = 15) -> float:
+    best = min(timeit.repeat(fn, number=number, repeat=repeat))
     return best / number * 1e6
 
 
@@ -67,8 +67,11 @@ def main() -> None:
     if reference is not None:
         aba, check = reference
         assert np.allclose(check(q, dq, tau), arm.forward_dynamics(q, dq, tau))
-        ours = per_call_us(lambda: arm.forward_dynamics(q, dq, tau), 5_000)
-        theirs = per_call_us(lambda: aba(q, dq, tau), 5_000)
+        # interleaved, so that both see the same load on a shared machine
+        ours, theirs = np.inf, np.inf
+        for _ in range(30):
+            ours = min(ours, per_call_us(lambda: arm.forward_dynamics(q, dq, tau), 20_000, 1))
+            theirs = min(theirs, per_call_us(lambda: aba(q, dq, tau), 20_000, 1))
         print(f"  {'pinocchio aba':<22s} {theirs:7.2f}   (compiled reference called directly, "
               f"same arm; forward_dynamics / aba = {ours / theirs:.2f})")
     else:

@@ -11,9 +11,9 @@ the same process, not absolute numbers between runs):
   samples) against ``solve_ivp`` with the same method, tolerances and output
   grid on a Pinocchio right-hand side (``pin.aba``), (a) with the same
   controller object, given a :class:`RobotState`, and (b) with a controller
-  written for Pinocchio (NumPy PD plus ``computeGeneralizedGravity``). The
-  reference logs no torques; ``simulate`` evaluates the controller again at
-  every logged sample, so it is also timed with only two samples logged;
+  written for Pinocchio (NumPy PD plus ``computeGeneralizedGravity``).
+  ``simulate`` also logs the commanded torques, evaluating the controller
+  again at every logged sample; (a) is timed bare and with the same log;
 * sampled-data mode at 1 kHz: ``simulate`` against a MuJoCo loop with its RK4
   integrator at 1 ms and the same controller called from Python once per step;
   and against the previous design, one ``solve_ivp`` call per hold interval,
@@ -114,10 +114,6 @@ def continuous(arm: Arm, controller) -> None:
     print(f"continuous mode, {T_FINAL:g} s, LSODA rtol 1e-7 atol 1e-9, 501 samples")
     ours, r = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL), repeat=11)
     print(f"  simulate                              {ours * 1e3:7.1f} ms  {r.nfev:5d} evaluations")
-    bare, r2 = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL,
-                                          t_eval=[0.0, T_FINAL]), repeat=11)
-    print(f"  simulate, 2 samples logged            {bare * 1e3:7.1f} ms  {r2.nfev:5d} evaluations"
-          "   (the integration without re-evaluating the controller for the log)")
     ref = pinocchio_model(arm)
     if ref is None:
         print("  (Pinocchio not installed: reference skipped)")
@@ -138,14 +134,24 @@ def continuous(arm: Arm, controller) -> None:
         tau = Kp @ -q - Kd @ dq + pin.computeGeneralizedGravity(model, data, q)
         return np.concatenate((dq, pin.aba(model, data, q, dq, tau - kf * dq)))
 
-    for label, rhs in (("same controller", same_controller),
-                       ("Pinocchio-native controller", native_controller)):
-        wall, sol = best_time(lambda rhs=rhs: solve_ivp(rhs, (0.0, T_FINAL), y0, method="LSODA",
-                                                        rtol=1e-7, atol=1e-9, t_eval=t_eval),
-                              repeat=11)
-        print(f"  solve_ivp + pin.aba, {label:<28s} {wall * 1e3:7.1f} ms  {sol.nfev:5d} "
-              f"evaluations   simulate / this = {ours / wall:.2f} "
-              f"(2 samples logged: {bare / wall:.2f})")
+    def logged(rhs):
+        """solve_ivp, then the torques at the samples, as simulate logs them."""
+        sol = solve_ivp(rhs, (0.0, T_FINAL), y0, method="LSODA", rtol=1e-7, atol=1e-9,
+                        t_eval=t_eval)
+        tau = [controller(t, RobotState(arm, y[:3], y[3:], t)) for t, y in zip(sol.t, sol.y.T)]
+        return sol, np.array(tau)
+
+    runs = (("same controller", lambda: solve_ivp(same_controller, (0.0, T_FINAL), y0,
+                                                   method="LSODA", rtol=1e-7, atol=1e-9,
+                                                   t_eval=t_eval)),
+            ("same controller, torques logged", lambda: logged(same_controller)[0]),
+            ("Pinocchio-native controller", lambda: solve_ivp(native_controller, (0.0, T_FINAL),
+                                                               y0, method="LSODA", rtol=1e-7,
+                                                               atol=1e-9, t_eval=t_eval)))
+    for label, run in runs:
+        wall, sol = best_time(run, repeat=11)
+        print(f"  solve_ivp + pin.aba, {label:<31s} {wall * 1e3:6.1f} ms  {sol.nfev:5d} "
+              f"evaluations   simulate / this = {ours / wall:.2f}")
 
 
 def sampled(arm: Arm, controller) -> None:

@@ -89,6 +89,32 @@ def test_single_state_solver_agrees_with_numpy_batch_path():
         np.testing.assert_allclose(batch, single, rtol=1e-12, atol=1e-12, err_msg=name)
 
 
+@pytest.mark.parametrize("e_g", [(0.0, 1.0, 0.0), (0.28, 0.96, 0.0)])
+def test_gravity_compensation_cancels_gravity_to_the_last_bit(e_g):
+    """tau = g(q) at rest gives exactly zero acceleration: the compiled single-state
+    dynamics and Arm.gravity share their arithmetic (Task 4 holds the arm exactly)."""
+    p = random_arm(5).params
+    arm = Arm(ArmParams(l=p.l, lc=p.lc, m=p.m, I=p.I, e_g=e_g))
+    rng = np.random.default_rng(1)
+    for q in rng.uniform(-4.0, 4.0, (200, 3)):
+        np.testing.assert_array_equal(arm.forward_dynamics(q, np.zeros(3), arm.gravity(q)), 0.0)
+
+
+def test_single_state_paths_refuse_what_the_checked_path_refuses():
+    arm = Arm()
+    for bad, message in ((np.array([0.0, np.nan, 0.0]), "q must be finite"),
+                         (np.array([0.0, np.inf, 0.0]), "q must be finite"),
+                         (np.zeros((3, 1)), r"q must have shape \(3,\) or \(\.\.\., 3\)"),
+                         (np.array(["a", "b", "c"]), "q must be real numbers")):
+        with pytest.raises(ValueError, match=message):
+            arm.forward_dynamics(bad, np.zeros(3), np.zeros(3))
+        with pytest.raises(ValueError, match=message):
+            arm.gravity(bad)
+    with pytest.raises(ValueError, match="tau must be finite"):
+        arm.forward_dynamics(np.zeros(3), np.zeros(3), np.array([np.inf, 0.0, 0.0]))
+    assert arm.forward_dynamics(np.zeros((1, 3)), np.zeros(3), np.zeros(3)).shape == (1, 3)
+
+
 def _simulate_free_motion(arm, q0, dq0, t_final=5.0):
     def rhs(t, y):
         return np.concatenate([y[3:], arm.forward_dynamics(y[:3], y[3:], np.zeros(3))])

@@ -108,19 +108,25 @@ def _single_state_dynamics(p: ArmParams):
         # Arm.gravity then cancels it exactly
         a12 = q1 + q2
         a123 = a12 + q3
-        g3 = k3 * (ey * cos(a123) - ex * sin(a123))
-        g2 = k2 * (ey * cos(a12) - ex * sin(a12)) + g3
-        g1 = k1 * (ey * cos(q1) - ex * sin(q1)) + g2
+        if ex:
+            g3 = k3 * (ey * cos(a123) - ex * sin(a123))
+            g2 = k2 * (ey * cos(a12) - ex * sin(a12)) + g3
+            g1 = k1 * (ey * cos(q1) - ex * sin(q1)) + g2
+        else:  # gravity along -y (the default): the same numbers, without the sines
+            g3 = k3 * (ey * cos(a123))
+            g2 = k2 * (ey * cos(a12)) + g3
+            g1 = k1 * (ey * cos(q1)) + g2
         # b = tau - K_f dq - C dq - g
         b1 = t1 - kf1 * d1 - (h5 * d2 * (d1 + d12) + h6 * w) - g1
         b2 = t2 - kf2 * d2 - (h4 * w - h5 * dd) - g2
         b3 = t3 - kf3 * d3 + (h6 * dd + h4 * d2 * (d1 + d12)) - g3
         # M(q) = L D L^T
-        m23 = z9 + z6 * c3
-        m13 = m23 + z5 * c23
-        m22 = m22_const + 2.0 * z6 * c3
-        m12 = m22 + z37 * c2 + z5 * c23
-        m11 = m11_const + 2.0 * (z37 * c2 + z5 * c23 + z6 * c3)
+        u2, u3, u23 = z37 * c2, z6 * c3, z5 * c23
+        m23 = z9 + u3
+        m13 = m23 + u23
+        m22 = m22_const + u3 + u3
+        m12 = m22 + u2 + u23
+        m11 = m11_const + 2.0 * (u2 + u23 + u3)
         l21 = m12 / m11
         l31 = m13 / m11
         D2 = m22 - l21 * m12
@@ -277,7 +283,7 @@ class DynamicsMixin:
         ddq : ndarray, shape (3,) or (..., 3)
             In rad/s^2.
         """
-        if tau_ext is None and type(q) is _ARRAY and type(dq) is _ARRAY and type(tau) is _ARRAY:
+        if tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY:
             # the common case, one state as three arrays: no per-argument checks. A NaN or
             # inf input cannot give a finite result, and other shapes or dtypes fail here;
             # both go to the checked path below, which names the argument.
