@@ -283,7 +283,8 @@ class DynamicsMixin:
         ddq : ndarray, shape (3,) or (..., 3)
             In rad/s^2.
         """
-        if tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY:
+        if (tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY
+                and q.size == dq.size == tau.size == 3):
             # the common case, one state as three arrays: no per-argument checks. A NaN or
             # inf input cannot give a finite result, and other shapes or dtypes fail here;
             # both go to the checked path below, which names the argument.
