@@ -124,7 +124,7 @@ def _single_state_dynamics(p: ArmParams):
         u2, u3, u23 = z37 * c2, z6 * c3, z5 * c23
         m23 = z9 + u3
         m13 = m23 + u23
-        m22 = m22_const + u3 + u3
+        m22 = m22_const + 2.0 * u3
         m12 = m22 + u2 + u23
         m11 = m11_const + 2.0 * (u2 + u23 + u3)
         l21 = m12 / m11
