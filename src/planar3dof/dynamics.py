@@ -286,16 +286,14 @@ class DynamicsMixin:
         if (tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY
                 and q.size == dq.size == tau.size == 3):
             # the common case, one state as three arrays: no per-argument checks. A NaN or
-            # inf input cannot give a finite result, and other shapes or dtypes fail here;
-            # both go to the checked path below, which names the argument.
-            a, b, c = q.tolist(), dq.tolist(), tau.tolist()
-            if len(a) == 3 and len(b) == 3 and len(c) == 3:
-                try:
-                    r = self.single_state_dynamics(*a, *b, *c)
-                except (TypeError, ValueError):
-                    r = None
-                if r is not None and math.isfinite(r[0] + r[1] + r[2]):
+            # inf input cannot give a finite result, and another shape (nested lists) or
+            # dtype raises here; both go to the checked path below, which names the argument.
+            try:
+                r = self.single_state_dynamics(*q.tolist(), *dq.tolist(), *tau.tolist())
+                if math.isfinite(r[0] + r[1] + r[2]):
                     return np.array(r)
+            except (TypeError, ValueError):
+                pass
         q, dq, tau = checked("q", q), checked("dq", dq), checked("tau", tau)
         values = [q, dq, tau] if tau_ext is None else [q, dq, tau, checked("tau_ext", tau_ext)]
         if type(q) is tuple and type(dq) is tuple and type(tau) is tuple:
