@@ -41,12 +41,19 @@ Q_I = np.deg2rad([-60.0, -30.0, 20.0])
 KP, KD = 100.0, 20.0
 
 
-def best_time(fn, repeat: int = 5):
-    best, out = np.inf, None
+def best_times(fns, repeat: int = 11):
+    """Best wall time in s and the last result of each callable, the calls interleaved.
+
+    Interleaving makes a ratio of two of them robust to the load of a shared machine
+    changing during the benchmark.
+    """
+    best = [np.inf] * len(fns)
+    out = [None] * len(fns)
     for _ in range(repeat):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
+        for i, fn in enumerate(fns):
+            start = time.perf_counter()
+            out[i] = fn()
+            best[i] = min(best[i], time.perf_counter() - start)
     return best, out
 
 
@@ -112,11 +119,15 @@ def hold_loop_with_solve_ivp(arm: Arm, controller, n: int) -> np.ndarray:
 
 def continuous(arm: Arm, controller) -> None:
     print(f"continuous mode, {T_FINAL:g} s, LSODA rtol 1e-7 atol 1e-9, 501 samples")
-    ours, r = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL), repeat=11)
-    print(f"  simulate                              {ours * 1e3:7.1f} ms  {r.nfev:5d} evaluations")
+
+    def ours():
+        return simulate(arm, controller, Q_I, t_final=T_FINAL)
+
     ref = pinocchio_model(arm)
     if ref is None:
-        print("  (Pinocchio not installed: reference skipped)")
+        (wall,), (r,) = best_times([ours])
+        print(f"  simulate {wall * 1e3:.1f} ms, {r.nfev} evaluations "
+              "(Pinocchio not installed: reference skipped)")
         return
     pin, model, data = ref
     kf = np.asarray(arm.params.friction)
@@ -134,58 +145,67 @@ def continuous(arm: Arm, controller) -> None:
         tau = Kp @ -q - Kd @ dq + pin.computeGeneralizedGravity(model, data, q)
         return np.concatenate((dq, pin.aba(model, data, q, dq, tau - kf * dq)))
 
-    def logged(rhs):
-        """solve_ivp, then the torques at the samples, as simulate logs them."""
-        sol = solve_ivp(rhs, (0.0, T_FINAL), y0, method="LSODA", rtol=1e-7, atol=1e-9,
-                        t_eval=t_eval)
-        tau = [controller(t, RobotState(arm, y[:3], y[3:], t)) for t, y in zip(sol.t, sol.y.T)]
-        return sol, np.array(tau)
+    def reference(rhs):
+        return solve_ivp(rhs, (0.0, T_FINAL), y0, method="LSODA", rtol=1e-7, atol=1e-9,
+                         t_eval=t_eval)
 
-    runs = (("same controller", lambda: solve_ivp(same_controller, (0.0, T_FINAL), y0,
-                                                   method="LSODA", rtol=1e-7, atol=1e-9,
-                                                   t_eval=t_eval)),
-            ("same controller, torques logged", lambda: logged(same_controller)[0]),
-            ("Pinocchio-native controller", lambda: solve_ivp(native_controller, (0.0, T_FINAL),
-                                                               y0, method="LSODA", rtol=1e-7,
-                                                               atol=1e-9, t_eval=t_eval)))
-    for label, run in runs:
-        wall, sol = best_time(run, repeat=11)
-        print(f"  solve_ivp + pin.aba, {label:<31s} {wall * 1e3:6.1f} ms  {sol.nfev:5d} "
-              f"evaluations   simulate / this = {ours / wall:.2f}")
+    def logged():
+        """The same-controller reference, then the torques at the samples, as simulate logs."""
+        sol = reference(same_controller)
+        sol.tau = np.array([controller(t, RobotState(arm, y[:3], y[3:], t))
+                            for t, y in zip(sol.t, sol.y.T)])
+        return sol
+
+    labels = ("simulate", "solve_ivp + pin.aba, same controller",
+              "solve_ivp + pin.aba, same controller, torques logged",
+              "solve_ivp + pin.aba, Pinocchio-native controller")
+    walls, results = best_times([ours, lambda: reference(same_controller), logged,
+                                 lambda: reference(native_controller)])
+    for label, wall, result in zip(labels, walls, results):
+        ratio = "" if label == "simulate" else f"   simulate / this = {walls[0] / wall:.2f}"
+        print(f"  {label:<53s} {wall * 1e3:6.1f} ms  {result.nfev:5d} evaluations{ratio}")
 
 
 def sampled(arm: Arm, controller) -> None:
     print(f"\nsampled-data mode, {RATE:g} Hz, {T_FINAL:g} s")
-    ours, r = best_time(lambda: simulate(arm, controller, Q_I, t_final=T_FINAL,
-                                         sample_rate=RATE))
-    n = len(r.t)
-    print(f"  simulate (built-in RK45 pair)         {ours * 1e3:7.1f} ms  {ours / n * 1e6:5.1f} "
-          f"us per sample, {r.nfev} evaluations")
-    old, q_old = best_time(lambda: hold_loop_with_solve_ivp(arm, controller, n), repeat=2)
-    print(f"  one solve_ivp call per hold interval  {old * 1e3:7.1f} ms  {old / n * 1e6:5.1f} "
-          f"us per sample; max |q - q_solve_ivp| = {np.abs(r.q - q_old).max():.2g} rad")
+    n = int(T_FINAL * RATE) + 1
+
+    def ours():
+        return simulate(arm, controller, Q_I, t_final=T_FINAL, sample_rate=RATE)
+
+    fns = [ours]
     ref = mujoco_model(arm)
+    if ref is not None:
+        mujoco, model, data = ref
+
+        def mujoco_loop():
+            mujoco.mj_resetData(model, data)
+            data.qpos[:] = Q_I
+            q_log = np.empty((n, 3))
+            for k in range(n):
+                t = k / RATE
+                q_log[k] = data.qpos
+                tau = controller(t, RobotState(arm, data.qpos.copy(), data.qvel.copy(), t))
+                data.qfrc_applied[:] = tau
+                mujoco.mj_step(model, data)
+            return q_log
+
+        fns.append(mujoco_loop)
+    walls, results = best_times(fns, repeat=7)
+    r = results[0]
+    print(f"  simulate (built-in RK45 pair)         {walls[0] * 1e3:7.1f} ms  "
+          f"{walls[0] / n * 1e6:5.1f} us per sample, {r.nfev} evaluations")
     if ref is None:
         print("  (MuJoCo not installed: reference skipped)")
-        return
-    mujoco, model, data = ref
-
-    def mujoco_loop():
-        mujoco.mj_resetData(model, data)
-        data.qpos[:] = Q_I
-        q_log = np.empty((n, 3))
-        for k in range(n):
-            t = k / RATE
-            q_log[k] = data.qpos
-            tau = controller(t, RobotState(arm, data.qpos.copy(), data.qvel.copy(), t))
-            data.qfrc_applied[:] = tau
-            mujoco.mj_step(model, data)
-        return q_log
-
-    wall, q_mj = best_time(mujoco_loop)
-    print(f"  MuJoCo RK4 at 1 ms, same controller   {wall * 1e3:7.1f} ms  {wall / n * 1e6:5.1f} "
-          f"us per sample   simulate / MuJoCo = {ours / wall:.2f}; "
-          f"max |q - q_MuJoCo| = {np.abs(r.q - q_mj).max():.2g} rad")
+    else:
+        print(f"  MuJoCo RK4 at 1 ms, same controller   {walls[1] * 1e3:7.1f} ms  "
+              f"{walls[1] / n * 1e6:5.1f} us per sample   simulate / MuJoCo = "
+              f"{walls[0] / walls[1]:.2f}; max |q - q_MuJoCo| = "
+              f"{np.abs(r.q - results[1]).max():.2g} rad")
+    (old,), (q_old,) = best_times([lambda: hold_loop_with_solve_ivp(arm, controller, n)],
+                                  repeat=2)
+    print(f"  one solve_ivp call per hold interval  {old * 1e3:7.1f} ms  {old / n * 1e6:5.1f} "
+          f"us per sample; max |q - q_solve_ivp| = {np.abs(r.q - q_old).max():.2g} rad")
 
 
 def main() -> None:
