@@ -56,3 +56,30 @@ def test_readme_links_only_to_committed_figures():
     assert links, "the README gallery links the reference figures"
     missing = [link for link in links if not (ROOT / link).is_file()]
     assert missing == []
+
+
+def _library_modules():
+    import importlib
+    import pkgutil
+
+    import planar3dof
+
+    names = [m.name for m in pkgutil.walk_packages(planar3dof.__path__, "planar3dof.")]
+    return [importlib.import_module(name) for name in sorted(names)]
+
+
+def test_the_examples_in_the_docstrings_run():
+    import doctest
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    failed, attempted = {}, 0
+    for module in _library_modules():
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS, verbose=False,
+                                 report=False)
+        attempted += result.attempted
+        if result.failed:
+            failed[module.__name__] = result.failed
+    assert not failed, f"docstring examples fail (run pytest --doctest-modules): {failed}"
+    assert attempted >= 30  # the examples were found and run

@@ -1,4 +1,4 @@
-"""Sampled blocks: parts of the loop that run once per sample and keep state.
+r"""Sampled blocks: parts of the loop that run once per sample and keep state.
 
 A real controller runs at a fixed rate, and some of its parts have memory: a
 momentum observer integrates, a filter remembers its last output, an IK block
@@ -26,6 +26,30 @@ switch in the same sample as a detection.
 
 Controllers with memory (the IK block) implement the same ``reset``;
 ``simulate`` calls it in both modes, with ``period=None`` in continuous mode.
+
+Examples
+--------
+A first-order low-pass filter of the measured joint velocities,
+:math:`y_k = y_{k-1} + a (\dot q_k - y_{k-1})` with :math:`a = T / (T + T_f)`:
+
+>>> import numpy as np
+>>> from planar3dof import Arm, simulate
+>>> from planar3dof.control import gravity_compensation
+>>> class VelocityFilter:
+...     def __init__(self, time_constant):
+...         self.time_constant = time_constant
+...     def reset(self, t0, state, period):
+...         if period is None or period <= 0:
+...             raise ValueError("VelocityFilter needs a sample period")
+...         self.a = period / (period + self.time_constant)
+...         self.output = state.dq.copy()
+...     def update(self, t, state, tau):
+...         self.output = self.output + self.a * (state.dq - self.output)
+...         return self.output
+>>> r = simulate(Arm(), gravity_compensation, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0],
+...              t_final=0.1, sample_rate=1000.0, blocks={"dq_f": VelocityFilter(0.01)})
+>>> r.signals["dq_f"].shape
+(101, 3)
 """
 
 from __future__ import annotations
