@@ -59,6 +59,10 @@ def test_vectors_and_arrays():
 def test_torques_links_flags_callables_and_arms():
     with pytest.raises(ValueError, match=r"c returned shape \(2, 3\), expected joint torques"):
         validation.torque("c", np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"c returned \[0.0, nan, 0.0\]: joint torques must be"):
+        validation.torque("c", np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match="c returned 1j, expected joint torques"):
+        validation.torque("c", 1j)
     assert validation.link("link", 2) == 2
     for bad in (3, -1, True, 1.5, "1"):
         with pytest.raises(ValueError, match="link must be 0, 1 or 2"):

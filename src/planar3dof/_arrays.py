@@ -18,7 +18,19 @@ State = Single | np.ndarray
 _isfinite = math.isfinite
 _FLOAT = np.dtype(float)
 
-__all__ = ["checked", "combine", "split", "vector", "matrix", "batch_shape"]
+__all__ = ["as_float", "checked", "combine", "split", "vector", "matrix", "batch_shape"]
+
+
+def as_float(value: object, copy: bool = False) -> np.ndarray:
+    """``value`` as a float ndarray; ``TypeError`` or ``ValueError`` if it is not real numbers.
+
+    Unlike ``np.asarray(value, dtype=float)``, complex numbers are refused instead of
+    losing their imaginary part with a warning.
+    """
+    a = np.array(value, copy=True) if copy else np.asarray(value)
+    if a.dtype.kind == "c":
+        raise TypeError("complex numbers are not real numbers")
+    return a.astype(float, copy=False)
 
 
 def checked(name: str, value: object) -> State:
@@ -44,7 +56,7 @@ def checked(name: str, value: object) -> State:
                 raise ValueError(f"{name} must be finite, got {single}")
             return single
     try:
-        a = np.asarray(value, dtype=float)
+        a = as_float(value)
     except (TypeError, ValueError):
         raise ValueError(
             f"{name} must be real numbers of shape (3,) or (..., 3), got {value!r}"

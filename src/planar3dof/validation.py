@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._arrays import checked
+from ._arrays import as_float, checked
 
 __all__ = [
     "check_arm",
@@ -39,6 +39,8 @@ __all__ = [
 # Relative tolerance of the symmetry test: matrices assembled in floating point
 # (e.g. Lambda = J^-T M J^-1) are symmetric only to rounding.
 SYMMETRY_RTOL = 1e-8
+
+_FLOAT = np.dtype(float)
 
 
 def finite_number(name: str, value: object, unit: str = "") -> float:
@@ -110,7 +112,7 @@ def finite_array(name: str, value: object, last: int | None = None,
                  what: str = "real numbers") -> np.ndarray:
     """A finite float array (a copy), optionally with last axis of length ``last``."""
     try:
-        a = np.array(value, dtype=float)
+        a = as_float(value, copy=True)
     except (TypeError, ValueError):
         shape = "" if last is None else f" of shape ({last},) or (..., {last})"
         raise ValueError(f"{name} must be {what}{shape}, got {value!r}") from None
@@ -124,7 +126,7 @@ def finite_array(name: str, value: object, last: int | None = None,
 def vector(name: str, value: object, size: int = 3, what: str = "real numbers") -> np.ndarray:
     """A finite float vector of shape ``(size,)`` (a copy); ``ValueError`` naming ``name``."""
     try:
-        a = np.array(value, dtype=float)
+        a = as_float(value, copy=True)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {size} {what}, got {value!r}") from None
     if a.shape != (size,):
@@ -144,9 +146,19 @@ def joint_vector(name: str, value: object) -> np.ndarray:
 
 def torque(name: str, value: object) -> np.ndarray:
     """Joint torques returned by a controller, block or disturbance: shape ``(3,)``, finite."""
-    tau = np.asarray(value, dtype=float)
-    if tau.shape != (3,):
-        raise ValueError(f"{name} returned shape {tau.shape}, expected joint torques of shape (3,)")
+    if type(value) is np.ndarray and value.dtype is _FLOAT and value.shape == (3,):
+        tau = value  # the common case, on the logging path: nothing to convert
+    else:
+        try:
+            tau = as_float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} returned {value!r}, expected joint torques of shape (3,) "
+                             "in N m") from None
+        if tau.shape != (3,):
+            raise ValueError(f"{name} returned shape {tau.shape}, expected joint torques of "
+                             "shape (3,)")
+    if not math.isfinite(sum(tau.tolist())):
+        raise ValueError(f"{name} returned {tau.tolist()}: joint torques must be finite")
     return tau
 
 
@@ -171,7 +183,7 @@ def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = 
     K : ndarray, shape (size, size)
     """
     try:
-        K = np.asarray(value, dtype=float)
+        K = as_float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
                          f"got {value!r}") from None
@@ -208,7 +220,7 @@ def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.nd
     """
     expected = "a square matrix" if size is None else f"a {size}x{size} matrix"
     try:
-        A = np.asarray(value, dtype=float)
+        A = as_float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {expected} of real numbers, got {value!r}") from None
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0 or (
