@@ -29,6 +29,8 @@ names the argument.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .angles import wrap_angle
@@ -451,6 +453,8 @@ def _rotation_z(phi: np.ndarray) -> np.ndarray:
 
 def _quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
     """Shepperd's method on a checked rotation matrix (see :func:`quaternion_from_matrix`)."""
+    if R.shape == (3, 3):  # one matrix (controllers, every call): the same steps on floats
+        return _single_quaternion(R.tolist())
     trace = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
     Rt = np.swapaxes(R, -1, -2)
     v = (R - Rt)[..., (2, 0, 1), (1, 2, 0)]  # r32 - r23, r13 - r31, r21 - r12
@@ -464,6 +468,23 @@ def _quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
     row = np.take_along_axis(outer, best[..., None, None], axis=-2)[..., 0, :]
     q = row / np.linalg.norm(row, axis=-1, keepdims=True)
     return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def _single_quaternion(R: list) -> np.ndarray:
+    """Shepperd's method for one matrix given as nested lists (rows)."""
+    (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R
+    trace = r11 + r22 + r33
+    v = (r32 - r23, r13 - r31, r21 - r12)
+    rows = ((1.0 + trace, *v),  # the rows of 4 q q^T, as in the batch version
+            (v[0], 1.0 + r11 - r22 - r33, r12 + r21, r13 + r31),
+            (v[1], r21 + r12, 1.0 - r11 + r22 - r33, r23 + r32),
+            (v[2], r31 + r13, r32 + r23, 1.0 - r11 - r22 + r33))
+    diagonal = [rows[i][i] for i in range(4)]
+    row = rows[diagonal.index(max(diagonal))]
+    scale = math.sqrt(sum(a * a for a in row))
+    if row[0] < 0.0:
+        scale = -scale
+    return np.array([a / scale for a in row])
 
 
 def _transform(name: str, T) -> np.ndarray:

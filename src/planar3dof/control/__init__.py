@@ -3,6 +3,9 @@
 * controllers and their composition: :class:`ControllerSum`, :class:`Switched`,
   :func:`gravity_compensation`, :class:`JointPD`, :class:`DampedJointPD`,
   :class:`IKController`;
+* Cartesian impedance (lab 2.4-2.6): :class:`TranslationalImpedance`,
+  :class:`NullspaceDamping`, :class:`SingularityAvoidance`,
+  :class:`CartesianImpedance` and its rotational spring :func:`rotational_spring`;
 * design: :func:`damping_matrix` and :class:`DampingDesign` (Problem 2.2.3),
   :func:`pd_equilibrium` and :func:`steady_state_error` (Task 6);
 * metrics of a step response (from :mod:`planar3dof.analysis`).
@@ -13,10 +16,13 @@ from ..validation import gain_matrix
 from .base import Controller, ControllerSum, Switched, reset, switch_times, zero_torque
 from .damping import DAMPING_METHODS, DampingDesign, damping_factors, damping_matrix
 from .ik_block import IK_METHODS, IKController, IKRecord
+from .impedance import CartesianImpedance, TranslationalImpedance, rotational_spring
 from .joint import DampedJointPD, JointPD, gravity_compensation, pd_equilibrium, steady_state_error
+from .nullspace import PROJECTORS, NullspaceDamping, SingularityAvoidance
 
 __all__ = [
     # controllers and their composition
+    "CartesianImpedance",
     "Controller",
     "ControllerSum",
     "DampedJointPD",
@@ -24,9 +30,14 @@ __all__ = [
     "IKRecord",
     "IK_METHODS",
     "JointPD",
+    "NullspaceDamping",
+    "PROJECTORS",
+    "SingularityAvoidance",
     "Switched",
+    "TranslationalImpedance",
     "gravity_compensation",
     "reset",
+    "rotational_spring",
     "switch_times",
     "zero_torque",
     # design
