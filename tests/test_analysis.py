@@ -525,3 +525,29 @@ def test_linearized_double_diagonalization_loop_has_the_designed_modes():
     undamped, _, _ = oscillator_modes(arm.mass_matrix(q_d), np.zeros((3, 3)), Kp)
     np.testing.assert_allclose(result.frequency, undamped, rtol=1e-6)
     np.testing.assert_allclose(result.damping, zeta, atol=1e-6)
+
+
+def test_modes_report_a_mode_without_stiffness_as_zero_frequency():
+    """The nullspace mode of a translational impedance: a double zero, found as +-1e-4."""
+    from planar3dof import Arm, ArmParams
+    from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+
+    arm = Arm(ArmParams(l=(0.6, 0.5, 0.35), friction=(0.0, 0.0, 0.0)))
+    q = np.deg2rad([-20.0, 70.0, -40.0])
+    loop = ControllerSum(i=TranslationalImpedance(np.diag([400.0, 250.0]), 50.0,
+                                                  arm.forward_kinematics(q)[:2]),
+                         g=gravity_compensation)
+    A = linearize(arm, loop, q)
+    found = modes(A, zero_tol=1e-4)
+    assert found.frequency[0] == 0.0 and np.isnan(found.damping[0])
+    np.testing.assert_array_equal(found.eigenvalues[0], [0.0, 0.0])
+    # the two task modes are those of the 2x2 Cartesian system Lambda, D, K
+    J = arm.jacobian(q)[:2]
+    Lam = np.linalg.inv(J @ np.linalg.solve(arm.mass_matrix(q), J.T))
+    omega, zeta, _ = oscillator_modes(Lam, 50.0 * np.eye(2), np.diag([400.0, 250.0]))
+    task = found.frequency[1:][found.oscillating[1:]]
+    np.testing.assert_allclose(np.sort(task), np.sort(omega), rtol=1e-5)
+    # without the tolerance the double zero is split by the finite differences
+    assert modes(A).frequency[0] != 0.0 or np.isnan(modes(A).frequency).any()
+    with pytest.raises(ValueError, match="zero_tol"):
+        modes(A, zero_tol=-1.0)

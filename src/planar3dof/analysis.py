@@ -34,6 +34,7 @@ from .validation import (
     finite_number,
     gain_matrix,
     joint_vector,
+    non_negative,
     positive,
     symmetric_matrix,
     torque,
@@ -236,7 +237,7 @@ class Modes:
         return self.eigenvalues[:, 0].imag != 0.0
 
 
-def modes(A) -> Modes:
+def modes(A, zero_tol: float = 0.0) -> Modes:
     r"""Natural frequencies and damping factors of a linear second-order system.
 
     The system is given by its state matrix ``A`` for the state
@@ -275,10 +276,22 @@ def modes(A) -> Modes:
     double root the eigensolver finds only to :math:`\sim\sqrt\varepsilon`,
     gets :math:`\zeta = 1` to rounding.
 
+    A mode without stiffness (the nullspace motion of a translational Cartesian
+    controller, with no damping on it) has a double eigenvalue at 0, and a
+    double root moves by the square root of a perturbation: the rounding and
+    the finite differences of :func:`linearize` put it at, say,
+    :math:`\pm 10^{-4}` or :math:`\pm 10^{-4} i`, which would read as a slow
+    saddle or a slow, undamped oscillation. ``zero_tol`` sets eigenvalues with
+    :math:`|s| \le` ``zero_tol`` :math:`\max |s|` to exactly 0, so that such a
+    mode is reported with frequency 0 and damping NaN; ``1e-4`` suits a loop from
+    :func:`linearize` with its default step.
+
     Parameters
     ----------
     A : array_like, shape (2n, 2n)
         Finite state matrix for the state :math:`[x, \dot x]`.
+    zero_tol : float, optional
+        Relative size below which an eigenvalue counts as zero (default 0: none).
 
     Returns
     -------
@@ -296,8 +309,11 @@ def modes(A) -> Modes:
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] % 2 or A.shape[0] == 0:
         raise ValueError(f"A must be a square matrix of even size 2n (the state [x, dx]), "
                          f"got shape {A.shape}")
+    zero_tol = non_negative("zero_tol", zero_tol)
     n = A.shape[0] // 2
     s, vectors = np.linalg.eig(A)
+    magnitude = np.abs(s)
+    s = np.where(magnitude <= zero_tol * magnitude.max(), 0.0, s)
     complex_ = np.abs(s.imag) > COMPLEX_RTOL * np.abs(s)
     upper = s[complex_ & (s.imag > 0.0)]
     pairs = _pair_real(s[~complex_].real, vectors[:n, ~complex_])
