@@ -10,6 +10,7 @@ from planar3dof.control import ControllerSum, JointPD, Switched, gravity_compens
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
 from planar3dof.simulate import simulate
 from planar3dof.state import RobotState
+from planar3dof.trajectory import minimum_jerk
 from strategies import random_arm
 
 Q_I = np.deg2rad([-60.0, -30.0, 20.0])
@@ -457,3 +458,20 @@ def test_the_built_in_pair_takes_the_steps_of_scipys_rk45(rtol, atol):
     exact = solve_ivp(lambda t, y: rhs(t, y), (0.0, 2.0), y0, method="DOP853", rtol=1e-13,
                       atol=1e-14).y[:, -1]
     assert np.abs(np.array(ours) - exact).max() < 1e3 * rtol  # and it is accurate
+
+
+@pytest.mark.parametrize("method", ["LSODA", "RK45"])
+def test_a_fast_trial_step_after_rest_is_not_reported_as_divergence(method):
+    """At rest before a move the step grows; the first trial step into the move overshoots.
+
+    Found in Task 18: such a trial stage exceeded max_speed although the accepted solution
+    stays below 2 rad/s. The run must succeed (it is retried with short steps).
+    """
+    start = np.deg2rad([-30.0, 60.0, 20.0])
+    path = minimum_jerk(start, np.deg2rad([150.0, 60.0, 130.0]), 0.25, 3.0)
+    controller = ControllerSum(pd=JointPD([300.0, 150.0, 30.0], [40.0, 15.0, 2.0], path),
+                               gravity=gravity_compensation)
+    result = simulate(Arm(), controller, start, t_final=3.5, method=method)
+    assert result.success, result.message
+    assert np.abs(result.dq).max() < 2.5
+    np.testing.assert_allclose(result.q[-1], path(3.5)[0], atol=1e-3)

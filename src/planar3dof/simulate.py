@@ -344,11 +344,13 @@ class _Run:
 
     # -- integration ----------------------------------------------------------------
 
-    def _solve_ivp(self, rhs, a, b, y, t_out, first_step=False):
+    def _solve_ivp(self, rhs, a, b, y, t_out, first_step=False, max_step=math.inf):
         """Integrate over [a, b] with solve_ivp; returns (times, states)."""
         options = self.options
         if first_step:  # one step per hold interval to start with, as the built-in pair
             options = {**options, "first_step": min(options.get("first_step", math.inf), b - a)}
+        if max_step < options.get("max_step", math.inf):
+            options = {**options, "max_step": max_step}
         sol = solve_ivp(rhs, (a, b), y, method=self.method, t_eval=t_out, **options)
         self.nfev += sol.nfev
         if sol.status < 0:
@@ -371,8 +373,16 @@ class _Run:
             grid = np.unique(np.append(out, b))
             try:
                 t, states = self._solve_ivp(self._controlled(a, b), a, b, y, grid)
-            except _Stop as stop:
-                failure, t, states = self._before(stop, a, y, grid)
+            except _Stop:
+                # The failure may lie in a stage of a trial step that the solver would
+                # have rejected (a step grown long while the arm was at rest, tried
+                # into a fast motion): retry with steps no longer than the outputs'.
+                cautious = _cautious_step(a, b, out)
+                try:
+                    t, states = self._solve_ivp(self._controlled(a, b), a, b, y, grid,
+                                                max_step=cautious)
+                except _Stop as stop:
+                    failure, t, states = self._before(stop, a, y, grid, cautious)
             keep = np.isin(t, out)
             ts.append(t[keep])
             ys.append(states[keep])
@@ -392,7 +402,7 @@ class _Run:
         states = states[: len(logged)]
         return self._result(t[: len(logged)], states, states, logged, failure, None)
 
-    def _before(self, stop: _Stop, a: float, y, grid: np.ndarray):
+    def _before(self, stop: _Stop, a: float, y, grid: np.ndarray, max_step: float):
         """What a continuous segment from ``a`` computed before it stopped at ``stop``.
 
         The failure showed at the evaluation time ``stop.t``, which the solver may
@@ -406,7 +416,7 @@ class _Run:
             mid = candidates[(candidates.size - 1) // 2]
             try:
                 good = self._solve_ivp(self._controlled(a, mid), a, mid, y,
-                                       grid[grid <= mid])
+                                       grid[grid <= mid], max_step=max_step)
                 candidates = candidates[candidates > mid]
             except _Stop as again:
                 stop = again if again.t < stop.t else stop
@@ -678,6 +688,12 @@ def _blocks(blocks, sample_rate) -> dict:
             raise ValueError(f"block {name!r} runs once per sample and needs sample_rate=...; "
                              "continuous mode has no samples")
     return dict(blocks)
+
+
+def _cautious_step(a: float, b: float, out: np.ndarray) -> float:
+    """Largest step for retrying a failed segment [a, b]: the output spacing, <= (b - a)/100."""
+    spacing = float(np.median(np.diff(out))) if out.size > 1 else math.inf
+    return min(spacing, (b - a) / 100.0)
 
 
 def _diverged(t: float, reason: str) -> str:
