@@ -254,7 +254,7 @@ def test_full_controller_quaternion_sign_does_not_matter():
     controller = CartesianImpedance(100.0, 10.0, x_d, D=0.0)
     for q in rng.uniform(-math.pi, math.pi, (20, 3)):
         state = at_rest(arm, q)
-        q_e = controller.rotation_error(0.0, state)
+        q_e = controller.error_quaternion(0.0, state)
         assert q_e[0] >= 0.0
         np.testing.assert_allclose(rotational_spring(-q_e, 10.0), rotational_spring(q_e, 10.0))
         # the error quaternion is that of R_d^T R, by scipy
@@ -368,13 +368,27 @@ def test_designed_damping_at_a_singular_elbow_stops_the_run_with_a_clear_message
     (dict(D=-np.eye(3)), "D must be positive semidefinite"),
     (dict(D=np.ones((4, 4))), "D must be a number, 3 numbers or a 3x3 matrix"),
     (dict(D=1.0, K_t=[[1.0, 0.0], [0.0, -1.0]]), "K_t must be positive definite"),
-    (dict(D=1.0, K_r=0.0), "K_r must be positive definite"),
+    (dict(D=1.0, K_r=0.0), r"K_r\[2, 2\], the stiffness about z .* must be positive"),
+    (dict(D=1.0, K_r=np.diag([1.0, -1.0, 1.0])), "K_r must be positive semidefinite"),
+    (dict(D=1.0, K_t=np.diag([1.0, 0.0, 1.0])), r"x-y block K_t\[:2, :2\] must be positive"),
     (dict(D=1.0, x_d=[0.1, 0.2]), "x_d"),
 ])
 def test_full_controller_refuses_bad_arguments(bad, match):
     args = dict(K_t=100.0, K_r=10.0, x_d=[0.5, 0.5, 0.0]) | bad
     with pytest.raises(ValueError, match=match):
         CartesianImpedance(**args)
+
+
+def test_full_controller_accepts_the_lab_3x3_forms_with_inactive_entries():
+    """Only the x-y block of K_t and K_r[2, 2] act: z entries may be zero."""
+    arm = random_arm(1)
+    q = np.array([0.3, 0.9, -0.4])
+    state = RobotState(arm, q, np.array([0.2, -0.1, 0.3]))
+    x_d = arm.forward_kinematics(q) + [0.05, 0.02, 0.3]
+    planar = CartesianImpedance([[300.0, 20.0], [20.0, 100.0]], 12.0, x_d, D=[5.0, 5.0, 0.5])
+    lab = CartesianImpedance([[300.0, 20.0, 0.0], [20.0, 100.0, 0.0], [0.0, 0.0, 0.0]],
+                             np.diag([0.0, 0.0, 12.0]), x_d, D=[5.0, 5.0, 0.5])
+    np.testing.assert_allclose(lab(0.0, state), planar(0.0, state), atol=1e-12)
 
 
 def test_full_controller_follows_a_moving_target_with_its_velocity():

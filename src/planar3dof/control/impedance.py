@@ -127,7 +127,7 @@ def rotational_spring(q_e, K_r) -> np.ndarray:
 
     With :math:`q_e = [\eta, \tilde\epsilon]` the unit quaternion of the rotation from
     the desired to the current frame (:math:`R_d^T R`, see
-    :meth:`CartesianImpedance.rotation_error`), the lab's rotation error is
+    :meth:`CartesianImpedance.error_quaternion`), the lab's rotation error is
     :math:`\tilde x_r = 2\tilde\epsilon` and its spring force
     :math:`F_r = -K_r \tilde x_r`. A force on the coordinates :math:`2\tilde\epsilon`
     is not a moment: it acts through the Jacobian of those coordinates (Problem
@@ -201,7 +201,7 @@ class CartesianImpedance:
     :math:`p_d` with :math:`\hat f = K_t \hat p` (TCP coordinates), i.e. with
     :math:`R K_t R^T (p_d - p)` in the base frame. The rotational spring acts on
     :math:`\tilde x_r = 2\tilde\epsilon` from the quaternion :math:`[\eta,
-    \tilde\epsilon]` of :math:`R_d^T R` (:meth:`rotation_error`, Task 18) with
+    \tilde\epsilon]` of :math:`R_d^T R` (:meth:`error_quaternion`, Task 18) with
     :math:`F_r = -K_r \tilde x_r` (eq. 16), mapped to a moment with the Jacobian of
     the quaternion coordinates (Problem 2.6.3, :func:`rotational_spring`):
     :math:`\hat m_r = -(\eta I - S(\tilde\epsilon)) K_r 2\tilde\epsilon`. Because the
@@ -249,10 +249,12 @@ class CartesianImpedance:
     ----------
     K_t : float, array_like (2,) or (2, 2), or (3,) or (3, 3)
         Translational stiffness in N/m in TCP coordinates, symmetric positive
-        definite (the lab's 3x3 form is reduced to its x-y block).
+        definite. The lab's 3x3 form may be positive semidefinite, as long as its
+        x-y block is positive definite: only that block acts.
     K_r : float, array_like (3,) or (3, 3)
         Rotational stiffness in N m/rad in TCP coordinates, symmetric positive
-        definite; only ``K_r[2, 2]`` (about z) acts on the planar arm.
+        semidefinite with ``K_r[2, 2] > 0``: only that entry (about z) acts on
+        the planar arm, e.g. ``diag(0, 0, k)``.
     x_d : array_like, shape (3,), or callable
         Desired pose ``[x, y, phi]`` in m, m, rad: constant, a function of time or a
         trajectory (:class:`~planar3dof.trajectory.Reference`).
@@ -282,7 +284,7 @@ class CartesianImpedance:
 
     def __init__(self, K_t, K_r, x_d, D=None, zeta=None, method: str | None = None) -> None:
         self._K_t = _translational_stiffness(K_t)
-        self._K_r = gain_matrix("K_r", K_r, 3, definite="positive")
+        self._K_r = _rotational_stiffness(K_r)
         self.reference = Reference("x_d", x_d, 3, _POSE)
         if (D is None) == (zeta is None):
             raise ValueError("give the damping either as D (a matrix) or as zeta (designed "
@@ -333,13 +335,15 @@ class CartesianImpedance:
         T[:3, 3] = R.T @ (p_d - p)
         return T
 
-    def rotation_error(self, t: float, state: RobotState) -> np.ndarray:
+    def error_quaternion(self, t: float, state: RobotState) -> np.ndarray:
         r"""Unit quaternion ``[eta, eps]`` (4,) of :math:`R_d^T R`, ``eta >= 0`` (Task 18).
 
         The rotation from the desired to the current TCP frame, the transpose of the
         rotational part of :meth:`offset`. Its vector part is the lab's
-        :math:`\tilde x_r / 2`; it is expressed in TCP (equally, desired-frame)
-        coordinates.
+        :math:`\tilde x_r / 2` (current minus desired); it is expressed in TCP
+        (equally, desired-frame) coordinates. It is the conjugate of
+        :func:`planar3dof.orientation.rotation_error` ``(R, R_d)``, which turns the
+        other way, from the current to the desired frame.
         """
         R, _, R_d, _ = self._frames(self.reference(t)[0], state.x)
         return _quaternion_from_matrix(R_d.T @ R)
@@ -415,10 +419,21 @@ def _translational_stiffness(K_t) -> np.ndarray:
         shape = as_float(K_t).shape
     except (TypeError, ValueError):
         shape = ()
-    if shape in ((3,), (3, 3)):
-        return gain_matrix("K_t", K_t, 3, definite="positive")
+    if shape in ((3,), (3, 3)):  # the z row and column have no effect: only the x-y block must
+        K = gain_matrix("K_t", K_t, 3, definite="semi")  # be positive definite
+        gain_matrix("the x-y block K_t[:2, :2]", K[:2, :2], 2, definite="positive")
+        return K
     K = np.zeros((3, 3))
     K[:2, :2] = gain_matrix("K_t", K_t, 2, definite="positive")
+    return K
+
+
+def _rotational_stiffness(K_r) -> np.ndarray:
+    """``K_r`` as 3x3, positive semidefinite with a positive entry about z (the one that acts)."""
+    K = gain_matrix("K_r", K_r, 3, definite="semi")
+    if not K[2, 2] > 0.0:
+        raise ValueError(f"K_r[2, 2], the stiffness about z (the only rotation of the planar "
+                         f"arm), must be positive, got {K[2, 2]:g}")
     return K
 
 
