@@ -87,7 +87,7 @@ def test_switch_times_are_found_through_nested_wrappers():
     assert switch_times(zero_torque) == ()
     moving = JointPD(10.0, 1.0, sequence(minimum_jerk(Q, Q + 1, 0.0, 1.0),
                                          step(Q + 1, Q, t_switch=4.0)))
-    assert switch_times(ControllerSum(pd=moving)) == (4.0,)
+    assert switch_times(ControllerSum(pd=moving)) == (0.0, 1.0, 4.0)  # start, end, jump
 
 
 def test_reset_reaches_every_part_with_memory():

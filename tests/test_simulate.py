@@ -475,3 +475,23 @@ def test_a_fast_trial_step_after_rest_is_not_reported_as_divergence(method):
     assert result.success, result.message
     assert np.abs(result.dq).max() < 2.5
     np.testing.assert_allclose(result.q[-1], path(3.5)[0], atol=1e-3)
+
+
+def test_a_move_between_two_rests_is_not_stepped_over():
+    """Found in Task 17: at rest before and after a there-and-back move, the right-hand
+    side is zero at both ends, and LSODA took one step over the whole run (4 evaluations,
+    success, the arm never moved). The moves' start and end times split the integration."""
+    from planar3dof.control import TranslationalImpedance
+    from planar3dof.trajectory import sequence
+
+    arm = Arm(ArmParams(friction=(0.0, 0.0, 0.0)))
+    q0 = np.deg2rad([10.0, 60.0, -16.0])
+    x0 = arm.forward_kinematics(q0)[:2]
+    x1 = x0 * 0.5
+    path = sequence(minimum_jerk(x0, x1, 0.2, 1.2), minimum_jerk(x1, x0, 1.9, 1.2))
+    controller = ControllerSum(i=TranslationalImpedance(1000.0, 60.0, path),
+                               g=gravity_compensation)
+    result = simulate(arm, controller, q0, t_final=3.6)
+    assert result.success and result.nfev > 100
+    middle = np.argmin(np.abs(result.t - 1.5))
+    np.testing.assert_allclose(result.x[middle, :2], x1, atol=0.02)

@@ -70,8 +70,16 @@ class MinimumJerk:
 
     @property
     def switch_times(self) -> tuple[float, ...]:
-        """Times where the output jumps: none (x, dx and ddx are continuous)."""
-        return ()
+        """Start and end of the move in s (none if it stays put).
+
+        x, dx and ddx are continuous there, but the motion starts from and ends
+        in rest: :func:`~planar3dof.simulate` splits its integration at these
+        times, so that a step grown long while the reference stood still cannot
+        jump over the move.
+        """
+        if np.array_equal(self.x_start, self.x_end):
+            return ()
+        return (self.t_start, self.t_end)
 
     def __call__(self, t):
         t = _times(t)
