@@ -29,8 +29,6 @@ names the argument.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .angles import wrap_angle
@@ -471,20 +469,19 @@ def _quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
 
 
 def _single_quaternion(R: list) -> np.ndarray:
-    """Shepperd's method for one matrix given as nested lists (rows)."""
+    """Shepperd's method for one matrix given as nested lists: the batch's arithmetic, on floats."""
     (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = R
     trace = r11 + r22 + r33
+    rest = 1.0 - trace
     v = (r32 - r23, r13 - r31, r21 - r12)
-    rows = ((1.0 + trace, *v),  # the rows of 4 q q^T, as in the batch version
-            (v[0], 1.0 + r11 - r22 - r33, r12 + r21, r13 + r31),
-            (v[1], r21 + r12, 1.0 - r11 + r22 - r33, r23 + r32),
-            (v[2], r31 + r13, r32 + r23, 1.0 - r11 - r22 + r33))
+    rows = ((1.0 + trace, *v),  # the rows of 4 q q^T, entry for entry as in the batch version
+            (v[0], (r11 + r11) + rest, r12 + r21, r13 + r31),
+            (v[1], r21 + r12, (r22 + r22) + rest, r23 + r32),
+            (v[2], r31 + r13, r32 + r23, (r33 + r33) + rest))
     diagonal = [rows[i][i] for i in range(4)]
-    row = rows[diagonal.index(max(diagonal))]
-    scale = math.sqrt(sum(a * a for a in row))
-    if row[0] < 0.0:
-        scale = -scale
-    return np.array([a / scale for a in row])
+    row = np.array(rows[diagonal.index(max(diagonal))])
+    q = row / np.linalg.norm(row, axis=-1, keepdims=True)
+    return -q if q[0] < 0.0 else q
 
 
 def _transform(name: str, T) -> np.ndarray:
