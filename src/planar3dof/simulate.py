@@ -697,9 +697,10 @@ def _cautious_step(a: float, b: float, out: np.ndarray) -> float:
 
 
 def _diverged(t: float, reason: str) -> str:
-    return (f"diverged at t = {t:.4g} s: {reason}. Likely causes: controller gains too high "
-            "(for the sample rate, in sampled-data mode), or an integration step too large "
-            "(lower max_step or rtol).")
+    return (f"diverged at t = {t:.4g} s: {reason}. Likely causes: a sign error in the "
+            "controller (a spring or damper that pushes away instead of back), controller "
+            "gains too high (for the sample rate, in sampled-data mode), or an integration "
+            "step too large (lower max_step or rtol).")
 
 
 def _singular(t: float, err: SingularityError) -> str:

@@ -1,0 +1,349 @@
+"""Task 20 - Cartesian damping design (lab 3.6).
+
+The full Cartesian impedance of Task 19 (translational and rotational springs
+in TCP coordinates) gets a damper whose matrix D is designed for a damping
+factor zeta instead of being tuned by hand. Task 8 did this in joint space
+with the joint mass matrix; here the TCP is the oscillating body, so the
+inertia that matters is the one the TCP shows to a force acting on it, the
+Cartesian inertia Lambda(q) (Problem 2.6.5). Near the desired pose, with
+gravity compensated and the velocity terms dropped, the TCP error obeys
+
+    Lambda(q) ddx~ + D dx~ + K x~ = 0,    K = diag(K_t, K_r,zz),
+
+(the planar reduction of the lab's eq. 17), and D is designed from Lambda(q)
+and K with the square-root matrices of Task 8 (Problem 2.6.6), redesigned at
+every controller call because Lambda changes with the configuration. The
+damper pulls against the TCP velocity, and its force reaches the joints
+through the transposed Jacobian (Problem 2.6.7). The arm starts at rest in
+the lab's q_i and is sent to a pose up and to the right with the TCP turned
+by 50 deg, on the same elbow branch (the square Jacobian of the full pose is
+singular at q2 = 0, where Lambda does not exist). No joint friction: the
+designed damping is all the damping there is.
+
+What the figures and numbers show:
+
+* Lambda cannot be had by putting M between two pseudo-inverses of the
+  Jacobian: for the 2x3 Jacobian of the TCP position, pinv(J)^T M pinv(J)
+  is a different, heavier matrix (both are returned for q_d).
+  A TCP velocity can be produced by many joint velocities, and the arm, when
+  pushed at the TCP, moves in the way that costs the least kinetic energy;
+  Lambda is the inertia of that motion. The minimum-norm joint velocity of
+  the pseudo-inverse is in general not the one of least kinetic energy, so
+  its "inertia" is larger; the difference has rank one (the nullspace
+  direction).
+* The damping factors measured on the closed loop linearised at the desired
+  pose (eigenvalues of the Jacobian of the nonlinear loop, by finite
+  differences) follow the design (second figure). The double
+  diagonalization hits zeta in every mode to rounding. The factorization is
+  exact only where Lambda and K commute; here the slow and the fast mode come
+  out 1.4 % below zeta (2 % for small zeta), and the error vanishes at
+  zeta = 1, where the factorization makes every mode critically damped. The
+  middle mode, a motion along the TCP's own x axis (along the last link),
+  is on zeta: at this pose that axis is almost an eigenvector of Lambda, and
+  it is one of K. Over 200 random draws of arms, poses (|q2| >= 20 deg),
+  gains and zeta the factorization was never above zeta and at worst 18 %
+  below it.
+* D = 2 zeta sqrt(K), the one-mass rule without the mass, is what the
+  factorization gives for Lambda = I, i.e. for a TCP of 1 kg and 1 kg m^2.
+  Here the eigenvalues of Lambda range from 0.06 to 4.8 (kg and kg m^2
+  mixed), so that rule leaves the slow mode with half the asked damping and
+  overdamps the fast mode, whose inertia is far below 1 (zeta = 2.9 instead
+  of 0.7; second figure, right).
+* D follows Lambda(q) along the motion (first figure): its entries change
+  by up to a factor of about two here, in TCP and in base coordinates alike,
+  and the entries coupling translation and rotation change sign. The two
+  designs differ by a few N s/m in D and give a similar motion (phi
+  overshoots by 33 % and 28 %).
+  zeta describes the modes, not the coordinates: phi, which is coupled to the
+  translation through Lambda, swings past its goal by about a third of its
+  step although every mode has zeta ~ 0.7 (Task 21 looks at this).
+"""
+
+# Student version, generated from solutions/task20_cartesian_damping.py
+# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
+# then run this file. Running make-exercises again overwrites this file.
+# The removed solution code leaves names unused or undefined until you fill it in:
+# ruff: noqa: F401, F821, F841
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ArmParams, RobotState, ik, simulate
+from planar3dof.analysis import linearize, modes, overshoot, settling_time
+from planar3dof.control import (
+    CartesianImpedance,
+    ControllerSum,
+    damping_matrix,
+    gravity_compensation,
+)
+from planar3dof.errors import SingularityError
+from planar3dof.plotting import (
+    CARTESIAN_COLORS,
+    plot_errors,
+    plot_tcp_position,
+    save_figure,
+    task_figure,
+)
+from planar3dof.tasks import output_dir
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
+X_D = [0.73, -0.89]  # desired TCP position in m
+PHI_D_DEG = -20.0  # desired TCP orientation in deg (the start has -70)
+K_T = (400.0, 200.0)  # N/m, translational stiffness along the TCP's own x and y axes
+K_R = 60.0  # N m/rad, rotational stiffness about z
+ZETA = 0.7  # desired damping factor
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
+ZETA_SWEEP = np.linspace(0.1, 1.0, 10)  # damping factors for the design-versus-measured plot
+T_FINAL = 3.0  # s
+MIN_MANIPULABILITY = 0.01  # m^2, |det J| below which the damping design gives up (q2 ~ 0)
+
+
+# %% The damping design
+def symmetric_sqrt(A: np.ndarray) -> np.ndarray:
+    """The symmetric positive definite square root A1 of a symmetric positive definite A.
+
+    From the eigendecomposition A = V diag(w) V^T: A1 = V diag(sqrt(w)) V^T, so A1 A1 = A.
+    """
+    w, V = np.linalg.eigh(A)
+    if w.min() <= 0.0:
+        raise ValueError(f"the matrix must be positive definite, its eigenvalues are {w}")
+    return (V * np.sqrt(w)) @ V.T
+
+
+def cartesian_inertia(J: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Cartesian inertia Lambda (k, k) of a task with Jacobian J (k, 3) and mass matrix M (3, 3).
+
+    Units: kg for the position rows, kg m^2 for phi, kg m for the couplings. Works for the
+    square pose Jacobian (k = 3) and for the 2x3 Jacobian of the TCP position alike.
+    """
+    # HINT: at rest, with gravity compensated, M ddq = J^T F and ddx = J ddq: Lambda maps ddx to F
+    # HINT: use np.linalg.solve(M, ...) rather than forming M^-1; do not invert J (2x3!)
+    raise NotImplementedError(
+        "Task 20 (Problem 2.6.5): the Cartesian inertia from the task Jacobian and M"
+    )
+    return Lam
+
+
+def cartesian_damping(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
+    """Damping D (3, 3) for Lam ddx + D dx + K x = 0 with damping factor zeta (square roots).
+
+    Lam and K must be given in the same coordinates; D is then in those coordinates too
+    (N s/m for x, y; N m s/rad for phi; N s/rad or N s for the couplings).
+    """
+    # HINT: as in Task 8: symmetric_sqrt of the inertia and of the stiffness, and
+    # HINT: d = 2 zeta sqrt(m) sqrt(k) for one mass, written so that D stays symmetric
+    raise NotImplementedError(
+        "Task 20 (Problem 2.6.6): the square-root-matrix design with Lambda in the place of M"
+    )
+    return D
+
+
+def damping_torque(J: np.ndarray, D: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """Joint torques (3,) in N m of the Cartesian damper D (3, 3) for the TCP velocity dx (3,).
+
+    J is the pose Jacobian (3, 3); D and dx are in base coordinates, the target is at rest.
+    """
+    # HINT: the damper's wrench opposes the TCP velocity; Problem 2.4.1 maps a wrench to joints
+    raise NotImplementedError(
+        "Task 20 (Problem 2.6.7): the damping torque of the full impedance controller"
+    )
+    return tau
+
+
+def double_diagonalization(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
+    """The exact alternative to cartesian_damping (modal coordinates of Lam and K)."""
+    return damping_matrix(Lam, K, zeta, method="double_diagonalization")
+
+
+def unit_mass_rule(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
+    """The one-mass rule without the mass: the design for Lambda = I, ignoring Lam."""
+    return cartesian_damping(np.eye(len(K)), K, zeta)
+
+
+class DesignedImpedance:
+    """Full Cartesian impedance whose damping is designed from Lambda(q): ``(t, state) -> tau``.
+
+    The springs (K_t along the TCP's axes, K_r about z) are those of Task 19, taken from
+    ``CartesianImpedance`` with D = 0; the damping matrix comes from ``design(Lam, K, zeta)``,
+    applied to the Cartesian inertia and the stiffness in base coordinates.
+    """
+
+    def __init__(self, K_t, K_r, x_d, zeta, design=cartesian_damping):
+        self.springs = CartesianImpedance(K_t, K_r, x_d, D=0.0)
+        self.zeta, self.design = zeta, design
+
+    def damping(self, state: RobotState) -> np.ndarray:
+        """Damping matrix (3, 3) in base coordinates at this state.
+
+        Raises SingularityError near q2 = 0, where Lambda does not exist (the simulation then
+        stops with a message instead of running on with a meaningless inertia).
+        """
+        if state.pose.manipulability < MIN_MANIPULABILITY:
+            raise SingularityError("the Cartesian inertia", state.q, state.pose.manipulability)
+        Lam = cartesian_inertia(state.J, state.M)
+        return self.design(Lam, self.springs.stiffness(state), self.zeta)
+
+    def __call__(self, t, state):
+        return self.springs(t, state) + damping_torque(state.J, self.damping(state), state.dx)
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q_i = np.deg2rad(Q_I_DEG)
+    x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
+    # the joint angles of x_d on the start's elbow branch, next to q_i
+    q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)
+    t_final = 2.0 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+    designs = {"factorization": cartesian_damping, "double_diagonalization": double_diagonalization}
+
+    def closed_loop(zeta, method):
+        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, designs[method]),
+                             gravity=gravity_compensation)
+
+    def measured_damping(controller):
+        """Damping factors the closed loop really has, per mode, slowest first.
+
+        The nonlinear loop (model + controller) is linearised at rest at q_d by
+        central differences; each mode's damping factor comes from a pair of
+        eigenvalues of that Jacobian.
+        """
+        return modes(linearize(arm, controller, q_d))
+
+    runs = {}
+    for method in designs:
+        r = simulate(arm, closed_loop(ZETA, method), q_i, t_final=t_final, t_eval=t,
+                     rtol=1e-9, atol=1e-11)
+        if not r.success:
+            raise RuntimeError(f"{method}: {r.message} -- with the designed damping the arm "
+                               "should not get there: check the signs and the symmetry of D")
+        runs[method] = r
+    fact, ddiag = runs["factorization"], runs["double_diagonalization"]
+
+    # Lambda at q_d: pose task (square J) and position task (2x3 J)
+    at_goal = RobotState(arm, q_d, np.zeros(3))
+    J, M = at_goal.J, at_goal.M
+    Lam = cartesian_inertia(J, M)
+    Lam_t = cartesian_inertia(J[:2], M)
+    J_t_pinv = np.linalg.pinv(J[:2])
+    pinv_formula = J_t_pinv.T @ M @ J_t_pinv
+
+    # the damping matrices along the factorization run (base and TCP coordinates)
+    impedance = DesignedImpedance(K_T, K_R, x_d, ZETA)
+    states = [RobotState(arm, q, dq) for q, dq in zip(fact.q, fact.dq)]
+    D_t = np.array([impedance.damping(s) for s in states])
+    P = np.array([_turn(phi) for phi in fact.x[:, 2]])
+    D_tcp = np.swapaxes(P, 1, 2) @ D_t @ P
+    exact = DesignedImpedance(K_T, K_R, x_d, ZETA, double_diagonalization)
+    D_exact = np.array([exact.damping(s) for s in states])  # the same states
+    entries = [(0, 0), (1, 1), (0, 1)], [(2, 2), (0, 2), (1, 2)]
+
+    sweep = ZETA_SWEEP[::3] if quick else ZETA_SWEEP
+    variants = {**designs, "unit_mass": unit_mass_rule}
+
+    def loop(zeta, variant):
+        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, variants[variant]),
+                             gravity=gravity_compensation)
+
+    measured = {v: np.array([measured_damping(loop(z, v)).damping for z in sweep])
+                for v in variants}
+    at_zeta = {v: measured_damping(loop(ZETA, v)) for v in variants}
+
+    # figure 1: the motion and D(q) along it
+    fig, axes = task_figure(20, rf"Cartesian damping designed from $\Lambda(q)$ for "
+                            rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
+    lines = plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x, orientation=True,
+                              reference_label="double diagonalization")
+    for ax, value, color in zip((axes[0], axes[0], lines[2].axes), (*x_d[:2], np.rad2deg(x_d[2])),
+                                CARTESIAN_COLORS):
+        ax.axhline(value, color=color, lw=0.8, ls=":")
+    axes[0].get_legend().set_loc("center right")
+    os_fact, os_ddiag = overshoot(fact.t, fact.x, x_d), overshoot(ddiag.t, ddiag.x, x_d)
+    axes[0].set_title(f"TCP pose; solid: factorization, overshoot {_percent(os_fact)} % "
+                      f"(x, y, $\\varphi$)\ndashed: double diagonalization, {_percent(os_ddiag)}"
+                      " %;  dotted: desired pose", fontsize=9.5)
+    names = "x", "y", r"\varphi"
+    for ax, block, unit in zip(axes[1:], entries, ("N s/m", "N s/rad, N m s/rad")):
+        labels = [f"$D_{{{names[i]}{names[j]}}}$" for i, j in block]
+        plot_errors(ax, fact.t, np.column_stack([D_t[:, i, j] for i, j in block]),
+                    labels=labels, unit=unit, quantity="damping",
+                    reference=np.column_stack([D_tcp[:, i, j] for i, j in block]),
+                    reference_label="in TCP coordinates")
+        ax.axhline(0.0, color="0.5", lw=0.6)
+    axes[1].set_title(r"translational entries of $D(q)$, redesigned from $\Lambda(q)$ at every "
+                      "call; solid: base frame", fontsize=9.5)
+    axes[2].set_title(r"rotational and coupling entries ($D_{\varphi\varphi}$ in N m s/rad, "
+                      "the couplings in N s/rad)", fontsize=9.5)
+    figures = [save_figure(fig, out, "task20_cartesian_damping.png")]
+
+    # figure 2: designed against measured damping factors
+    fig, axes = task_figure(20, "Damping factors of the closed loop linearised at the desired "
+                            "pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
+    labels = ["slow mode", "middle mode", "fast mode"]
+    plot_errors(axes[0], sweep, measured["factorization"], labels=labels, unit="-",
+                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$",
+                reference=measured["double_diagonalization"],
+                reference_label="double diagonalization")
+    axes[0].set_title("solid: factorization, dashed: double diag.\n"
+                      "grey: measured = designed", fontsize=10)
+    relative = {v: (measured[v] - sweep[:, None]) / sweep[:, None] * 100.0 for v in designs}
+    plot_errors(axes[1], sweep, relative["factorization"], labels=labels, unit="%",
+                quantity=r"$(\zeta_i - \zeta)/\zeta$", xlabel=r"designed $\zeta$",
+                reference=relative["double_diagonalization"],
+                reference_label="double diagonalization")
+    axes[1].set_title("relative deviation from the design\n(slow and fast mode on one line)",
+                      fontsize=10)
+    plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
+                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$")
+    axes[2].set_title(r"$D = 2\zeta\sqrt{K}$, i.e. as if $\Lambda = I$" + "\n(1 kg, 1 kg m$^2$)",
+                      fontsize=10)
+    for ax in axes[[0, 2]]:
+        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)
+    handles = axes[0].get_legend().legend_handles  # the modes and the dashed proxy
+    for ax in axes[1:]:
+        ax.get_legend().remove()  # the same entries as on the left
+    axes[0].legend(handles=handles, loc="upper left", fontsize=9)
+    figures.append(save_figure(fig, out, "task20_damping_ratios.png"))
+
+    diagonal = np.diagonal(D_t, axis1=1, axis2=2)
+    return {
+        "q_d_deg": np.rad2deg(q_d).tolist(),  # deg, joint angles of the desired pose
+        "lambda_pose": Lam.tolist(),  # kg, kg m, kg m^2: Cartesian inertia at q_d, [x, y, phi]
+        "lambda_position": Lam_t.tolist(),  # kg, Cartesian inertia of the TCP position at q_d
+        "pinv_formula_position": pinv_formula.tolist(),  # kg, pinv(J_t)^T M pinv(J_t), not Lambda
+        "pinv_formula_excess": np.linalg.eigvalsh(pinv_formula - Lam_t).tolist(),  # kg
+        "mode_frequency": at_zeta["factorization"].frequency.tolist(),  # rad/s, at ZETA
+        "damping_ratio_factorization": at_zeta["factorization"].damping.tolist(),  # per mode
+        "damping_ratio_double_diagonalization": at_zeta["double_diagonalization"].damping.tolist(),
+        "damping_ratio_unit_mass": at_zeta["unit_mass"].damping.tolist(),  # D = 2 zeta sqrt(K)
+        "sweep_zeta": sweep.tolist(),
+        "sweep_factorization": measured["factorization"].tolist(),  # per zeta, per mode
+        "sweep_double_diagonalization": measured["double_diagonalization"].tolist(),
+        "sweep_unit_mass": measured["unit_mass"].tolist(),
+        "overshoot_factorization": os_fact.tolist(),  # fraction of the step, x, y, phi
+        "overshoot_double_diagonalization": os_ddiag.tolist(),
+        "settling_time_factorization": settling_time(fact.t, fact.x, x_d).tolist(),  # s
+        "final_error": float(np.abs(x_d - fact.x[-1]).max()),  # m or rad
+        "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
+        "min_damping_eigenvalue": float(np.linalg.eigvalsh(D_t).min()),  # along the run
+        "designs_max_difference": float(np.abs(D_exact - D_t).max()),  # same states, SI units
+        "figures": figures,
+    }
+
+
+def _turn(phi: float) -> np.ndarray:
+    """R_z(phi): turns [x, y, phi] quantities from TCP to base coordinates."""
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _percent(values) -> str:
+    return ", ".join(f"{100 * v:.1f}" for v in values)
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

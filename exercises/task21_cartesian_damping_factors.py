@@ -1,0 +1,250 @@
+"""Task 21 - Response for three Cartesian damping factors (lab 3.6).
+
+The full Cartesian impedance with the damping of Task 20 (D designed from the
+Cartesian inertia Lambda(q) and K = diag(K_t, K_r,zz), square-root method,
+redesigned at every call) runs for three damping factors zeta, with gravity
+compensation and without joint friction, in three experiments:
+
+1. The step of Task 20: from the lab's q_i at rest to the desired pose, 0.31 m
+   to the right, 0.51 m up and the TCP turned by 50 deg. First figure: one
+   panel per TCP coordinate, one curve per zeta.
+2. The same step scaled down to 1 % of its size (start on the straight line
+   from the desired to the start pose in x, y, phi). This is the linear
+   behaviour of the loop around the desired pose, without the large motion.
+3. A small release along the slowest mode of the loop at the desired pose:
+   a deflection x - x_d = a v with K v = omega^2 Lambda v (in base
+   coordinates). The loop then moves in that one mode and should follow the
+   textbook oscillator. Second figure, right.
+
+What the figures and numbers show:
+
+* The ordering is as expected: the smaller zeta, the faster the rise, the
+  larger the overshoot and the longer the ringing (zeta = 0.2 rings at the
+  slow mode's frequency, about 5.5 rad/s, for two seconds); zeta = 1 gives
+  no overshoot in x and y. The peak torques are the same for all three:
+  they come from the springs at the start, before anything moves.
+* The overshoot of a TCP coordinate is not the textbook
+  exp(-pi zeta / sqrt(1 - zeta^2)) (black curve, second figure left): x and
+  y overshoot less than it, phi far more, by a third of its step for
+  zeta = 0.7 and still by almost a quarter for zeta = 1, where no mode
+  oscillates at all. zeta belongs to the modes of the loop, and a step of
+  the pose excites all three at once. Split linearly into the mode shapes
+  (K v = omega^2 Lambda v at x_d), the phi step is 120 % fast mode and -20 %
+  slow mode (returned as "slow_mode_share"). The fast mode (about 38 rad/s)
+  decays first (time constant 1 / (zeta omega), 0.04 s for zeta = 0.7);
+  what is left is the slow mode's part, which lies on the far side of the
+  goal and creeps back at the slow mode's pace. So phi overshoots even
+  without any oscillation, by up to that part: 20 % for zeta = 1 and the
+  1 % step (14 % with the double diagonalization, whose slow part has
+  decayed further by the time the fast one is gone). For x and y the slow
+  mode's part has the sign of the step, so they creep in from below.
+* The large and the small step give overshoots of similar size and the same
+  ordering (filled and open markers), and the small step's overshoots are
+  those of the linear oscillator Lambda ddx + D dx + K x = 0 (checked in the
+  tests). So this coupling of the modes, a linear effect, explains most of
+  the deviation, not the size of the motion. What is left comes from the
+  nonlinear parts: Lambda, and with it D, changes along the way (Task 20),
+  the spring moment of a large rotation grows like k sin(theta) and not
+  k theta, and the velocity terms are not zero during the motion.
+* Along a single mode the textbook holds (second figure, right): the
+  modal deflection dips below zero by exp(-pi zeta_1 / sqrt(1 - zeta_1^2)),
+  with zeta_1 the damping the loop really has in that mode (a little below
+  zeta with the factorization, Task 20; METHOD = "double_diagonalization"
+  puts it on zeta).
+"""
+
+# Student version, generated from solutions/task21_cartesian_damping_factors.py
+# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
+# then run this file. Running make-exercises again overwrites this file.
+# The removed solution code leaves names unused or undefined until you fill it in:
+# ruff: noqa: F401, F821, F841
+
+# %% Parameters a student may want to change
+import numpy as np
+import scipy.linalg
+
+from planar3dof import Arm, ArmParams, RobotState, ik, simulate
+from planar3dof.analysis import (
+    linearize,
+    modes,
+    overshoot,
+    second_order_overshoot,
+    settling_time,
+)
+from planar3dof.control import (
+    CartesianImpedance,
+    ControllerSum,
+    DampingDesign,
+    gravity_compensation,
+)
+from planar3dof.orientation import rotation_z
+from planar3dof.plotting import CARTESIAN_COLORS, plot_errors, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
+X_D = [0.73, -0.89]  # desired TCP position in m (as in Task 20)
+PHI_D_DEG = -20.0  # desired TCP orientation in deg (the start has -70)
+K_T = (400.0, 200.0)  # N/m, translational stiffness along the TCP's own x and y axes
+K_R = 60.0  # N m/rad, rotational stiffness about z
+ZETAS = (0.2, 0.7, 1.0)  # the three damping factors
+METHOD = "factorization"  # Task 20's design; or "double_diagonalization"
+SMALL_STEP = 0.01  # size of the linear-regime step, as a fraction of the large one
+MODE_STEP = 1e-3  # largest TCP deflection of the single-mode release, in m (x, y) or rad (phi)
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad: only the designed damping acts
+T_FINAL = 3.0  # s
+MODE_DURATION = 2.0  # s, of the single-mode release
+ZETA_COLORS = ("#D55E00", "#0072B2", "#009E73")
+
+
+# %% The designed damper and the controller
+def damping_torque(state: RobotState, design: DampingDesign) -> np.ndarray:
+    """Joint torques (3,) in N m of the Cartesian damper designed for this state.
+
+    ``design(Lam)`` returns the damping matrix for the inertia ``Lam`` and the stiffness
+    ``design.K`` = diag(K_t, K_r,zz), which is given in TCP coordinates (N/m, N m/rad), with
+    the damping factor ``design.zeta`` (Task 20's rule). The target is at rest.
+    """
+    # HINT: state.pose.Lambda is in base coordinates, design.K in TCP coordinates;
+    # HINT: P = rotation_z(phi) turns [x, y, phi] quantities from TCP to base coordinates
+    raise NotImplementedError(
+        "Task 21 (Problems 2.6.6-2.6.8): the damper: D from Lambda in the right frame, then tau"
+    )
+    return tau
+
+
+def impedance_controller(x_d: np.ndarray, zeta: float, method: str) -> ControllerSum:
+    """Springs of Task 19, the designed damper and gravity compensation: ``(t, state) -> tau``."""
+    springs = CartesianImpedance(K_T, K_R, x_d, D=0.0)
+    design = DampingDesign(np.diag([*K_T, K_R]), zeta, method)
+    return ControllerSum(springs=springs, damper=lambda t, s: damping_torque(s, design),
+                         gravity=gravity_compensation)
+
+
+# %% Experiments and figures
+def start_on_branch(arm: Arm, x0: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """Joint angles (rad) of the pose x0 on the elbow branch of q_ref, next to it."""
+    up, down = ik.solutions(arm, x0)
+    return ik.nearest_equivalent(up if q_ref[1] < 0.0 else down, q_ref)
+
+
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q_i = np.deg2rad(Q_I_DEG)
+    x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
+    x_i = arm.forward_kinematics(q_i)
+    q_d = start_on_branch(arm, x_d, q_i)
+    t_final = 1.5 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+
+    # the slowest undamped mode at x_d, in base coordinates, Lambda-normalised (v^T Lam v = 1)
+    at_goal = RobotState(arm, q_d, np.zeros(3))
+    Lam = at_goal.pose.Lambda
+    K = CartesianImpedance(K_T, K_R, x_d, D=0.0).stiffness(at_goal)  # in base coordinates
+    omega2, V = scipy.linalg.eigh(K, Lam)
+    v = V[:, 0]
+    # the linear picture of the step: x_i - x_d = sum of the three mode shapes, c_i V[:, i]
+    c = V.T @ Lam @ (x_i - x_d)
+    slow_share = c[0] * v / (x_i - x_d)  # the slowest mode's part of each coordinate's step
+    a = MODE_STEP / np.abs(v).max()  # modal amplitude of the release
+
+    def run(zeta, q0, scale, duration=t_final):
+        r = simulate(arm, impedance_controller(x_d, zeta, METHOD), q0, t_final=duration,
+                     t_eval=t[t <= duration], rtol=1e-7, atol=1e-9 * scale)
+        if not r.success:
+            raise RuntimeError(f"zeta = {zeta}: {r.message} -- with the designed damping the "
+                               "arm should not get there: check the signs and frames of D")
+        return r
+
+    q_small = start_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d)
+    q_mode = start_on_branch(arm, x_d + a * v, q_d)
+    large = [run(zeta, q_i, 1.0) for zeta in ZETAS]
+    small = [run(zeta, q_small, SMALL_STEP) for zeta in ZETAS]
+    t_mode = min(t_final, MODE_DURATION)
+    mode_runs = [run(zeta, q_mode, a, t_mode) for zeta in ZETAS]
+    z = [(r.x - x_d) @ (Lam @ v) / a for r in mode_runs]  # modal coordinate, 1 at the start
+
+    large_os = [overshoot(r.t, r.x, x_d) for r in large]
+    large_ts = [settling_time(r.t, r.x, x_d) for r in large]
+    small_os = [overshoot(r.t, r.x, x_d) for r in small]
+    mode_os = [overshoot(mode_runs[0].t, zi, 0.0) for zi in z]
+    textbook = [second_order_overshoot(zeta) for zeta in ZETAS]
+    loop = [modes(linearize(arm, impedance_controller(x_d, zeta, METHOD), q_d)) for zeta in ZETAS]
+    loop_zeta = [m.damping for m in loop]  # per mode, slowest first
+
+    # figure 1: the large step, one panel per TCP coordinate
+    fig, axes = task_figure(21, "TCP pose for three damping factors (full Cartesian impedance)",
+                            nrows=3, figsize=(8.6, 8.6))
+    labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
+    names = ("x", "y", r"\varphi")
+    for k, ax in enumerate(axes):
+        scale, unit = (np.rad2deg, "deg") if k == 2 else ((lambda y: y), "m")
+        plot_errors(ax, t, scale(np.column_stack([r.x[:, k] for r in large])), labels=labels,
+                    unit=unit, quantity=f"TCP ${names[k]}$", colors=ZETA_COLORS)
+        ax.axhline(scale(x_d[k]), color="0.3", lw=1.0, ls="--", label="desired")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        ax.set_title(f"${names[k]}$: overshoot "
+                     + ", ".join(f"{100 * os[k]:.0f} %" for os in large_os)
+                     + "; settling (2 %) " + ", ".join(_seconds(ts[k], t_final)
+                                                       for ts in large_ts), fontsize=10)
+    figures = [save_figure(fig, out, "task21_cartesian_damping_factors.png")]
+
+    # figure 2: overshoot against the textbook, and one mode on its own
+    fig, axes = task_figure(21, "Overshoot per TCP coordinate and the textbook oscillator",
+                            ncols=2, figsize=(12.0, 4.8), sharex=False)
+    grid = np.linspace(0.0, 1.2, 121)
+    axes[0].plot(grid, 100 * second_order_overshoot(grid), color="k", lw=1.4,
+                 label=r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$")
+    for k, color in enumerate(CARTESIAN_COLORS):
+        axes[0].plot(ZETAS, [100 * os[k] for os in large_os], "o", color=color, ms=8,
+                     label=f"${names[k]}$, large step")
+        axes[0].plot(ZETAS, [100 * os[k] for os in small_os], "o", mfc="none", mew=1.6, ms=12,
+                     color=color, label=f"${names[k]}$, {100 * SMALL_STEP:g} % step")
+    axes[0].plot(ZETAS, [100 * o for o in mode_os], "kx", ms=9, mew=2,
+                 label="slowest mode alone")
+    axes[0].set_xlabel(r"designed $\zeta$")
+    axes[0].set_ylabel("overshoot [% of the step]")
+    axes[0].grid(True, alpha=0.35)
+    axes[0].legend(fontsize=9, loc="upper right", ncols=2)
+    axes[0].set_title("each coordinate sees a mix of the three modes", fontsize=10)
+    plot_errors(axes[1], mode_runs[0].t, np.column_stack(z), labels=labels, unit="-",
+                quantity="modal deflection $z / z_0$", colors=ZETA_COLORS)
+    for m, color in zip(loop_zeta, ZETA_COLORS):
+        axes[1].axhline(-second_order_overshoot(m[0]), color=color, lw=0.9, ls=":")
+    axes[1].axhline(0.0, color="0.3", lw=0.8)
+    axes[1].set_title(rf"release along the slowest mode ($\omega$ = {np.sqrt(omega2[0]):.2f}"
+                      " rad/s); dotted: textbook\nundershoot for the mode's own damping "
+                      + ", ".join(f"{m[0]:.3f}" for m in loop_zeta), fontsize=10)
+    figures.append(save_figure(fig, out, "task21_overshoot.png"))
+
+    return {
+        "zetas": list(ZETAS),
+        "method": METHOD,
+        "success": [bool(r.success) for r in large + small + mode_runs],
+        "final_error": [float(np.abs(r.x[-1] - x_d).max()) for r in large],  # m or rad
+        "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],  # deg
+        "overshoot": [os.tolist() for os in large_os],  # fraction of the step, per zeta: x, y, phi
+        "settling_time": [ts.tolist() for ts in large_ts],  # s, 2 % band, per zeta: x, y, phi
+        "overshoot_small_step": [os.tolist() for os in small_os],  # per zeta: x, y, phi
+        "textbook_overshoot": textbook,  # exp(-pi zeta / sqrt(1 - zeta^2)), per zeta
+        "loop_zeta": [m.tolist() for m in loop_zeta],  # per zeta, per mode (slowest first)
+        "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s, per zeta, per mode
+        "mode_frequency": float(np.sqrt(omega2[0])),  # rad/s, slowest undamped mode
+        "mode_shape": v.tolist(),  # [m, m, rad] per unit of the modal coordinate
+        "slow_mode_share": slow_share.tolist(),  # fraction of the step of x, y, phi
+        "mode_overshoot": [float(o) for o in mode_os],  # per zeta, release along the mode
+        "textbook_overshoot_loop_zeta": [second_order_overshoot(m[0]) for m in loop_zeta],
+        "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],  # N m, per joint
+        # (at t = 0 for every zeta: the springs alone, nothing moves yet)
+        "figures": figures,
+    }
+
+
+def _seconds(value: float, t_final: float) -> str:
+    return f"{value:.2f} s" if np.isfinite(value) else f"> {t_final:g} s"
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

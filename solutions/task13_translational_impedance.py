@@ -1,0 +1,349 @@
+"""Task 13 - Translational Cartesian impedance (lab 3.4).
+
+A spring and a damper act in the plane on the TCP position [x, y] and pull it
+towards a desired point x_d; their Cartesian force is turned into joint
+torques through the translational Jacobian (Problems 2.4.1 to 2.4.4; 2x3,
+since only x and y are controlled). Gravity is cancelled with the model
+(Task 4). The arm starts at rest in the lab's q_i = [-60, -30, 20] deg (hanging
+down to the right); x_d jumps to three regular targets, 2 s apart, and then
+to [x, y] = [0, 1.5] m. With links of 0.5 m that point is the tip of the arm
+stretched straight up, on the boundary of the workspace.
+
+Tuning. Near a target the TCP moves like a mass on a spring and a damper, but
+the mass is the Cartesian inertia Lambda(q) (2x2) of the arm, and it is far
+from isotropic: about 0.3 kg along the direction the light outer links can
+move on their own, and 1.7 to 4.3 kg across it, depending on the
+configuration (Task 14 shows how much it changes even at one TCP position).
+The heavy direction sets the pace. K = 400 N/m in x and y gives it a natural
+frequency of 10 to 15 rad/s, and D = 50 N s/m a damping factor of 0.6 to
+0.95 (the closed loop linearised at the poses of this run). The same D
+overdamps the light direction (zeta about 2.2), which then creeps in with a
+time constant of about D / K = 0.125 s, still fast. Measured: the TCP stays
+within 1 % of each regular step after 0.4 to 0.6 s. More damping would slow
+the light direction down, less would let the heavy one ring (Task 14).
+Joint friction is switched off (FRICTION): then the controller is all the
+damping there is, and what it leaves undamped stays visible.
+
+What the figures and numbers show:
+
+* Regular targets: the TCP arrives and stays (final errors 0.1 to 0.6 mm),
+  but the arm never comes to rest. Two task coordinates and three joints
+  leave one direction of joint motion that does not move the TCP (the
+  nullspace motion of lab 2.5). The spring does not see it, and the damper,
+  which feels only the TCP velocity, cannot slow it down. Every jump of x_d
+  sets it going, and without friction it goes on: in the second half of each
+  hold the joints still turn by 34 to 75 deg at about 1 rad/s while the TCP
+  stays on target, and the TCP orientation phi, which nothing controls,
+  drifts by 19 to 38 deg. The kinetic and spring energy T + U_K falls only
+  while the TCP moves; what is left on the plateaus (0.05 to 0.15 J) is the
+  kinetic energy of this motion. Through the velocity-dependent forces it
+  also nudges the TCP (up to 4 mm at target 2).
+* [0, 1.5] m: the TCP comes within 5 cm in half a second, but does not
+  arrive: in the second half of the 6 s hold it still moves 4 to 21 mm below
+  the target, and the arm swings through the stretched pose, elbow and
+  wrist bending to one side and then the other (up to 30 deg at first,
+  still up to 17 deg at the end). The translational manipulability
+  sqrt(det(J_t J_t^T)) swings with them and dips to 0.06 m^2 (about 0.45 at
+  the regular targets), but it never reaches zero. Why: at the stretched arm
+  the TCP can move only along the boundary circle, so the Jacobian loses
+  rank, and with it the mapping from Cartesian forces to joint torques: a
+  force along the arm produces no joint torque at all. Near that pose,
+  bending the elbow or the wrist moves the TCP in or out only by the square
+  of the bending. So the spring's pull towards the boundary hardly reaches
+  the joints (the stiffness along the radius vanishes at the boundary), and
+  the damper hardly feels the bending (the radial TCP velocity it acts on is
+  the bending times its rate, small near the stretched pose). The arm
+  arrives with kinetic energy that the controller can hardly take out; it
+  goes into the bending motion, which there is almost a nullspace motion
+  too, and the TCP is pulled inwards whenever the arm bends. T + U_K keeps
+  falling, but slowly, and the arm creeps towards the stretched pose only
+  over tens of seconds: in a side run with a 20 s hold the error was still
+  about 3 mm at the end. With the default joint friction of 0.1 N m s/rad it
+  came down to about 0.1 mm in those 20 s.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ArmParams, RobotState, simulate
+from planar3dof.analysis import settling_time
+from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.plotting import (
+    CARTESIAN_COLORS,
+    TARGET_COLOR,
+    draw_arm,
+    plot_errors,
+    plot_joint_angles,
+    plot_tcp_position,
+    save_figure,
+    task_figure,
+)
+from planar3dof.tasks import output_dir
+from planar3dof.trajectory import sequence, step
+
+Q_I_DEG = [-60.0, -30.0, 20.0]  # start at rest (the lab's q_i); x_d starts at f(q_i)
+TARGETS = [  # desired TCP positions [x, y] in m, one after the other
+    [0.9, -0.6],
+    [1.0, 0.4],
+    [0.3, 1.0],
+]
+SINGULAR_TARGET = [0.0, 1.5]  # m, the stretched arm pointing up (links of 0.5 m)
+K_DIAG = (400.0, 400.0)  # N/m, stiffness in x and y
+D_DIAG = (50.0, 50.0)  # N s/m, damping in x and y
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
+T_FIRST = 0.25  # s, first jump of x_d
+HOLD = 2.0  # s at each regular target
+HOLD_SINGULAR = 6.0  # s at [0, 1.5]
+
+
+# %% The controller (Problems 2.4.1-2.4.4)
+def joint_torque(J_t: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Joint torques (3,) in N m that produce the Cartesian force ``F`` (2,) in N at the TCP.
+
+    ``J_t`` (2, 3) is the translational Jacobian, in m/rad.
+    """
+    # BEGIN SOLUTION (Problem 2.4.1) from a Cartesian force on the TCP to joint torques
+    # HINT: the power of the force on the TCP velocity equals the power of the torques on dq
+    tau = J_t.T @ F
+    # END SOLUTION
+    return tau
+
+
+def impedance_torque(state: RobotState, x_d: np.ndarray, K: np.ndarray,
+                     D: np.ndarray) -> np.ndarray:
+    """Joint torques (3,) in N m of the translational impedance towards ``x_d``.
+
+    Parameters
+    ----------
+    state : RobotState
+        The arm's state; ``state.position`` holds the TCP position ``x`` (m), its
+        velocity ``dx`` (m/s) and the 2x3 Jacobian ``J``.
+    x_d : ndarray, shape (2,)
+        Desired TCP position in m (constant between jumps).
+    K, D : ndarray, shape (2, 2)
+        Stiffness in N/m and damping in N s/m.
+    """
+    # BEGIN SOLUTION (Problems 2.4.2-2.4.4) spring and damper force on the TCP, as joint torques
+    # HINT: spring on the error x - x_d, damper on the TCP velocity (the target does not move)
+    # HINT: then joint_torque(...) with state.position.J
+    F = -K @ (state.position.x - x_d) - D @ state.position.dx
+    tau = joint_torque(state.position.J, F)
+    # END SOLUTION
+    return tau
+
+
+def impedance_controller(x_d, K, D):
+    """``(t, state) -> tau``: :func:`impedance_torque` towards ``x_d(t)`` (a step sequence)."""
+
+    def controller(t, state):
+        return impedance_torque(state, x_d(t)[0], K, D)
+
+    controller.switch_times = x_d.switch_times  # the simulation stops at the jumps
+    return controller
+
+
+# %% Evaluation
+def spring_energy(x, x_d, K) -> np.ndarray:
+    """Energy (N,) in J stored in the Cartesian spring, for positions (N, 2) and targets (N, 2)."""
+    e = x - x_d
+    return 0.5 * np.einsum("ni,ij,nj->n", e, K, e)
+
+
+def translational_jacobian(arm, q) -> np.ndarray:
+    """The 2x3 Jacobians (N, 2, 3) in m/rad of the TCP position at the joint angles q (N, 3)."""
+    return arm.jacobian(q)[:, :2, :]
+
+
+def manipulability(J_t: np.ndarray) -> np.ndarray:
+    """sqrt(det(J_t J_t^T)) (N,) in m^2 for the Jacobians J_t (N, 2, 3)."""
+    return np.sqrt(np.abs(np.linalg.det(J_t @ np.swapaxes(J_t, 1, 2))))
+
+
+def nullspace_speed(J_t: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """Size (N,) in rad/s of the part of dq (N, 3) that does not move the TCP.
+
+    The component of dq orthogonal to the rows of J_t (N, 2, 3), i.e. what is left
+    after removing its projection onto the row space.
+    """
+    rows = np.linalg.pinv(J_t) @ J_t  # (N, 3, 3) projector onto the row space
+    return np.linalg.norm(dq - (rows @ dq[..., None])[..., 0], axis=1)
+
+
+def hold_summary(r, J_t, x_d, t_a, t_b) -> dict:
+    """Numbers of one hold [t_a, t_b) of the target x_d: error, settling, motion after it."""
+    inside = (r.t >= t_a) & (r.t < t_b)
+    t, x, q, dq, J_t = r.t[inside], r.x[inside, :2], r.q[inside], r.dq[inside], J_t[inside]
+    error = np.linalg.norm(x - x_d, axis=1)
+    late = t >= 0.5 * (t_a + t[-1])  # second half of the hold
+    m = manipulability(J_t)
+    return {
+        "target": np.round(x_d, 6).tolist(),  # m
+        "final_error": float(error[-1]),  # m, |x - x_d| at the end of the hold
+        "settling_time": float(settling_time(t - t_a, error, 0.0, band=0.01)),  # s, 1 % band
+        "late_max_error": float(error[late].max()),  # m, in the second half of the hold
+        "late_mean_error": float(error[late].mean()),  # m, likewise
+        "late_joint_travel_deg": float(np.rad2deg(np.ptp(q[late], axis=0)).max()),  # deg
+        "late_phi_travel_deg": float(np.rad2deg(np.ptp(q[late].sum(axis=1)))),  # deg
+        "late_nullspace_speed": float(nullspace_speed(J_t[late], dq[late]).mean()),  # rad/s
+        "late_tcp_speed": float(np.linalg.norm(r.dx[inside][late, :2], axis=1).mean()),  # m/s
+        "final_q_deg": np.rad2deg(q[-1]).tolist(),  # deg
+        "final_dq_deg": np.rad2deg(dq[-1]).tolist(),  # deg/s
+        "final_tcp": x[-1].tolist(),  # m
+        "final_manipulability": float(m[-1]),  # m^2
+        "min_manipulability": float(m.min()),  # m^2
+    }
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    K, D = np.diag(K_DIAG), np.diag(D_DIAG)
+    q_i = np.deg2rad(Q_I_DEG)
+    hold, hold_singular = (1.2, 2.5) if quick else (HOLD, HOLD_SINGULAR)
+    targets = np.array([arm.forward_kinematics(q_i)[:2], *TARGETS, SINGULAR_TARGET])
+    jumps = T_FIRST + hold * np.arange(len(targets) - 1)
+    x_d = sequence(*(step(a, b, t) for a, b, t in zip(targets[:-1], targets[1:], jumps)))
+    t_final = jumps[-1] + hold_singular
+    t = np.linspace(0.0, t_final, int(round(200 * t_final)) + 1)
+    controller = ControllerSum(impedance=impedance_controller(x_d, K, D),
+                               gravity=gravity_compensation)
+    r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
+    if not r.success:
+        raise RuntimeError(r.message)
+
+    J_t = translational_jacobian(arm, r.q)
+    ends = [*jumps[1:], np.inf]  # the last hold runs to the end
+    holds = [hold_summary(r, J_t, targets[k + 1], jumps[k], ends[k]) for k in range(len(jumps))]
+    regular, singular = holds[:-1], holds[-1]
+    x_ref = x_d(r.t)[0]
+    error = np.linalg.norm(r.x[:, :2] - x_ref, axis=1)
+    m = manipulability(J_t)
+    energy = r.kinetic_energy + spring_energy(r.x[:, :2], x_ref, K)
+    v_null = nullspace_speed(J_t, r.dq)
+    last = r.t >= jumps[-1]
+
+    # figure 1: TCP position, error, manipulability
+    fig, axes = task_figure(13, "Translational impedance: three regular targets, then [0, 1.5] m",
+                            nrows=3, figsize=(8.6, 8.4))
+    plot_tcp_position(axes[0], r.t, r.x[:, :2], reference=x_ref, reference_label="$x_d$")
+    axes[0].set_title(f"TCP position; K = diag{K_DIAG} N/m, D = diag{D_DIAG} N s/m",
+                      fontsize=10)
+    plot_errors(axes[1], r.t, error, unit="m", quantity="TCP error", labels=r"$|x - x_d|$",
+                colors=["k"])
+    axes[1].set_yscale("log")
+    axes[1].set_ylim(1e-5, 2.0)
+    finals = ", ".join(f"{1e3 * h['final_error']:.2f}" for h in regular)
+    late_errors = error[r.t >= 0.5 * (jumps[-1] + t_final)]
+    axes[1].set_title(f"at the end of holds 1-3: {finals} mm; second half of the last hold: "
+                      f"{1e3 * late_errors.min():.0f} to {1e3 * late_errors.max():.0f} mm",
+                      fontsize=10)
+    plot_errors(axes[2], r.t, m, labels=r"$\sqrt{\det(J_t J_t^T)}$", unit="m$^2$",
+                quantity="manipulability", colors=["k"])
+    axes[2].set_ylim(0.0, None)
+    axes[2].set_title("translational manipulability; at the end of holds 1-3: "
+                      + ", ".join(f"{h['final_manipulability']:.2f}" for h in regular)
+                      + f" m$^2$, lowest in the last hold: {singular['min_manipulability']:.3f}"
+                      " m$^2$", fontsize=10)
+    _mark_jumps(axes, jumps)
+    figures = [save_figure(fig, out, "task13_translational_impedance.png")]
+
+    # figure 2: the arm in the plane
+    fig, axes = task_figure(13, "The arm at the end of each hold; the TCP near [0, 1.5] m",
+                            ncols=2, figsize=(12.0, 5.8), sharex=False)
+    circle = np.linspace(0.0, 2.0 * np.pi, 721)
+    reach = sum(arm.params.l)
+    ax = axes[0]
+    ax.plot(reach * np.cos(circle), reach * np.sin(circle), "--", color="0.5", lw=1.0,
+            label="workspace boundary", zorder=1)
+    draw_arm(ax, arm, q_i, frame=False, alpha=0.3, label="start $q_i$")
+    for k, h in enumerate(holds):
+        final = k == len(holds) - 1
+        draw_arm(ax, arm, np.deg2rad(h["final_q_deg"]), frame=False, alpha=0.45 + 0.15 * k,
+                 color=CARTESIAN_COLORS[0] if final else None,
+                 label="end of the last hold" if final else (
+                     "end of holds 1-3" if k == 0 else None))
+    ax.plot(targets[1:, 0], targets[1:, 1], "X", color=TARGET_COLOR, mec="white", ms=11,
+            zorder=7, label="targets 1-4")
+    for k, (x, y) in enumerate(targets[1:], start=1):
+        ax.annotate(str(k), (x, y), textcoords="offset points", xytext=(8, -4), fontsize=10,
+                    color=TARGET_COLOR)
+    ax.set_title("end of each hold; errors " + ", ".join(
+        f"{1e3 * h['final_error']:.1f}" for h in holds) + " mm", fontsize=10)
+    ax.legend(loc="lower left", fontsize=9)
+    ax = axes[1]
+    settled = r.t >= jumps[-1] + 0.5
+    path = ax.scatter(1e3 * r.x[settled, 0], 1e3 * r.x[settled, 1], c=r.t[settled], s=4,
+                      cmap="viridis", zorder=3, label="TCP (colour: time)")
+    ax.plot(1e3 * reach * np.cos(circle), 1e3 * reach * np.sin(circle), "--", color="0.5",
+            lw=1.0, zorder=1, label="workspace boundary")
+    ax.plot(1e3 * targets[-1, 0], 1e3 * targets[-1, 1], "X", color=TARGET_COLOR, mec="white",
+            ms=13, zorder=7, label="target 4")
+    span = 1.15e3 * max(np.abs(r.x[settled, 0] - targets[-1, 0]).max(),
+                        np.abs(r.x[settled, 1] - targets[-1, 1]).max())
+    ax.set_xlim(1e3 * targets[-1, 0] - span, 1e3 * targets[-1, 0] + span)
+    ax.set_ylim(1e3 * targets[-1, 1] - 1.6 * span, 1e3 * targets[-1, 1] + 0.4 * span)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower left", fontsize=9)
+    fig.colorbar(path, ax=ax, label="time [s]")
+    closest = 1e3 * np.linalg.norm(r.x[settled, :2] - targets[-1], axis=1).min()
+    ax.set_title(f"TCP from {jumps[-1] + 0.5:g} s on (zoom, mm); closest to target 4: "
+                 f"{closest:.1f} mm", fontsize=10)
+    figures.append(save_figure(fig, out, "task13_arm.png"))
+
+    # figure 3: the motion nobody controls
+    fig, axes = task_figure(13, "The motion the translational impedance leaves free", nrows=4,
+                            figsize=(8.6, 10.4))
+    plot_joint_angles(axes[0], r.t, r.q)
+    travel = max(h["late_joint_travel_deg"] for h in regular)
+    axes[0].set_title(f"joint angles; in the second half of holds 1-3 a joint travels up to "
+                      f"{travel:.0f} deg", fontsize=10)
+    plot_errors(axes[1], r.t, np.rad2deg(r.x[:, 2]), labels=r"$\varphi$", unit="deg",
+                quantity=r"TCP orientation $\varphi$", colors=[CARTESIAN_COLORS[2]])
+    axes[1].set_title(r"TCP orientation $\varphi$, which the controller leaves free", fontsize=10)
+    plot_errors(axes[2], r.t, np.column_stack([v_null, np.linalg.norm(r.dx[:, :2], axis=1)]),
+                unit="rad/s or m/s", quantity="speed",
+                labels=[r"nullspace part of $\dot q$ [rad/s]", r"TCP speed $|\dot x|$ [m/s]"],
+                colors=["k", CARTESIAN_COLORS[0]])
+    axes[2].set_yscale("log")
+    axes[2].set_ylim(1e-5, None)
+    axes[2].set_title(r"joint speed in the nullspace of $J_t$ (does not move the TCP), and the "
+                      "TCP speed", fontsize=10)
+    plot_errors(axes[3], r.t, energy, labels="$T + U_K$", unit="J",
+                quantity="energy", colors=["k"])
+    axes[3].set_yscale("log")
+    axes[3].set_title("kinetic + spring energy; taken out by the damper on the TCP velocity"
+                      + (" and by joint friction" if any(FRICTION) else " alone (no friction)"),
+                      fontsize=10)
+    _mark_jumps(axes, jumps)
+    figures.append(save_figure(fig, out, "task13_nullspace_motion.png"))
+
+    return {
+        "success": bool(r.success),
+        "message": r.message,
+        "K": K.tolist(),  # N/m
+        "D": D.tolist(),  # N s/m
+        "jump_times": jumps.tolist(),  # s
+        "regular": regular,  # one dict per regular target (units in hold_summary)
+        "singular": singular,  # the hold at [0, 1.5] m
+        "singular_final_nullspace_speed": float(v_null[-1]),  # rad/s
+        "energy_at_last_jump": float(energy[last][0]),  # J, T + U_K just after the jump
+        "energy_end": float(energy[-1]),  # J
+        "peak_torque": float(np.abs(r.tau).max()),  # N m
+        "figures": figures,
+    }
+
+
+def _mark_jumps(axes, jumps) -> None:
+    for ax in axes:
+        for jump in jumps:
+            ax.axvline(jump, color="0.6", lw=0.7, ls=":", zorder=0)
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

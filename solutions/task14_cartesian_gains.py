@@ -1,0 +1,306 @@
+"""Task 14 - Cartesian stiffness and damping study (lab 3.4).
+
+The translational impedance of Task 13 (gravity compensated, joint friction
+off) is given one step of its target: the arm rests in q0 = [-30, 90, 40] deg,
+with the TCP at about [0.60, 0.68] m, and x_d is 15 cm further right and
+15 cm lower (STEP). The same step is run with several pairs of a
+stiffness K (N/m) and a damping D (N s/m), both 2x2 and diagonal:
+
+* stiffness: K = 100, 400, 1600 N/m, with D scaled as sqrt(K) (25, 50,
+  100 N s/m), so that the damping factor stays the same;
+* damping: K = 400 N/m with D = 10, 50, 150 N s/m;
+* anisotropic: K = diag(1600, 100) N/m, D = diag(100, 25) N s/m, stiff in x and
+  soft in y, against the isotropic reference K = 400, D = 50.
+
+What the gains do. Close to x_d (arm at rest, gravity cancelled) the TCP
+moves like a mass held by the spring K and the damper D, except that the
+mass is the Cartesian inertia Lambda(q) of the arm (2x2, kg), which depends
+on the configuration. K sets how hard the spring pulls: the natural
+frequency of a direction grows with sqrt(K / Lambda), and so do the forces
+and joint torques a step demands. D sets how much of the motion is damped
+away: in a direction with inertia lambda the damping factor is about
+D / (2 sqrt(K lambda)); too little D rings and overshoots, too much makes
+the TCP crawl in with the time constant D / K. With D scaled as sqrt(K) the
+response keeps its shape and only its time scale changes, as 1 / sqrt(K).
+
+What the figures and numbers show:
+
+* Stiffness row: the same shape, twice as fast for every fourfold K (2 %
+  settling in 0.83, 0.41 and 0.21 s). The peak torque grows with K (19, 76
+  and 305 N m): at the start of the step the spring pulls with K times the
+  step.
+* Damping row: with D = 10 N s/m the TCP overshoots by about a third of the
+  step (measured along the step) and rings for about 1.5 s; D = 50 arrives
+  with less than 1 % overshoot in 0.4 s; D = 150 crawls in and needs about
+  1.4 s.
+* Anisotropic row: the stiff x direction closes its error first (0.24 s),
+  the soft y direction lags (0.57 s), so the TCP leaves the straight line to
+  the target by about 7 cm (the isotropic reference: under 2 cm, because
+  the inertia is anisotropic too). At first y even moves the wrong way, up
+  by 4 mm: Lambda couples x and y, and the large x force accelerates the TCP
+  upwards as well.
+* The damping factors of the closed loop linearised at rest at the target
+  (second figure) show why one constant D cannot give one damping factor.
+  Lambda(q) is strongly anisotropic: about 0.3 kg in the direction the light
+  outer links can move alone and 1.6 to 4.4 kg across it. With the
+  reference gains the slow mode (heavy direction) is damped with zeta = 0.59
+  to 0.98, the fast one (light direction) with zeta of about 2.2, i.e.
+  overdamped. And Lambda changes with the configuration, even at one and
+  the same TCP position: the arm can reach x_d with the TCP orientation phi
+  anywhere between about -50 and 120 deg (the nullspace motion of Task 13
+  moves it along that range), elbow up or down, and the damping factor of
+  the slow mode changes with it. This is why lab 2.6 designs D from
+  Lambda(q) at every instant (Task 20). The linearised loop has a third
+  mode: the nullspace motion, with neither stiffness nor damping (two zero
+  eigenvalues); it is left out.
+* The step also sets the nullspace motion going (Task 13). For most cases it
+  stays slow here (below 0.1 rad/s at the end), but the lightly damped case
+  swings the arm about most and leaves the joints turning at about
+  2 rad/s; by the end its configuration has moved to phi = -36 deg, from
+  about 92 deg in the other runs.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ArmParams, RobotState, ik, simulate
+from planar3dof.analysis import linearize, modes, overshoot, settling_time
+from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.plotting import CARTESIAN_COLORS, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+Q0_DEG = [-30.0, 90.0, 40.0]  # start at rest (elbow down), TCP at about [0.60, 0.68] m
+STEP = [0.15, -0.15]  # m, x_d = f(q0) + STEP
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
+T_FINAL = 3.0  # s
+CASES = {  # name: (K diagonal in N/m, D diagonal in N s/m, row of the figure)
+    "soft": ((100.0, 100.0), (25.0, 25.0), "stiffness"),
+    "reference": ((400.0, 400.0), (50.0, 50.0), "stiffness"),
+    "stiff": ((1600.0, 1600.0), (100.0, 100.0), "stiffness"),
+    "light damping": ((400.0, 400.0), (10.0, 10.0), "damping"),
+    "heavy damping": ((400.0, 400.0), (150.0, 150.0), "damping"),
+    "anisotropic": ((1600.0, 100.0), (100.0, 25.0), "anisotropic"),
+}
+SWEEP_PHI_STEP_DEG = 2.5  # deg, configurations at x_d for the damping-factor plot
+
+
+# %% The controller (Problem 2.4.4, as in Task 13)
+def impedance_torque(state: RobotState, x_d: np.ndarray, K: np.ndarray,
+                     D: np.ndarray) -> np.ndarray:
+    """Joint torques (3,) in N m of the translational impedance towards ``x_d``.
+
+    Parameters
+    ----------
+    state : RobotState
+        The arm's state; ``state.position`` holds the TCP position ``x`` (m), its
+        velocity ``dx`` (m/s) and the 2x3 Jacobian ``J``.
+    x_d : ndarray, shape (2,)
+        Desired TCP position in m (constant).
+    K, D : ndarray, shape (2, 2)
+        Stiffness in N/m and damping in N s/m.
+    """
+    # BEGIN SOLUTION (Problem 2.4.4) the translational impedance law, as in Task 13
+    # HINT: the law of Task 13: the Cartesian force of the spring and the damper on the TCP,
+    # HINT: turned into joint torques with the translational Jacobian state.position.J
+    F = -K @ (state.position.x - x_d) - D @ state.position.dx
+    tau = state.position.J.T @ F
+    # END SOLUTION
+    return tau
+
+
+def make_controller(x_d, K, D) -> ControllerSum:
+    """Impedance towards the constant ``x_d`` plus gravity compensation: ``(t, state) -> tau``."""
+
+    def impedance(t, state):
+        return impedance_torque(state, x_d, K, D)
+
+    return ControllerSum(impedance=impedance, gravity=gravity_compensation)
+
+
+# %% Evaluation
+def task_modes(arm, controller, q):
+    """Natural frequencies (rad/s) and damping factors of the TCP's two modes at rest at q.
+
+    The loop is linearised by finite differences (analysis.linearize). Of its three
+    modes the nullspace motion has no stiffness (frequency zero or undefined) and is
+    dropped; the two that remain belong to the TCP.
+    """
+    m = modes(linearize(arm, controller, q))
+    keep = np.isfinite(m.frequency) & (m.frequency > 1e-3)
+    if keep.sum() != 2:
+        raise RuntimeError(f"expected two TCP modes, got frequencies {m.frequency}")
+    return m.frequency[keep], m.damping[keep]
+
+
+def rest_configuration(arm, x_d, q) -> np.ndarray:
+    """The configuration at rest on x_d (TCP position) with the orientation phi of q."""
+    result = ik.newton(arm, [x_d[0], x_d[1], float(np.sum(q))], q, tol=1e-13)
+    if not result.success:
+        raise RuntimeError(f"no rest configuration at {x_d} near {q}: {result.reason}")
+    return result.q
+
+
+def case_summary(arm, r, x0, x_d, K, D) -> dict:
+    step_vector = x_d - x0
+    size = float(np.linalg.norm(step_vector))
+    u = step_vector / size
+    x = r.x[:, :2]
+    progress = (x - x0) @ u / size  # 0 at the start, 1 at the target
+    across = (x - x0) @ np.array([-u[1], u[0]])  # m, off the straight line
+    error = np.linalg.norm(x - x_d, axis=1)
+    J_t = arm.jacobian(r.q[-1])[:2]
+    dq_null = r.dq[-1] - np.linalg.pinv(J_t) @ (J_t @ r.dq[-1])
+    q_rest = rest_configuration(arm, x_d, r.q[-1])
+    frequency, damping = task_modes(arm, make_controller(x_d, K, D), q_rest)
+    return {
+        "K": K.tolist(),  # N/m
+        "D": D.tolist(),  # N s/m
+        "overshoot": overshoot(r.t, progress, 1.0),  # fraction of the step, along it
+        "overshoot_xy": overshoot(r.t, x, x_d).tolist(),  # fraction, per coordinate
+        "settling_time": settling_time(r.t, error, 0.0),  # s, |x - x_d| within 2 % of the step
+        "settling_time_xy": settling_time(r.t, x, x_d).tolist(),  # s, per coordinate
+        "final_error": float(error[-1]),  # m
+        "max_path_deviation": float(np.abs(across).max()),  # m
+        "peak_torque": float(np.abs(r.tau_parts["impedance"]).max()),  # N m
+        "final_nullspace_speed": float(np.linalg.norm(dq_null)),  # rad/s
+        "rest_q_deg": np.rad2deg(q_rest).tolist(),  # deg, linearised here
+        "mode_frequencies": frequency.tolist(),  # rad/s, the TCP's two modes
+        "mode_damping": damping.tolist(),  # damping factors, same order
+    }
+
+
+def self_motion_sweep(arm, x_d, K, D, phi):
+    """The TCP modes at rest at x_d, for the TCP orientations phi (rad), both elbow branches.
+
+    For each phi and branch: the configuration with f(q) = [x_d, phi] (closed form),
+    the damping factors of the loop linearised there (slow mode first) and the
+    eigenvalues of the Cartesian inertia Lambda (kg, ascending). Arrays of shape
+    (2 branches, len(phi), 2), NaN where phi is out of reach.
+    """
+    controller = make_controller(x_d, K, D)
+    damping = np.full((2, len(phi), 2), np.nan)
+    inertia = np.full((2, len(phi), 2), np.nan)
+    for k, angle in enumerate(phi):
+        for branch, q in enumerate(ik.solutions(arm, [x_d[0], x_d[1], angle])):
+            damping[branch, k] = task_modes(arm, controller, q)[1]
+            inertia[branch, k] = np.linalg.eigvalsh(RobotState(arm, q, np.zeros(3))
+                                                    .position.Lambda)
+    return damping, inertia
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q0 = np.deg2rad(Q0_DEG)
+    x0 = arm.forward_kinematics(q0)[:2]
+    x_d = x0 + np.asarray(STEP)
+    t_final = 2.0 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int(round(400 * t_final)) + 1)
+
+    runs, numbers = {}, {}
+    for name, (k_diag, d_diag, _) in CASES.items():
+        K, D = np.diag(k_diag), np.diag(d_diag)
+        r = simulate(arm, make_controller(x_d, K, D), q0, t_final=t_final, t_eval=t,
+                     rtol=1e-9, atol=1e-11)
+        if not r.success:
+            raise RuntimeError(f"{name}: {r.message}")
+        miss = float(np.linalg.norm(r.x[-1, :2] - x_d))
+        if miss > 0.1 * np.linalg.norm(STEP):
+            raise RuntimeError(f"{name}: the TCP ended {miss:.3f} m from x_d, more than 10 % of "
+                               "the step; check the signs in impedance_torque")
+        runs[name] = r
+        numbers[name] = case_summary(arm, r, x0, x_d, K, D)
+
+    # figure 1: TCP position over time, one row per study, x left and y right
+    rows = {"stiffness": ["soft", "reference", "stiff"],
+            "damping": ["light damping", "reference", "heavy damping"],
+            "anisotropic": ["reference", "anisotropic"]}
+    colors = {"soft": "#56B4E9", "reference": "k", "stiff": "#D55E00",
+              "light damping": "#E69F00", "heavy damping": "#0072B2",
+              "anisotropic": "#CC79A7"}
+    fig, axes = task_figure(14, "TCP position after a step of $x_d$, for several K and D",
+                            nrows=3, ncols=2, figsize=(14.0, 9.0))
+    for row, (study, names) in enumerate(rows.items()):
+        for col, coordinate in enumerate("xy"):
+            ax = axes[row, col]
+            for name in names:
+                k_diag, d_diag, _ = CASES[name]
+                label = f"{name}:\nK = {_gains(k_diag)} N/m, D = {_gains(d_diag)} N s/m"
+                ax.plot(runs[name].t, runs[name].x[:, col], color=colors[name], lw=1.6,
+                        label=label)
+            ax.axhline(x_d[col], color="0.4", ls="--", lw=1.2, label="target", zorder=0)
+            ax.set_ylabel(f"TCP {coordinate} [m]")
+            ax.grid(True, alpha=0.3)
+            ax.set_title(f"{study}: TCP {coordinate}", fontsize=10)
+        axes[row, 1].legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    figures = [save_figure(fig, out, "task14_cartesian_gains.png")]
+
+    # figure 2: damping factors and Cartesian inertia at rest at x_d along the self-motion
+    step_deg = 4.0 * SWEEP_PHI_STEP_DEG if quick else SWEEP_PHI_STEP_DEG
+    phi = np.deg2rad(np.arange(-180.0, 180.0, step_deg))
+    K_ref, D_ref = (np.diag(v) for v in CASES["reference"][:2])
+    sweep, inertia = self_motion_sweep(arm, x_d, K_ref, D_ref, phi)
+    reachable = np.isfinite(sweep[0, :, 0])
+    phi_deg = np.rad2deg(phi)
+    fig, axes = task_figure(14, "One constant D, many damping factors: the loop at rest at "
+                            "$x_d$, reference gains", ncols=2, figsize=(12.0, 4.9),
+                            sharex=False)
+    for branch, style in ((0, "-"), (1, "--")):
+        elbow = "elbow up" if branch == 0 else "elbow down"
+        axes[0].plot(phi_deg, sweep[branch, :, 0], style, color="k", lw=1.5,
+                     label=f"slow mode, {elbow}")
+        axes[0].plot(phi_deg, sweep[branch, :, 1], style, color=CARTESIAN_COLORS[0], lw=1.5,
+                     label=f"fast mode, {elbow}")
+        axes[1].plot(phi_deg, inertia[branch, :, 1], style, color="k", lw=1.5,
+                     label=f"heavy direction, {elbow}")
+        axes[1].plot(phi_deg, inertia[branch, :, 0], style, color=CARTESIAN_COLORS[0],
+                     lw=1.5, label=f"light direction, {elbow}")
+    rest = numbers["reference"]
+    axes[0].plot([np.sum(rest["rest_q_deg"])] * 2, rest["mode_damping"], "o", color="0.3",
+                 ms=7, label="where the reference run ended")
+    axes[0].axhline(1.0, color="0.5", lw=0.8, ls=":")
+    axes[0].set_ylabel(r"damping factor $\zeta$ [-]")
+    axes[0].set_ylim(0.0, None)
+    axes[0].set_title(f"K = {_gains(CASES['reference'][0])} N/m, D = "
+                      f"{_gains(CASES['reference'][1])} N s/m; dotted: critical damping",
+                      fontsize=10)
+    axes[0].legend(fontsize=9, loc="upper left", bbox_to_anchor=(0.0, 0.9))
+    axes[1].set_ylabel(r"eigenvalues of $\Lambda(q)$ [kg]")
+    axes[1].set_ylim(0.0, None)
+    axes[1].set_title("Cartesian inertia of the TCP", fontsize=10)
+    axes[1].legend(fontsize=9, loc="upper left", bbox_to_anchor=(0.0, 0.8))
+    for ax in axes:
+        ax.set_xlabel(r"TCP orientation $\varphi$ of the configuration at $x_d$ [deg]")
+        ax.set_xlim(phi_deg[reachable].min() - 5.0, phi_deg[reachable].max() + 5.0)
+        ax.grid(True, alpha=0.3)
+    figures.append(save_figure(fig, out, "task14_damping_factors.png"))
+
+    slow, fast = (sweep[..., i][np.isfinite(sweep[..., i])] for i in (0, 1))
+    light, heavy = (inertia[..., i][np.isfinite(inertia[..., i])] for i in (0, 1))
+    return {
+        "x0": x0.tolist(),  # m
+        "x_d": x_d.tolist(),  # m
+        "cases": numbers,
+        "sweep_phi_deg": phi_deg[reachable].tolist(),  # deg
+        "sweep_damping": sweep[:, reachable].round(6).tolist(),  # [branch][phi][slow, fast]
+        "sweep_inertia": inertia[:, reachable].round(6).tolist(),  # kg, [branch][phi][light, heavy]
+        "reference_slow_mode_damping_range": [float(slow.min()), float(slow.max())],
+        "reference_fast_mode_damping_range": [float(fast.min()), float(fast.max())],
+        "heavy_inertia_range": [float(heavy.min()), float(heavy.max())],  # kg
+        "light_inertia_range": [float(light.min()), float(light.max())],  # kg
+        "figures": figures,
+    }
+
+
+def _gains(diagonal) -> str:
+    a, b = diagonal
+    return f"{a:g}" if a == b else f"diag({a:g}, {b:g})"
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

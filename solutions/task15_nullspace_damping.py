@@ -1,0 +1,357 @@
+"""Task 15 - Nullspace damping (lab 3.5).
+
+The translational impedance of Task 13 (spring and damper on the TCP position,
+gravity compensated) fixes two coordinates with three joints. One direction of
+joint motion is left over: the self-motion, in which the joints move and the
+TCP stays where it is. The impedance torque J_t^T F can never act along that
+direction, so nothing holds or damps it. Here a joint damping is added and
+made to act on the self-motion only, by projecting it into the nullspace of
+the translational task (Problems 2.5.1-2.5.3).
+Joint friction is switched off (FRICTION), so that the projected damping is
+the only thing that can slow the self-motion.
+
+How the self-motion is excited: the arm starts on its target, f(q0) = x_d,
+with a joint velocity of SELF_MOTION_SPEED rad/s along the kernel of the 2x3
+Jacobian J_t (the unit vector n with J_t n = 0). The TCP is at rest and on
+target; all of the motion is self-motion. Its speed is measured as v = n^T dq
+with n recomputed at every sample. A second scenario starts at rest and moves
+the target by TARGET_MOVE (minimum jerk), to see how much each variant of the
+nullspace term disturbs a TCP that is supposed to move.
+
+Four variants of the nullspace term are compared:
+"no nullspace damping", the damping projected with the Moore-Penrose
+projector, with the dynamically consistent projector, and "unprojected"
+(plain joint damping -D_n dq, to see why a projection is needed).
+
+What the figures and numbers show, and why (numbers of the full run):
+
+* Without nullspace damping the self-motion goes on: with gravity compensated
+  there is no potential along the self-motion, and the task damper only sees
+  TCP velocities, so the kinetic energy stays in it (99.9 % after 2.5 s). The
+  speed v changes (from 1 to about 0.7 rad/s) because the inertia felt along n
+  changes with the configuration; the joints swing by 50 to 100 deg while the
+  TCP stays within 0.2 mm of the target (figure 1).
+* With nullspace damping the self-motion decays exponentially, to 5 % in about
+  0.39 s and to about 1e-9 rad/s at the end. For the dynamically consistent
+  projector the closed loop linearised at q0 (planar3dof.analysis.linearize)
+  has the eigenvalue -D_n / (n^T M n), the damping divided by the inertia of
+  the arm along n (about 0.063 kg m^2), and its other eigenvalues, those of the
+  TCP, are the same as without nullspace damping: the term does not touch the
+  task dynamics. With the Moore-Penrose projector the TCP eigenvalues move by
+  about 9 %.
+* The projectors differ in what "does not interfere with the TCP" means
+  (figure 2). The Moore-Penrose projector removes every part of the torque
+  that a Cartesian force could produce: (J_t^+)^T tau_n = 0, no static TCP
+  force. But a torque accelerates all joints through M^-1, and J_t M^-1 tau_n
+  is not zero (about 3 m/s^2 at the start): while the self-motion is braked,
+  the TCP is pushed up to about 1 mm off target. The dynamically consistent
+  projector weights with the inertia so that J_t M^-1 tau_n = 0 (here to
+  1e-15 m/s^2, rounding): tau_n gives the TCP no acceleration. It does
+  correspond to a static TCP force, which does not matter while the TCP is
+  free to move. The TCP deviation left in that case (below 0.1 mm) comes from
+  the self-motion itself, through the centrifugal and Coriolis forces, and it
+  fades with it.
+* Plain joint damping ("unprojected") brakes the self-motion too, and in the
+  first scenario it behaves like the Moore-Penrose version: there dq is pure
+  self-motion, and with an isotropic D_n the Moore-Penrose projection leaves
+  a damping torque of pure self-motion unchanged. The
+  difference shows when the TCP has to move (second scenario, bottom panel):
+  unprojected damping also resists the joint motion that carries the TCP, a
+  drag force on the TCP on top of the acceleration through M^-1, and it moves
+  the TCP path furthest from that of the undamped arm (about 2.6 mm, against
+  1.6 mm with the Moore-Penrose and 0.6 mm with the dynamically consistent
+  projector). What is left in the last case again comes from the self-motion
+  (which the move excites in the undamped arm and the damping removes), not
+  from an acceleration by tau_n.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, ArmParams, simulate
+from planar3dof.analysis import linearize
+from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+from planar3dof.plotting import (
+    plot_errors,
+    plot_joint_angles,
+    plot_stroboscopic,
+    save_figure,
+    task_figure,
+)
+from planar3dof.tasks import output_dir
+from planar3dof.trajectory import minimum_jerk
+
+Q0_DEG = [20.0, 60.0, 45.0]  # start configuration; its TCP position is the target
+SELF_MOTION_SPEED = 1.0  # rad/s, initial joint speed along the self-motion direction n
+K_T = 1000.0  # N/m, translational stiffness (both axes)
+D_T = 60.0  # N s/m, translational damping (both axes)
+D_N = 0.5  # N m s/rad, nullspace damping D_n = D_N * I
+FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
+T_FINAL = 2.5  # s, self-motion scenario
+TARGET_MOVE = [-0.3, -0.3]  # m, displacement of the target in the second scenario
+MOVE_START, MOVE_DURATION, T_MOVE = 0.2, 0.8, 2.0  # s, minimum-jerk move of the target
+DECAY_LEVEL = 0.05  # the decay time is when |v| first falls below this fraction of its start
+CASES = {  # name: projector of the nullspace damping (None: no nullspace damping)
+    "no nullspace damping": None,
+    "Moore-Penrose": "moore_penrose",
+    "dynamically consistent": "dynamically_consistent",
+    "unprojected": "none",
+}
+COLORS = {"no nullspace damping": "0.45", "Moore-Penrose": "#D55E00",
+          "dynamically consistent": "#0072B2", "unprojected": "#009E73"}
+
+
+# %% The nullspace projectors and the nullspace damping torque
+def nullspace_projector(J: np.ndarray, M: np.ndarray, kind: str) -> np.ndarray:
+    """Torque projector N (3, 3) into the nullspace of the task Jacobian J (2, 3).
+
+    Parameters
+    ----------
+    J : ndarray, shape (2, 3)
+        Translational task Jacobian in m/rad.
+    M : ndarray, shape (3, 3)
+        Mass matrix in kg m^2 (used by the dynamically consistent projector).
+    kind : {"moore_penrose", "dynamically_consistent", "none"}
+        "none" gives the identity (no projection).
+    """
+    if kind == "none":
+        return np.eye(3)
+    if kind not in ("moore_penrose", "dynamically_consistent"):
+        raise ValueError(f"unknown projector {kind!r}")
+    # BEGIN SOLUTION (Problem 2.5.2) the Moore-Penrose and the dynamically consistent projector
+    # HINT: a torque projector with N J^T = 0 is I - J^T X^T for any right inverse X (J X = I);
+    # HINT: X is the Moore-Penrose inverse J^+ (Problem 2.5.2) or the M^-1-weighted inverse
+    # HINT: M^-1 J^T Lambda with Lambda = (J M^-1 J^T)^-1 (np.linalg.solve, np.linalg.inv)
+    if kind == "moore_penrose":
+        X = J.T @ np.linalg.inv(J @ J.T)
+    else:
+        Minv_Jt = np.linalg.solve(M, J.T)
+        X = Minv_Jt @ np.linalg.inv(J @ Minv_Jt)
+    N = np.eye(3) - J.T @ X.T
+    # END SOLUTION
+    return N
+
+
+def nullspace_damping_torque(state, D_n: np.ndarray, kind: str) -> np.ndarray:
+    """Nullspace damping torque (3,) in N m at ``state``, for joint damping D_n (3, 3) N m s/rad."""
+    # BEGIN SOLUTION (Problems 2.5.1, 2.5.3) the joint damping torque, projected into the nullspace
+    # HINT: state.position.J (2x3), state.M and state.dq; use nullspace_projector(...)
+    N = nullspace_projector(state.position.J, state.M, kind)
+    tau_n = N @ (-D_n @ state.dq)
+    # END SOLUTION
+    return tau_n
+
+
+def nullspace_damping(D_n: np.ndarray, kind: str):
+    """The nullspace damping as a controller ``(t, state) -> tau``."""
+
+    def controller(t, state):
+        return nullspace_damping_torque(state, D_n, kind)
+
+    return controller
+
+
+# %% Helpers: self-motion direction and the controller of one case
+def self_motion_direction(J: np.ndarray) -> np.ndarray:
+    """Unit vector(s) n spanning the kernel of J_t, shape (..., 3), from J of shape (..., 2, 3).
+
+    n is the cross product of the two rows of J_t (orthogonal to both, so J_t n = 0),
+    normalised; its sign follows the rows, so it changes continuously with q.
+    """
+    n = np.cross(J[..., 0, :], J[..., 1, :])
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def closed_loop(x_d, projector):
+    """Impedance + gravity compensation (+ nullspace damping with ``projector``)."""
+    parts = {"impedance": TranslationalImpedance(K_T, D_T, x_d), "gravity": gravity_compensation}
+    if projector is not None:
+        parts["nullspace"] = nullspace_damping(D_N * np.eye(3), projector)
+    return ControllerSum(**parts)
+
+
+def run(arm, x_d, q0, dq0, t):
+    """Simulate every case; a dict name -> SimulationResult (all on the grid ``t``)."""
+    runs = {}
+    for name, projector in CASES.items():
+        r = simulate(arm, closed_loop(x_d, projector), q0, dq0, t[-1], t_eval=t,
+                     rtol=1e-8, atol=1e-10)
+        if not r.success:
+            raise RuntimeError(f"{name}: {r.message}")
+        runs[name] = r
+    return runs
+
+
+def disturbance(arm, r):
+    """What the nullspace torque tau_n of a run does to the TCP, per sample.
+
+    Returns |J_t M^-1 tau_n| in m/s^2 (the TCP acceleration caused by tau_n alone) and
+    |(J_t^+)^T tau_n| in N (the static TCP force that tau_n corresponds to).
+    """
+    tau_n = r.tau_parts.get("nullspace", np.zeros_like(r.tau))
+    J = arm.jacobian(r.q)[:, :2]
+    ddq = np.linalg.solve(arm.mass_matrix(r.q), tau_n[..., None])[..., 0]
+    acceleration = np.einsum("nij,nj->ni", J, ddq)
+    force = np.einsum("nji,nj->ni", np.linalg.pinv(J), tau_n)
+    return np.linalg.norm(acceleration, axis=1), np.linalg.norm(force, axis=1)
+
+
+def decay_time(t: np.ndarray, speed: np.ndarray, level: float):
+    """First time in s at which |speed| falls below level * |speed[0]| (None if never)."""
+    below = np.flatnonzero(np.abs(speed) < level * abs(speed[0]))
+    return float(t[below[0]]) if below.size else None
+
+
+def nullspace_eigenvalue(A: np.ndarray, n: np.ndarray) -> float:
+    """Eigenvalue (1/s) of A whose mode moves the joints along n (the zero one excluded)."""
+    w, V = np.linalg.eig(A)
+    shape = V[:3] / np.linalg.norm(V[:3], axis=0)
+    alignment = np.abs(n @ shape)
+    alignment[np.abs(w) < 1e-6 * np.abs(w).max()] = -1.0  # the free position along n
+    return float(w[np.argmax(alignment)].real)
+
+
+def task_eigenvalue_shift(A: np.ndarray, A_ref: np.ndarray) -> float:
+    """Largest relative distance of the non-zero eigenvalues of A_ref to the nearest of A."""
+    w, w_ref = np.linalg.eigvals(A), np.linalg.eigvals(A_ref)
+    w_ref = w_ref[np.abs(w_ref) > 1e-6 * np.abs(w_ref).max()]
+    return float(max(np.min(np.abs(w - s)) / abs(s) for s in w_ref))
+
+
+# %% Simulation and figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm(ArmParams(friction=FRICTION))
+    q0 = np.deg2rad(Q0_DEG)
+    x0 = arm.forward_kinematics(q0)[:2]
+    n0 = self_motion_direction(arm.jacobian(q0)[:2])
+    t_final, t_move = (1.5, 1.2) if quick else (T_FINAL, T_MOVE)
+    rate = 100 if quick else 200  # Hz, logging
+    t = np.linspace(0.0, t_final, int(rate * t_final) + 1)
+
+    # scenario 1: pure self-motion at the start, the target fixed
+    runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t)
+    numbers = {}
+    for name, r in runs.items():
+        J = arm.jacobian(r.q)[:, :2]
+        speed = np.einsum("ij,ij->i", self_motion_direction(J), r.dq)  # rad/s
+        deviation = np.linalg.norm(r.x[:, :2] - x0, axis=1)  # m
+        acceleration, force = disturbance(arm, r)
+        numbers[name] = {
+            "speed": speed, "deviation": deviation, "acceleration": acceleration,
+            "max_tcp_deviation": float(deviation.max()),  # m
+            "final_tcp_deviation": float(deviation[-1]),  # m
+            "self_motion_speed_start": float(speed[0]),  # rad/s
+            "self_motion_speed_end": float(speed[-1]),  # rad/s
+            "speed_ratio_end_start": float(abs(speed[-1] / speed[0])),
+            "kinetic_energy_ratio_end_start": float(r.kinetic_energy[-1] / r.kinetic_energy[0]),
+            "decay_time": decay_time(t, speed, DECAY_LEVEL),  # s, None if not reached
+            "max_tcp_acceleration_from_tau_n": float(acceleration.max()),  # m/s^2
+            "max_static_force_of_tau_n": float(force.max()),  # N
+            "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),  # deg per joint
+        }
+
+    # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
+    A = {name: linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}
+    inertia_along_n = float(n0 @ arm.mass_matrix(q0) @ n0)  # kg m^2
+    for name in CASES:
+        c = numbers[name]
+        c["linearised_rate"] = (nullspace_eigenvalue(A[name], n0) if CASES[name] else 0.0)  # 1/s
+        c["task_eigenvalue_shift"] = task_eigenvalue_shift(A[name], A["no nullspace damping"])
+        if c["linearised_rate"] < 0.0:  # predicted time to DECAY_LEVEL of the linear mode
+            c["linearised_decay_time"] = float(np.log(DECAY_LEVEL) / c["linearised_rate"])
+
+    # scenario 2: from rest, the target moves; how far does each TCP path differ from the
+    # path of the arm without nullspace damping?
+    t2 = np.linspace(0.0, t_move, int(rate * t_move) + 1)
+    x_d = minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
+    moving = run(arm, x_d, q0, np.zeros(3), t2)
+    reference = moving["no nullspace damping"].x[:, :2]
+    for name, r in moving.items():
+        tracking = np.linalg.norm(r.x[:, :2] - x_d(t2)[0], axis=1)
+        J = arm.jacobian(r.q)[:, :2]
+        c = numbers[name]
+        c["moving_path_difference"] = np.linalg.norm(r.x[:, :2] - reference, axis=1)
+        c["moving_max_path_difference"] = float(c["moving_path_difference"].max())  # m
+        c["moving_max_tracking_error"] = float(tracking.max())  # m
+        c["moving_final_self_motion_speed"] = float(self_motion_direction(J[-1]) @ r.dq[-1])
+        acceleration, force = disturbance(arm, r)
+        c["moving_max_tcp_acceleration_from_tau_n"] = float(acceleration.max())  # m/s^2
+        c["moving_max_static_force_of_tau_n"] = float(force.max())  # N
+
+    figures = [_figure_self_motion(out, arm, runs, numbers, t, x0),
+               _figure_tcp(out, numbers, t, t2)]
+    plain = {name: {k: v for k, v in c.items() if not isinstance(v, np.ndarray)}
+             for name, c in numbers.items()}
+    return {
+        "cases": plain,
+        "inertia_along_n": inertia_along_n,  # kg m^2, n^T M(q0) n
+        "predicted_rate": -D_N / inertia_along_n,  # 1/s, -D_n / (n^T M n)
+        "target": x0.tolist(),  # m
+        "figures": figures,
+    }
+
+
+def _figure_self_motion(out, arm, runs, numbers, t, x0):
+    fig, axes = task_figure(15, "Self-motion with the TCP held: without and with nullspace "
+                            "damping", nrows=2, ncols=2, figsize=(12.0, 8.6), sharex=False)
+    titles = {"no nullspace damping": "no nullspace damping: the self-motion goes on",
+              "dynamically consistent": "dynamically consistent nullspace damping: it stops"}
+    for ax, (name, title) in zip(axes[0], titles.items()):
+        plot_stroboscopic(ax, arm, runs[name].q, n=10, t=t, target=x0)
+        ax.set_title(title, fontsize=10)
+    ax = axes[1, 0]
+    for name, c in numbers.items():
+        ax.semilogy(t, np.maximum(np.abs(c["speed"]), 1e-16), color=COLORS[name], lw=1.6,
+                    label=name, ls=":" if name == "unprojected" else "-")
+    c = numbers["dynamically consistent"]
+    ax.semilogy(t, abs(c["self_motion_speed_start"]) * np.exp(c["linearised_rate"] * t),
+                color="k", lw=1.0, ls="--", label="linearised loop (dyn. consistent)")
+    ax.set_ylim(1e-6, 5.0)
+    ax.set(xlabel="time [s]", ylabel=r"self-motion speed $|n^T \dot q|$ [rad/s]")
+    ax.grid(True, alpha=0.35)
+    ax.legend(fontsize=9, loc="center right")
+    ax.set_title(f"decays with $D_n$ = {D_N:g} N m s/rad, persists without (log scale)",
+                 fontsize=10)
+    plot_joint_angles(axes[1, 1], t, runs["no nullspace damping"].q,
+                      reference=runs["dynamically consistent"].q,
+                      reference_label="dyn. consistent damping")
+    axes[1, 1].set_title("joint angles: solid without nullspace damping, dashed with it",
+                         fontsize=10)
+    return save_figure(fig, out, "task15_self_motion.png")
+
+
+def _figure_tcp(out, numbers, t, t2):
+    fig, axes = task_figure(15, "How much the nullspace term disturbs the TCP", nrows=3,
+                            figsize=(9.0, 9.6), sharex=False)
+    names = list(CASES)
+    damped = [name for name in names if CASES[name] is not None]
+    colors = [COLORS[n] for n in damped]
+    floor = 1e-7  # mm: below this the deviation is integration noise (atol 1e-10)
+    plot_errors(axes[0], t, np.column_stack([np.maximum(numbers[n]["deviation"] * 1e3, floor)
+                                             for n in names]),
+                labels=names, colors=[COLORS[n] for n in names], unit="mm",
+                quantity=r"$|x_t - x_d|$")
+    axes[0].set_yscale("log")
+    axes[0].set_ylim(floor, 5.0)
+    axes[0].set_title("self-motion scenario: TCP deviation from the fixed target "
+                      f"(floor: integration accuracy, {floor:g} mm)", fontsize=10)
+    plot_errors(axes[1], t, np.column_stack([np.maximum(numbers[n]["acceleration"], 1e-18)
+                                             for n in damped]),
+                labels=damped, colors=colors, unit="m/s$^2$", quantity=r"$|J_t M^{-1} \tau_n|$")
+    axes[1].set_yscale("log")
+    axes[1].set_ylim(1e-18, 30.0)
+    axes[1].set_title(r"TCP acceleration caused by the nullspace torque $\tau_n$ alone "
+                      r"(dyn. consistent: rounding errors)", fontsize=10)
+    plot_errors(axes[2], t2, np.column_stack([numbers[n]["moving_path_difference"] * 1e3
+                                              for n in damped]),
+                labels=damped, colors=colors, unit="mm", quantity="TCP path difference")
+    axes[2].set_title(f"target moved by {TARGET_MOVE} m from rest: distance of the TCP from "
+                      "where it is without nullspace damping", fontsize=10)
+    return save_figure(fig, out, "task15_tcp_disturbance.png")
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

@@ -1,0 +1,354 @@
+"""Task 19 - Full Cartesian impedance (lab 3.6).
+
+The controller of Problem 2.6.8 holds the whole TCP pose [x, y, phi] with a
+spring and a damper, the impedances given in TCP coordinates. It is built in
+two blanks:
+
+* offset_transform (Problem 2.6.2): the homogeneous transform from the TCP
+  frame to the desired frame, TCP_T_d. Its translation is the vector from the
+  TCP to the desired point, written in TCP coordinates; the transpose of its
+  rotation is the rotation error matrix of Task 18.
+* full_impedance_torque (Problem 2.6.8): the joint torque. The translational
+  spring acts on the translation of TCP_T_d with the stiffness K_t, which
+  lives in the TCP frame (stiff along the tool, soft across it, say); its
+  force is turned to base coordinates. The rotational spring acts on the
+  quaternion error of Task 18 and is mapped to a moment with the Jacobian of
+  the quaternion coordinates (Problem 2.6.3). Because the spring's axes turn
+  with the TCP, an anisotropic K_t also exerts a moment on the TCP, which the
+  law includes: without it the controller's forces would not be the gradient
+  of one potential energy, and the closed loop would not be passive. This
+  moment grows with the square of the position error, so it vanishes at the
+  desired pose. A constant damping matrix D, also given in TCP coordinates,
+  acts on the TCP velocity. The wrench goes to the joints with the transposed
+  Jacobian; of the 6-D wrench only the forces in the plane and the moment
+  about z produce joint torques, the rest is carried by the bearings.
+
+The tests check the blanks on random states: the elastic torque must be
+minus the gradient of the spring energy, and the stiffness at the desired
+pose the one specified. Gravity is compensated with the model (Task 4) and
+the default joint friction is on.
+
+What the figures and numbers show:
+
+* task19_pose_response.png, top: from rest the TCP moves about 1 m and
+  turns by 70 deg to the desired pose, and reaches it (final errors of a few
+  micrometres and below 0.001 deg after 3 s: with exact gravity compensation
+  the springs alone set the equilibrium). The orientation first jumps by
+  about 20 deg and then stalls for a few tenths of a second: with a 1 m
+  position error the moment of the anisotropic translational spring is
+  larger than the rotational spring's. It turns the TCP so that its soft
+  axis faces the remaining error, which lowers the spring energy, and only
+  when the position error has shrunk does the rotational spring finish the
+  turn. With an isotropic K_t that moment is zero and the turn is smooth.
+* task19_pose_response.png, bottom: the desired orientation is the start
+  orientation plus 350 deg. The quaternion error sees a rotation of -10 deg,
+  so the arm turns 10 deg back, not 350 deg forward: poses whose angles
+  differ by a full turn are the same pose, and the controller treats them so.
+* task19_arm_plane.png: the same two motions in the plane.
+* task19_tcp_stiffness.png: the arm held at a pose whose tool axis points at
+  40 deg, with K_t stiff along the tool (x of the TCP frame) and four times
+  softer across it (y). Constant pushes of the same size along the tool,
+  across it and diagonally deflect the TCP by K_t^-1 F in TCP coordinates:
+  four times more across the tool than along it, and the diagonal push is
+  deflected towards the soft axis (the compliance ellipse, for pushes of
+  this size in every direction, is aligned with the TCP frame, not with the
+  base axes). At rest this static relation is exact: J is invertible, so the
+  controller's wrench must cancel the push, and the force of the spring is
+  K_t times the deflection in the current TCP frame. The panel on the right
+  compares the measured deflections with F / k. The constant D is a hand
+  choice that damps all poses used here reasonably; as the Cartesian inertia
+  changes with the pose, the damping factors do too (Task 20 designs D from
+  it).
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, simulate
+from planar3dof.angles import wrap_angle
+from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.disturbances import Pulse, TcpForce
+from planar3dof.orientation import (
+    pose_to_transform,
+    quaternion_from_matrix,
+    rotation_z,
+    transform_inverse,
+)
+from planar3dof.plotting import (
+    CARTESIAN_COLORS,
+    JOINT_COLORS,
+    TARGET_COLOR,
+    draw_arm,
+    plot_stroboscopic,
+    plot_tcp_position,
+    save_figure,
+    task_figure,
+)
+from planar3dof.tasks import output_dir
+
+K_T_DIAG = (800.0, 200.0, 500.0)  # N/m in TCP coordinates: along the tool (x), across (y), z
+K_R_DIAG = (30.0, 30.0, 30.0)  # N m/rad in TCP coordinates (only z acts on the planar arm)
+D_DIAG = (60.0, 40.0, 4.0)  # damping in TCP coordinates: N s/m (x, y), N m s/rad (phi)
+Q_START_DEG = [20.0, 60.0, 10.0]  # start at rest: TCP at [0.56 m, 1.16 m], phi = 90 deg
+X_D = [-0.4, 0.9, 160.0]  # desired pose [x (m), y (m), phi (deg)]
+Q_TURN_DEG = [60.0, 80.0, 10.0]  # start of the 350 deg case: phi = 150 deg
+TURN_DEG = 350.0  # desired orientation = start orientation + this
+Q_HOLD_DEG = [-20.0, 75.0, -15.0]  # pose held in the stiffness demo: tool axis at 40 deg
+PUSH = 10.0  # N, size of each push on the TCP
+PUSH_DIRECTIONS_DEG = {"along the tool": 0.0, "across the tool": 90.0, "diagonal": 45.0}
+PUSH_TIMES = 0.3, 2.0, 1.0  # s: first push starts, each push lasts, pause after each
+T_FINAL = 3.0  # s, pose moves
+
+
+# %% The blanks: the offset between the frames and the full impedance law
+def offset_transform(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+    """TCP_T_d (4, 4): the desired frame seen from the TCP frame (Problem 2.6.2).
+
+    Parameters
+    ----------
+    x, x_d : ndarray, shape (3,)
+        Current and desired planar pose [x, y, phi] in m, m, rad.
+    """
+    # BEGIN SOLUTION (Problem 2.6.2) the transform from the TCP frame to the desired frame
+    # HINT: pose_to_transform gives the 4x4 pose of a frame in the base frame;
+    # HINT: transform_inverse inverts a rigid transform. Compose the two frames.
+    T_e = transform_inverse(pose_to_transform(x)) @ pose_to_transform(x_d)
+    # END SOLUTION
+    return T_e
+
+
+def full_impedance_torque(state, x_d: np.ndarray, K_t: np.ndarray, K_r: np.ndarray,
+                          D: np.ndarray) -> np.ndarray:
+    """Joint torque (3,) in N m of the full Cartesian impedance (Problem 2.6.8), x_d at rest.
+
+    Parameters
+    ----------
+    state : RobotState
+        Uses ``state.x`` (pose), ``state.dx`` (its rate, base frame) and ``state.J``.
+    x_d : ndarray, shape (3,)
+        Desired pose [x, y, phi] in m, m, rad (constant).
+    K_t, K_r : ndarray, shape (3, 3)
+        Translational (N/m) and rotational (N m/rad) stiffness in TCP coordinates.
+    D : ndarray, shape (3, 3)
+        Damping for [x, y, phi] in TCP coordinates (N s/m, N s/m, N m s/rad).
+    """
+    # BEGIN SOLUTION (Problem 2.6.8) springs in TCP coordinates, quaternion error, damping, J^T W
+    # HINT: from offset_transform: p_hat = its translation; the rotation error of Task 18 is
+    # HINT: the transpose of its rotation; quaternion_from_matrix gives [eta, eps]
+    # HINT: TCP coordinates: force f_hat = K_t p_hat; moment = cross(p_hat, f_hat) (the turning
+    # HINT: spring axes) + the quaternion spring of Problem 2.6.3 for F_r = -K_r 2 eps
+    # HINT: R = rotation_z(phi) turns both to the base frame; keep the force's x, y and the
+    # HINT: moment's z. D turns to the base frame with the same R and acts on state.dx
+    T_e = offset_transform(state.x, x_d)
+    p_hat = T_e[:3, 3]
+    q_e = quaternion_from_matrix(T_e[:3, :3].T)
+    eta, eps = q_e[0], q_e[1:]
+    f_hat = K_t @ p_hat
+    F_r = -K_r @ (2.0 * eps)
+    m_hat = np.cross(p_hat, f_hat) + eta * F_r - np.cross(eps, F_r)
+    R = rotation_z(state.x[2])
+    force, moment = R @ f_hat, R @ m_hat
+    wrench = np.array([force[0], force[1], moment[2]]) - R @ D @ R.T @ state.dx
+    tau = state.J.T @ wrench
+    # END SOLUTION
+    return tau
+
+
+# %% Scenarios
+def impedance_controller(x_d, K_t, K_r, D) -> ControllerSum:
+    """The full impedance of the blank plus gravity compensation: ``(t, state) -> tau``."""
+    return ControllerSum(impedance=lambda t, state: full_impedance_torque(state, x_d, K_t, K_r, D),
+                         gravity=gravity_compensation)
+
+
+class PushSequence:
+    """A force [F_x, F_y] (N, base frame) made of pulses, with their switching times."""
+
+    def __init__(self, pulses) -> None:
+        self.pulses = list(pulses)
+
+    @property
+    def switch_times(self) -> tuple[float, ...]:
+        return tuple(sorted(t for pulse in self.pulses for t in pulse.switch_times))
+
+    def __call__(self, t: float) -> np.ndarray:
+        return sum(pulse(t) for pulse in self.pulses)
+
+
+def run(arm, controller, q0, t_final, tau_ext=None, rate=100.0):
+    t = np.linspace(0.0, t_final, int(rate * t_final) + 1)
+    result = simulate(arm, controller, q0, t_final=t_final, t_eval=t, tau_ext=tau_ext)
+    if not result.success:
+        raise RuntimeError(result.message)
+    return result
+
+
+def pose_errors(result, x_d) -> dict:
+    position = np.linalg.norm(result.x[:, :2] - x_d[:2], axis=1)
+    orientation = np.rad2deg(np.abs(wrap_angle(result.x[:, 2] - x_d[2])))
+    return {"final_position_error": float(position[-1]),  # m
+            "final_orientation_error_deg": float(orientation[-1]),
+            "max_joint2_deg": float(np.rad2deg(result.q[:, 1]).max()),
+            "min_joint2_deg": float(np.rad2deg(result.q[:, 1]).min()),  # away from q2 = 0
+            "peak_torque": float(np.abs(result.tau).max())}  # N m
+
+
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm()
+    K_t, K_r, D = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
+    t_final = 2.0 if quick else T_FINAL
+
+    # 1) a pose move with a large change of orientation
+    q0 = np.deg2rad(Q_START_DEG)
+    x_d = np.array([X_D[0], X_D[1], np.deg2rad(X_D[2])])
+    move = run(arm, impedance_controller(x_d, K_t, K_r, D), q0, t_final)
+    numbers = {"move": pose_errors(move, x_d)}
+    numbers["move"]["orientation_change_deg"] = float(np.rad2deg(x_d[2] - move.x[0, 2]))
+
+    # 2) desired orientation 350 deg away from the start
+    q_turn = np.deg2rad(Q_TURN_DEG)
+    x_turn = arm.forward_kinematics(q_turn)
+    x_d_turn = x_turn + [0.0, 0.0, np.deg2rad(TURN_DEG)]
+    turn = run(arm, impedance_controller(x_d_turn, K_t, K_r, D), q_turn, t_final)
+    turned = np.rad2deg(turn.x[:, 2] - x_turn[2])  # continuous: the turn actually made
+    numbers["turn"] = pose_errors(turn, x_d_turn)
+    numbers["turn"].update({"commanded_turn_deg": TURN_DEG,
+                            "turn_made_deg": float(turned[-1]),
+                            "largest_excursion_deg": float(turned[np.argmax(np.abs(turned))])})
+
+    # 3) the stiffness lives in TCP coordinates: pushes along, across and diagonal to the tool
+    q_hold = np.deg2rad(Q_HOLD_DEG)
+    x_hold = arm.forward_kinematics(q_hold)
+    R_hold = rotation_z(x_hold[2])[:2, :2]
+    start, length, pause = (0.2, 1.2, 0.4) if quick else PUSH_TIMES
+    names = list(PUSH_DIRECTIONS_DEG)[: 2 if quick else None]
+    pushes, windows = [], {}
+    for i, name in enumerate(names):
+        angle = np.deg2rad(PUSH_DIRECTIONS_DEG[name])
+        F_tcp = PUSH * np.array([np.cos(angle), np.sin(angle)])  # in TCP coordinates
+        t0 = start + i * (length + pause)
+        pushes.append(Pulse(t0, length, R_hold @ F_tcp))  # TcpForce takes base coordinates
+        windows[name] = (t0, t0 + length, F_tcp)
+    t_push = start + len(names) * (length + pause)
+    hold = run(arm, impedance_controller(x_hold, K_t, K_r, D), q_hold, t_push,
+               tau_ext=TcpForce(PushSequence(pushes)))
+    # deflection p - p_d in the current TCP frame, along and across the tool
+    rotations = rotation_z(hold.x[:, 2])[:, :2, :2]
+    deflection = np.einsum("nji,nj->ni", rotations, hold.x[:, :2] - x_hold[:2])
+    compliance = np.linalg.inv(K_t[:2, :2])
+    stiffness = {}
+    for name, (_, t1, F_tcp) in windows.items():
+        k = np.flatnonzero(hold.t < t1)[-1]  # last sample of the push: at rest again
+        R_now = rotation_z(hold.x[k, 2])[:2, :2]
+        F_now = R_now.T @ R_hold @ F_tcp  # the push seen from the TCP frame at that moment
+        stiffness[name] = {
+            "force_tcp": F_tcp.round(9).tolist(),  # N, in the TCP frame of the held pose
+            "deflection": deflection[k].tolist(),  # m, [along, across] the tool
+            "predicted": (compliance @ F_now).tolist(),  # m, K_t^-1 F
+            "rotation_deg": float(np.rad2deg(wrap_angle(hold.x[k, 2] - x_hold[2]))),
+            "speed_at_end": float(np.linalg.norm(hold.dx[k, :2])),  # m/s, ~0: settled
+        }
+    numbers["stiffness"] = stiffness
+    numbers["hold_pose"] = [*x_hold[:2].round(6).tolist(), float(np.rad2deg(x_hold[2]))]
+
+    # figure 1: TCP pose over time
+    fig, axes = task_figure(19, "Full Cartesian impedance: TCP pose over time", nrows=2,
+                            figsize=(9.6, 7.0))
+    plot_tcp_position(axes[0], move.t, move.x, reference=x_d, orientation=True,
+                      reference_label="desired $x_d$")
+    axes[0].set_title(f"pose move: {numbers['move']['orientation_change_deg']:.0f} deg turn and "
+                      f"{np.linalg.norm(x_d[:2] - move.x[0, :2]):.2f} m, "
+                      f"$K_t$ = diag({K_T_DIAG[0]:g}, {K_T_DIAG[1]:g}) N/m in TCP coordinates",
+                      fontsize=10)
+    ax = axes[1]
+    ax.plot(turn.t, turned, color=CARTESIAN_COLORS[2], lw=2.0,
+            label=r"$\varphi(t) - \varphi(0)$: the turn made")
+    ax.axhline(TURN_DEG, color=CARTESIAN_COLORS[2], lw=1.3, ls="--",
+               label=rf"commanded: $\varphi_d = \varphi(0) + {TURN_DEG:g}\degree$")
+    ax.axhline(TURN_DEG - 360.0, color="0.3", lw=1.2, ls=":",
+               label=rf"the same pose: $\varphi(0) {TURN_DEG - 360.0:+g}\degree$")
+    ax.set_ylabel("TCP rotation from the start [deg]")
+    ax.set_xlabel("time [s]")
+    ax.set_ylim(min(TURN_DEG - 360.0, 0.0) - 30.0, max(TURN_DEG, 0.0) + 30.0)
+    ax.set_title(f"desired orientation {TURN_DEG:g} deg from the start: the arm turns "
+                 f"{numbers['turn']['turn_made_deg']:.1f} deg", fontsize=10)
+    ax.grid(True, alpha=0.35)
+    ax.legend(loc="center left", fontsize=9)
+    zoom = ax.inset_axes([0.56, 0.2, 0.41, 0.5])
+    zoom.plot(turn.t, turned, color=CARTESIAN_COLORS[2], lw=2.0)
+    zoom.axhline(TURN_DEG - 360.0, color="0.3", lw=1.2, ls=":")
+    zoom.set_title("zoom [deg]", fontsize=9)
+    zoom.tick_params(labelsize=9)
+    zoom.grid(True, alpha=0.35)
+    figures = [save_figure(fig, out, "task19_pose_response.png")]
+
+    # figure 2: the arm in the plane
+    fig, axes = task_figure(19, "The two motions in the plane", ncols=2, figsize=(12.0, 5.2),
+                            sharex=False)
+    plot_stroboscopic(axes[0], arm, move.q, n=8, t=move.t, target=x_d)
+    axes[0].set_title("pose move", fontsize=10)
+    plot_stroboscopic(axes[1], arm, turn.q, n=6, t=turn.t, target=x_d_turn)
+    axes[1].set_title(f"desired: start {TURN_DEG:+g} deg, the same as {TURN_DEG - 360.0:+g} deg: "
+                      "the arm barely moves", fontsize=10)
+    figures.append(save_figure(fig, out, "task19_arm_plane.png"))
+
+    # figure 3: the stiffness in TCP coordinates
+    fig, axes = task_figure(19, f"Stiffness defined in TCP coordinates: pushes of {PUSH:g} N "
+                            "on the held TCP", ncols=2, figsize=(12.4, 5.4), sharex=False)
+    ax = axes[0]
+    draw_arm(ax, arm, q_hold, frame=False, alpha=0.25)
+    p0 = x_hold[:2]
+    u, v = R_hold[:, 0], R_hold[:, 1]
+    span = 1.4 * PUSH / min(K_T_DIAG[:2])
+    for axis, color, label in ((u, CARTESIAN_COLORS[0], "tool axis (TCP x)"),
+                               (v, CARTESIAN_COLORS[1], "across the tool (TCP y)")):
+        ax.plot(*np.column_stack([p0 - span * axis, p0 + span * axis]), color=color, lw=1.0,
+                ls="-.", label=label)
+    angles = np.linspace(0.0, 2 * np.pi, 181)
+    ellipse = (R_hold @ compliance @ (PUSH * np.vstack([np.cos(angles), np.sin(angles)]))).T + p0
+    ax.plot(ellipse[:, 0], ellipse[:, 1], color="0.35", lw=1.2, ls="--",
+            label=r"$K_t^{-1} F$ for $|F|$ = " + f"{PUSH:g} N, all directions")
+    for (name, (t0, t1, F_tcp)), color in zip(windows.items(), JOINT_COLORS):
+        inside = (hold.t >= t0) & (hold.t < t1 + pause)
+        ax.plot(hold.x[inside, 0], hold.x[inside, 1], color=color, lw=1.2)
+        end = p0 + R_hold @ np.array(stiffness[name]["deflection"])
+        ax.plot(*end, "o", color=color, ms=7, label=f"push {name}")
+        F_dir = R_hold @ F_tcp / PUSH
+        ax.annotate("", end, xytext=end - 0.6 * span * F_dir,
+                    arrowprops=dict(arrowstyle="->", color=color, lw=1.6))
+    ax.plot(*p0, "X", color=TARGET_COLOR, ms=10, mec="white", label="desired TCP position")
+    ax.set_xlim(p0[0] - span, p0[0] + span)
+    ax.set_ylim(p0[1] - span, p0[1] + span)
+    ax.set_aspect("equal")
+    ax.set_title("zoom on the TCP: path during each push; arrows show the force", fontsize=10)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
+    ax = axes[1]
+    ax.plot(hold.t, 100 * deflection[:, 0], color=CARTESIAN_COLORS[0], lw=1.8,
+            label="along the tool (TCP x)")
+    ax.plot(hold.t, 100 * deflection[:, 1], color=CARTESIAN_COLORS[1], lw=1.8,
+            label="across the tool (TCP y)")
+    for name, (t0, t1, F_tcp) in windows.items():
+        predicted = 100 * compliance @ F_tcp
+        for value, color in zip(predicted, CARTESIAN_COLORS[:2]):
+            ax.plot([t0, t1], [value, value], color=color, lw=1.2, ls="--")
+        ax.axvspan(t0, t1, color="0.85", alpha=0.5, lw=0)
+        ax.text(0.5 * (t0 + t1), 1.1 * 100 * PUSH / min(K_T_DIAG[:2]), name, ha="center",
+                fontsize=9)
+    ax.plot([], [], color="0.35", lw=1.2, ls="--", label=r"static $K_t^{-1} F$")
+    ax.set_ylim(-0.15 * 100 * PUSH / min(K_T_DIAG[:2]), 1.25 * 100 * PUSH / min(K_T_DIAG[:2]))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("TCP deflection in TCP coordinates [cm]")
+    ax.set_title("grey: push on (diagonal: 45 deg to the tool)", fontsize=10)
+    ax.grid(True, alpha=0.35)
+    ax.legend(loc="center right", fontsize=9)
+    figures.append(save_figure(fig, out, "task19_tcp_stiffness.png"))
+
+    numbers["figures"] = figures
+    return numbers
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)
