@@ -1,16 +1,13 @@
 """Tasks 10-12: the IK loops and their gains, two initial guesses, the IK block in the loop."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from planar3dof import Arm, ik
 from planar3dof.angles import wrap_angle
-from planar3dof.tasks import load_task, solution_path
 
-ROOT = Path(__file__).resolve().parents[2]
 X_D = np.array([0.93, 0.19, np.deg2rad(35.0)])
 
 
@@ -45,11 +42,6 @@ def test_task10_measured_gain_limits_agree_with_the_analytic_bounds(run_task):
     assert r["gradient_fewest_iterations"][1] > 100
     # the script's own loop reproduces the library solvers' error histories
     assert r["loop_vs_library"] <= 1e-12
-
-
-@pytest.fixture(scope="module")
-def task10():
-    return load_task(solution_path(10, ROOT))
 
 
 @pytest.mark.parametrize("seed", range(5))

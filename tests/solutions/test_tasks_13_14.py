@@ -1,6 +1,5 @@
 """Tasks 13-14: the translational Cartesian impedance, its tuning and its gains."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,42 +7,7 @@ import pytest
 from planar3dof import Arm, ArmParams, RobotState, simulate
 from planar3dof.analysis import modes, state_matrix
 from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
-from planar3dof.tasks import load_task, solution_path
 from planar3dof.taskspace import POSITION, manipulability
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module")
-def task13():
-    return load_task(solution_path(13, ROOT))
-
-
-@pytest.fixture(scope="module")
-def task14():
-    return load_task(solution_path(14, ROOT))
-
-
-def quick_run(module, number, folder) -> dict:
-    """``main(quick=True)`` into ``folder``, with the checks of the ``run_task`` fixture."""
-    result = module.main(out_dir=folder, quick=True)
-    assert result["figures"]
-    for figure in result["figures"]:
-        assert Path(figure).parent == folder
-        assert Path(figure).name.startswith(f"task{number:02d}_")
-        assert Path(figure).stat().st_size > 1000
-    return result
-
-
-@pytest.fixture(scope="module")
-def run13(task13, tmp_path_factory):
-    """Task 13's quick run, once for the module (the tests only read its numbers)."""
-    return quick_run(task13, 13, tmp_path_factory.mktemp("task13"))
-
-
-@pytest.fixture(scope="module")
-def run14(task14, tmp_path_factory):
-    return quick_run(task14, 14, tmp_path_factory.mktemp("task14"))
 
 
 def random_arm(rng, friction=None) -> Arm:
@@ -174,8 +138,8 @@ def test_task13_closed_loop_is_passive_kinetic_plus_spring_energy_falls_by_the_d
 # ------------------------------------------------------------------------ Task 13 run
 
 
-def test_task13_regular_targets_are_reached_and_the_nullspace_keeps_moving(run13):
-    r = run13
+def test_task13_regular_targets_are_reached_and_the_nullspace_keeps_moving(run_task):
+    r = run_task(13)
     assert r["success"]
     assert len(r["regular"]) == 3
     for hold in r["regular"]:
@@ -189,8 +153,8 @@ def test_task13_regular_targets_are_reached_and_the_nullspace_keeps_moving(run13
         assert hold["final_manipulability"] > 0.3
 
 
-def test_task13_singular_target_numbers_agree_with_independent_checks(run13):
-    r = run13
+def test_task13_singular_target_numbers_agree_with_independent_checks(run_task):
+    r = run_task(13)
     arm = Arm()  # the default links; the script's arm differs only in its friction
     s = r["singular"]
     target = np.array([0.0, 1.5])
@@ -228,11 +192,11 @@ def test_task13_singular_target_numbers_agree_with_independent_checks(run13):
 # ------------------------------------------------------------------------ Task 14 run
 
 
-def test_task14_stiffness_row_is_the_same_response_on_a_faster_clock(run14):
+def test_task14_stiffness_row_is_the_same_response_on_a_faster_clock(run_task):
     """With D ~ sqrt(K) the closed loop only changes its time scale (no friction, gravity
     compensated): q(t) for K is q(2 t) for K / 4, so the times halve, the overshoots agree
     and the initial torques (spring only) grow fourfold."""
-    c = run14["cases"]
+    c = run_task(14)["cases"]
     soft, reference, stiff = c["soft"], c["reference"], c["stiff"]
     for slow, fast in ((soft, reference), (reference, stiff)):
         assert slow["settling_time"] == pytest.approx(2.0 * fast["settling_time"], rel=0.01)
@@ -243,8 +207,8 @@ def test_task14_stiffness_row_is_the_same_response_on_a_faster_clock(run14):
         assert 4.0 * slow["peak_torque"] == pytest.approx(fast["peak_torque"], rel=1e-6)
 
 
-def test_task14_overshoot_follows_the_damping_and_every_case_arrives(run14):
-    r = run14
+def test_task14_overshoot_follows_the_damping_and_every_case_arrives(run_task):
+    r = run_task(14)
     c = r["cases"]
     light, reference, heavy = c["light damping"], c["reference"], c["heavy damping"]
     assert light["overshoot"] > 0.1 > 0.01 > reference["overshoot"] >= heavy["overshoot"]

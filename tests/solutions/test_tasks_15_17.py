@@ -1,16 +1,13 @@
 """Tasks 15-17: nullspace damping, the singularity-avoidance torque, avoidance on and off."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from planar3dof import Arm, ArmParams, RobotState
 from planar3dof.control import NullspaceDamping, SingularityAvoidance
-from planar3dof.tasks import load_task, solution_path
 from planar3dof.taskspace import POSITION, manipulability, manipulability_gradient
 
-ROOT = Path(__file__).resolve().parents[2]
 PROJECTORS = ("moore_penrose", "dynamically_consistent", "none")
 
 
@@ -49,21 +46,6 @@ def central_differences(f, q, h=1e-5) -> np.ndarray:
 def random_spd(rng, scale=1.0) -> np.ndarray:
     A = rng.normal(size=(3, 3))
     return scale * (A @ A.T + 0.1 * np.eye(3))
-
-
-@pytest.fixture(scope="module")
-def task15():
-    return load_task(solution_path(15, ROOT))
-
-
-@pytest.fixture(scope="module")
-def task16():
-    return load_task(solution_path(16, ROOT))
-
-
-@pytest.fixture(scope="module")
-def task17():
-    return load_task(solution_path(17, ROOT))
 
 
 # ------------------------------------------------------------------------ Task 15

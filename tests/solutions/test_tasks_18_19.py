@@ -10,7 +10,6 @@ and of the torque, and the energy balance of an undamped simulation.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,20 +22,7 @@ from planar3dof.control import (
     rotational_spring,
 )
 from planar3dof.orientation import rotation_error
-from planar3dof.tasks import load_task, solution_path
 from strategies import central_difference, random_arm, random_spd
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module")
-def task18():
-    return load_task(solution_path(18, ROOT))
-
-
-@pytest.fixture(scope="module")
-def task19():
-    return load_task(solution_path(19, ROOT))
 
 
 def scipy_quaternion(R) -> np.ndarray:

@@ -34,16 +34,6 @@ ROOT = Path(__file__).resolve().parents[2]
 METHODS = ("factorization", "double_diagonalization")
 
 
-@pytest.fixture(scope="module")
-def task20():
-    return load_task(solution_path(20, ROOT))
-
-
-@pytest.fixture(scope="module")
-def task21():
-    return load_task(solution_path(21, ROOT))
-
-
 def random_configuration(rng) -> np.ndarray:
     """Joint angles with |q2| in [20, 160] deg: away from the singularities of the pose task."""
     q = rng.uniform(-math.pi, math.pi, 3)
