@@ -213,7 +213,10 @@ def simulate(
         With ``success=False`` and an explanatory ``message`` if the run
         diverged, met a singularity (:class:`~planar3dof.SingularityError`
         raised by a controller or block) or the solver failed; the arrays then
-        end where it stopped.
+        end where it stopped. In continuous mode a failure met in a segment
+        (between switch times) is first retried with steps no longer than the
+        output spacing: a long trial step that the solver would have rejected
+        may have left the valid region although the solution never does.
     """
     check_arm(arm)
     model = arm if model is None else check_arm(model, "model")
