@@ -329,10 +329,10 @@ class CartesianImpedance:
 
     def offset(self, t: float, state: RobotState) -> np.ndarray:
         r""":math:`{}^{TCP}T_d`, the desired frame seen from the TCP frame (4, 4), Problem 2.6.2."""
-        R, p, R_d, p_d = self._frames(self.reference(t)[0], state.x)
+        _, p_hat, R_e = self._offset(t, state)
         T = np.eye(4)
-        T[:3, :3] = R.T @ R_d
-        T[:3, 3] = R.T @ (p_d - p)
+        T[:3, :3] = R_e
+        T[:3, 3] = p_hat
         return T
 
     def error_quaternion(self, t: float, state: RobotState) -> np.ndarray:
@@ -345,8 +345,7 @@ class CartesianImpedance:
         :func:`planar3dof.orientation.rotation_error` ``(R, R_d)``, which turns the
         other way, from the current to the desired frame.
         """
-        R, _, R_d, _ = self._frames(self.reference(t)[0], state.x)
-        return _quaternion_from_matrix(R_d.T @ R)
+        return _quaternion_from_matrix(self._offset(t, state)[2].T)
 
     def stiffness(self, state: RobotState) -> np.ndarray:
         r"""Planar stiffness :math:`P\,\mathrm{diag}(K_t, K_{r,zz})\,P^T` (3, 3) in the base frame.
@@ -372,10 +371,9 @@ class CartesianImpedance:
         Computed in 3-D, in TCP coordinates, and turned to the base frame: the
         force :math:`R \hat f` and the moment :math:`R(\hat p \times \hat f + \hat m_r)`.
         """
-        R, p, R_d, p_d = self._frames(self.reference(t)[0], state.x)
-        p_hat = R.T @ (p_d - p)
+        R, p_hat, R_e = self._offset(t, state)
         f_hat = self._K_t @ p_hat
-        q_e = _quaternion_from_matrix(R_d.T @ R)
+        q_e = _quaternion_from_matrix(R_e.T)
         m_hat = _cross(p_hat, f_hat) + _spring_moment(q_e[0], q_e[1:], self._K_r)
         force, moment = R @ f_hat, R @ m_hat
         return np.array((force[0], force[1], moment[2]))
@@ -387,19 +385,22 @@ class CartesianImpedance:
 
     def potential(self, t: float, state: RobotState) -> float:
         r"""Energy stored in the springs, :math:`U` of the class notes, in J."""
-        R, p, R_d, p_d = self._frames(self.reference(t)[0], state.x)
-        p_hat = R.T @ (p_d - p)
-        eps = _quaternion_from_matrix(R_d.T @ R)[1:]
+        _, p_hat, R_e = self._offset(t, state)
+        eps = _quaternion_from_matrix(R_e.T)[1:]
         return 0.5 * float(p_hat @ self._K_t @ p_hat) + 2.0 * float(eps @ self._K_r @ eps)
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         return state.J.T @ self.wrench(t, state)
 
-    @staticmethod
-    def _frames(x_d: np.ndarray, x: np.ndarray):
-        """``R, p, R_d, p_d`` of the TCP and the desired frame in SE(3)."""
-        return (_rotation_z(np.asarray(x[2])), np.array((x[0], x[1], 0.0)),
-                _rotation_z(np.asarray(x_d[2])), np.array((x_d[0], x_d[1], 0.0)))
+    def _offset(self, t: float, state: RobotState):
+        r"""The TCP's ``R`` and :math:`{}^{TCP}T_d` as ``(R, p_hat, R_e)``.
+
+        :math:`\hat p = R^T (p_d - p)` and :math:`R_e = R^T R_d`.
+        """
+        x, x_d = state.x, self.reference(t)[0]
+        R, R_d = _rotation_z(np.asarray(x[2])), _rotation_z(np.asarray(x_d[2]))
+        R_t = R.T
+        return R, R_t @ np.array((x_d[0] - x[0], x_d[1] - x[1], 0.0)), R_t @ R_d
 
     def __repr__(self) -> str:
         x_d = self.reference.value
