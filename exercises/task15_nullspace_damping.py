@@ -125,8 +125,8 @@ def nullspace_projector(J: np.ndarray, M: np.ndarray, kind: str) -> np.ndarray:
     if kind not in ("moore_penrose", "dynamically_consistent"):
         raise ValueError(f"unknown projector {kind!r}")
     # HINT: a torque projector with N J^T = 0 is I - J^T X^T for any right inverse X (J X = I);
-    # HINT: X is the Moore-Penrose inverse J^+ (Problem 2.5.2) or the M^-1-weighted inverse
-    # HINT: M^-1 J^T Lambda with Lambda = (J M^-1 J^T)^-1 (np.linalg.solve, np.linalg.inv)
+    # HINT: X is the Moore-Penrose inverse J^+ (Problem 2.5.2) or the right inverse weighted
+    # HINT: with the inertia, built from the Cartesian inertia Lambda (Problem 2.6.5)
     raise NotImplementedError(
         "Task 15 (Problem 2.5.2): the Moore-Penrose and the dynamically consistent projector"
     )
