@@ -6,6 +6,7 @@
 * Cartesian impedance (lab 2.4-2.6): :class:`TranslationalImpedance`,
   :class:`NullspaceDamping`, :class:`SingularityAvoidance`,
   :class:`CartesianImpedance` and its rotational spring :func:`rotational_spring`;
+* the reaction to a detected collision (lab 2.7): :class:`CollisionReaction`;
 * design: :func:`damping_matrix` and :class:`DampingDesign` (Problem 2.2.3),
   :func:`pd_equilibrium` and :func:`steady_state_error` (Task 6);
 * metrics of a step response (from :mod:`planar3dof.analysis`).
@@ -19,10 +20,12 @@ from .ik_block import IK_METHODS, IKController, IKRecord
 from .impedance import CartesianImpedance, TranslationalImpedance, rotational_spring
 from .joint import DampedJointPD, JointPD, gravity_compensation, pd_equilibrium, steady_state_error
 from .nullspace import PROJECTORS, NullspaceDamping, SingularityAvoidance
+from .reaction import REACTIONS, CollisionReaction
 
 __all__ = [
     # controllers and their composition
     "CartesianImpedance",
+    "CollisionReaction",
     "Controller",
     "ControllerSum",
     "DampedJointPD",
@@ -32,6 +35,7 @@ __all__ = [
     "JointPD",
     "NullspaceDamping",
     "PROJECTORS",
+    "REACTIONS",
     "SingularityAvoidance",
     "Switched",
     "TranslationalImpedance",
