@@ -1,0 +1,272 @@
+"""Momentum observer, naive estimators, detection, isolation, identification, reactions (lab 2.7).
+
+Each property is checked against something the observer does not compute itself:
+the true external torque the simulation applied, the closed-form response of the
+discrete first-order lag, the friction torque of the model, the structure of the
+link Jacobians.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from planar3dof import Arm, ArmParams, RobotState, simulate
+from planar3dof.collision import CollisionDetector, detect, identify_force, isolate
+from planar3dof.control import (
+    CollisionReaction,
+    ControllerSum,
+    JointPD,
+    gravity_compensation,
+    zero_torque,
+)
+from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
+from planar3dof.observer import MomentumObserver, torque_from_measurements, torque_from_trajectory
+from planar3dof.trajectory import minimum_jerk
+from strategies import random_arm
+
+Q0 = np.deg2rad([-60.0, -30.0, 20.0])
+Q1 = np.deg2rad([30.0, 40.0, -20.0])
+
+
+def moving(arm, duration=1.0):
+    """Joint PD along a minimum-jerk path, gravity compensated: the arm moves fast."""
+    path = minimum_jerk(Q0, Q1, 0.0, duration)
+    return ControllerSum(g=gravity_compensation, pd=JointPD([300.0, 150.0, 30.0],
+                                                             [40.0, 15.0, 3.0], path)), path
+
+
+def holding():
+    """Joint PD holding Q0, gravity compensated (gains the 1 kHz loop can take)."""
+    return ControllerSum(g=gravity_compensation, pd=JointPD([400.0, 200.0, 40.0],
+                                                             [40.0, 20.0, 2.0], Q0))
+
+
+def run(arm, controller, blocks, t_final, rate=1000.0, **options):
+    result = simulate(arm, controller, Q0, t_final=t_final, sample_rate=rate, blocks=blocks,
+                      **options)
+    assert result.success, result.message
+    return result
+
+
+def test_free_motion_residual_is_small_and_shrinks_with_the_sample_period():
+    arm = random_arm(3, friction=(0.2, 0.1, 0.05))
+    controller, _ = moving(arm)
+    peaks = []
+    for rate in (500.0, 2000.0):
+        result = run(arm, controller, {"r": MomentumObserver(arm, 50.0)}, 1.0, rate)
+        peaks.append(np.abs(result.signals["r"]).max())
+    # torques of the motion are tens of N m; the residual is the forward-Euler error only
+    assert peaks[0] < 0.5
+    assert peaks[1] < peaks[0] / 3.0  # first order in T: a quarter, allowing for the lag
+
+
+@pytest.mark.parametrize("KT", [0.05, 0.3, 1.0])
+def test_step_torque_is_followed_like_the_discrete_first_order_lag(KT):
+    arm = random_arm(5)
+    rate = 1000.0
+    gain = KT * rate
+    step = np.array([1.5, -2.0, 0.7])
+    hold = holding()
+    result = run(arm, hold, {"r": MomentumObserver(arm, gain)}, 0.3, rate,
+                 tau_ext=JointTorque(Pulse(0.1, 1.0, step)))
+    r = result.signals["r"]
+    k0 = int(np.searchsorted(result.t, 0.1 - 1e-9))
+    n = np.arange(len(r)) - k0
+    expected = np.where(n[:, None] > 0, (1.0 - (1.0 - KT) ** np.maximum(n, 0))[:, None] * step,
+                        0.0)
+    np.testing.assert_allclose(r, expected, atol=0.01 * np.abs(step).max())
+    # about 63 % after one time constant 1 / K_I (for the slow gain, where that is many samples)
+    if KT < 0.1:
+        k = k0 + round(1.0 / KT)
+        np.testing.assert_allclose(r[k] / step, 1.0 - math.exp(-1.0), atol=0.01)
+
+
+def test_gain_at_the_stability_bound_is_refused_and_just_below_it_converges():
+    arm = Arm()
+    state = RobotState(arm, Q0, np.zeros(3))
+    with pytest.raises(ValueError, match=r"K_I T = 2\b.*unstable for K_I T >= 2"):
+        MomentumObserver(arm, 2000.0).reset(0.0, state, 1e-3)
+    hold = holding()
+    result = run(arm, hold, {"r": MomentumObserver(arm, 1950.0)}, 0.3, 1000.0,
+                 tau_ext=JointTorque(Pulse(0.1, 1.0, [0.0, 1.0, 0.0])))
+    r = result.signals["r"][:, 1]
+    k0 = int(np.searchsorted(result.t, 0.1 - 1e-9))
+    assert r[k0 + 1] == pytest.approx(1.95, abs=0.02)  # overshoots, alternating ...
+    assert r[k0 + 2] == pytest.approx(1.0 - 0.95**2, abs=0.02)
+    assert abs(r[-1] - 1.0) < 0.01  # ... and settles
+
+
+def test_a_non_christoffel_coriolis_matrix_gives_a_false_residual():
+    class OtherFactorisation(Arm):
+        """C + S with S dq = 0: the same C dq, so the same dynamics, but another C^T dq."""
+
+        def coriolis_matrix(self, q, dq):
+            C = super().coriolis_matrix(q, dq)
+            u = np.array([1.0, -2.0, 0.5])
+            w = np.cross(dq, [0.3, 0.1, -0.7])  # w . dq = 0
+            return C + np.outer(u, w)
+
+    params = ArmParams(friction=(0.0, 0.0, 0.0))
+    arm, other = Arm(params), OtherFactorisation(params)
+    controller, _ = moving(arm)
+    result = run(arm, controller, {"right": MomentumObserver(arm, 50.0),
+                                   "other": MomentumObserver(other, 50.0)}, 1.0)
+    right, wrong = (np.abs(result.signals[k]).max() for k in ("right", "other"))
+    assert wrong > 20.0 * right and wrong > 1.0
+
+
+def test_ignoring_friction_leaves_the_friction_torque_in_the_residual():
+    arm = random_arm(7, friction=(0.4, 0.3, 0.2))
+    controller, _ = moving(arm)
+    result = run(arm, controller, {"model": MomentumObserver(arm, 200.0),
+                                   "ignore": MomentumObserver(arm, 200.0, friction="ignore")},
+                 1.0, 2000.0)
+    # The two observers differ only by the friction in the known torques, so their difference
+    # is the friction torque through the discrete lag d_k = d_k-1 + K_I T (f_k-1 - d_k-1),
+    # exactly; the integration error (the same in both) cancels.
+    friction = arm.friction_torque(result.dq)
+    lagged = np.zeros_like(friction)
+    for k in range(1, len(friction)):
+        lagged[k] = lagged[k - 1] + 0.1 * (friction[k - 1] - lagged[k - 1])
+    difference = result.signals["ignore"] - result.signals["model"]
+    np.testing.assert_allclose(difference, lagged, atol=1e-9)
+    assert np.abs(lagged).max() > 0.3  # N m: the friction is not negligible here
+    assert np.abs(result.signals["model"]).max() < 0.2 * np.abs(friction).max()
+
+
+def test_force_on_the_first_link_shows_at_the_first_joint_only_and_is_isolated():
+    arm = random_arm(2)
+    hold = holding()
+    observer = MomentumObserver(arm, 100.0)
+    result = run(arm, hold, {"r": observer}, 0.4,
+                 tau_ext=LinkForce(0, 0.2, Pulse(0.1, 1.0, [8.0, -5.0])))
+    r = result.signals["r"]
+    assert np.abs(r[:, 0]).max() > 0.5
+    assert np.abs(r[:, 1:]).max() < 0.01 * np.abs(r[:, 0]).max()
+    found = detect(result.t, r, 0.2)
+    assert found.detected and found.link == 0 and 0.1 < found.time < 0.12
+    # a push on the last link shows at all three joints and is isolated there
+    result = run(arm, hold, {"r": MomentumObserver(arm, 100.0)}, 0.4,
+                 tau_ext=LinkForce(2, 0.1, Pulse(0.1, 1.0, [0.0, 10.0])))
+    assert isolate(result.signals["r"][-1], 0.2) == 2
+
+
+@pytest.mark.parametrize("where", ["tcp", "link"])
+def test_contact_force_is_identified_from_the_converged_residual(where):
+    arm = random_arm(4)
+    F = np.array([6.0, -9.0])
+    hold = holding()
+    push = TcpForce(Pulse(0.1, 1.0, F)) if where == "tcp" else LinkForce(
+        1, 0.25, Pulse(0.1, 1.0, F))
+    result = run(arm, hold, {"r": MomentumObserver(arm, 100.0)}, 0.5, tau_ext=push)
+    contact = {} if where == "tcp" else {"link_index": 1, "distance": 0.25}
+    estimate = identify_force(arm, result.q[-1], result.signals["r"][-1], **contact)
+    np.testing.assert_allclose(estimate, F, atol=0.02 * np.linalg.norm(F))
+
+
+def test_naive_estimate_from_measurements_converges_without_noise_and_amplifies_noise():
+    arm = random_arm(6)
+    controller, _ = moving(arm)
+    push = JointTorque(Pulse(0.3, 0.4, [2.0, -1.0, 0.5]))
+    errors = []
+    for rate in (1000.0, 4000.0):
+        clean = run(arm, controller, {}, 1.0, rate, tau_ext=push)
+        inside = (clean.t > 0.32) & (clean.t < 0.68)
+        estimate = torque_from_measurements(arm, clean.t, clean.q, clean.dq, clean.tau)
+        errors.append(np.abs(estimate - clean.tau_ext)[inside].max())
+    # the differences are first order in T (seen: 0.37 and 0.09 N m, peak torque 140 N m)
+    assert errors[0] < 0.5 and errors[1] < errors[0] / 3.0
+    inside = (clean.t > 0.32) & (clean.t < 0.68)
+    # with velocity noise sigma at period T the differentiated acceleration carries noise of
+    # about sigma / (sqrt(2) T), and M times that appears in the estimate
+    sigma = 1e-3  # rad/s
+    noisy = run(arm, controller, {}, 1.0, 1000.0, tau_ext=push, noise_std=(0.0, sigma), seed=1)
+    inside = (noisy.t > 0.32) & (noisy.t < 0.68)
+    error = torque_from_measurements(arm, noisy.t, noisy.q_measured, noisy.dq_measured,
+                                     noisy.tau) - noisy.tau_ext
+    M = arm.mass_matrix(noisy.q)
+    predicted = sigma / math.sqrt(2.0) * 1000.0 * np.sqrt((M**2).sum(axis=2)).mean(axis=0)
+    np.testing.assert_allclose(error[inside].std(axis=0), predicted, rtol=0.3)
+    observer = run(arm, controller, {"r": MomentumObserver(arm, 50.0)}, 1.0, 1000.0,
+                   tau_ext=push, noise_std=(0.0, sigma), seed=1)
+    # the noise in the observer's residual: noisy run minus the same run without noise
+    clean_r = run(arm, controller, {"r": MomentumObserver(arm, 50.0)}, 1.0, 1000.0,
+                  tau_ext=push).signals["r"]
+    noise_r = (observer.signals["r"] - clean_r)[inside].std(axis=0)
+    # the residual passes the momentum noise M sigma with the factor K_I; the naive estimate
+    # passes it with 1 / (sqrt(2) T): their ratio is about sqrt(2) K_I T (seen: 0.074 ... 0.076)
+    np.testing.assert_allclose(noise_r / error[inside].std(axis=0), math.sqrt(2.0) * 50.0e-3,
+                               rtol=0.3)
+
+
+def test_naive_estimate_from_the_trajectory_is_blind_to_tracking_error():
+    arm = random_arm(8)
+    soft = ControllerSum(g=gravity_compensation, pd=JointPD([30.0, 15.0, 3.0], [6.0, 3.0, 0.6],
+                                                           minimum_jerk(Q0, Q1, 0.0, 1.0)))
+    path = minimum_jerk(Q0, Q1, 0.0, 1.0)
+    result = run(arm, soft, {}, 1.0, 1000.0)  # no contact at all
+    q_d, dq_d, ddq_d = path(result.t)
+    estimate = torque_from_trajectory(arm, q_d, dq_d, ddq_d, result.tau)
+    # a large false "external torque" although nothing touched the arm
+    assert np.abs(estimate).max() > 5.0
+    observer_free = run(arm, soft, {"r": MomentumObserver(arm, 100.0)}, 1.0)
+    assert np.abs(observer_free.signals["r"]).max() < 0.05 * np.abs(estimate).max()
+
+
+def test_reactions_after_a_collision():
+    arm = Arm()
+    nominal, _ = moving(arm, duration=2.0)
+    force = np.array([-30.0, -30.0])
+    push = LinkForce(1, 0.3, Pulse(0.8, 0.05, force))
+    runs = {}
+    for strategy in ("stop", "float", "reflex"):
+        observer = MomentumObserver(arm, 100.0)
+        detector = CollisionDetector(observer, 1.0)
+        controller = CollisionReaction(nominal, detector, strategy)
+        result = run(arm, controller, {"r": observer, "detection": detector}, 2.0,
+                     tau_ext=push)
+        assert detector.detected and 0.8 < detector.time < 0.81 and detector.link == 1
+        runs[strategy] = (result, controller, detector)
+    result, controller, detector = runs["stop"]
+    assert np.abs(result.dq[-1]).max() < 0.01  # at rest, and held near the contact pose
+    np.testing.assert_allclose(result.q[-1], controller.q_contact, atol=0.05)
+    result, _, detector = runs["float"]
+    after = result.t > detector.time
+    np.testing.assert_allclose(result.tau[after], arm.gravity(result.q[after]), atol=1e-9)
+    # how far the contact point gives way along the force in the 0.2 s after the detection
+    direction = force / np.linalg.norm(force)
+
+    def give(strategy):
+        result, _, detector = runs[strategy]
+        k0, k1 = (int(np.searchsorted(result.t, detector.time + dt)) for dt in (0.0, 0.2))
+        points = [arm.link_point(result.q[k], 1, 0.3) for k in (k0, k1)]
+        return float((points[1] - points[0]) @ direction)
+
+    # seen: reflex +0.033 m (it reverses the arm's motion into the push), float -0.16 m (it
+    # coasts on with its momentum), stop -0.066 m (its braking distance)
+    assert give("reflex") > 0.0 and give("reflex") > give("float") + 0.1
+    assert abs(give("stop")) < 0.5 * abs(give("float"))
+
+
+@pytest.mark.parametrize("bad, match", [
+    (dict(gain=0.0), "gain must be K_I in 1/s"),
+    (dict(gain=[1.0, 2.0]), "gain must be K_I in 1/s"),
+    (dict(friction="coulomb"), "friction must be one of"),
+    (dict(model="arm"), "model"),
+])
+def test_observer_refuses_bad_arguments(bad, match):
+    with pytest.raises(ValueError, match=match):
+        MomentumObserver(**(dict(model=Arm(), gain=50.0) | bad))
+
+
+def test_observer_detector_and_reaction_need_sampled_mode_and_good_arguments():
+    with pytest.raises(ValueError, match="sample_rate"):
+        MomentumObserver(Arm(), 50.0).reset(0.0, RobotState(Arm(), Q0, np.zeros(3)), None)
+    with pytest.raises(ValueError, match="threshold"):
+        CollisionDetector(MomentumObserver(Arm(), 50.0), -1.0)
+    detector = CollisionDetector(MomentumObserver(Arm(), 1.0), 1.0)
+    with pytest.raises(ValueError, match="strategy"):
+        CollisionReaction(zero_torque, detector, "run away")
+    with pytest.raises(ValueError, match="sample_rate"):
+        CollisionReaction(zero_torque, detector).reset(0.0, None, None)
