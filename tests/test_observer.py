@@ -270,3 +270,17 @@ def test_observer_detector_and_reaction_need_sampled_mode_and_good_arguments():
         CollisionReaction(zero_torque, detector, "run away")
     with pytest.raises(ValueError, match="sample_rate"):
         CollisionReaction(zero_torque, detector).reset(0.0, None, None)
+
+
+def test_residual_starts_at_zero_when_the_arm_is_already_moving():
+    """p_hat(0) = M(q0) dq0: no jump at t = 0 for a moving start (with p_hat(0) = 0 it would
+    jump to K_I M(q0) dq0)."""
+    arm = random_arm(9)
+    dq0 = np.array([1.5, -2.0, 3.0])
+    result = simulate(arm, gravity_compensation, Q0, dq0, t_final=0.2, sample_rate=1000.0,
+                      blocks={"r": MomentumObserver(arm, 100.0)})
+    assert result.success
+    r = result.signals["r"]
+    assert not r[0].any()
+    jump = 100.0 * np.abs(arm.mass_matrix(Q0) @ dq0).max()
+    assert np.abs(r).max() < 1e-3 * jump
