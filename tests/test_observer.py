@@ -284,3 +284,20 @@ def test_residual_starts_at_zero_when_the_arm_is_already_moving():
     assert not r[0].any()
     jump = 100.0 * np.abs(arm.mass_matrix(Q0) @ dq0).max()
     assert np.abs(r).max() < 1e-3 * jump
+
+
+def test_isolation_waits_for_the_distal_residuals_to_rise():
+    """At the first sample above the threshold usually only joint 0 has crossed: the link is
+    updated for a few time constants after the detection (seen: TCP push isolated as 0 at the
+    detection sample, as 2 once settled)."""
+    arm = Arm()
+    observer = MomentumObserver(arm, 50.0)
+    detector = CollisionDetector(observer, [1.0, 1.0, 0.5])
+    assert detector.settle == pytest.approx(3.0 / 50.0)
+    result = run(arm, holding(), {"r": observer, "detection": detector}, 0.4,
+                 tau_ext=TcpForce(Pulse(0.1, 0.5, [-8.0, 6.0])))
+    assert detector.detected and detector.link == 2
+    r = result.signals["r"]
+    at_detection = int(np.searchsorted(result.t, detector.time))
+    assert isolate(r[at_detection], [1.0, 1.0, 0.5]) < 2
+    assert detect(result.t, r, [1.0, 1.0, 0.5], settle=0.06).link == 2

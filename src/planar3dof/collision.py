@@ -10,7 +10,12 @@ estimates the external joint torque :math:`\tau_{ext}`. From it:
 * **Isolation**: a force on link ``i`` (0 is next to the base) acts through the
   joints between the base and the contact only, :math:`\tau_{ext} = J_c^T F` with
   the columns of :math:`J_c` beyond joint ``i`` zero. So the most distal joint
-  whose residual exceeds its threshold names the link that was hit.
+  whose residual exceeds its threshold names the link that was hit. The
+  residuals rise together but not equally, and the distal ones are usually the
+  smaller: at the sample of the detection often only joint 0 has crossed. The
+  link is therefore taken as the most distal joint that crosses within a
+  settling time after the detection (by default three time constants of the
+  observer, :math:`3/K_I`, when the residual has reached 95 % of a step).
 * **Identification**: with the contact point known (the TCP, or a point of the
   isolated link), the contact force follows from :math:`r = J_c^T F` by least
   squares, :math:`\hat F = (J_c^T)^+ r`. Only the force components that the joints
@@ -83,8 +88,11 @@ def isolate(r, threshold) -> int | None:
     return int(above[-1]) if above.size else None
 
 
-def detect(t, r, threshold, start: float = -np.inf) -> Detection:
+def detect(t, r, threshold, start: float = -np.inf, settle: float = 0.0) -> Detection:
     """First sample at or after ``start`` where a residual exceeds its threshold.
+
+    The link is the most distal joint above its threshold at any sample from the
+    detection to ``settle`` s after it (see the module notes; e.g. ``3 / K_I``).
 
     Parameters
     ----------
@@ -96,6 +104,8 @@ def detect(t, r, threshold, start: float = -np.inf) -> Detection:
         In N m.
     start : float
         Ignore samples before this time in s.
+    settle : float
+        Time in s after the detection during which the isolation is updated.
     """
     t = finite_array("t", t, what="times in s")
     r = finite_array("r", r, last=3, what="residual torques in N m")
@@ -107,7 +117,10 @@ def detect(t, r, threshold, start: float = -np.inf) -> Detection:
     if not hits.size:
         return Detection(False, None, None, None)
     k = int(hits[0])
-    return Detection(True, float(t[k]), k, isolate(r[k], level))
+    settle = finite_number("settle", settle, "s")
+    window = (t >= t[k]) & (t <= t[k] + settle)
+    links = [isolate(row, level) for row in r[window]]
+    return Detection(True, float(t[k]), k, max(i for i in links if i is not None))
 
 
 def identify_force(arm, q, r, link_index: int | None = None, distance: float | None = None
@@ -156,28 +169,39 @@ class CollisionDetector:
     ``simulate(..., blocks=...)``) and latches the first detection. Its output is
     ``[detected, link]`` (1 or 0; the isolated link or -1).
 
+    The detection (and so a reaction) happens in the first sample above the
+    threshold; the isolated link is updated for ``settle`` s after it (module
+    notes).
+
     Parameters
     ----------
     observer : MomentumObserver
-        Any block with an ``output`` residual of shape (3,).
+        Any block with an ``output`` residual of shape (3,) (and a ``gain`` for the
+        default ``settle``).
     threshold : float or array_like, shape (3,)
         In N m.
+    settle : float, optional
+        In s; default three time constants ``3 / min(observer.gain)``.
 
     Attributes
     ----------
     time : float or None
         Time in s of the detection.
     link : int or None
-        The isolated link at that sample.
+        The isolated link (final once ``settle`` s have passed).
     residual_at_detection : ndarray or None
     """
 
-    def __init__(self, observer, threshold) -> None:
+    def __init__(self, observer, threshold, settle: float | None = None) -> None:
         if not hasattr(observer, "output"):
             raise ValueError("observer must be a block with an output residual, e.g. a "
                              "MomentumObserver")
         self.observer = observer
         self.threshold = thresholds(threshold)
+        if settle is None:
+            gain = getattr(observer, "gain", None)
+            settle = 0.0 if gain is None else 3.0 / float(np.min(gain))
+        self.settle = finite_number("settle", settle, "s")
         self.reset()
 
     @property
@@ -193,12 +217,17 @@ class CollisionDetector:
         self.output = np.array([0.0, -1.0])
 
     def update(self, t: float, state: RobotState, tau: np.ndarray) -> np.ndarray:
+        r = np.asarray(self.observer.output, dtype=float)
         if self.time is None:
-            r = np.asarray(self.observer.output, dtype=float)
             if (np.abs(r) > self.threshold).any():
                 self.time, self.link = float(t), isolate(r, self.threshold)
                 self.residual_at_detection = r.copy()
-                self.output = np.array([1.0, float(self.link)])
+        elif t <= self.time + self.settle:
+            link = isolate(r, self.threshold)
+            if link is not None and link > self.link:
+                self.link = link
+        if self.time is not None:
+            self.output = np.array([1.0, float(self.link)])
         return self.output
 
     def __repr__(self) -> str:
