@@ -17,6 +17,9 @@ the controller) reports a collision, and from that sample on one of
     :math:`\tau = g(q) + K_R\, r` with the observer's residual :math:`r \approx
     \tau_{ext}`: the arm moves along the estimated contact torque, away from the
     obstacle, faster than floating would (:math:`K_R > 0` amplifies the push).
+    Nothing here brakes the motion afterwards: the arm keeps the momentum the
+    reflex gave it (Task 23 shows it coasting on); a real system ends the reflex
+    with a stop after a while.
 
 All three assume sampled-data mode (the detector is a block).
 """
