@@ -1,0 +1,292 @@
+"""Task 22 - Momentum observer for external torques (lab 3.7).
+
+The observer of Problems 2.7.3-2.7.5 is written here as a sampled block
+(`MomentumObserverBlock`, run at 1 kHz by `planar3dof.simulate`). It only
+uses what a real controller has: the measured joint angles and velocities,
+the torque it commanded over the last sample interval, and the model. It
+never sees the true external torque.
+
+Scenario: the arm follows a minimum-jerk move in joint space under a joint
+PD with gravity compensation. During the move a short impact hits the TCP;
+after the move, while the PD holds the arm, a sustained push acts on the
+middle link. The simulation logs the true external joint torque, so the
+residual r can be compared with it joint by joint. A second observer that
+leaves the joint friction out of its model runs alongside, and a third run
+applies a torque step to the resting arm to check the estimator dynamics.
+
+What the figures and numbers show, and why:
+
+* In free motion the residual stays close to zero although the arm moves
+  fast and the torques are large: the observer integrates the known part of
+  the momentum change, so inertia, Coriolis and gravity torques cancel. What
+  is left is the integration error of one sample (of order T), which is why
+  the bound shrinks with the sample period.
+* Each residual follows its external torque like a first-order lag with time
+  constant 1/K_I, independently per joint: after a step, r reaches the
+  fraction 1 - (1 - K_I T)^n of it after n samples (63 % after one time
+  constant). A short impact is therefore seen smoothed and delayed, and its
+  peak is underestimated when the impact is shorter than 1/K_I.
+* Under the sustained push r settles on the true external torque: the
+  residual has no steady-state error (only the integration error of the
+  slowly creeping arm).
+* An observer whose model has no friction reports the friction torque as if
+  it were an external torque (the problem of the lab's first scheme): in
+  free motion its residual equals -K_f dq.
+"""
+
+# %% Parameters a student may want to change
+import numpy as np
+
+from planar3dof import Arm, simulate
+from planar3dof.control import ControllerSum, JointPD, gravity_compensation
+from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
+from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
+from planar3dof.tasks import output_dir
+from planar3dof.trajectory import minimum_jerk
+
+Q_START_DEG = [-30.0, 60.0, 30.0]  # start of the move, at rest
+Q_END_DEG = [60.0, -30.0, -45.0]  # end of the move
+T_MOVE = (0.1, 1.0)  # s, start and duration of the minimum-jerk move
+KP = [400.0, 250.0, 60.0]  # N m/rad, joint PD stiffness
+KD = [40.0, 25.0, 6.0]  # N m s/rad, joint PD damping
+SAMPLE_RATE = 1000.0  # Hz, controller and observer rate
+K_I = 50.0  # 1/s, observer gain (time constant 1/K_I = 20 ms)
+IMPACT = (0.5, 0.03, [-40.0, 25.0])  # TCP impact: start (s), duration (s), force [F_x, F_y] (N)
+PUSH = (1, 0.3, 1.4, 0.8, [12.0, -8.0])  # link, distance (m), start (s), duration (s), force (N)
+T_FINAL = 2.4  # s
+STEP_TORQUE = [3.0, -2.0, 1.0]  # N m, joint torque step on the resting arm (t = STEP_AT)
+STEP_AT = 0.05  # s
+
+
+# %% The observer (Problems 2.7.3-2.7.5)
+def known_momentum_rate(model, q, dq, friction=True) -> np.ndarray:
+    """The part of dp/dt that the model predicts without the motor torque, in N m.
+
+    Parameters
+    ----------
+    model : Arm
+    q, dq : ndarray, shape (3,)
+        Measured joint angles (rad) and velocities (rad/s).
+    friction : bool
+        Whether the modelled joint friction torque belongs to the known part.
+    """
+    # BEGIN SOLUTION (Problem 2.7.3) the momentum change without tau and tau_ext
+    # HINT: Christoffel property dM/dt = C + C^T; model.coriolis_matrix(q, dq), model.gravity(q),
+    # HINT: model.friction_torque(dq)
+    beta = model.coriolis_matrix(q, dq).T @ dq - model.gravity(q)
+    if friction:
+        beta = beta + model.friction_torque(dq)
+    # END SOLUTION
+    return beta
+
+
+def observer_step(p_hat, r, tau, beta, p, gain, period):
+    """One sample of the discrete observer: the new momentum estimate and residual.
+
+    Parameters
+    ----------
+    p_hat : ndarray, shape (3,)
+        Momentum estimate of the previous sample, N m s.
+    r : ndarray, shape (3,)
+        Residual of the previous sample, N m.
+    tau : ndarray, shape (3,)
+        Commanded torque held over the interval just ended, N m.
+    beta : ndarray, shape (3,)
+        `known_momentum_rate` at the previous sample, N m.
+    p : ndarray, shape (3,)
+        Momentum of the new measurement, M(q) dq, N m s.
+    gain : ndarray, shape (3,)
+        K_I in 1/s.
+    period : float
+        Sample period T in s.
+
+    Returns
+    -------
+    p_hat, r : ndarray, shape (3,)
+    """
+    # BEGIN SOLUTION (Problems 2.7.4-2.7.5) integrate the predicted momentum, feed back r
+    # HINT: forward Euler over one period of dp_hat/dt = tau + beta + r; then r = K_I (p - p_hat)
+    p_hat = p_hat + period * (tau + beta + r)
+    r = gain * (p - p_hat)
+    # END SOLUTION
+    return p_hat, r
+
+
+class MomentumObserverBlock:
+    """The momentum observer as a sampled block (``simulate(..., blocks={"r": ...})``).
+
+    Parameters
+    ----------
+    model : Arm
+    gain : float or array_like, shape (3,)
+        K_I in 1/s (K_I T < 1 for a response without overshoot).
+    friction : bool
+        Whether the modelled friction is part of the known torques.
+    """
+
+    def __init__(self, model, gain, friction=True) -> None:
+        self.model, self.friction = model, friction
+        self.gain = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+        self.output = np.zeros(3)
+
+    def reset(self, t0, state, period) -> None:
+        """Start from the first measurement: p_hat(0) = p(0), r(0) = 0."""
+        if period is None or self.gain.max() * period >= 2.0:
+            raise ValueError("the observer needs a sample period with K_I T < 2")
+        self.period = period
+        self.p_hat = self.model.mass_matrix(state.q) @ state.dq
+        self.beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
+        self.output = np.zeros(3)
+        self.first = True
+
+    def update(self, t, state, tau) -> np.ndarray:
+        p = self.model.mass_matrix(state.q) @ state.dq
+        if self.first:  # the reset's measurement: nothing to integrate yet
+            self.first = False
+        else:
+            self.p_hat, self.output = observer_step(self.p_hat, self.output, tau, self.beta, p,
+                                                    self.gain, self.period)
+        self.beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
+        return self.output
+
+
+# %% The scenario
+def controller():
+    """Joint PD along the minimum-jerk move, plus gravity compensation."""
+    path = minimum_jerk(np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG), *T_MOVE)
+    return ControllerSum(pd=JointPD(KP, KD, path), g=gravity_compensation)
+
+
+def disturbance(impact, push):
+    """The TCP impact plus the sustained push on a link: (t, state) -> tau_ext (N m)."""
+    hit = TcpForce(Pulse(impact[0], impact[1], impact[2]))
+    link, distance, start, duration, force = push
+    shove = LinkForce(link, distance, Pulse(start, duration, force))
+
+    def tau_ext(t, state):
+        return hit(t, state) + shove(t, state)
+
+    tau_ext.switch_times = hit.switch_times + shove.switch_times
+    return tau_ext
+
+
+def run(arm, rate, t_final, impact=IMPACT, push=PUSH, gain=K_I):
+    """The scenario with two observers (friction modelled / ignored)."""
+    blocks = {"r": MomentumObserverBlock(arm, gain), "r_nf": MomentumObserverBlock(arm, gain,
+                                                                                     False)}
+    return simulate(arm, controller(), np.deg2rad(Q_START_DEG), t_final=t_final,
+                    sample_rate=rate, tau_ext=disturbance(impact, push), blocks=blocks)
+
+
+def step_response(arm, rate, gain=K_I, samples=60):
+    """Torque step on the arm at rest (held by gravity compensation and a stiff PD)."""
+    hold = ControllerSum(pd=JointPD(KP, KD, np.deg2rad(Q_START_DEG)), g=gravity_compensation)
+    result = simulate(arm, hold, np.deg2rad(Q_START_DEG), t_final=STEP_AT + samples / rate,
+                      sample_rate=rate, tau_ext=JointTorque(Pulse(STEP_AT, 10.0, STEP_TORQUE)),
+                      blocks={"r": MomentumObserverBlock(arm, gain)})
+    n = np.round((result.t - STEP_AT) * rate)
+    after = n >= 0
+    expected = (1.0 - (1.0 - gain / rate) ** n[after])[:, None] * np.asarray(STEP_TORQUE)
+    return result, n[after], result.signals["r"][after], expected
+
+
+# %% Figures
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm()
+    if quick:
+        impact, push, t_final = (0.5, 0.03, IMPACT[2]), (*PUSH[:2], 1.2, 0.3, PUSH[4]), 1.5
+    else:
+        impact, push, t_final = IMPACT, PUSH, T_FINAL
+    result = run(arm, SAMPLE_RATE, t_final, impact, push)
+    t, r, r_nf, ext = result.t, result.signals["r"], result.signals["r_nf"], result.tau_ext
+    friction = arm.friction_torque(result.dq)
+    free = t < impact[0]
+    push_start, push_end = push[2], push[2] + push[3]
+    settled = (t >= push_end - 0.15) & (t < push_end)
+    step, n, r_step, expected = step_response(arm, SAMPLE_RATE)
+    time_constant = int(round(SAMPLE_RATE / K_I))
+
+    fig, axes = task_figure(22, f"Momentum observer ($K_I$ = {K_I:g} 1/s, {SAMPLE_RATE:g} Hz): "
+                            "residual r vs the true external torque", nrows=4,
+                            figsize=(8.6, 10.0))
+    for i in range(3):
+        ax = axes[i]
+        ax.plot(t, ext[:, i], color="0.3", lw=2.4, alpha=0.5, label=r"true $\tau_{ext}$")
+        ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=1.4, label=f"$r_{i + 1}$")
+        ax.set_ylabel(f"joint {i + 1} (N m)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=9)
+    axes[0].set_title(f"impact at the TCP at {impact[0]:g} s ({1e3 * impact[1]:.0f} ms) during "
+                      f"the move; push on link {push[0] + 1} from {push_start:g} s", fontsize=10)
+    axes[2].set_title("no torque on joint 3 from the push: a force on link 2 does not reach "
+                      "joint 3", fontsize=10)
+    ax = axes[3]
+    for i in range(3):
+        ax.plot(t, r_nf[:, i] - r[:, i], color=JOINT_COLORS[i], lw=1.4,
+                label=f"joint {i + 1}: $r_{i + 1}$ without minus with friction model")
+        ax.plot(t, friction[:, i], "k:", lw=1.2,
+                label=r"friction torque $-K_f\dot q$" if i == 0 else None)
+    ax.set_title("an observer without the friction model adds the friction torque to r",
+                 fontsize=10)
+    ax.set_ylabel("residual (N m)")
+    ax.set_xlabel("time (s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8, ncols=2)
+    figures = [save_figure(fig, out, "task22_residual.png")]
+
+    fig, axes = task_figure(22, "Estimator dynamics: torque step on the arm at rest", ncols=2,
+                            figsize=(11.0, 4.6), sharex=False)
+    ax = axes[0]
+    for i in range(3):
+        ax.plot(n, r_step[:, i] / STEP_TORQUE[i], "o", ms=3.5, color=JOINT_COLORS[i],
+                label=f"$r_{i + 1} / \\tau_{{ext,{i + 1}}}$")
+    ax.plot(n, expected[:, 0] / STEP_TORQUE[0], "k-", lw=1.2,
+            label=r"$1 - (1 - K_I T)^n$")
+    ax.axvline(time_constant, color="0.5", ls=":", lw=1.2)
+    ax.text(time_constant + 1, 0.3, f"$1/K_I$ = {time_constant} samples", fontsize=9)
+    ax.set_xlabel("samples n after the step")
+    ax.set_ylabel("fraction of the step")
+    ax.set_title("each joint follows a first-order lag", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=9)
+    ax = axes[1]
+    for i in range(3):
+        ax.plot(n, 1e3 * (r_step[:, i] - expected[:, i]), color=JOINT_COLORS[i],
+                label=f"joint {i + 1}")
+    ax.set_xlabel("samples n after the step")
+    ax.set_ylabel("r - prediction (mN m)")
+    ax.set_title(f"deviation from the prediction (steps of {np.abs(STEP_TORQUE).max():g} N m)",
+                 fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=9)
+    figures.append(save_figure(fig, out, "task22_step_response.png"))
+
+    return {
+        "success": bool(result.success and step.success),
+        "gain_K_I": K_I,  # 1/s
+        "sample_period": 1.0 / SAMPLE_RATE,  # s
+        "max_free_residual": float(np.abs(r[free]).max()),  # N m, before the impact
+        "max_free_torque": float(np.abs(result.tau[free]).max()),  # N m, commanded, for scale
+        "impact_peak_true": np.abs(ext[(t >= impact[0]) & (t < impact[0] + 0.2)]).max(
+            axis=0).round(4).tolist(),  # N m per joint
+        "impact_peak_residual": np.abs(r[(t >= impact[0]) & (t < impact[0] + 0.2)]).max(
+            axis=0).round(4).tolist(),  # N m per joint
+        "push_steady_error": float(np.abs(r[settled] - ext[settled]).max()),  # N m
+        "push_torque": ext[settled][-1].round(4).tolist(),  # N m, true, end of the push
+        "push_residual": r[settled][-1].round(4).tolist(),  # N m, at the end of the push
+        "friction_residual_error": float(np.abs(r_nf[free] - friction[free]).max()),  # N m
+        "max_friction_torque": float(np.abs(friction[free]).max()),  # N m
+        "step_max_deviation": float(np.abs(r_step - expected).max()),  # N m
+        "step_fraction_after_time_constant": (r_step[n == time_constant][0]
+                                              / STEP_TORQUE).round(5).tolist(),
+        "step_expected_after_time_constant": float(1 - (1 - K_I / SAMPLE_RATE)
+                                                   ** time_constant),
+        "figures": figures,
+    }
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)

@@ -1,0 +1,276 @@
+"""Task 25 - Observer behaviour for several gains (lab 3.7).
+
+Four momentum observers with K_I = 5, 20, 100 and 500 1/s run side by side as
+blocks of one sampled simulation (1 kHz), so they see the same noisy
+measurements (the noise levels of Task 24) and the same collisions. The arm is
+held at rest by a joint PD with gravity compensation. After a collision-free
+stretch it is hit twice on the TCP: a short impact (30 ms), then a sustained
+push (0.6 s) of about half the force.
+
+Each gain gets its own threshold, six standard deviations of its residual in a
+separate collision-free calibration run (another noise seed), as Task 24
+designed it: a threshold common to all gains would either fire constantly
+for the large gains or be far too coarse for the small ones (the script also
+counts the false alarms of one common threshold, the admissible one of Task
+24, to show this). Per gain the script returns the residual noise, the
+threshold, the false alarms over the collision-free stretch of the test run
+and the detection delay of both collisions, next to the delay that the
+first-order lag predicts (``predicted_delay``).
+
+What the figure and the numbers show, and why:
+
+* K_I = 5 1/s (time constant 200 ms): the quietest residual, and so the
+  lowest threshold; it flags both collisions within a few milliseconds. But
+  its residual is a poor estimate of the torque: while the 30 ms impact lasts
+  (much shorter than 1/K_I) it only integrates the impulse, so it peaks at
+  about K_I times the impulse (2.3 N m for a 16 N m impact on joint 1) and
+  then decays slowly, a tail that could hide the start of the next event. It
+  shows the size of the sustained push only after several hundred ms.
+* K_I = 20 and 100 1/s: the residual reaches a good part of the impact torque
+  (20 1/s) or all of it (100 1/s) before the impact ends; the noise is larger
+  but the thresholds stay below the collision torques, and both collisions
+  are detected within a few milliseconds.
+* K_I = 500 1/s (K_I T = 0.5): the residual follows the torque almost sample
+  by sample, but it now carries K_I times the momentum noise (the velocity
+  noise times the mass matrix), several N m. Its threshold lies above the
+  torques of these collisions on every joint. The push is missed in the full
+  run (a long push just below the threshold may still be flagged by chance,
+  late, when the noise adds to it), and the impact is flagged only because
+  the noise happens to add to a torque just below the threshold of joint 3:
+  such a detection is luck, not design. A
+  threshold low enough to see them (the common one) raises alarms at most
+  samples of the collision-free stretch.
+* Noise and threshold grow in proportion to K_I; the delay of a detection
+  grows as the threshold approaches the collision torque and becomes
+  infinite beyond it. For torques well above the threshold the delay hardly
+  depends on K_I, because the threshold grows as fast as the response: what
+  a larger gain buys is an estimate that reaches the true torque sooner,
+  which is what isolation, identification and a reaction need.
+"""
+
+# %% Parameters a student may want to change
+import math
+
+import numpy as np
+from matplotlib.lines import Line2D
+
+from planar3dof import Arm, simulate
+from planar3dof.collision import detect
+from planar3dof.control import ControllerSum, JointPD, gravity_compensation
+from planar3dof.disturbances import Pulse, TcpForce
+from planar3dof.observer import MomentumObserver
+from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
+from planar3dof.tasks import output_dir
+
+SAMPLE_RATE = 1000.0  # Hz
+SIGMA_Q = 1e-4  # rad, noise on the measured joint angles (as Task 24)
+SIGMA_DQ = 5e-3  # rad/s, noise on the measured joint velocities (as Task 24)
+GAINS = [5.0, 20.0, 100.0, 500.0]  # K_I in 1/s
+FACTOR = 6.0  # per-gain threshold: FACTOR standard deviations of the collision-free residual
+COMMON_THRESHOLD = 2.5  # N m, one threshold for all gains (Task 24's admissible level)
+Q_HOLD_DEG = [20.0, 70.0, -40.0]
+KP = [200.0, 120.0, 40.0]  # N m/rad
+KD = [20.0, 10.0, 2.0]  # N m s/rad
+T_FREE = 0.8  # s, collision-free stretch of the test run
+IMPACT = (0.03, [-15.0, 0.0])  # short impact: duration (s), TCP force (N)
+PUSH_AFTER = 0.7  # s from the impact's start to the push's start
+PUSH = (0.6, [-7.0, 0.0])  # sustained push: duration (s), TCP force (N)
+T_CALIBRATION = 1.5  # s
+SEED_CALIBRATION, SEED_TEST = 25, 2025
+
+
+# %% Threshold and the first-order prediction
+def threshold_from_noise(r_free, factor: float) -> np.ndarray:
+    """Detection threshold (3,) in N m from a collision-free residual r_free (N, 3) in N m.
+
+    As in Task 24: each joint's threshold lies ``factor`` standard deviations
+    beyond the mean of its collision-free residual.
+    """
+    # BEGIN SOLUTION (Task 25) threshold from the collision-free residual (as in Task 24)
+    # HINT: per joint (axis=0): the size of the mean plus factor times the scatter
+    r_free = np.asarray(r_free, dtype=float)
+    threshold = np.abs(r_free.mean(axis=0)) + factor * r_free.std(axis=0)
+    # END SOLUTION
+    return threshold
+
+
+def predicted_delay(threshold, torque, gain: float, period: float) -> float:
+    """Delay in s from the start of a step of external torque to its detection, without noise.
+
+    The sampled observer answers a step ``torque`` (3,) in N m, starting at a
+    sample, like a first-order lag: one sample later each residual holds the
+    fraction K_I T of it, and each further sample closes that fraction of the
+    remaining gap. The detection is the first sample where some ``|r_i|``
+    exceeds ``threshold[i]``. Returns ``math.inf`` if no joint ever does.
+    """
+    # BEGIN SOLUTION (Task 25) the detection delay of a step through the sampled first-order lag
+    # HINT: after n samples r_i = torque_i (1 - (1 - K_I T)^n); solve for the first n per joint
+    threshold = np.broadcast_to(np.asarray(threshold, dtype=float), (3,))
+    size = np.abs(np.asarray(torque, dtype=float))
+    a = 1.0 - gain * period
+    best = math.inf
+    for thr, f in zip(threshold, size):
+        if f <= thr:
+            continue
+        if a <= 0.0:  # K_I T >= 1: the first sample already holds at least the full step
+            n = 1
+        else:  # first n with 1 - a^n > thr / f
+            n = max(1, math.floor(math.log(1.0 - thr / f) / math.log(a)) + 1)
+        best = min(best, n * period)
+    # END SOLUTION
+    return best
+
+
+# %% Simulation
+def hold_controller(q_hold):
+    return ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
+
+
+def observers(arm, gains):
+    return {f"K_I = {k:g}": MomentumObserver(arm, k) for k in gains}
+
+
+def run(arm, q_hold, t_final, seed, tau_ext=None):
+    result = simulate(arm, hold_controller(q_hold), q_hold, t_final=t_final,
+                      sample_rate=SAMPLE_RATE, noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed,
+                      tau_ext=tau_ext, blocks=observers(arm, GAINS))
+    if not result.success:
+        raise RuntimeError(result.message)
+    return result
+
+
+class _TwoPulses:
+    """Sum of two TCP-force pulses (a time function with both pulses' switching times)."""
+
+    def __init__(self, first: Pulse, second: Pulse) -> None:
+        self.first, self.second = first, second
+        self.switch_times = (*first.switch_times, *second.switch_times)
+
+    def __call__(self, t: float) -> np.ndarray:
+        return self.first(t) + self.second(t)
+
+
+def event_delay(t, r, threshold, start, stop):
+    """Detection delay (s) of an event starting at ``start``, or None if missed before ``stop``.
+
+    Also None when the residual is still above the threshold at ``start`` (not re-armed).
+    """
+    k0 = int(np.searchsorted(t, start - 1e-9))
+    if (np.abs(r[k0]) > threshold).any():
+        return None
+    hit = detect(t, r, threshold, start=start)
+    return hit.time - start if hit.detected and hit.time < stop else None
+
+
+# %% Figure
+def _delay_text(numbers: dict, event: str) -> str:
+    """'3 ms (lag: 3)': measured delay of an event and the noise-free prediction, in ms."""
+    delay, lag = numbers[f"{event}_delay"], numbers[f"{event}_predicted"]
+    lag = "never" if lag == math.inf else f"{1e3 * lag:.0f}"
+    return ("missed" if delay is None else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
+
+
+def main(out_dir=None, quick=False) -> dict:
+    out = output_dir(__file__, out_dir)
+    arm = Arm()
+    q_hold = np.deg2rad(Q_HOLD_DEG)
+    period = 1.0 / SAMPLE_RATE
+    t_cal, t_free = (0.4, 0.3) if quick else (T_CALIBRATION, T_FREE)
+    t_push = t_free + PUSH_AFTER
+    t_final = t_push + PUSH[0] + 0.2
+
+    calibration = run(arm, q_hold, t_cal, SEED_CALIBRATION)
+    thresholds = {k: threshold_from_noise(calibration.signals[f"K_I = {k:g}"], FACTOR)
+                  for k in GAINS}
+    disturbance = TcpForce(_TwoPulses(Pulse(t_free, IMPACT[0], IMPACT[1]),
+                                      Pulse(t_push, PUSH[0], PUSH[1])))
+    test = run(arm, q_hold, t_final, SEED_TEST, tau_ext=disturbance)
+    t, tau_ext = test.t, test.tau_ext
+    k_impact, k_push = (int(np.searchsorted(t, s - 1e-9)) for s in (t_free, t_push))
+
+    per_gain = {}
+    for k in GAINS:
+        r, thr = test.signals[f"K_I = {k:g}"], thresholds[k]
+        free = t < t_free
+        per_gain[f"{k:g}"] = {
+            "gain": k,  # 1/s
+            "gain_times_period": k * period,
+            "residual_std": calibration.signals[f"K_I = {k:g}"].std(axis=0).tolist(),  # N m
+            "residual_std_test": r[free].std(axis=0).tolist(),  # N m, test run before impact
+            "threshold": thr.tolist(),  # N m
+            "false_alarms": int(np.count_nonzero((np.abs(r[free]) > thr).any(axis=1))),
+            "false_alarms_common": int(np.count_nonzero(
+                (np.abs(r[free]) > COMMON_THRESHOLD).any(axis=1))),
+            "impact_delay": event_delay(t, r, thr, t_free, t_push),  # s or None (missed)
+            "impact_predicted": predicted_delay(thr, tau_ext[k_impact], k, period),  # s
+            "push_delay": event_delay(t, r, thr, t_push, t_final),  # s or None
+            "push_predicted": predicted_delay(thr, tau_ext[k_push], k, period),  # s
+            "impact_peak": np.abs(r[k_impact:k_push]).max(axis=0).tolist(),  # N m
+        }
+    samples_free = int(np.count_nonzero(t < t_free))
+
+    # figure: one panel per gain, residuals on a common scale
+    fig, axes = task_figure(25, "Momentum observer residual for four gains: same noise, same "
+                            "collisions", nrows=len(GAINS), figsize=(10.6, 2.3 * len(GAINS) + 0.8))
+    limit = 1.25 * np.abs(tau_ext).max()
+    for ax, k in zip(axes, GAINS):
+        r, n = test.signals[f"K_I = {k:g}"], per_gain[f"{k:g}"]
+        for i in range(3):
+            ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=1.0, label=f"$r_{i + 1}$")
+            ax.plot(t, tau_ext[:, i], color=JOINT_COLORS[i], lw=1.2, ls="--")
+            for sign in (-1, 1):
+                ax.axhline(sign * n["threshold"][i], color=JOINT_COLORS[i], ls=":", lw=1.0)
+        ax.set_ylim(-limit, limit)
+        clipped = "; y axis clipped" if np.abs(r).max() > limit else ""
+        ax.set_ylabel("r [N m]")
+        ax.grid(True, alpha=0.35)
+
+        ax.set_title(f"$K_I$ = {k:g} 1/s ($1/K_I$ = {1e3 / k:g} ms): noise std $\\leq$ "
+                     f"{max(n['residual_std']):.2g} N m, {n['false_alarms']} false alarms; "
+                     f"detection: impact {_delay_text(n, 'impact')}, push "
+                     f"{_delay_text(n, 'push')}{clipped}",
+                     fontsize=9.5)
+    axes[-1].set_xlabel("time [s]")
+    handles = [Line2D([], [], color=c, lw=1.2, label=f"$r_{i + 1}$")
+               for i, c in enumerate(JOINT_COLORS[:3])]
+    handles += [Line2D([], [], color="0.35", ls="--", lw=1.2, label=r"true $\tau_{ext}$"),
+                Line2D([], [], color="0.35", ls=":", lw=1.0,
+                       label=rf"$\pm$ threshold ({FACTOR:g} std)")]
+    handles.append(Line2D([], [], color="none", label="(lag: delay of a noise-free step, ms)"))
+    fig.legend(handles=handles, loc="outside lower center", ncols=6, fontsize=9)
+    figures = [save_figure(fig, out, "task25_residuals.png")]
+
+    # figure 2: zoom on the short impact
+    fig, axes = task_figure(25, "Zoom on the short impact (30 ms): joint 1", ncols=1,
+                            figsize=(8.0, 4.4))
+    window = (t >= t_free - 0.02) & (t <= t_free + 0.15)
+    axes.plot(t[window], tau_ext[window, 0], "k--", lw=1.4, label=r"true $\tau_{ext,1}$")
+    for k in GAINS:
+        r = test.signals[f"K_I = {k:g}"]
+        line, = axes.plot(t[window], r[window, 0], lw=1.2, label=f"$K_I$ = {k:g} 1/s")
+        axes.axhline(per_gain[f"{k:g}"]["threshold"][0], color=line.get_color(), ls=":", lw=1.0)
+    axes.set_xlabel("time [s]")
+    axes.set_ylabel("$r_1$ [N m]")
+    axes.set_title("dotted: each gain's threshold on joint 1", fontsize=10)
+    axes.grid(True, alpha=0.35)
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
+    figures.append(save_figure(fig, out, "task25_impact_zoom.png"))
+
+    return {
+        "gains": list(GAINS),  # 1/s
+        "per_gain": per_gain,
+        "threshold_kind": f"per gain, {FACTOR:g} std of its collision-free residual",
+        "common_threshold": COMMON_THRESHOLD,  # N m, only for false_alarms_common
+        "collision_free_samples": samples_free,
+        "impact_start": t_free,  # s
+        "push_start": t_push,  # s
+        "external_torque_impact": tau_ext[k_impact].tolist(),  # N m at the impact's start
+        "external_torque_push": tau_ext[k_push].tolist(),  # N m at the push's start
+        "figures": figures,
+    }
+
+
+if __name__ == "__main__":
+    from planar3dof.tasks import run_script
+
+    run_script(main)
