@@ -107,3 +107,13 @@ def test_symmetric_matrix_symmetrises_rounding_only():
         validation.symmetric_matrix("A", [[2.0, 1.0], [1.1, 3.0]])
     with pytest.raises(ValueError, match="A must be a 3x3 matrix"):
         validation.symmetric_matrix("A", np.eye(2), 3)
+
+
+def test_per_joint_values_repeat_a_scalar_and_refuse_non_positive_or_wrong_length():
+    from planar3dof.validation import per_joint
+
+    np.testing.assert_array_equal(per_joint("gain", 5.0, "K_I in 1/s"), [5.0, 5.0, 5.0])
+    np.testing.assert_array_equal(per_joint("gain", [1, 2, 3], "K_I in 1/s"), [1.0, 2.0, 3.0])
+    for bad in (0.0, [1.0, -2.0, 3.0], [1.0, 2.0], float("nan")):
+        with pytest.raises(ValueError, match="gain"):
+            per_joint("gain", bad, "K_I in 1/s")

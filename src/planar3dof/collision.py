@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .state import RobotState
-from .validation import check_arm, finite_array, finite_number, link
+from .validation import check_arm, finite_array, finite_number, link, per_joint
 
 __all__ = ["Detection", "CollisionDetector", "detect", "isolate", "identify_force",
            "thresholds"]
@@ -41,13 +41,7 @@ __all__ = ["Detection", "CollisionDetector", "detect", "isolate", "identify_forc
 
 def thresholds(threshold) -> np.ndarray:
     """A detection threshold in N m as three positive values (a scalar is repeated)."""
-    value = finite_array("threshold", threshold, what="thresholds in N m")
-    if value.ndim == 0:
-        value = np.full(3, float(value))
-    if value.shape != (3,) or not (value > 0.0).all():
-        raise ValueError(f"threshold must be one positive torque in N m or three, got "
-                         f"{value.tolist()}")
-    return value
+    return per_joint("threshold", threshold, "a torque in N m")
 
 
 @dataclass(frozen=True)

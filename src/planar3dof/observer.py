@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from .state import RobotState
-from .validation import check_arm, finite_array, positive
+from .validation import check_arm, finite_array, per_joint, positive
 
 __all__ = ["MomentumObserver", "torque_from_measurements", "torque_from_trajectory",
            "FRICTION_MODES"]
@@ -113,16 +113,8 @@ class MomentumObserver:
 
     def __init__(self, model, gain, friction: str = "model") -> None:
         self.model = check_arm(model, "model")
-        gain = finite_array("gain", gain, what="gains K_I in 1/s")
-        if gain.ndim == 0:
-            gain = np.full(3, float(gain))
-        if gain.shape != (3,) or not (gain > 0.0).all():
-            raise ValueError(f"gain must be K_I in 1/s, one positive number or three, got "
-                             f"{gain.tolist()}")
-        self.gain = gain
-        if friction not in FRICTION_MODES:
-            raise ValueError(f"friction must be one of {FRICTION_MODES}, got {friction!r}")
-        self.friction = friction
+        self.gain = per_joint("gain", gain, "K_I in 1/s")
+        self.friction = _friction_mode(friction)
         self.output = np.zeros(3)
         self.period: float | None = None
 
@@ -201,8 +193,7 @@ def torque_from_measurements(model, t, q, dq, tau, friction: str = "model") -> n
     """
     model = check_arm(model, "model")
     t, q, dq, tau = _series(t, q=q, dq=dq, tau=tau)
-    if friction not in FRICTION_MODES:
-        raise ValueError(f"friction must be one of {FRICTION_MODES}, got {friction!r}")
+    friction = _friction_mode(friction)
     ddq = np.gradient(dq, t, axis=0)
     estimate = model.inverse_dynamics(q, dq, ddq) - tau
     if friction == "ignore":  # inverse_dynamics includes the modelled friction; take it out
@@ -243,12 +234,17 @@ def torque_from_trajectory(model, q_d, dq_d, ddq_d, tau, friction: str = "model"
     dq_d = finite_array("dq_d", dq_d, last=3, what="joint velocities in rad/s")
     ddq_d = finite_array("ddq_d", ddq_d, last=3, what="joint accelerations in rad/s^2")
     tau = finite_array("tau", tau, last=3, what="joint torques in N m")
-    if friction not in FRICTION_MODES:
-        raise ValueError(f"friction must be one of {FRICTION_MODES}, got {friction!r}")
+    friction = _friction_mode(friction)
     estimate = model.inverse_dynamics(q_d, dq_d, ddq_d) - tau
     if friction == "ignore":  # inverse_dynamics includes the modelled friction; take it out
         estimate = estimate + model.friction_torque(dq_d)
     return estimate
+
+
+def _friction_mode(friction) -> str:
+    if friction not in FRICTION_MODES:
+        raise ValueError(f"friction must be one of {FRICTION_MODES}, got {friction!r}")
+    return friction
 
 
 def _series(t, **arrays):

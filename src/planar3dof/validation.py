@@ -28,6 +28,7 @@ __all__ = [
     "finite_number",
     "gain_matrix",
     "joint_vector",
+    "per_joint",
     "link",
     "non_negative",
     "positive",
@@ -142,6 +143,20 @@ def joint_vector(name: str, value: object) -> np.ndarray:
     if not isinstance(v, tuple):
         raise ValueError(f"{name} must have shape (3,), got shape {np.shape(value)}")
     return np.array(v)
+
+
+def per_joint(name: str, value: object, what: str) -> np.ndarray:
+    """One positive number or three, as three values (a gain or a threshold per joint).
+
+    ``what`` names the quantity with its unit for the message, e.g. ``"K_I in 1/s"``.
+    """
+    a = finite_array(name, value, what=what)
+    if a.ndim == 0:
+        a = np.full(3, float(a))
+    if a.shape != (3,) or not (a > 0.0).all():
+        raise ValueError(f"{name} must be {what}, one positive number or three, got "
+                         f"{a.tolist()}")
+    return a
 
 
 def torque(name: str, value: object) -> np.ndarray:
