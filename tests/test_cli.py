@@ -78,7 +78,7 @@ def test_a_folder_that_is_no_checkout_gives_one_line_and_status_2(tmp_path, caps
 
 
 def test_run_writes_the_figure_and_prints_its_progress_line(checkout):
-    out = cli("--root", str(checkout), "run", "1", "--quick", cwd=checkout)
+    out = cli("--root", str(checkout), "run", "1", cwd=checkout)
     assert out.returncode == 0, out.stderr
     figure = checkout / "figures" / "task01_gravity_sweep.png"
     assert figure.read_bytes().startswith(b"\x89PNG")
@@ -86,6 +86,14 @@ def test_run_writes_the_figure_and_prints_its_progress_line(checkout):
     assert re.fullmatch(r"task 01  ok\s+\d+\.\d\d s  figures/task01_gravity_sweep\.png", lines[0])
     assert lines[1].startswith("1 task ok")
     assert len(lines) == 2
+
+
+def test_a_quick_run_never_writes_the_reference_figures(checkout):
+    out = cli("--root", str(checkout), "run", "1", "--quick", cwd=checkout)
+    assert out.returncode == 0, out.stderr
+    assert not (checkout / "figures").exists()
+    assert (checkout / "build" / "quick-figures" / "task01_gravity_sweep.png").is_file()
+    assert out.stdout.startswith("--quick: short runs, figures go to build/quick-figures/")
 
 
 def test_run_all_in_parallel_reports_in_task_order_and_fails_for_a_failing_task(checkout):
@@ -123,15 +131,33 @@ def test_a_script_that_cannot_be_imported_or_returns_nonsense_fails_in_one_line(
 
 def test_make_exercises_writes_the_student_versions(checkout, capsys):
     (checkout / "exercises").mkdir()
-    (checkout / "exercises" / "task09_old.py").write_text("stale")
+    (checkout / "exercises" / "task09_old.py").write_text("a file we did not write")
     assert main(["make-exercises", "--root", str(checkout)]) == 0
     out = capsys.readouterr().out
     assert "task01_gravity_sweep.py: 2 places to fill in" in out
     assert "task04_failing.py: 0 places to fill in" in out
-    assert "removed" in out and "task09_old.py" in out
+    # a file the generator did not write is never deleted
+    assert "kept" in out and "task09_old.py" in out and "removed" not in out
     assert sorted(p.name for p in (checkout / "exercises").glob("task*.py")) == \
-        ["task01_gravity_sweep.py", "task04_failing.py"]
+        ["task01_gravity_sweep.py", "task04_failing.py", "task09_old.py"]
     assert "NotImplementedError" in (checkout / "exercises" / "task01_gravity_sweep.py").read_text()
+
+
+def test_make_exercises_keeps_an_edited_exercise_unless_forced(checkout, capsys):
+    assert main(["make-exercises", "--root", str(checkout)]) == 0
+    mine = checkout / "exercises" / "task01_gravity_sweep.py"
+    mine.write_text(mine.read_text() + "\n# my answer\n")
+    capsys.readouterr()
+    assert main(["make-exercises", "--root", str(checkout)]) == 0
+    out = capsys.readouterr().out
+    assert "kept" in out and "task01_gravity_sweep.py: you edited it" in out
+    assert mine.read_text().endswith("# my answer\n")
+    assert main(["make-exercises", "--force", "--root", str(checkout)]) == 0
+    out = capsys.readouterr().out
+    assert "replaced" in out and ".bak" in out
+    assert not mine.read_text().endswith("# my answer\n")
+    assert (checkout / "exercises" / "task01_gravity_sweep.py.bak").read_text().endswith(
+        "# my answer\n")
 
 
 def test_make_exercises_reports_a_marker_error_in_one_line(checkout, capsys):

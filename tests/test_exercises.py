@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import json
 import os
 import shutil
 import subprocess
@@ -14,7 +15,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planar3dof.exercises import make_exercise, make_exercises, solution_blocks
+from planar3dof.exercises import (
+    RECORD_NAME,
+    digest,
+    generated_exercises,
+    make_exercise,
+    make_exercises,
+    read_record,
+    solution_blocks,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
@@ -240,20 +249,59 @@ def test_make_exercises_is_deterministic_removes_stale_files_and_keeps_others(tm
     exercises = root / "exercises"
     exercises.mkdir()
     (exercises / "README.md").write_text("keep me")
-    (exercises / "task09_gone.py").write_text("stale")
     (exercises / "figures").mkdir()
 
-    written = make_exercises(root / "solutions", exercises)
-    assert written == [exercises / "task01_gravity_sweep.py"]
+    update = make_exercises(root / "solutions", exercises)
+    written = update.exercises
+    assert written == [exercises / "task01_gravity_sweep.py"] == update.written
     assert sorted(p.name for p in exercises.iterdir()) == \
-        ["README.md", "figures", "task01_gravity_sweep.py"]
+        [RECORD_NAME, "README.md", "figures", "task01_gravity_sweep.py"]
     first = written[0].read_bytes()
     stamp = written[0].stat().st_mtime_ns
-    again = make_exercises(root / "solutions", tmp_path / "elsewhere")
+    again = make_exercises(root / "solutions", tmp_path / "elsewhere").exercises
     assert again[0].read_bytes() == first  # same bytes from any location
-    make_exercises(root / "solutions", exercises)
+    update = make_exercises(root / "solutions", exercises)
+    assert update.unchanged == written and not update.written
     assert written[0].stat().st_mtime_ns == stamp  # unchanged files are not rewritten
     assert (exercises / "README.md").read_text() == "keep me"
+    # an exercise whose solution is gone is removed, as long as nobody edited it
+    shutil.copy(written[0], exercises / "task09_gone.py")
+    record = json.loads((exercises / RECORD_NAME).read_text())
+    record["files"]["task09_gone.py"] = digest(first)
+    (exercises / RECORD_NAME).write_text(json.dumps(record))
+    assert make_exercises(root / "solutions", exercises).removed == [exercises / "task09_gone.py"]
+    assert not (exercises / "task09_gone.py").exists()
+
+
+def test_a_students_edits_are_never_overwritten_or_deleted(tmp_path):
+    root = checkout_with_fixture(tmp_path)
+    exercises = root / "exercises"
+    (exercise,) = make_exercises(root / "solutions", exercises).exercises
+    answer = exercise.read_text().replace("raise NotImplementedError(", "pass  # mine\n    (")
+    exercise.write_text(answer)
+    # the solution changes upstream: the edited exercise is kept, and listed
+    solution = root / "solutions" / "task01_gravity_sweep.py"
+    solution.write_text(solution.read_text() + "\n# a new comment in the solution\n")
+    update = make_exercises(root / "solutions", exercises)
+    assert update.kept == [exercise] and not update.written
+    assert exercise.read_text() == answer
+    # a file of unknown origin (no record entry) is kept too, also when its solution is gone
+    (exercises / "task07_mine.py").write_text("# my own script\n")
+    update = make_exercises(root / "solutions", exercises)
+    assert update.kept_stale == [exercises / "task07_mine.py"]
+    assert (exercises / "task07_mine.py").read_text() == "# my own script\n"
+    # force replaces the edited exercise and keeps the student's version next to it
+    update = make_exercises(root / "solutions", exercises, force=True)
+    ((replaced, backup),) = update.replaced
+    assert replaced == exercise and backup.name == "task01_gravity_sweep.py.bak"
+    assert backup.read_text() == answer and "# a new comment" in exercise.read_text()
+    # a second forced run after another edit does not overwrite the first backup
+    exercise.write_text(answer + "# again\n")
+    ((_, second),) = make_exercises(root / "solutions", exercises, force=True).replaced
+    assert second.name == "task01_gravity_sweep.py.bak1" and backup.read_text() == answer
+    # once regenerated, an untouched exercise follows the solution again
+    solution.write_text(solution.read_text() + "# and another\n")
+    assert make_exercises(root / "solutions", exercises).written == [exercise]
 
 
 def test_make_exercises_rejects_bad_names_and_bad_markers_before_writing(tmp_path):
@@ -273,7 +321,7 @@ def test_make_exercises_rejects_bad_names_and_bad_markers_before_writing(tmp_pat
 def test_generated_exercise_is_ruff_clean_with_the_project_config(tmp_path):
     pytest.importorskip("ruff")
     root = checkout_with_fixture(tmp_path)
-    (exercise,) = make_exercises(root / "solutions", root / "exercises")
+    (exercise,) = make_exercises(root / "solutions", root / "exercises").exercises
     out = subprocess.run(
         [sys.executable, "-m", "ruff", "check", "--no-cache", "--config",
          str(ROOT / "pyproject.toml"), "--config", 'lint.isort.known-first-party=["planar3dof"]',
@@ -283,24 +331,40 @@ def test_generated_exercise_is_ruff_clean_with_the_project_config(tmp_path):
 
 def test_exercise_run_as_a_script_stops_with_one_line_and_writes_no_reference_figure(tmp_path):
     root = checkout_with_fixture(tmp_path)
-    (exercise,) = make_exercises(root / "solutions", root / "exercises")
+    (exercise,) = make_exercises(root / "solutions", root / "exercises").exercises
     env = {**os.environ, "MPLBACKEND": "Agg"}
     out = subprocess.run([sys.executable, str(exercise)], cwd=root, env=env,
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 1
-    assert out.stderr == "Task 1 (Problem 2.1.2): the joint configurations of the sweep\n"
+    line = next(n for n, text in enumerate(exercise.read_text().splitlines(), start=1)
+                if 'raise NotImplementedError("Task 1 (Problem 2.1.2)' in text)
+    assert out.stderr == (f"Task 1: not implemented yet — fill in gravity_sweep() at "
+                          f"exercises/task01_gravity_sweep.py:{line} (Problem 2.1.2): "
+                          f"the joint configurations of the sweep\n")
     assert "Traceback" not in out.stderr + out.stdout
     assert out.stdout == ""
     assert not (root / "figures").exists()
     assert list((root / "exercises" / "figures").iterdir()) == []
 
 
-def test_repository_exercises_are_in_sync_with_the_solutions(tmp_path):
+def test_repository_exercises_are_in_sync_with_the_solutions():
+    """The generator's output for solutions/ matches the record committed with exercises/.
+
+    Compared in memory with the record, not with the files: a student's filled-in
+    exercises do not make this test fail. In a clean checkout (CI) the files must
+    also be exactly what the record says.
+    """
     solutions = ROOT / "solutions"
     if not sorted(solutions.glob("task*.py")):
         pytest.skip("solutions/ has no task scripts yet")
-    regenerated = {p.name: p.read_bytes() for p in make_exercises(solutions, tmp_path)}
-    committed = {p.name: p.read_bytes() for p in (ROOT / "exercises").glob("task*.py")}
-    assert sorted(committed) == sorted(regenerated), "run 'planar3dof make-exercises'"
-    stale = [name for name in regenerated if committed[name] != regenerated[name]]
-    assert stale == [], f"exercises out of date, run 'planar3dof make-exercises': {stale}"
+    fresh = {name: digest(text) for name, text in generated_exercises(solutions).items()}
+    record = read_record(ROOT / "exercises")
+    stale = sorted(name for name in fresh if record.get(name) != fresh[name])
+    extra = sorted(set(record) - set(fresh))
+    assert not stale and not extra, (
+        f"the committed exercises are out of date for {stale + extra}: run "
+        f"'planar3dof make-exercises' (it keeps any exercise you edited) and commit exercises/")
+    if os.environ.get("CI"):
+        edited = sorted(name for name in fresh
+                        if digest((ROOT / "exercises" / name).read_bytes()) != fresh[name])
+        assert not edited, f"exercises/ in a clean checkout differ from the generator: {edited}"

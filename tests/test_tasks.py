@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 import os
 import shutil
 import subprocess
@@ -176,25 +177,139 @@ def test_run_script_passes_options_and_prints_one_line_per_figure(tmp_path, caps
 
 def test_run_script_reports_not_implemented_as_one_line_and_status_1(capsys):
     def main(out_dir=None, quick=False):
-        raise NotImplementedError("Task 5 (Problem 2.2.1): the PD law")
+        raise NotImplementedError("a plain message,\n  over two lines")
 
     with pytest.raises(SystemExit) as exit_info:
         run_script(main, [])
     assert exit_info.value.code == 1
     captured = capsys.readouterr()
-    assert captured.err == "Task 5 (Problem 2.2.1): the PD law\n"
+    assert captured.err == "a plain message, over two lines\n"
     assert captured.out == ""
+
+
+BLANK_SCRIPT = (
+    "def joint_gains(inertias):\n"
+    "    helper = 1\n"
+    "    raise NotImplementedError(\n"
+    "        \"Task 5 (Problem 2.2.1): per-joint stiffness \"\n"
+    "        \"and damping\"\n"
+    "    )\n"
+    "def pd_law():\n"
+    "    raise NotImplementedError(\"Task 5: the PD law\")\n"
+    "def main(out_dir=None, quick=False):\n"
+    "    pd_law() if quick else joint_gains([1.0])\n"
+    "    return {'figures': []}\n"
+    "if __name__ == '__main__':\n"
+    "    from planar3dof.tasks import run_script\n"
+    "    run_script(main)\n"
+)
+
+
+def test_an_exercise_blank_is_reported_with_its_function_and_line(tmp_path):
+    script = tmp_path / "exercises" / "task05_joint_pd.py"
+    script.parent.mkdir()
+    script.write_text(BLANK_SCRIPT)
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    for options, expected in [
+        ([], "Task 5: not implemented yet — fill in joint_gains() at "
+             "exercises/task05_joint_pd.py:3 (Problem 2.2.1): per-joint stiffness and damping"),
+        (["--quick"], "Task 5: not implemented yet — fill in pd_law() at "
+                      "exercises/task05_joint_pd.py:8: the PD law"),
+    ]:
+        out = subprocess.run([sys.executable, str(script), *options], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, encoding="utf-8", timeout=60)
+        assert out.returncode == 1
+        assert out.stderr == expected + "\n"  # one line, no traceback
+        assert out.stdout == ""
+
+
+def test_run_script_names_the_innermost_place_in_the_script_file(tmp_path, capsys):
+    script = tmp_path / "task05_blank.py"
+    script.write_text(BLANK_SCRIPT)
+    module = load_task(script)
+    with pytest.raises(SystemExit) as exit_info:
+        run_script(module.main, [])
+    assert exit_info.value.code == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("Task 5: not implemented yet — fill in joint_gains() at ")
+    assert err.endswith("task05_blank.py:3 (Problem 2.2.1): per-joint stiffness and damping\n")
+
+
+def test_run_script_ignores_the_kernel_arguments_inside_jupyter(tmp_path, monkeypatch, capsys):
+    calls = []
+
+    def main(out_dir=None, quick=False):
+        calls.append((out_dir, quick))
+        return {"figures": []}
+
+    kernel_argv = ["ipykernel_launcher.py", "-f", "/run/user/1000/jupyter/kernel-1a2b.json",
+                   "--HistoryManager.hist_file=:memory:", "--s=1"]
+    monkeypatch.setattr(sys, "argv", kernel_argv)
+    with pytest.raises(SystemExit) as exit_info:  # a real command line: refused
+        run_script(main)
+    assert exit_info.value.code == 2
+    assert "error:" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "ipykernel", sys.modules["pytest"])
+    run_script(main)
+    monkeypatch.setattr(sys, "argv", [*kernel_argv, "--quick", "--out", str(tmp_path)])
+    run_script(main)  # known options still count (e.g. %run script.py --quick)
+    assert calls == [(None, False), (str(tmp_path), True)]
+    with pytest.raises(SystemExit):  # an explicit argv is always checked
+        run_script(main, ["--bogus"])
+
+
+def test_run_script_ignores_unknown_arguments_in_ipython(monkeypatch):
+    calls = []
+    monkeypatch.delitem(sys.modules, "ipykernel", raising=False)
+    monkeypatch.setattr(builtins, "get_ipython", lambda: None, raising=False)
+    monkeypatch.setattr(sys, "argv", ["script.py", "--f=/tmp/kernel.json"])
+    run_script(lambda out_dir=None, quick=False: calls.append(quick) or {"figures": []})
+    assert calls == [False]
 
 
 def test_a_solution_script_run_directly_writes_the_reference_figures(tmp_path):
     root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    out = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py", "--quick"],
+    out = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py"],
                          cwd=root, env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.splitlines() == ["wrote figures/task01_gravity_sweep.png"]
     png = (root / "figures" / "task01_gravity_sweep.png").read_bytes()
     assert png.startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_a_quick_run_of_a_solution_script_leaves_the_reference_figures_alone(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
+    (root / "figures").mkdir()
+    reference = root / "figures" / "task01_gravity_sweep.png"
+    reference.write_bytes(b"the reference figure")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    out = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py", "--quick"],
+                         cwd=root, env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    quick = Path("build") / "quick-figures"
+    assert out.stdout.splitlines() == [
+        f"--quick: short run, figures go to {quick}/ "
+        "(only a full run writes the reference figures in figures/)",
+        f"wrote {quick / 'task01_gravity_sweep.png'}",
+    ]
+    assert reference.read_bytes() == b"the reference figure"
+    assert sorted(p.name for p in (root / "figures").iterdir()) == ["task01_gravity_sweep.png"]
+    assert (root / quick / "task01_gravity_sweep.png").read_bytes().startswith(b"\x89PNG")
+    explicit = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py", "--quick",
+                               "--out", "mine"], cwd=root, env=env, capture_output=True,
+                              text=True, timeout=60)  # an explicit --out still wins
+    assert explicit.stdout.splitlines() == [f"wrote {Path('mine', 'task01_gravity_sweep.png')}"]
+    assert reference.read_bytes() == b"the reference figure"
+
+
+def test_the_quick_figure_folder_of_the_checkout_is_git_ignored():
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    probe = (tasks.QUICK_FIGURES / "task01_x.png").as_posix()
+    out = subprocess.run(["git", "check-ignore", "-q", "--no-index", probe], cwd=ROOT)
+    assert out.returncode == 0, f"{probe} is not git-ignored"
 
 
 def test_show_displays_the_saved_figures_when_a_display_is_there(tmp_path, monkeypatch, capsys):

@@ -30,6 +30,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from .tasks import (
+    QUICK_FIGURES,
     TASKS,
     _display_path,
     _use_agg,
@@ -129,11 +130,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--verbose", "-v", action="store_true",
                      help="print the traceback of a failing task")
 
-    commands.add_parser("make-exercises", parents=[common],
-                        help="regenerate exercises/ from solutions/",
-                        description="Write the student version of every solutions/task*.py "
-                                    "to exercises/ (solution blocks replaced by "
-                                    "NotImplementedError) and remove stale exercises.")
+    make = commands.add_parser(
+        "make-exercises", parents=[common], help="regenerate exercises/ from solutions/",
+        description="Write the student version of every solutions/task*.py to exercises/ "
+                    "(solution blocks replaced by NotImplementedError). Files you edited are "
+                    "never overwritten: they are left alone and listed, unless --force.")
+    make.add_argument("--force", action="store_true",
+                      help="also replace edited exercises (a copy of each is kept as .bak)")
     commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
                         description="Print kinematics and dynamics of the default arm at the "
                                     "start pose of Task 2.")
@@ -199,7 +202,14 @@ def _run(args: argparse.Namespace) -> int:
     root = checkout_root(args.root)
     numbers = _task_numbers(args.tasks, root)
     scripts = {n: solution_path(n, root) for n in numbers}
-    out_dir = Path(args.out).expanduser().resolve() if args.out else root / "figures"
+    if args.out:
+        out_dir = Path(args.out).expanduser().resolve()
+    elif args.quick:  # a short run never replaces the reference figures
+        out_dir = root / QUICK_FIGURES
+        print(f"--quick: short runs, figures go to {_display_path(out_dir)}/ (only a full run "
+              f"writes the reference figures in figures/)")
+    else:
+        out_dir = root / "figures"
     if out_dir.exists() and not out_dir.is_dir():
         raise _UsageError(f"--out {args.out} exists and is not a folder")
     _use_agg()  # before any task script imports pyplot
@@ -291,18 +301,24 @@ def _make_exercises(args: argparse.Namespace) -> int:
 
     root = checkout_root(args.root)
     solutions, exercises = root / "solutions", root / "exercises"
-    before = {p.name for p in exercises.glob("task*.py")} if exercises.is_dir() else set()
     try:
-        written = make_exercises(solutions, exercises)
+        update = make_exercises(solutions, exercises, force=args.force)
     except ValueError as exc:
         _error(str(exc))
         return 1
-    for path in written:
+    for path in update.written:
         count = len(solution_blocks((solutions / path.name).read_text(encoding="utf-8")))
-        print(f"{_display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
-    for name in sorted(before - {p.name for p in written}):
-        print(f"removed {_display_path(exercises / name)} (its solution is gone)")
-    if not written:
+        print(f"wrote {_display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
+    for path, backup in update.replaced:
+        print(f"replaced {_display_path(path)}; your version is kept as {_display_path(backup)}")
+    for path in update.removed:
+        print(f"removed {_display_path(path)} (its solution is gone, and it was not edited)")
+    for path in update.kept + update.kept_stale:
+        print(f"kept {_display_path(path)}: you edited it, so it was left alone "
+              f"(--force replaces it and keeps a copy)")
+    if update.unchanged and not (update.written or update.replaced or update.kept):
+        print(f"{len(update.unchanged)} exercises already up to date")
+    if not update.exercises:
         print(f"no task scripts in {_display_path(solutions)} yet: no exercises to write")
     return 0
 

@@ -16,7 +16,9 @@ implement. :func:`make_exercise` replaces each block by its ``# HINT:`` lines
 whose message names the task, the reference and the description, e.g.
 ``Task 5 (Problem 2.2.1): the PD law: torque from joint error and joint
 velocity``. :func:`make_exercises` does this for every script in
-``solutions/`` and writes ``exercises/`` (``planar3dof make-exercises``).
+``solutions/`` and writes ``exercises/`` (``planar3dof make-exercises``),
+never over a file a student has edited: it records the digest of every file it
+writes in ``exercises/.generated.json`` and rewrites only files that still match.
 
 Markers are recognised only as comments on a line of their own (never inside
 strings). Blocks may appear several times in a file but never nest.
@@ -25,7 +27,9 @@ strings). Blocks may appear several times in a file but never nest.
 from __future__ import annotations
 
 import ast
+import hashlib
 import io
+import json
 import re
 import tokenize
 from dataclasses import dataclass
@@ -33,7 +37,8 @@ from pathlib import Path
 
 from .tasks import get_task
 
-__all__ = ["SolutionBlock", "solution_blocks", "make_exercise", "make_exercises"]
+__all__ = ["SolutionBlock", "solution_blocks", "make_exercise", "make_exercises",
+           "ExerciseUpdate", "generated_exercises", "read_record", "digest", "RECORD_NAME"]
 
 _BEGIN = re.compile(r"^#+\s*BEGIN SOLUTION\b(?P<rest>.*)$")
 _END = re.compile(r"^#+\s*END SOLUTION\b")
@@ -179,24 +184,48 @@ def make_exercise(source_text: str, task_number: int, *, source_name: str | None
     return text
 
 
-def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path) -> list[Path]:
-    """Write the student version of every ``task*.py`` in ``solutions_dir`` to ``exercises_dir``.
+#: File in the exercises folder that records what the generator last wrote there.
+RECORD_NAME = ".generated.json"
 
-    Exercises keep the solution's file name. Files whose content would not
-    change are not rewritten, and ``task*.py`` files in ``exercises_dir``
-    without a solution of the same name are removed; nothing else there is
-    touched. All scripts are converted before anything is written, so a marker
-    error leaves ``exercises_dir`` as it was.
 
-    Parameters
+@dataclass(frozen=True)
+class ExerciseUpdate:
+    """What :func:`make_exercises` did to each file of the exercises folder.
+
+    Attributes
     ----------
-    solutions_dir, exercises_dir : str or Path
-        The two folders; ``exercises_dir`` is created if needed.
+    written : list of Path
+        New files, and files regenerated because they were still exactly what
+        the generator wrote last time.
+    unchanged : list of Path
+        Files that already had the new content.
+    kept : list of Path
+        Files edited since they were generated (or of unknown origin): left alone.
+    replaced : list of (Path, Path)
+        With ``force``: edited files overwritten, and the copy of the edited
+        version kept next to each (``taskNN_<name>.py.bak``, numbered if taken).
+    removed : list of Path
+        Generated files whose solution is gone, untouched since: deleted.
+    kept_stale : list of Path
+        Files whose solution is gone but that were edited: left alone.
+    """
 
-    Returns
-    -------
-    list of Path
-        The exercise files, sorted by name.
+    written: list[Path]
+    unchanged: list[Path]
+    kept: list[Path]
+    replaced: list[tuple[Path, Path]]
+    removed: list[Path]
+    kept_stale: list[Path]
+
+    @property
+    def exercises(self) -> list[Path]:
+        """Every exercise file that has a solution, sorted by name."""
+        files = self.written + self.unchanged + self.kept + [f for f, _ in self.replaced]
+        return sorted(files, key=lambda p: p.name)
+
+
+def generated_exercises(solutions_dir: str | Path) -> dict[str, str]:
+    """The student version of every ``task*.py`` in ``solutions_dir``, by file name, in memory.
 
     Raises
     ------
@@ -206,7 +235,7 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path) -> list
         Naming the file, for a script name other than ``taskNN_<name>.py`` or
         any error of :func:`make_exercise`.
     """
-    solutions_dir, exercises_dir = Path(solutions_dir), Path(exercises_dir)
+    solutions_dir = Path(solutions_dir)
     if not solutions_dir.is_dir():
         raise FileNotFoundError(f"solutions_dir {solutions_dir} is not a folder")
     generated: dict[str, str] = {}
@@ -221,18 +250,110 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path) -> list
                 source_name=path.name)
         except ValueError as exc:
             raise ValueError(f"{path}: {exc}") from None
+    return generated
+
+
+def digest(text: str | bytes) -> str:
+    """SHA-256 of a file's text (UTF-8), as recorded in :data:`RECORD_NAME`."""
+    data = text.encode("utf-8") if isinstance(text, str) else text
+    return hashlib.sha256(data).hexdigest()
+
+
+def read_record(exercises_dir: str | Path) -> dict[str, str]:
+    """The digests the generator recorded in ``exercises_dir`` (empty if there is no record)."""
+    path = Path(exercises_dir) / RECORD_NAME
+    try:
+        files = json.loads(path.read_text(encoding="utf-8"))["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    return {str(k): str(v) for k, v in files.items()} if isinstance(files, dict) else {}
+
+
+def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
+                   force: bool = False) -> ExerciseUpdate:
+    """Write the student version of every ``task*.py`` in ``solutions_dir`` to ``exercises_dir``.
+
+    A student's work is never lost. The folder keeps a record
+    (:data:`RECORD_NAME`) of the digest of every file as the generator wrote it.
+    A file is (re)written only if it is missing or still exactly what the
+    generator wrote last time; a file that was edited since, or whose origin is
+    unknown (no record), is left alone and listed in ``kept``. With ``force``
+    such a file is replaced too, after its content has been copied to
+    ``<name>.bak`` (``.bak1``, ``.bak2``, ... if taken). Files whose solution is
+    gone are deleted only if untouched. Files other than ``task*.py`` are never
+    touched. All scripts are converted before anything is written, so a marker
+    error leaves ``exercises_dir`` as it was.
+
+    Parameters
+    ----------
+    solutions_dir, exercises_dir : str or Path
+        The two folders; ``exercises_dir`` is created if needed.
+    force : bool
+        Also replace edited files (keeping a copy of each).
+
+    Returns
+    -------
+    ExerciseUpdate
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        As :func:`generated_exercises`.
+    """
+    generated = generated_exercises(solutions_dir)
+    exercises_dir = Path(exercises_dir)
     exercises_dir.mkdir(parents=True, exist_ok=True)
-    for stale in sorted(exercises_dir.glob("task*.py")):
-        if stale.name not in generated:
-            stale.unlink()
-    written = []
+    record = read_record(exercises_dir)
+    new_record: dict[str, str] = {}
+    update = ExerciseUpdate([], [], [], [], [], [])
     for name, text in generated.items():
         target = exercises_dir / name
         data = text.encode("utf-8")
-        if not target.is_file() or target.read_bytes() != data:
+        if target.is_file():
+            current = target.read_bytes()
+            if current == data:
+                update.unchanged.append(target)
+            elif record.get(name) == digest(current):
+                target.write_bytes(data)
+                update.written.append(target)
+            elif force:
+                backup = _free_backup(target)
+                backup.write_bytes(current)
+                target.write_bytes(data)
+                update.replaced.append((target, backup))
+            else:
+                update.kept.append(target)
+                if name in record:
+                    new_record[name] = record[name]
+                continue
+        else:
             target.write_bytes(data)
-        written.append(target)
-    return written
+            update.written.append(target)
+        new_record[name] = digest(data)
+    for stale in sorted(exercises_dir.glob("task*.py")):
+        if stale.name in generated:
+            continue
+        if record.get(stale.name) == digest(stale.read_bytes()):
+            stale.unlink()
+            update.removed.append(stale)
+        else:
+            update.kept_stale.append(stale)
+    text = json.dumps({"about": "written by planar3dof make-exercises: the digest of each file "
+                                "as generated, so that edited files are never overwritten",
+                       "files": dict(sorted(new_record.items()))}, indent=1) + "\n"
+    record_path = exercises_dir / RECORD_NAME
+    if not record_path.is_file() or record_path.read_text(encoding="utf-8") != text:
+        record_path.write_text(text, encoding="utf-8")
+    return update
+
+
+def _free_backup(target: Path) -> Path:
+    candidate = target.with_name(target.name + ".bak")
+    number = 1
+    while candidate.exists():
+        candidate = target.with_name(f"{target.name}.bak{number}")
+        number += 1
+    return candidate
 
 
 def _check_python(text: str, what: str) -> None:

@@ -23,10 +23,12 @@ pieces.
 from __future__ import annotations
 
 import argparse
+import builtins
 import importlib.util
 import itertools
 import re
 import sys
+import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -107,6 +109,13 @@ TASKS: tuple[Task, ...] = _registry()
 _ROOT_HINT = "run from the planar3dof checkout or pass --root"
 _PROJECT_NAME = re.compile(r"""^\s*name\s*=\s*["']planar3dof["']""", re.MULTILINE)
 _module_counter = itertools.count(1)
+#: Where a ``--quick`` run of a reference script puts its figures, relative to the
+#: checkout (``build/`` is git-ignored), so that only a full run writes ``figures/``.
+QUICK_FIGURES = Path("build") / "quick-figures"
+#: The message :mod:`planar3dof.exercises` gives the ``NotImplementedError`` of a blank:
+#: ``"Task N: description"`` or ``"Task N (reference): description"``.
+_BLANK_MESSAGE = re.compile(r"Task (?P<number>\d+)(?: \((?P<reference>[^()]*)\))?: "
+                            r"(?P<description>.*)", re.DOTALL)
 
 
 def get_task(number: int) -> Task:
@@ -255,7 +264,9 @@ def output_dir(script_file: str | Path, out_dir: str | Path | None = None) -> Pa
     ``solutions``) writes to ``<root>/figures/``, and any other script, e.g. an
     exercise, to ``figures/`` next to itself, so that a student's run never
     overwrites the reference figures. Scripts call
-    ``out = output_dir(__file__, out_dir)`` at the top of ``main``.
+    ``out = output_dir(__file__, out_dir)`` at the top of ``main``; a script
+    run with ``--quick`` gets an explicit ``out_dir`` from :func:`run_script`
+    (``<root>/build/quick-figures/`` for a reference script).
 
     Parameters
     ----------
@@ -329,37 +340,63 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     Options: ``--out DIR`` (figure folder, default see :func:`output_dir`),
     ``--quick`` (short run) and ``--show`` (also show the figures on screen;
     without it nothing opens a window and the Agg backend is used). Prints one
-    line per figure written. A ``NotImplementedError`` (an exercise place not
-    yet filled in) is reported as its message alone, on one line to stderr,
-    and the script exits with status 1; any other error keeps its traceback.
+    line per figure written.
+
+    A ``--quick`` run of a reference script (in ``solutions/``) without
+    ``--out`` writes to ``<root>/build/quick-figures/`` (git-ignored) and says
+    so: only a full run writes the reference figures in ``<root>/figures/``.
+
+    Inside IPython or a Jupyter kernel (e.g. a ``# %%`` cell run in VS Code),
+    ``sys.argv`` holds the kernel's own arguments: unknown ones are then
+    ignored. On a real command line an unknown option is an error.
+
+    A ``NotImplementedError`` is reported on one line to stderr, without a
+    traceback, and the script exits with status 1. For the message of an
+    exercise blank (``"Task N (reference): description"``, see
+    :mod:`planar3dof.exercises`) the line names the function and the
+    ``file:line`` of the ``raise`` in the script, e.g. ``Task 5: not
+    implemented yet — fill in joint_gains() at exercises/task05_joint_pd.py:73
+    (Problem 2.2.1): description``; any other message is printed as it is.
+    Any other error keeps its traceback.
 
     Parameters
     ----------
     main : callable ``main(out_dir=None, quick=False) -> dict``
         The script's ``main``.
     argv : sequence of str, optional
-        Arguments (default: ``sys.argv[1:]``).
+        Arguments (default: ``sys.argv[1:]``; unknown ones ignored inside IPython/Jupyter).
     """
     module = sys.modules.get(getattr(main, "__module__", ""), None)
-    script = Path(getattr(module, "__file__", None) or sys.argv[0] or "task").name
-    parser = argparse.ArgumentParser(prog=script, description=_script_description(module))
+    script_file = (getattr(module, "__file__", None)
+                   or getattr(main, "__globals__", {}).get("__file__"))
+    script = Path(script_file or sys.argv[0] or "task").name
+    lenient = argv is None and _in_ipython()
+    parser = argparse.ArgumentParser(prog=script, description=_script_description(module),
+                                     allow_abbrev=not lenient)
     parser.add_argument("--out", metavar="DIR", help="folder for the figures "
                         "(default: figures/ of the checkout for solutions, figures/ next to "
                         "the script otherwise)")
     parser.add_argument("--quick", action="store_true", help="short run (fewer cases, "
                         "shorter simulations)")
     parser.add_argument("--show", action="store_true", help="also show the figures on screen")
-    args = parser.parse_args(argv)
+    if lenient:
+        args, _kernel_arguments = parser.parse_known_args()
+    else:
+        args = parser.parse_args(argv)
 
     import matplotlib
 
+    out_dir = args.out
+    if out_dir is None and args.quick and script_file and _is_reference_script(script_file):
+        out_dir = str(Path(script_file).resolve().parent.parent / QUICK_FIGURES)
+        print(f"--quick: short run, figures go to {_display_path(Path(out_dir))}/ "
+              f"(only a full run writes the reference figures in figures/)")
     if not args.show:
         _use_agg()
     try:
-        result = main(out_dir=args.out, quick=args.quick)
+        result = main(out_dir=out_dir, quick=args.quick)
     except NotImplementedError as exc:
-        message = " ".join(str(exc).split()) or "NotImplementedError"
-        print(message, file=sys.stderr)
+        _print_one_line(_not_implemented_line(exc, script_file), sys.stderr)
         raise SystemExit(1) from None
     figures = figures_of(result, script)
     for path in figures:
@@ -370,6 +407,53 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
                   file=sys.stderr)
         else:
             _show(figures)
+
+
+def _in_ipython() -> bool:
+    """Whether this runs inside IPython or a Jupyter kernel (whose ``sys.argv`` is not ours)."""
+    return "ipykernel" in sys.modules or hasattr(builtins, "get_ipython")
+
+
+def _is_reference_script(script_file: str | Path) -> bool:
+    """Whether the script lies in a folder named ``solutions`` (the rule of :func:`output_dir`)."""
+    return Path(script_file).resolve().parent.name == "solutions"
+
+
+def _not_implemented_line(exc: NotImplementedError, script_file: str | Path | None) -> str:
+    """The one line that reports a ``NotImplementedError`` raised by a task script."""
+    message = " ".join(str(exc).split()) or "NotImplementedError"
+    blank = _BLANK_MESSAGE.fullmatch(message)
+    frame = _innermost_frame_in(exc, script_file)
+    if blank is None or frame is None:
+        return message
+    where = f"{_display_path(Path(frame.filename))}:{frame.lineno}"
+    place = f"the code at {where}" if frame.name.startswith("<") else f"{frame.name}() at {where}"
+    reference = f" ({blank['reference']})" if blank["reference"] else ""
+    return (f"Task {blank['number']}: not implemented yet — fill in {place}{reference}: "
+            f"{blank['description']}")
+
+
+def _innermost_frame_in(exc: BaseException, script_file: str | Path | None):
+    """The innermost traceback entry of ``exc`` inside ``script_file``, or ``None``."""
+    if not script_file:
+        return None
+    target = Path(script_file).resolve()
+    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+        try:
+            if Path(frame.filename).resolve() == target:
+                return frame
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def _print_one_line(line: str, stream) -> None:
+    """Print ``line``; on a stream that cannot encode it, with unencodable characters replaced."""
+    try:
+        print(line, file=stream)
+    except UnicodeEncodeError:
+        encoding = getattr(stream, "encoding", None) or "ascii"
+        print(line.replace("—", "-").encode(encoding, "replace").decode(encoding), file=stream)
 
 
 def _use_agg() -> None:
