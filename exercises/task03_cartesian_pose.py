@@ -5,13 +5,16 @@ pose x = f(q) = [x, y, phi] of the tool centre point with the forward
 kinematics (eq. 19) and its velocity dx = J(q) dq with the Jacobian (eqs. 3
 and 20). Both are written from the geometry of the arm, for one
 configuration at a time. The script checks them two ways: against the
-library's model, and by differentiating the computed pose numerically in
-time, which must give the computed velocity.
+pose and velocity that the library's simulation records (``pose_error``,
+``velocity_error``: zero to rounding), and by differentiating the computed
+pose numerically in time, which must give the computed velocity
+(``velocity_vs_pose_derivative``: below 1e-4 m/s or rad/s on the 1 ms grid,
+while the TCP moves at up to about 2.8 m/s, ``max_tcp_speed``).
 """
 
 # Student version, generated from solutions/task03_cartesian_pose.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -47,6 +50,15 @@ def tcp_jacobian(l, q) -> np.ndarray:
 
 
 # %% Run, check and plot
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "pose_error": "m or rad",  # largest over x, y (m) and phi (rad)
+    "velocity_error": "m/s or rad/s",
+    "velocity_vs_pose_derivative": "m/s or rad/s",
+    "max_tcp_speed": "m/s",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

@@ -9,8 +9,11 @@ Task 2). What the figures show:
 * With tau = g(q) the arm does not move. In eq. (4) the motor torque cancels
   the gravity term, so at rest there is no acceleration, and with no
   acceleration the arm stays at rest: every configuration becomes a rest
-  position. The arm now behaves as if it were floating without weight.
-* Without it the arm falls and swings like the triple pendulum of Task 2.
+  position (``max_drift_compensated``: zero to rounding). The arm now
+  behaves as if it were floating without weight.
+* Without it the arm falls and swings like the triple pendulum of Task 2:
+  its joints move up to about 54 deg (0.94 rad, ``max_fall_uncompensated``)
+  away from q_i and its TCP up to about 1.06 m (``tcp_travel_uncompensated``).
 * Compensation is not control: it holds the arm wherever it happens to be,
   but a push would make it drift away and nothing would bring it back (only
   the small joint friction slows such a drift down). Reaching a desired pose
@@ -19,12 +22,13 @@ Task 2). What the figures show:
   are the same model. On a real robot the model is never exact (a payload, a
   wrong mass); what is left over acts like a small gravity, which the PD
   controller of Task 5 has to take up. Set MODEL_MASS_SCALE to 0.9 to give
-  the controller a model with 10 % too little mass and watch the arm sink.
+  the controller a model with 10 % too little mass and watch the arm sink
+  (``max_drift_compensated`` then grows to about 0.8 rad in the 5 s).
 """
 
 # Student version, generated from solutions/task04_gravity_compensation.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -73,6 +77,14 @@ def online_model(arm: Arm, mass_scale: float) -> Arm:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "max_drift_compensated": "rad",
+    "max_fall_uncompensated": "rad",
+    "tcp_travel_uncompensated": "m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams())

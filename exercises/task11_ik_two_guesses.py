@@ -11,30 +11,34 @@ solutions of the pose (elbow up, q2 < 0, and elbow down, q2 > 0).
 What to take away:
 
 * From the first guess both methods reach a true solution, f(q) = x_d to
-  1e-10. Newton takes 7 iterations, and near the end the exponent of the error
-  doubles at each step (quadratic convergence). The gradient method falls by
-  a constant factor per step (a straight line on the log scale) and needs
-  hundreds of iterations.
+  1e-10 (``cases.final_error``). Newton takes 7 iterations
+  (``cases.iterations``), and near the end the exponent of the error doubles
+  at each step (quadratic convergence). The gradient method falls by a
+  constant factor per step (a straight line on the log scale) and needs
+  hundreds of iterations (870 from guess 1, 903 from guess 2).
 * They need not find the same solution. The first Newton step is large and
   lands on the other branch: Newton ends elbow down, the gradient method,
-  which creeps downhill, ends elbow up, on the side of the guess. Which
-  solution an iterative method returns depends on the guess and the method.
+  which creeps downhill, ends elbow up, on the side of the guess
+  (``cases.solution``; the two closed-form solutions are ``solutions_deg``).
+  Which solution an iterative method returns depends on the guess and the
+  method.
 * The second guess has q2 = 0: links 1 and 2 are aligned, det J = l1 l2 sin q2
   = 0. Newton's step needs J^-1, which does not exist there. The solver
-  reports a singular Jacobian at iteration 0 and returns the guess unchanged.
-  The curve is one point, the error of the guess. (Near q2 = 0 the step would
-  exist but be huge.)
+  reports a singular Jacobian at iteration 0 (``cases.status``) and returns
+  the guess unchanged. The curve is one point, the error of the guess (0.627).
+  (Near q2 = 0 the step would exist but be huge.)
 * The gradient step J^T e needs no inverse. At q2 = 0 it only loses the part of
   e that the stretched elbow cannot produce: moving the wrist (joint 3) along
   the aligned links 1 and 2. The rest of e still gives a step, which moves q2
-  off zero, and from then on the method converges as from the first guess. A damped least
-  squares step (ik.damped_least_squares) also gets through, in a few
-  iterations; the script reports it for comparison.
+  off zero, and from then on the method converges as from the first guess.
+  A damped least squares step (ik.damped_least_squares) also gets through, in
+  8 iterations; the script reports it for comparison
+  (``damped_least_squares_from_guess_2``).
 """
 
 # Student version, generated from solutions/task11_ik_two_guesses.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -94,6 +98,23 @@ def plot_histories(ax, runs, last) -> None:
     ax.grid(True, which="major", alpha=0.35)
 
 
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "cases.success": "",
+    "cases.status": "",
+    "cases.iterations": "",
+    "cases.final_error": "m, rad",  # |x_d - f(q)|, metres and radians weighted alike
+    "cases.q_deg": "deg",
+    "cases.solution": "",
+    "cases.finite": "",
+    "solutions_deg.elbow up": "deg",
+    "solutions_deg.elbow down": "deg",
+    "damped_least_squares_from_guess_2.success": "",
+    "damped_least_squares_from_guess_2.iterations": "",
+    "damped_least_squares_from_guess_2.solution": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
@@ -113,15 +134,24 @@ def main(out_dir=None, quick=False) -> dict:
     axes[1].set_title("all iterations: Newton needs a few, the gradient method hundreds",
                       fontsize=10)
     axes[1].sharey(axes[0])
-    singular = runs[list(guesses)[1], "newton"]
-    arrow = dict(arrowstyle="->", color="0.3")
-    axes[0].annotate("Newton from guess 2: J is singular\nat q2 = 0, no step exists; the\n"
-                     "solver stops at iteration 0", xy=(0, np.linalg.norm(singular.errors[0])),
-                     xytext=(6.5, 1e-7), fontsize=9, arrowprops=arrow)
-    axes[0].annotate("gradient from guess 2: $J^T e \\neq 0$,\nthe first step leaves q2 = 0;\n"
-                     "then both gradient runs creep\ndown at a constant rate (right)",
-                     xy=(1, np.linalg.norm(runs[list(guesses)[1], "gradient"].errors[1])),
-                     xytext=(6.5, 1e-3), fontsize=9, arrowprops=arrow)
+    # each note sits next to what it names, with a short arrow that crosses neither the other
+    # arrow nor a curve: Newton from guess 2 above its single point (room made above the
+    # curves), the gradient from guess 2 below its curve, right of the Newton curve
+    axes[0].set_ylim(3e-14, 3e3)
+    second = list(guesses)[1]
+    singular = np.linalg.norm(runs[second, "newton"].errors[0])
+    k_note = 11
+    creeping = np.linalg.norm(runs[second, "gradient"].errors[k_note])
+    axes[0].annotate("Newton, guess 2: J is singular at q2 = 0, no step\nexists; the solver "
+                     "stops at iteration 0", xy=(0, singular), xytext=(0.25, 1.2e3),
+                     ha="left", va="top", fontsize=9,
+                     arrowprops=dict(arrowstyle="->", color="0.3", relpos=(0.0, 0.0),
+                                     shrinkB=6))
+    axes[0].annotate("gradient, guess 2 (dashed): $J^T e \\neq 0$,\nso the first step leaves "
+                     "q2 = 0;\nthen both gradient runs creep\ndown at a constant rate (right)",
+                     xy=(k_note, creeping), xytext=(8.2, 3e-2), ha="left", va="top",
+                     fontsize=9, arrowprops=dict(arrowstyle="->", color="0.3",
+                                                 relpos=(0.45, 1.0), shrinkB=2))
     handles, labels = axes[1].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=9)
     figures = [save_figure(fig, out, "task11_error_per_iteration.png")]
@@ -145,16 +175,16 @@ def main(out_dir=None, quick=False) -> dict:
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8.5)
     figures.append(save_figure(fig, out, "task11_configurations.png"))
 
-    cases = {}
+    cases = {}  # one column per method and guess in the printed table
     for (guess, method), result in runs.items():
-        cases.setdefault(guess, {})[method] = {
+        cases[f"{method}, {guess}"] = {
             "success": bool(result.success),
+            "status": result.status.label,  # how the run ended; result.reason says more
             "iterations": result.iterations,
             "final_error": float(np.linalg.norm(ik.pose_error(arm, x_d, result.q))),
             "q_deg": np.rad2deg(result.q).tolist(),
             "solution": which_solution(arm, x_d, result.q) if result.success else None,
             "finite": bool(np.isfinite(result.q).all() and np.isfinite(result.errors).all()),
-            "reason": result.reason,
         }
     dls = ik.damped_least_squares(arm, x_d, guesses[list(guesses)[1]], tol=TOL)
     up, down = ik.solutions(arm, x_d)

@@ -2,9 +2,12 @@
 
 The translational impedance of Task 13 (gravity compensated, joint friction
 off) is given one step of its target: the arm rests in q0 = [-30, 90, 40] deg,
-with the TCP at about [0.60, 0.68] m, and x_d is 15 cm further right and
-15 cm lower (STEP). The same step is run with several pairs of a
-stiffness K (N/m) and a damping D (N s/m), both 2x2 and diagonal:
+with the TCP at about [0.60, 0.68] m (``x0``), and x_d is 15 cm further right
+and 15 cm lower (STEP, ``x_d``). The same step is run with several pairs of a
+stiffness K (N/m) and a damping D (N s/m), both 2x2 and diagonal. This task
+is the study of the gains, so the law itself comes from the library:
+planar3dof.control.TranslationalImpedance is the law you wrote in Task 13
+(change CASES to try gains of your own):
 
 * stiffness: K = 100, 400, 1600 N/m, with D scaled as sqrt(K) (25, 50,
   100 N s/m), so that the damping factor stays the same;
@@ -26,52 +29,54 @@ response keeps its shape and only its time scale changes, as 1 / sqrt(K).
 What the figures and numbers show:
 
 * Stiffness row: the same shape, twice as fast for every fourfold K (2 %
-  settling in 0.83, 0.41 and 0.21 s). The peak torque grows with K (19, 76
-  and 305 N m): at the start of the step the spring pulls with K times the
-  step.
+  settling in 0.83, 0.41 and 0.21 s, ``cases.settling_time``). The peak
+  torque grows with K (19, 76 and 305 N m, ``cases.peak_torque``): at the
+  start of the step the spring pulls with K times the step.
 * Damping row: with D = 10 N s/m the TCP overshoots by about a third of the
-  step (measured along the step) and rings for about 1.5 s; D = 50 arrives
-  with less than 1 % overshoot in 0.4 s; D = 150 crawls in and needs about
-  1.4 s.
+  step (measured along the step, ``cases.overshoot``) and rings for about
+  1.5 s; D = 50 arrives with less than 1 % overshoot in 0.4 s; D = 150 crawls
+  in and needs about 1.4 s.
 * Anisotropic row: the stiff x direction closes its error first (0.24 s),
-  the soft y direction lags (0.57 s), so the TCP leaves the straight line to
-  the target by about 7 cm (the isotropic reference: under 2 cm, because
+  the soft y direction lags (0.57 s; ``cases.settling_time_xy``), so the TCP
+  leaves the straight line to the target by about 7 cm
+  (``cases.max_path_deviation``; the isotropic reference: under 2 cm, because
   the inertia is anisotropic too). At first y even moves the wrong way, up
   by 4 mm: Lambda couples x and y, and the large x force accelerates the TCP
   upwards as well.
 * The damping factors of the closed loop linearised at rest at the target
   (second figure) show why one constant D cannot give one damping factor.
   Lambda(q) is strongly anisotropic: about 0.3 kg in the direction the light
-  outer links can move alone and 1.6 to 4.4 kg across it. With the
-  reference gains the slow mode (heavy direction) is damped with zeta = 0.59
-  to 0.98, the fast one (light direction) with zeta of about 2.2, i.e.
-  overdamped. And Lambda changes with the configuration, even at one and
-  the same TCP position: the arm can reach x_d with the TCP orientation phi
-  anywhere between about -50 and 120 deg (the nullspace motion of Task 13
-  moves it along that range), elbow up or down, and the damping factor of
-  the slow mode changes with it. This is why lab 2.6 designs D from
-  Lambda(q) at every instant (Task 20). The linearised loop has a third
-  mode: the nullspace motion, with neither stiffness nor damping (two zero
+  outer links can move alone (``light_inertia_range``) and 1.6 to 4.4 kg
+  across it (``heavy_inertia_range``). With the reference gains the slow mode
+  (heavy direction) is damped with zeta = 0.59 to 0.98
+  (``reference_slow_mode_damping_range``), the fast one (light direction) with
+  zeta of about 2.2 (``reference_fast_mode_damping_range``), i.e. overdamped.
+  And Lambda changes with the configuration, even at one and the same TCP
+  position: the arm can reach x_d with the TCP orientation phi anywhere
+  between about -50 and 120 deg (``sweep_phi_deg``; the nullspace motion of
+  Task 13 moves it along that range), elbow up or down, and the damping factor
+  of the slow mode changes with it. This is why lab 2.6 designs D from
+  Lambda(q) at every instant (Task 20). The linearised loop has a third mode:
+  the nullspace motion, with neither stiffness nor damping (two zero
   eigenvalues); it is left out.
 * The step also sets the nullspace motion going (Task 13). For most cases it
-  stays slow here (below 0.1 rad/s at the end), but the lightly damped case
-  swings the arm about most and leaves the joints turning at about
-  2 rad/s; by the end its configuration has moved to phi = -36 deg, from
-  about 92 deg in the other runs.
+  stays slow here (below 0.1 rad/s at the end,
+  ``cases.final_nullspace_speed``), but the lightly damped case swings the arm
+  about most and leaves the joints turning at about 2 rad/s; by the end its
+  configuration has moved to phi = -36 deg, from 88 to 94 deg in the other
+  runs (phi is the sum of the angles of ``cases.rest_q_deg``).
 """
 
 # Student version, generated from solutions/task14_cartesian_gains.py
-# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
-# The removed solution code leaves names unused or undefined until you fill it in:
-# ruff: noqa: F401, F821, F841
+# by `planar3dof make-exercises`. Nothing to fill in: change the parameters and run it.
+# `planar3dof make-exercises` never overwrites a file you edited.
 
 # %% Parameters a student may want to change
 import numpy as np
 
 from planar3dof import Arm, ArmParams, RobotState, ik, simulate
 from planar3dof.analysis import linearize, modes, overshoot, settling_time
-from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
 from planar3dof.plotting import CARTESIAN_COLORS, save_figure, task_figure
 from planar3dof.tasks import output_dir
 
@@ -90,36 +95,14 @@ CASES = {  # name: (K diagonal in N/m, D diagonal in N s/m, row of the figure)
 SWEEP_PHI_STEP_DEG = 2.5  # deg, configurations at x_d for the damping-factor plot
 
 
-# %% The controller (Problem 2.4.4, as in Task 13)
-def impedance_torque(state: RobotState, x_d: np.ndarray, K: np.ndarray,
-                     D: np.ndarray) -> np.ndarray:
-    """Joint torques (3,) in N m of the translational impedance towards ``x_d``.
-
-    Parameters
-    ----------
-    state : RobotState
-        The arm's state; ``state.position`` holds the TCP position ``x`` (m), its
-        velocity ``dx`` (m/s) and the 2x3 Jacobian ``J``.
-    x_d : ndarray, shape (2,)
-        Desired TCP position in m (constant).
-    K, D : ndarray, shape (2, 2)
-        Stiffness in N/m and damping in N s/m.
-    """
-    # HINT: the law of Task 13: the Cartesian force of the spring and the damper on the TCP,
-    # HINT: turned into joint torques with the translational Jacobian state.position.J
-    raise NotImplementedError(
-        "Task 14 (Problem 2.4.4): the translational impedance law, as in Task 13"
-    )
-    return tau
-
-
+# %% The controller of Task 13 (Problem 2.4.4), from the library
 def make_controller(x_d, K, D) -> ControllerSum:
-    """Impedance towards the constant ``x_d`` plus gravity compensation: ``(t, state) -> tau``."""
+    """Impedance towards the constant ``x_d`` plus gravity compensation: ``(t, state) -> tau``.
 
-    def impedance(t, state):
-        return impedance_torque(state, x_d, K, D)
-
-    return ControllerSum(impedance=impedance, gravity=gravity_compensation)
+    ``K`` in N/m and ``D`` in N s/m, both (2, 2).
+    """
+    return ControllerSum(impedance=TranslationalImpedance(K, D, x_d),
+                         gravity=gravity_compensation)
 
 
 # %% Evaluation
@@ -154,12 +137,12 @@ def case_summary(arm, r, x0, x_d, K, D) -> dict:
     across = (x - x0) @ np.array([-u[1], u[0]])  # m, off the straight line
     error = np.linalg.norm(x - x_d, axis=1)
     J_t = arm.jacobian(r.q[-1])[:2]
-    dq_null = r.dq[-1] - np.linalg.pinv(J_t) @ (J_t @ r.dq[-1])
+    n = np.cross(J_t[0], J_t[1])  # J_t n = 0: the joint motion that does not move the TCP
     q_rest = rest_configuration(arm, x_d, r.q[-1])
     frequency, damping = task_modes(arm, make_controller(x_d, K, D), q_rest)
     return {
-        "K": K.tolist(),  # N/m
-        "D": D.tolist(),  # N s/m
+        "K": np.diag(K).tolist(),  # N/m, the diagonal of K (x, y)
+        "D": np.diag(D).tolist(),  # N s/m, the diagonal of D
         "overshoot": overshoot(r.t, progress, 1.0),  # fraction of the step, along it
         "overshoot_xy": overshoot(r.t, x, x_d).tolist(),  # fraction, per coordinate
         "settling_time": settling_time(r.t, error, 0.0),  # s, |x - x_d| within 2 % of the step
@@ -167,7 +150,7 @@ def case_summary(arm, r, x0, x_d, K, D) -> dict:
         "final_error": float(error[-1]),  # m
         "max_path_deviation": float(np.abs(across).max()),  # m
         "peak_torque": float(np.abs(r.tau_parts["impedance"]).max()),  # N m
-        "final_nullspace_speed": float(np.linalg.norm(dq_null)),  # rad/s
+        "final_nullspace_speed": float(abs(n @ r.dq[-1]) / np.linalg.norm(n)),  # rad/s
         "rest_q_deg": np.rad2deg(q_rest).tolist(),  # deg, linearised here
         "mode_frequencies": frequency.tolist(),  # rad/s, the TCP's two modes
         "mode_damping": damping.tolist(),  # damping factors, same order
@@ -194,6 +177,33 @@ def self_motion_sweep(arm, x_d, K, D, phi):
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "x0": "m",
+    "x_d": "m",
+    "cases.K": "N/m",  # diagonal [x, y]
+    "cases.D": "N s/m",  # diagonal [x, y]
+    "cases.overshoot": "",  # fraction of the step, along it
+    "cases.overshoot_xy": "",  # fraction, per coordinate
+    "cases.settling_time": "s",
+    "cases.settling_time_xy": "s",
+    "cases.final_error": "m",
+    "cases.max_path_deviation": "m",
+    "cases.peak_torque": "N m",
+    "cases.final_nullspace_speed": "rad/s",
+    "cases.rest_q_deg": "deg",
+    "cases.mode_frequencies": "rad/s",
+    "cases.mode_damping": "",
+    "sweep_phi_deg": "deg",
+    "sweep_damping": "",  # [branch][phi][slow, fast]
+    "sweep_inertia": "kg",  # [branch][phi][light, heavy]
+    "reference_slow_mode_damping_range": "",
+    "reference_fast_mode_damping_range": "",
+    "heavy_inertia_range": "kg",
+    "light_inertia_range": "kg",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
@@ -213,7 +223,7 @@ def main(out_dir=None, quick=False) -> dict:
         miss = float(np.linalg.norm(r.x[-1, :2] - x_d))
         if miss > 0.1 * np.linalg.norm(STEP):
             raise RuntimeError(f"{name}: the TCP ended {miss:.3f} m from x_d, more than 10 % of "
-                               "the step; check the signs in impedance_torque")
+                               "the step: these gains do not settle within T_FINAL (CASES)")
         runs[name] = r
         numbers[name] = case_summary(arm, r, x0, x_d, K, D)
 

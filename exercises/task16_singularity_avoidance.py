@@ -20,10 +20,11 @@ The avoidance is a potential V(m) that is zero where m >= M0 and grows
 quadratically with the shortfall below M0 (Problem 2.5.5, gain K_S). Its
 negative gradient in joint space, a torque that increases m, is projected into
 the nullspace of the translational task so that it moves the arm only along
-the self-motion (Problem 2.5.6). The gradient of m is computed analytically:
-the Jacobian of this arm is linear in the joint velocities of its time
-derivative, so arm.jacobian_dot(q, e_i) is the derivative of J with respect to
-q_i, and Jacobi's formula for the derivative of a determinant gives dm/dq.
+the self-motion (Problem 2.5.6). The gradient of m is computed analytically,
+without differences: how, the hints of manipulability_and_gradient() say.
+In the loop the avoidance joins the controller of Task 15 (impedance, nullspace
+damping, gravity compensation): that sum is the complete law of Problem 2.5.7,
+which Task 17 studies.
 
 What the figures and numbers show, and why (numbers of the full run):
 
@@ -32,33 +33,36 @@ What the figures and numbers show, and why (numbers of the full run):
   lines, q2 = 0 and q2 = 180 deg. The white contour is m = M0, inside which
   the avoidance acts.
 * Figure 2, along a line of configurations that approaches the stretched arm
-  (q = [30, alpha, alpha] deg, alpha -> 0): V and the torque are exactly
-  zero for m >= M0 (alpha above about 10.7 deg) and grow from zero as m
-  falls below M0. Both are continuous at M0: the torque is proportional to
-  the shortfall M0 - m, so V starts with zero slope. The torque is the
-  negative gradient of V: -dV/dalpha by differences agrees with tau_2 +
-  tau_3 (to about 0.4 % of its largest value, the error of the differences
-  where V has its kink in curvature), and the analytic gradient of m agrees
-  with central differences of sqrt(det(J_t J_t^T)) to about 1e-8 m^2/rad
-  (the accuracy of the differences near m = 0). The projection shrinks the
-  torque a lot near the stretched arm (from about 22 to about 3 N m here):
+  (q = [30, alpha, alpha] deg, alpha -> 0): V and the torque are exactly zero
+  for m >= M0 (alpha above about 10.7 deg, ``alpha_at_m0_deg``;
+  ``max_potential_where_m_above_m0``, ``max_torque_where_m_above_m0``) and
+  grow from zero as m falls below M0. Both are continuous at M0
+  (``potential_jump_at_m0``, ``torque_jump_at_m0``), and V starts with zero
+  slope. The torque is the negative gradient of V: -dV/dalpha by differences
+  agrees with tau_2 + tau_3 (to about 0.4 % of its largest value,
+  ``dV_dalpha_relative_error``, the error of the differences where V has its
+  kink in curvature); a wrong gradient of m shows here. The projection shrinks
+  the torque a lot near the stretched arm (from about 22 to about 3 N m here,
+  ``max_unprojected_torque_on_line``, ``max_projected_torque_on_line``):
   there, increasing m mostly means moving the TCP inwards, and that part is
-  removed by the projection. The nullspace alone cannot keep the arm bent
-  when the target itself lies at the edge of the workspace (Task 17).
+  removed by the projection. The nullspace alone cannot keep the arm bent when
+  the target itself lies at the edge of the workspace (Task 17).
 * Figure 3, the torque in the loop: the arm starts at rest, nearly folded
-  (m about 0.4 M0), with its TCP on the target. Without avoidance it stays
-  there. With the avoidance (dynamically consistent projector, plus the
-  nullspace damping of Task 15) the self-motion unfolds the arm; m passes
-  M0 after about half a second, the torque fades out there, and the arm
-  coasts a little further, braked by the nullspace damping, to about 1.1 M0.
-  The TCP stays within about 0.4 mm of the target. With the Moore-Penrose
-  projector the motion is similar, but the torque also accelerates the TCP
-  (Task 15), which is pushed about 12 mm off target on the way.
+  (m about 0.4 M0, ``start_manipulability``), with its TCP on the target.
+  Without avoidance it stays there. With the avoidance (dynamically
+  consistent projector, plus the nullspace damping of Task 15) the
+  self-motion unfolds the arm; m passes M0 after about half a second, the
+  torque fades out there, and the arm coasts a little further, braked by the
+  nullspace damping, to about 1.1 M0 (``runs.final_manipulability_over_m0``).
+  The TCP stays within about 0.4 mm of the target (``runs.max_tcp_deviation``).
+  With the Moore-Penrose projector (full run only) the motion is similar, but
+  the torque also accelerates the TCP (Task 15), which is pushed about 12 mm
+  off target on the way.
 """
 
 # Student version, generated from solutions/task16_singularity_avoidance.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -132,23 +136,48 @@ def singularity_avoidance(k_s: float, m0: float, projector: str):
     return controller
 
 
+def avoidance_in_the_loop(x_d, projector: str | None) -> ControllerSum:
+    """The controller of figure 3: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
+
+    The translational impedance (K_T, D_T), the nullspace damping of Task 15 (D_N,
+    dynamically consistent) and gravity compensation, plus the avoidance torque
+    (K_S, M0, ``projector``) as the part named "avoidance" unless ``projector`` is None.
+    """
+    # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d),
+    # HINT: NullspaceDamping(D_n, projector), gravity_compensation, and your
+    # HINT: singularity_avoidance(...) as "avoidance" (figure 3 reads tau_parts["avoidance"])
+    raise NotImplementedError(
+        "Task 16 (Problem 2.5.7): the avoidance in the loop, with the controller of Task 15"
+    )
+    return ControllerSum(**parts)
+
+
 # %% Evaluation along a line of configurations
 def line_configurations(alpha: np.ndarray) -> np.ndarray:
     """Joint angles [q1, alpha, alpha] in rad, shape (N, 3), for alpha in rad."""
     return np.column_stack([np.full_like(alpha, np.deg2rad(LINE_Q1_DEG)), alpha, alpha])
 
 
-def finite_difference_gradient(arm, q: np.ndarray, h: float = 1e-5) -> np.ndarray:
-    """Central differences of sqrt(det(J_t J_t^T)) (m^2/rad), an independent check."""
-
-    def m_of(qq):
-        J = arm.jacobian(qq)[:2]
-        return np.sqrt(np.linalg.det(J @ J.T))
-
-    return np.array([(m_of(q + h * e) - m_of(q - h * e)) / (2 * h) for e in np.eye(3)])
-
-
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "dV_dalpha_relative_error": "",
+    "max_torque_where_m_above_m0": "N m",
+    "max_potential_where_m_above_m0": "J",
+    "alpha_at_m0_deg": "deg",
+    "potential_jump_at_m0": "J",
+    "torque_jump_at_m0": "N m",
+    "max_unprojected_torque_on_line": "N m",
+    "max_projected_torque_on_line": "N m",
+    "min_manipulability_map": "m^2",
+    "max_manipulability_map": "m^2",
+    "start_manipulability": "m^2",
+    "runs.final_manipulability_over_m0": "",
+    "runs.max_tcp_deviation": "m",
+    "runs.max_avoidance_torque": "N m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
@@ -169,8 +198,6 @@ def main(out_dir=None, quick=False) -> dict:
     states = [RobotState(arm, q, np.zeros(3)) for q in line]
     tau0_line = np.array([avoidance_torque(s, K_S, M0, "none") for s in states])
     tau_line = np.array([avoidance_torque(s, K_S, M0, PROJECTOR) for s in states])
-    fd_error = max(float(np.abs(g - finite_difference_gradient(arm, q)).max())
-                   for q, g in zip(line, grad_line))
     # dV/dalpha from the torque (tau0 = -dV/dq, dq/dalpha = [0, 1, 1]) and by differences
     dV_torque = -(tau0_line[:, 1] + tau0_line[:, 2])
     dV_differences = np.gradient(V_line, alpha)
@@ -194,13 +221,8 @@ def main(out_dir=None, quick=False) -> dict:
         del cases["Moore-Penrose"]
     runs = {}
     for name, projector in cases.items():
-        parts = {"impedance": TranslationalImpedance(K_T, D_T, x_d),
-                 "nullspace_damping": NullspaceDamping(D_N, "dynamically_consistent"),
-                 "gravity": gravity_compensation}
-        if projector is not None:
-            parts["avoidance"] = singularity_avoidance(K_S, M0, projector)
-        r = simulate(arm, ControllerSum(**parts), q0, None, t_final, t_eval=t, rtol=1e-8,
-                     atol=1e-10)
+        r = simulate(arm, avoidance_in_the_loop(x_d, projector), q0, None, t_final, t_eval=t,
+                     rtol=1e-8, atol=1e-10)
         if not r.success:
             raise RuntimeError(f"{name}: {r.message}")
         runs[name] = r
@@ -214,9 +236,13 @@ def main(out_dir=None, quick=False) -> dict:
                      dV_differences, alpha_0),
         _figure_loop(out, arm, runs, m_runs, deviation, x_d, t),
     ]
-    ratio = {name: float(m[-1] / M0) for name, m in m_runs.items()}
+    per_run = {name: {
+        "final_manipulability_over_m0": float(m_runs[name][-1] / M0),  # m(t_final) / M0
+        "max_tcp_deviation": float(deviation[name].max()),  # m
+        "max_avoidance_torque": float(np.abs(r.tau_parts["avoidance"]).max())
+        if "avoidance" in r.tau_parts else 0.0,  # N m
+    } for name, r in runs.items()}
     return {
-        "gradient_error_vs_differences": fd_error,  # m^2/rad, max over the line
         # -dV/dalpha from the torque against differences of V, relative to its largest value
         "dV_dalpha_relative_error": float(np.abs(dV_torque - dV_differences)[1:-1].max()
                                           / np.abs(dV_torque).max()),
@@ -230,10 +256,7 @@ def main(out_dir=None, quick=False) -> dict:
         "min_manipulability_map": float(m_map.min()),  # m^2 (the grid holds the four zeros)
         "max_manipulability_map": float(m_map.max()),  # m^2
         "start_manipulability": float(m_runs["avoidance off"][0]),  # m^2
-        "final_manipulability_over_m0": ratio,  # m(t_final) / M0 per run
-        "max_tcp_deviation": {n: float(d.max()) for n, d in deviation.items()},  # m
-        "max_avoidance_torque": {n: float(np.abs(r.tau_parts["avoidance"]).max())
-                                 for n, r in runs.items() if "avoidance" in r.tau_parts},  # N m
+        "runs": per_run,  # figure 3, one entry per run
         "figures": figures,
     }
 

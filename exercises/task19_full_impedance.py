@@ -8,20 +8,13 @@ two blanks:
   frame to the desired frame, TCP_T_d. Its translation is the vector from the
   TCP to the desired point, written in TCP coordinates; the transpose of its
   rotation is the rotation error matrix of Task 18.
-* full_impedance_torque (Problem 2.6.8): the joint torque. The translational
-  spring acts on the translation of TCP_T_d with the stiffness K_t, which
-  lives in the TCP frame (stiff along the tool, soft across it, say); its
-  force is turned to base coordinates. The rotational spring acts on the
-  quaternion error of Task 18 and is mapped to a moment with the Jacobian of
-  the quaternion coordinates (Problem 2.6.3). Because the spring's axes turn
-  with the TCP, an anisotropic K_t also exerts a moment on the TCP, which the
-  law includes: without it the controller's forces would not be the gradient
-  of one potential energy, and the closed loop would not be passive. This
-  moment grows with the square of the position error, so it vanishes at the
-  desired pose. A constant damping matrix D, also given in TCP coordinates,
-  acts on the TCP velocity. The wrench goes to the joints with the transposed
-  Jacobian; of the 6-D wrench only the forces in the plane and the moment
-  about z produce joint torques, the rest is carried by the bearings.
+* full_impedance_torque (Problem 2.6.8): the joint torque. Its parts: a
+  translational spring on that offset with the stiffness K_t, which lives in
+  the TCP frame (stiff along the tool, soft across it, say); a rotational
+  spring K_r on the quaternion error of Task 18; and a constant damping
+  matrix D, also given in TCP coordinates, acting on the TCP velocity.
+  Because the spring's axes turn with the TCP, an anisotropic K_t also
+  exerts a moment on the TCP, and the law must include it.
 
 The tests check the blanks on random states: the elastic torque must be
 minus the gradient of the spring energy, and the stiffness at the desired
@@ -31,39 +24,46 @@ the default joint friction is on.
 What the figures and numbers show:
 
 * task19_pose_response.png, top: from rest the TCP moves about 1 m and
-  turns by 70 deg to the desired pose, and reaches it (final errors of a few
-  micrometres and below 0.001 deg after 3 s: with exact gravity compensation
-  the springs alone set the equilibrium). The orientation first jumps by
+  turns by 70 deg (``move.orientation_change_deg``) to the desired pose, and
+  reaches it: after 3 s the errors are a few micrometres
+  (``move.final_position_error``, 2.4e-6 m) and below 0.001 deg
+  (``move.final_orientation_error_deg``); with exact gravity compensation
+  the springs alone set the equilibrium. The orientation first jumps by
   about 20 deg and then stalls for a few tenths of a second: with a 1 m
   position error the moment of the anisotropic translational spring is
   larger than the rotational spring's. It turns the TCP so that its soft
   axis faces the remaining error, which lowers the spring energy, and only
   when the position error has shrunk does the rotational spring finish the
   turn. With an isotropic K_t that moment is zero and the turn is smooth.
+  The elbow stays between 52 and 109 deg (``move.min_joint2_deg``,
+  ``move.max_joint2_deg``), far from the singularity q2 = 0.
 * task19_pose_response.png, bottom: the desired orientation is the start
-  orientation plus 350 deg. The quaternion error sees a rotation of -10 deg,
-  so the arm turns 10 deg back, not 350 deg forward: poses whose angles
+  orientation plus 350 deg (``turn.commanded_turn_deg``). The quaternion
+  error sees a rotation of -10 deg, so the arm turns 10 deg back
+  (``turn.turn_made_deg``, at most 10.3 deg on the way,
+  ``turn.largest_excursion_deg``), not 350 deg forward: poses whose angles
   differ by a full turn are the same pose, and the controller treats them so.
 * task19_arm_plane.png: the same two motions in the plane.
 * task19_tcp_stiffness.png: the arm held at a pose whose tool axis points at
-  40 deg, with K_t stiff along the tool (x of the TCP frame) and four times
-  softer across it (y). Constant pushes of the same size along the tool,
-  across it and diagonally deflect the TCP by K_t^-1 F in TCP coordinates:
-  four times more across the tool than along it, and the diagonal push is
-  deflected towards the soft axis (the compliance ellipse, for pushes of
-  this size in every direction, is aligned with the TCP frame, not with the
-  base axes). At rest this static relation is exact: J is invertible, so the
-  controller's wrench must cancel the push, and the force of the spring is
-  K_t times the deflection in the current TCP frame. The panel on the right
-  compares the measured deflections with F / k. The constant D is a hand
-  choice that damps all poses used here reasonably; as the Cartesian inertia
-  changes with the pose, the damping factors do too (Task 20 designs D from
-  it).
+  40 deg (``hold_pose``: x, y, phi), with K_t stiff along the tool (x of the
+  TCP frame) and four times softer across it (y). Constant pushes of 10 N
+  (``stiffness.force_tcp``) along the tool, across it and diagonally deflect
+  the TCP by K_t^-1 F in TCP coordinates (``stiffness.deflection`` against
+  ``stiffness.predicted``): 12.5 mm along the tool, 50 mm across it, four
+  times more, and the diagonal push is deflected towards the soft axis (the
+  compliance ellipse, for pushes of this size in every direction, is aligned
+  with the TCP frame, not with the base axes). At rest this static relation
+  is exact: J is invertible, so the controller's wrench must cancel the
+  push, and the force of the spring is K_t times the deflection in the
+  current TCP frame. The panel on the right compares the measured
+  deflections with F / k. The constant D is a hand choice that damps all
+  poses used here reasonably; as the Cartesian inertia changes with the
+  pose, the damping factors do too (Task 20 designs D from it).
 """
 
 # Student version, generated from solutions/task19_full_impedance.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -187,6 +187,31 @@ def pose_errors(result, x_d) -> dict:
             "max_joint2_deg": float(np.rad2deg(result.q[:, 1]).max()),
             "min_joint2_deg": float(np.rad2deg(result.q[:, 1]).min()),  # away from q2 = 0
             "peak_torque": float(np.abs(result.tau).max())}  # N m
+
+
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "move.final_position_error": "m",
+    "move.final_orientation_error_deg": "deg",
+    "move.max_joint2_deg": "deg",
+    "move.min_joint2_deg": "deg",
+    "move.peak_torque": "N m",
+    "move.orientation_change_deg": "deg",
+    "turn.final_position_error": "m",
+    "turn.final_orientation_error_deg": "deg",
+    "turn.max_joint2_deg": "deg",
+    "turn.min_joint2_deg": "deg",
+    "turn.peak_torque": "N m",
+    "turn.commanded_turn_deg": "deg",
+    "turn.turn_made_deg": "deg",
+    "turn.largest_excursion_deg": "deg",
+    "stiffness.force_tcp": "N",
+    "stiffness.deflection": "m",
+    "stiffness.predicted": "m",
+    "stiffness.rotation_deg": "deg",
+    "stiffness.speed_at_end": "m/s",
+    "hold_pose": "m, m, deg",
+}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -5,55 +5,64 @@ in TCP coordinates) gets a damper whose matrix D is designed for a damping
 factor zeta instead of being tuned by hand. Task 8 did this in joint space
 with the joint mass matrix; here the TCP is the oscillating body, so the
 inertia that matters is the one the TCP shows to a force acting on it, the
-Cartesian inertia Lambda(q) (Problem 2.6.5). Near the desired pose, with
-gravity compensated and the velocity terms dropped, the TCP error obeys
+Cartesian inertia Lambda(q) (Problem 2.6.5, ``cartesian_inertia``). Near the
+desired pose, with gravity compensated and the velocity terms dropped, the
+TCP error obeys
 
     Lambda(q) ddx~ + D dx~ + K x~ = 0,    K = diag(K_t, K_r,zz),
 
-(the planar reduction of the lab's eq. 17), and D is designed from Lambda(q)
-and K with the square-root matrices of Task 8 (Problem 2.6.6), redesigned at
-every controller call because Lambda changes with the configuration. The
-damper pulls against the TCP velocity, and its force reaches the joints
-through the transposed Jacobian (Problem 2.6.7). The arm starts at rest in
-the lab's q_i and is sent to a pose up and to the right with the TCP turned
-by 50 deg, on the same elbow branch (the square Jacobian of the full pose is
-singular at q2 = 0, where Lambda does not exist). No joint friction: the
-designed damping is all the damping there is.
+(the planar reduction of the lab's eq. 17). ``cartesian_damping`` designs D
+from Lambda(q) and K as Task 8 designed the joint damping from M and Kp
+(Problem 2.6.6); the controller redesigns it at every call because Lambda
+changes with the configuration. ``damping_torque`` turns the damper into
+joint torques (Problem 2.6.7).
+
+The arm starts at rest in the lab's q_i and is sent to a pose up and to the
+right with the TCP turned by 50 deg, on the same elbow branch (``q_d_deg``;
+the square Jacobian of the full pose is singular at q2 = 0, where Lambda does
+not exist). No joint friction: the designed damping is all the damping there
+is.
 
 What the figures and numbers show:
 
 * Lambda cannot be had by putting M between two pseudo-inverses of the
   Jacobian: for the 2x3 Jacobian of the TCP position, pinv(J)^T M pinv(J)
-  is a different, heavier matrix (both are returned for q_d).
+  (``pinv_formula_position``) is a different, heavier matrix than Lambda
+  (``lambda_position``), both at q_d.
   A TCP velocity can be produced by many joint velocities, and the arm, when
   pushed at the TCP, moves in the way that costs the least kinetic energy;
   Lambda is the inertia of that motion. The minimum-norm joint velocity of
   the pseudo-inverse is in general not the one of least kinetic energy, so
   its "inertia" is larger; the difference has rank one (the nullspace
-  direction).
+  direction): its eigenvalues are 0 and 0.39 kg (``pinv_formula_excess``).
 * The damping factors measured on the closed loop linearised at the desired
   pose (eigenvalues of the Jacobian of the nonlinear loop, by finite
   differences) follow the design (second figure). The double
-  diagonalization hits zeta in every mode to rounding. The factorization is
-  exact only where Lambda and K commute; here the slow and the fast mode come
-  out 1.4 % below zeta (2 % for small zeta), and the error vanishes at
-  zeta = 1, where the factorization makes every mode critically damped. The
-  middle mode, a motion along the TCP's own x axis (along the last link),
-  is on zeta: at this pose that axis is almost an eigenvector of Lambda, and
-  it is one of K. Over 200 random draws of arms, poses (|q2| >= 20 deg),
-  gains and zeta the factorization was never above zeta and at worst 18 %
-  below it.
+  diagonalization hits zeta in every mode to rounding
+  (``damping_ratio_double_diagonalization``). The factorization is exact
+  only where Lambda and K commute; here the slow and the fast mode come out
+  1.4 % below zeta, at 0.690 (``damping_ratio_factorization``; 2 % for small
+  zeta, ``sweep_factorization`` against ``sweep_zeta``), and the error
+  vanishes at zeta = 1, where the factorization makes every mode critically
+  damped. The middle mode, a motion along the TCP's own x axis (along the
+  last link), is on zeta: at this pose that axis is almost an eigenvector of
+  Lambda, and it is one of K. Over 200 random draws of arms, poses
+  (|q2| >= 20 deg), gains and zeta the factorization was never above zeta
+  and at worst 18 % below it.
 * D = 2 zeta sqrt(K), the one-mass rule without the mass, is what the
   factorization gives for Lambda = I, i.e. for a TCP of 1 kg and 1 kg m^2.
-  Here the eigenvalues of Lambda range from 0.06 to 4.8 (kg and kg m^2
-  mixed), so that rule leaves the slow mode with half the asked damping and
-  overdamps the fast mode, whose inertia is far below 1 (zeta = 2.9 instead
-  of 0.7; second figure, right).
-* D follows Lambda(q) along the motion (first figure): its entries change
-  by up to a factor of about two here, in TCP and in base coordinates alike,
+  Here the eigenvalues of Lambda (``lambda_pose``) range from 0.06 to 4.8
+  (kg and kg m^2 mixed), so that rule leaves the slow mode with half the
+  asked damping (0.35) and overdamps the fast mode, whose inertia is far
+  below 1 (zeta = 2.9 instead of 0.7; ``damping_ratio_unit_mass``, second
+  figure, right).
+* D follows Lambda(q) along the motion (first figure): its diagonal entries
+  change by up to a factor of about two here (``damping_range``, largest
+  over smallest value along the run), in TCP and in base coordinates alike,
   and the entries coupling translation and rotation change sign. The two
-  designs differ by a few N s/m in D and give a similar motion (phi
-  overshoots by 33 % and 28 %).
+  designs differ by up to 6.4 N s/m in D (in D_yy, ``designs_max_difference``)
+  and give a similar motion: phi overshoots by 33 % and 28 %
+  (``overshoot_factorization``, ``overshoot_double_diagonalization``).
   zeta describes the modes, not the coordinates: phi, which is coupled to the
   translation through Lambda, swings past its goal by about a third of its
   step although every mode has zeta ~ 0.7 (Task 21 looks at this).
@@ -61,7 +70,7 @@ What the figures and numbers show:
 
 # Student version, generated from solutions/task20_cartesian_damping.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -188,6 +197,31 @@ class DesignedImpedance:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "q_d_deg": "deg",
+    "lambda_pose": "kg, kg m, kg m^2",
+    "lambda_position": "kg",
+    "pinv_formula_position": "kg",
+    "pinv_formula_excess": "kg",
+    "mode_frequency": "rad/s",
+    "damping_ratio_factorization": "",
+    "damping_ratio_double_diagonalization": "",
+    "damping_ratio_unit_mass": "",
+    "sweep_zeta": "",
+    "sweep_factorization": "",
+    "sweep_double_diagonalization": "",
+    "sweep_unit_mass": "",
+    "overshoot_factorization": "",
+    "overshoot_double_diagonalization": "",
+    "settling_time_factorization": "s",
+    "final_error": "m or rad",
+    "damping_range": "",
+    "min_damping_eigenvalue": "N s/m, N s, N m s/rad",
+    "designs_max_difference": "N s/m, N s, N m s/rad",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))

@@ -2,8 +2,8 @@
 
 The full Cartesian impedance with the damping of Task 20 (D designed from the
 Cartesian inertia Lambda(q) and K = diag(K_t, K_r,zz), square-root method,
-redesigned at every call) runs for three damping factors zeta, with gravity
-compensation and without joint friction, in three experiments:
+redesigned at every call) runs for three damping factors zeta (``zetas``),
+with gravity compensation and without joint friction, in three experiments:
 
 1. The step of Task 20: from the lab's q_i at rest to the desired pose, 0.31 m
    to the right, 0.51 m up and the TCP turned by 50 deg. First figure: one
@@ -13,31 +13,38 @@ compensation and without joint friction, in three experiments:
    behaviour of the loop around the desired pose, without the large motion.
 3. A small release along the slowest mode of the loop at the desired pose:
    a deflection x - x_d = a v with K v = omega^2 Lambda v (in base
-   coordinates). The loop then moves in that one mode and should follow the
-   textbook oscillator. Second figure, right.
+   coordinates; ``mode_shape`` is v). The loop then moves in that one mode
+   and should follow the textbook oscillator. Second figure, right.
 
-What the figures and numbers show:
+The blank is the damper of Task 20 with the library's design rule: the
+stiffness is given in TCP coordinates, Lambda(q) in base coordinates.
+
+What the figures and numbers show (lists are per zeta, then per TCP
+coordinate x, y, phi or per mode, slowest first):
 
 * The ordering is as expected: the smaller zeta, the faster the rise, the
-  larger the overshoot and the longer the ringing (zeta = 0.2 rings at the
-  slow mode's frequency, about 5.5 rad/s, for two seconds); zeta = 1 gives
-  no overshoot in x and y. The peak torques are the same for all three:
-  they come from the springs at the start, before anything moves.
+  larger the overshoot (``overshoot``) and the longer the ringing (zeta =
+  0.2 rings at the slow mode's frequency, about 5.5 rad/s,
+  ``loop_frequency``, for two seconds, ``settling_time``); zeta = 1 gives no
+  overshoot in x and y. The peak torques are the same for all three
+  (``peak_torque``): they come from the springs at the start, before
+  anything moves.
 * The overshoot of a TCP coordinate is not the textbook
-  exp(-pi zeta / sqrt(1 - zeta^2)) (black curve, second figure left): x and
-  y overshoot less than it, phi far more, by a third of its step for
-  zeta = 0.7 and still by almost a quarter for zeta = 1, where no mode
-  oscillates at all. zeta belongs to the modes of the loop, and a step of
-  the pose excites all three at once. Split linearly into the mode shapes
-  (K v = omega^2 Lambda v at x_d), the phi step is 120 % fast mode and -20 %
-  slow mode (returned as "slow_mode_share"). The fast mode (about 38 rad/s)
-  decays first (time constant 1 / (zeta omega), 0.04 s for zeta = 0.7);
-  what is left is the slow mode's part, which lies on the far side of the
-  goal and creeps back at the slow mode's pace. So phi overshoots even
-  without any oscillation, by up to that part: 20 % for zeta = 1 and the
-  1 % step (14 % with the double diagonalization, whose slow part has
-  decayed further by the time the fast one is gone). For x and y the slow
-  mode's part has the sign of the step, so they creep in from below.
+  exp(-pi zeta / sqrt(1 - zeta^2)) (``textbook_overshoot``, black curve,
+  second figure left): x and y overshoot less than it, phi far more, by a
+  third of its step for zeta = 0.7 and still by almost a quarter for zeta = 1,
+  where no mode oscillates at all. zeta belongs to the modes of the loop
+  (``loop_zeta``), and a step of the pose excites all three at once. Split
+  linearly into the mode shapes (K v = omega^2 Lambda v at x_d), the phi
+  step is 120 % fast mode and -20 % slow mode (``slow_mode_share``). The fast
+  mode (about 38 rad/s) decays first (time constant 1 / (zeta omega), 0.04 s
+  for zeta = 0.7); what is left is the slow mode's part, which lies on the
+  far side of the goal and creeps back at the slow mode's pace. So phi
+  overshoots even without any oscillation, by up to that part: 20 % for
+  zeta = 1 and the 1 % step (``overshoot_small_step``; 14 % with the double
+  diagonalization, whose slow part has decayed further by the time the fast
+  one is gone). For x and y the slow mode's part has the sign of the step,
+  so they creep in from below.
 * The large and the small step give overshoots of similar size and the same
   ordering (filled and open markers), and the small step's overshoots are
   those of the linear oscillator Lambda ddx + D dx + K x = 0 (checked in the
@@ -47,15 +54,16 @@ What the figures and numbers show:
   the spring moment of a large rotation grows like k sin(theta) and not
   k theta, and the velocity terms are not zero during the motion.
 * Along a single mode the textbook holds (second figure, right): the
-  modal deflection dips below zero by exp(-pi zeta_1 / sqrt(1 - zeta_1^2)),
-  with zeta_1 the damping the loop really has in that mode (a little below
-  zeta with the factorization, Task 20; METHOD = "double_diagonalization"
-  puts it on zeta).
+  modal deflection dips below zero by exp(-pi zeta_1 / sqrt(1 - zeta_1^2))
+  (``mode_overshoot`` against ``textbook_overshoot_loop_zeta``), with
+  zeta_1 the damping the loop really has in that mode (a little below zeta
+  with the factorization, 0.196 and 0.690, Task 20; METHOD =
+  "double_diagonalization" puts it on zeta).
 """
 
 # Student version, generated from solutions/task21_cartesian_damping_factors.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -125,6 +133,28 @@ def start_on_branch(arm: Arm, x0: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """Joint angles (rad) of the pose x0 on the elbow branch of q_ref, next to it."""
     up, down = ik.solutions(arm, x0)
     return ik.nearest_equivalent(up if q_ref[1] < 0.0 else down, q_ref)
+
+
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "zetas": "",
+    "method": "",
+    "success": "",
+    "final_error": "m or rad",
+    "min_abs_q2_deg": "deg",
+    "overshoot": "",
+    "settling_time": "s",
+    "overshoot_small_step": "",
+    "textbook_overshoot": "",
+    "loop_zeta": "",
+    "loop_frequency": "rad/s",
+    "mode_frequency": "rad/s",
+    "mode_shape": "m, m, rad",
+    "slow_mode_share": "",
+    "mode_overshoot": "",
+    "textbook_overshoot_loop_zeta": "",
+    "peak_torque": "N m",
+}
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -220,7 +250,7 @@ def main(out_dir=None, quick=False) -> dict:
     return {
         "zetas": list(ZETAS),
         "method": METHOD,
-        "success": [bool(r.success) for r in large + small + mode_runs],
+        "success": all(bool(r.success) for r in large + small + mode_runs),  # all 9 runs
         "final_error": [float(np.abs(r.x[-1] - x_d).max()) for r in large],  # m or rad
         "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],  # deg
         "overshoot": [os.tolist() for os in large_os],  # fraction of the step, per zeta: x, y, phi

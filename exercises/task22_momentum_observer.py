@@ -17,26 +17,36 @@ applies a torque step to the resting arm to check the estimator dynamics.
 What the figures and numbers show, and why:
 
 * In free motion the residual stays close to zero although the arm moves
-  fast and the torques are large: the observer integrates the known part of
-  the momentum change, so inertia, Coriolis and gravity torques cancel. What
-  is left is the integration error of one sample (of order T), which is why
-  the bound shrinks with the sample period.
+  fast and the torques are large: below 0.01 N m (``max_free_residual``)
+  with commanded torques of up to 44 N m (``max_free_torque``). The observer
+  integrates the known part of the momentum change, so inertia, Coriolis and
+  gravity torques cancel. What is left is the integration error of one
+  sample (of order T), which is why the bound shrinks with the sample period.
 * Each residual follows its external torque like a first-order lag with time
-  constant 1/K_I, independently per joint: after a step, r reaches the
-  fraction 1 - (1 - K_I T)^n of it after n samples (63 % after one time
-  constant). A short impact is therefore seen smoothed and delayed, and its
-  peak is underestimated when the impact is shorter than 1/K_I.
-* Under the sustained push r settles on the true external torque: the
-  residual has no steady-state error (only the integration error of the
-  slowly creeping arm).
+  constant 1/K_I (``gain_K_I``), independently per joint: after a step, r
+  reaches the fraction 1 - (1 - K_I T)^n of it after n samples, 64 % after
+  one time constant of 20 samples (``step_fraction_after_time_constant``
+  per joint, ``step_expected_after_time_constant`` from the formula; the
+  whole step response stays within 0.0003 N m of it, ``step_max_deviation``).
+  A short impact is therefore seen smoothed and delayed, and its peak is
+  underestimated when the impact is shorter than 1/K_I: the 30 ms impact
+  peaks at 55 N m on joint 1 (``impact_peak_true``), the residual at 43 N m
+  (``impact_peak_residual``).
+* Under the sustained push r settles on the true external torque
+  (``push_residual`` against ``push_torque``): the residual has no
+  steady-state error, only the integration error of the slowly creeping arm
+  (``push_steady_error``, below 0.001 N m). The push on link 2 leaves joint 3
+  without torque.
 * An observer whose model has no friction reports the friction torque as if
   it were an external torque (the problem of the lab's first scheme): in
-  free motion its residual equals -K_f dq.
+  free motion its residual follows -K_f dq, to within 0.02 N m
+  (``friction_residual_error``) of friction torques of up to 0.28 N m
+  (``max_friction_torque``).
 """
 
 # Student version, generated from solutions/task22_momentum_observer.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -194,6 +204,26 @@ def step_response(arm, rate, gain=K_I, samples=60):
 
 
 # %% Figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "success": "",
+    "gain_K_I": "1/s",
+    "sample_period": "s",
+    "max_free_residual": "N m",
+    "max_free_torque": "N m",
+    "impact_peak_true": "N m",
+    "impact_peak_residual": "N m",
+    "push_steady_error": "N m",
+    "push_torque": "N m",
+    "push_residual": "N m",
+    "friction_residual_error": "N m",
+    "max_friction_torque": "N m",
+    "step_max_deviation": "N m",
+    "step_fraction_after_time_constant": "",
+    "step_expected_after_time_constant": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

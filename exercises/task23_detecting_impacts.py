@@ -7,10 +7,11 @@ compensation. During the move something pushes the arm: at the TCP, on the
 middle link or on the first link. From the residual r the script
 
 * detects the contact: the first sample where some |r_i| rises above its
-  threshold (chosen well above the residual of collision-free motion);
-* isolates it: a force on link i only loads the joints between the base and
-  the contact point, so the most distal joint above its threshold names the
-  link that was hit;
+  threshold (``threshold``, chosen well above the residual of
+  collision-free motion);
+* isolates it: which link was hit, from the joints whose residuals are above
+  their thresholds (``isolate_link``; links and joints counted from 0 next
+  to the base in the numbers);
 * identifies the force: with the contact point known, r = J_c^T F is solved
   for F by least squares (planar3dof.collision.identify_force);
 * compares the observer with the two naive estimators of Problem 2.7.2 on a
@@ -20,31 +21,44 @@ middle link or on the first link. From the residual r the script
 
 What the figures and numbers show, and why:
 
-* The detection comes a few samples after the contact starts: the residual
-  rises like a first-order lag with time constant 1/K_I, and it has to climb
-  from zero to the threshold. A larger force or a lower threshold shortens
-  the delay; a threshold too close to the collision-free residual would give
-  false alarms.
+* The detection comes a few samples after the contact starts: 2, 3 and 5 ms
+  for the contacts at the TCP, on link 2 and on link 1
+  (``cases.detection_delay``), without a false alarm before
+  (``cases.false_alarm``; the collision-free residual stays below 0.01 N m,
+  ``cases.max_free_residual``). The residual rises like a first-order lag
+  with time constant 1/K_I, and it has to climb from zero to the threshold.
+  A larger force or a lower threshold shortens the delay; a threshold too
+  close to the collision-free residual would give false alarms.
 * A force on link 1 (next to the base) leaves r_2 and r_3 at zero, a force on
-  link 2 leaves r_3 at zero: the isolation rule names the right link.
-* The identified force matches the true one at the TCP and on link 2. On
-  link 1 only the component across the link reaches a joint (the one along
-  the link is carried by the bearing), so only that component is recovered.
+  link 2 leaves r_3 at zero: the isolation names the right link
+  (``cases.isolated_link`` against ``cases.true_link``), once the residuals
+  have risen, 60 ms after the detection. At the detection sample itself only
+  joint 1's residual has crossed in every case
+  (``cases.isolated_link_at_detection``).
+* The identified force (``cases.force_identified``) matches the true one
+  (``cases.force_true``) at the TCP and on link 2. On link 1 only the
+  component across the link reaches a joint (the one along the link is
+  carried by the bearing), so only that component is recovered
+  (``cases.force_felt``).
 * The naive estimate from measurements (eq. 18a) needs the acceleration; the
   numerical derivative of the noisy velocity makes it far noisier than the
-  observer, which integrates instead of differentiating. The estimate from
-  the desired trajectory (eq. 18b) is smooth, but it reports the tracking
-  error of the PD as an external torque in free motion, and it is wrong
-  while the contact pushes the arm off its path.
-* Stop brakes the arm to rest and holds the contact pose against the force;
-  float lets the contact push the arm away with nothing but friction
-  resisting; reflex drives the arm along the estimated external torque, away
-  from the contact and faster than floating.
+  observer, which integrates instead of differentiating: 1.2 N m rms in free
+  motion against 0.09 N m (``noise_rms_free``). The estimate from the
+  desired trajectory (eq. 18b) is smooth, but it reports the tracking error
+  of the PD as an external torque in free motion (1.4 N m rms), and it is
+  wrong while the contact pushes the arm off its path.
+* Stop brakes the arm to rest and holds the contact pose against the force
+  (``reactions.final_speed`` near zero, the TCP within 2 mm of where it was
+  detected, ``reactions.tcp_shift_along_force``); float lets the contact push
+  the arm away with nothing but friction resisting; reflex drives the arm
+  along the estimated external torque, away from the contact and faster than
+  floating (``reactions.mean_tcp_velocity_along_force`` over the first 0.2 s
+  after the detection). The column "none" keeps the move without a reaction.
 """
 
 # Student version, generated from solutions/task23_detecting_impacts.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -207,6 +221,35 @@ def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
 
 
 # %% Figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "threshold": "N m",
+    "cases.success": "",
+    "cases.detected": "",
+    "cases.detection_time": "s",
+    "cases.detection_delay": "s",
+    "cases.false_alarm": "",
+    "cases.isolated_link_at_detection": "",
+    "cases.isolated_link": "",
+    "cases.true_link": "",
+    "cases.max_free_residual": "N m",
+    "cases.steady_error": "N m",
+    "cases.force_true": "N",
+    "cases.force_identified": "N",
+    "cases.force_felt": "N",
+    "noise_rms_free.observer r": "N m",
+    "noise_rms_free.eq. 18a (measurements)": "N m",
+    "noise_rms_free.eq. 18b (desired trajectory)": "N m",
+    "noise_max_observer": "N m",
+    "reactions.success": "",
+    "reactions.detection_time": "s",
+    "reactions.isolated_link": "",
+    "reactions.final_speed": "rad/s",
+    "reactions.tcp_shift_along_force": "m",
+    "reactions.mean_tcp_velocity_along_force": "m/s",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
@@ -321,7 +364,7 @@ def main(out_dir=None, quick=False) -> dict:
         axes[0].plot(result.t, 1e3 * along, color=colors[strategy], lw=1.6, label=label)
         axes[1].plot(result.t, speed, color=colors[strategy], lw=1.6, label=label)
         after = result.t > detector.time
-        reactions[str(strategy)] = {
+        reactions["none" if strategy is None else strategy] = {
             "success": bool(result.success),
             "detection_time": detector.time,  # s
             "isolated_link": detector.link,

@@ -1,45 +1,55 @@
 """Task 25 - Observer behaviour for several gains (lab 3.7).
 
-Four momentum observers with K_I = 5, 20, 100 and 500 1/s run side by side as
-blocks of one sampled simulation (1 kHz), so they see the same noisy
-measurements (the noise levels of Task 24) and the same collisions. The arm is
-held at rest by a joint PD with gravity compensation. After a collision-free
-stretch it is hit twice on the TCP: a short impact (30 ms), then a sustained
-push (0.6 s) of about half the force.
+Four momentum observers with K_I = 5, 20, 100 and 500 1/s (``gains``) run
+side by side as blocks of one sampled simulation (1 kHz), so they see the
+same noisy measurements (the noise levels of Task 24) and the same
+collisions. The arm is held at rest by a joint PD with gravity compensation.
+After a collision-free stretch it is hit twice on the TCP: a short impact
+(30 ms, ``impact_start``), then a sustained push (0.6 s, ``push_start``) of
+about half the force (joint torques ``external_torque_impact`` and
+``external_torque_push``).
 
-Each gain gets its own threshold, six standard deviations of its residual in a
-separate collision-free calibration run (another noise seed), as Task 24
-designed it: a threshold common to all gains would either fire constantly
-for the large gains or be far too coarse for the small ones (the script also
-counts the false alarms of one common threshold, the admissible one of Task
-24, to show this). Per gain the script returns the residual noise, the
-threshold, the false alarms over the collision-free stretch of the test run
-and the detection delay of both collisions, next to the delay that the
-first-order lag predicts (``predicted_delay``).
+Each gain gets its own threshold from its residual in a separate
+collision-free calibration run (another noise seed), six standard
+deviations as Task 24 designed it (``threshold_from_noise``, a blank again:
+the library has no such function). A threshold common to all gains would
+either fire constantly for the large gains or be far too coarse for the
+small ones (the script also counts the false alarms of one common
+threshold, the admissible one of Task 24, ``common_threshold``, to show
+this). Per gain (``per_gain``, one column per K_I) the script returns the
+residual noise, the threshold, the false alarms over the collision-free
+stretch of the test run and the detection delay of both collisions, next
+to the delay that the first-order lag predicts without noise
+(``predicted_delay``, the second blank: ``per_gain.impact_predicted``,
+``per_gain.push_predicted``).
 
 What the figure and the numbers show, and why:
 
 * K_I = 5 1/s (time constant 200 ms): the quietest residual, and so the
-  lowest threshold; it flags both collisions within a few milliseconds. But
-  its residual is a poor estimate of the torque: while the 30 ms impact lasts
-  (much shorter than 1/K_I) it only integrates the impulse, so it peaks at
-  about K_I times the impulse (2.3 N m for a 16 N m impact on joint 1) and
-  then decays slowly, a tail that could hide the start of the next event. It
-  shows the size of the sustained push only after several hundred ms.
+  lowest threshold (``per_gain.threshold``); it flags both collisions within
+  a few milliseconds (``per_gain.impact_delay``, ``per_gain.push_delay``).
+  But its residual is a poor estimate of the torque: while the 30 ms impact
+  lasts (much shorter than 1/K_I) it only integrates the impulse, so it
+  peaks at about K_I times the impulse (2.3 N m for a 16 N m impact on joint
+  1, ``per_gain.impact_peak``) and then decays slowly, a tail that could
+  hide the start of the next event. It shows the size of the sustained push
+  only after several hundred ms.
 * K_I = 20 and 100 1/s: the residual reaches a good part of the impact torque
   (20 1/s) or all of it (100 1/s) before the impact ends; the noise is larger
-  but the thresholds stay below the collision torques, and both collisions
-  are detected within a few milliseconds.
+  (``per_gain.residual_std``) but the thresholds stay below the collision
+  torques, and both collisions are detected within a few milliseconds.
 * K_I = 500 1/s (K_I T = 0.5): the residual follows the torque almost sample
   by sample, but it now carries K_I times the momentum noise (the velocity
   noise times the mass matrix), several N m. Its threshold lies above the
-  torques of these collisions on every joint. The push is missed in the full
-  run (a long push just below the threshold may still be flagged by chance,
-  late, when the noise adds to it), and the impact is flagged only because
-  the noise happens to add to a torque just below the threshold of joint 3:
-  such a detection is luck, not design. A
-  threshold low enough to see them (the common one) raises alarms at most
-  samples of the collision-free stretch.
+  torques of these collisions on every joint, so the lag predicts no
+  detection at all (inf). The push is missed in the full run (a long push
+  just below the threshold may still be flagged by chance, late, when the
+  noise adds to it), and the impact is flagged only because the noise
+  happens to add to a torque just below the threshold of joint 3: such a
+  detection is luck, not design. A threshold low enough to see them (the
+  common one) raises alarms at most samples of the collision-free stretch
+  (``per_gain.false_alarms_common`` out of ``collision_free_samples``); the
+  per-gain thresholds raise none (``per_gain.false_alarms``).
 * Noise and threshold grow in proportion to K_I; the delay of a detection
   grows as the threshold approaches the collision torque and becomes
   infinite beyond it. For torques well above the threshold the delay hardly
@@ -50,7 +60,7 @@ What the figure and the numbers show, and why:
 
 # Student version, generated from solutions/task25_observer_gains.py
 # by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,
-# then run this file. Running make-exercises again overwrites this file.
+# then run this file. `planar3dof make-exercises` never overwrites a file you edited.
 # The removed solution code leaves names unused or undefined until you fill it in:
 # ruff: noqa: F401, F821, F841
 
@@ -61,7 +71,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from planar3dof import Arm, simulate
-from planar3dof.collision import detect
+from planar3dof.collision import detect, isolate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.disturbances import Pulse, TcpForce
 from planar3dof.observer import MomentumObserver
@@ -89,8 +99,8 @@ SEED_CALIBRATION, SEED_TEST = 25, 2025
 def threshold_from_noise(r_free, factor: float) -> np.ndarray:
     """Detection threshold (3,) in N m from a collision-free residual r_free (N, 3) in N m.
 
-    As in Task 24: each joint's threshold lies ``factor`` standard deviations
-    beyond the mean of its collision-free residual.
+    As in Task 24: one threshold per joint, ``factor`` standard deviations of
+    that joint's collision-free scatter away from its typical level.
     """
     # HINT: per joint (axis=0): the size of the mean plus factor times the scatter
     raise NotImplementedError("Task 25: threshold from the collision-free residual (as in Task 24)")
@@ -142,13 +152,18 @@ class _TwoPulses:
         return self.first(t) + self.second(t)
 
 
+def false_alarms(r, threshold) -> int:
+    """Samples of the residual r (N, 3) where some |r_i| exceeds its threshold (Task 23)."""
+    return sum(isolate(row, threshold) is not None for row in r)
+
+
 def event_delay(t, r, threshold, start, stop):
     """Detection delay (s) of an event starting at ``start``, or None if missed before ``stop``.
 
     Also None when the residual is still above the threshold at ``start`` (not re-armed).
     """
     k0 = int(np.searchsorted(t, start - 1e-9))
-    if (np.abs(r[k0]) > threshold).any():
+    if isolate(r[k0], threshold) is not None:  # some joint still above its threshold
         return None
     hit = detect(t, r, threshold, start=start)
     return hit.time - start if hit.detected and hit.time < stop else None
@@ -160,6 +175,31 @@ def _delay_text(numbers: dict, event: str) -> str:
     delay, lag = numbers[f"{event}_delay"], numbers[f"{event}_predicted"]
     lag = "never" if lag == math.inf else f"{1e3 * lag:.0f}"
     return ("missed" if delay is None else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
+
+
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "gains": "1/s",
+    "per_gain.gain": "1/s",
+    "per_gain.gain_times_period": "",
+    "per_gain.residual_std": "N m",
+    "per_gain.residual_std_test": "N m",
+    "per_gain.threshold": "N m",
+    "per_gain.false_alarms": "",
+    "per_gain.false_alarms_common": "",
+    "per_gain.impact_delay": "s",
+    "per_gain.impact_predicted": "s",
+    "per_gain.push_delay": "s",
+    "per_gain.push_predicted": "s",
+    "per_gain.impact_peak": "N m",
+    "threshold_kind": "",
+    "common_threshold": "N m",
+    "collision_free_samples": "",
+    "impact_start": "s",
+    "push_start": "s",
+    "external_torque_impact": "N m",
+    "external_torque_push": "N m",
+}
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -190,9 +230,8 @@ def main(out_dir=None, quick=False) -> dict:
             "residual_std": calibration.signals[f"K_I = {k:g}"].std(axis=0).tolist(),  # N m
             "residual_std_test": r[free].std(axis=0).tolist(),  # N m, test run before impact
             "threshold": thr.tolist(),  # N m
-            "false_alarms": int(np.count_nonzero((np.abs(r[free]) > thr).any(axis=1))),
-            "false_alarms_common": int(np.count_nonzero(
-                (np.abs(r[free]) > COMMON_THRESHOLD).any(axis=1))),
+            "false_alarms": false_alarms(r[free], thr),
+            "false_alarms_common": false_alarms(r[free], COMMON_THRESHOLD),
             "impact_delay": event_delay(t, r, thr, t_free, t_push),  # s or None (missed)
             "impact_predicted": predicted_delay(thr, tau_ext[k_impact], k, period),  # s
             "push_delay": event_delay(t, r, thr, t_push, t_final),  # s or None

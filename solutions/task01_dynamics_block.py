@@ -1,16 +1,25 @@
 """Task 1 - Dynamics block: torques in, joint motion out (lab 3.1).
 
 The "Dynamics" block of the lab's simulation turns commanded joint torques
-tau into the joint motion q(t), dq(t). Here you write its core, the joint
-accelerations from eq. (4) with the viscous friction of the Task 1 hint,
+tau into the joint motion q(t), dq(t). Here you write its core: the joint
+accelerations ddq from the equation of motion, eq. (4), with the viscous
+joint friction tau_f = -K_f dq of the Task 1 hint acting besides the motors.
+BEGIN SOLUTION
+The friction torque adds to the motor torque, so the block solves
 
     M(q) ddq = tau + tau_f - C(q, dq) dq - g(q),    tau_f = -K_f dq,
 
-and drive it with a torque step at joint 1 starting from the hanging arm.
-Two checks tell whether the block is right: it agrees with the library's
-``Arm.forward_dynamics``, and the energy balance closes, i.e. the change of
-mechanical energy equals the work of the motors minus what friction turned
-into heat (a sign error or a missing term in the block breaks it).
+for ddq (a linear system; M is never inverted).
+END SOLUTION
+
+The script drives the block with a torque step at joint 1, starting from the
+hanging arm. Two checks tell whether the block is right: the motion agrees
+with the library's own simulation of the same step (``block_error``, about
+1e-10 rad), and the energy balance closes, i.e. the change of mechanical
+energy equals the work of the motors minus what friction turned into heat
+(``energy_balance_error``, about 4e-5 J; a sign error or a missing term in
+the block breaks it). The motor leaves the arm about 0.8 J richer after 8 s
+(``energy_gain``).
 """
 
 # %% Parameters a student may want to change
@@ -40,7 +49,8 @@ def joint_accelerations(arm: Arm, q: np.ndarray, dq: np.ndarray, tau: np.ndarray
     g = arm.gravity(q)
     K_f = np.diag(arm.params.friction)
     # BEGIN SOLUTION (Task 1) joint accelerations from eq. (4) with viscous friction
-    # HINT: solve M ddq = tau - K_f dq - C dq - g with np.linalg.solve (never invert M)
+    # HINT: eq. (4) with the friction torque of the hint next to the motor torque tau;
+    # HINT: solve the linear system for ddq with np.linalg.solve (never invert M)
     ddq = np.linalg.solve(M, tau - K_f @ dq - C @ dq - g)
     # END SOLUTION
     return ddq
@@ -57,6 +67,10 @@ def dynamics_block(arm: Arm, tau_of_t):
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {"block_error": "rad", "energy_balance_error": "J", "energy_gain": "J"}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))

@@ -8,21 +8,28 @@ q_i = [-60, -30, 20] deg and falls under gravity. What the figures show:
   looks irregular (a triple pendulum is chaotic: a tiny change of q_i
   changes the motion after a few seconds).
 * The only torques besides gravity are the joints' viscous friction, so the
-  total mechanical energy never grows: it falls a little whenever the joints
-  move (the friction power is -dq^T K_f dq <= 0).
+  total mechanical energy never grows (``max_energy_rise`` is not above
+  zero): it falls a little whenever the joints move (the friction power is
+  -dq^T K_f dq <= 0), about 2.0 J in the 10 s (``energy_lost``), all of it
+  turned into heat by the friction (bottom panel).
 * Friction slowly drains the swing, so the arm heads for the only stable
   rest pose, hanging straight down, q = [-90, 0, 0] deg, where the potential
-  energy is lowest. With the small default friction this takes far longer
-  than the simulated time; raise FRICTION to watch it settle.
+  energy is lowest: its mean distance from that pose falls from about
+  0.47 rad in the first second (``distance_to_hanging_first_second``) to
+  about 0.16 rad in the last (``distance_to_hanging_last_second``). With the
+  small default friction settling takes far longer than the simulated time;
+  raise FRICTION to watch it settle.
 """
 
 # %% Parameters a student may want to change
 import numpy as np
+from matplotlib.lines import Line2D
 
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.animation import animate_motion
 from planar3dof.control import zero_torque
 from planar3dof.plotting import (
+    JOINT_COLORS,
     plot_energy,
     plot_joint_angles,
     plot_stroboscopic,
@@ -48,21 +55,61 @@ def run(t_final: float):
 
 
 # %% Figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "energy_start": "J",
+    "energy_end": "J",
+    "energy_lost": "J",
+    "max_energy_rise": "J",
+    "distance_to_hanging_first_second": "rad",
+    "distance_to_hanging_last_second": "rad",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm, r = run(3.0 if quick else T_FINAL)
     if not r.success:
         raise RuntimeError(r.message)
+    lost = float(r.energy[0] - r.energy[-1])
 
     fig, axes = task_figure(2, "Free motion from $q_i$ = [-60, -30, 20] deg, no torque",
-                            nrows=2, figsize=(8.0, 6.0))
-    plot_joint_angles(axes[0], r.t, r.q, reference=Q_HANGING, reference_label="hanging pose")
-    axes[0].set_title("joint angles; dashed: the hanging rest pose [-90, 0, 0] deg",
-                      fontsize=10)
+                            nrows=3, figsize=(8.5, 8.8))
+    ax = axes[0]
+    lines = plot_joint_angles(ax, r.t, r.q)
+    # the hanging pose, dashed in the colour of its joint; q2 and q3 share 0 deg, so their
+    # dashes alternate (q3's fill the gaps of q2's)
+    hanging = np.rad2deg(Q_HANGING)
+    dashes = [(0, (6, 6)), (0, (6, 6)), (6, (6, 6))]
+    for value, color, dash in zip(hanging, JOINT_COLORS, dashes):
+        ax.axhline(value, color=color, lw=1.4, ls=dash)
+    marks = [Line2D([], [], color=color, lw=1.4, ls="--",
+                    label=f"hanging pose of $q_{i + 1}$: {value:g} deg")
+             for i, (value, color) in enumerate(zip(hanging, JOINT_COLORS))]
+    ax.legend(handles=lines + marks, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0, fontsize=9)
+    ax.set_title("joint angles; dashed, in each joint's colour: its hanging rest pose\n"
+                 "($q_2$ and $q_3$ share 0 deg: their dashes alternate)", fontsize=10)
+
     plot_energy(axes[1], r.t, r.kinetic_energy, r.potential_energy)
-    lost = r.energy[0] - r.energy[-1]
-    axes[1].set_title(f"friction removes energy: {lost:.2f} J lost in {r.t[-1]:g} s; "
-                      "the total never rises", fontsize=10)
+    axes[1].set_title("kinetic and potential energy trade places as the links swing",
+                      fontsize=10)
+
+    # the loss on its own scale: E(t) - E(0) against the heat of the joint friction
+    ax = axes[2]
+    friction_power = np.einsum("ni,i,ni->n", r.dq, np.asarray(FRICTION), r.dq)
+    heat = np.concatenate([[0.0], np.cumsum(0.5 * (friction_power[1:] + friction_power[:-1])
+                                            * np.diff(r.t))])
+    ax.plot(r.t, r.energy - r.energy[0], color="k", lw=2.0, label="$E(t) - E(0)$")
+    ax.plot(r.t, -heat, color="gold", lw=1.2, ls="--",
+            label=r"$-\int \dot q^T K_f \dot q\, dt$" "\n(friction heat)")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_ylabel("energy change [J]")
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.35)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=9)
+    ax.set_title(f"friction removes {lost:.2f} J in {r.t[-1]:g} s (energy_lost); "
+                 "the total never rises", fontsize=10)
     figures = [save_figure(fig, out, "task02_free_motion.png")]
 
     fig, ax = task_figure(2, "Free motion: the arm every 0.25 s of the first 2 s",
@@ -80,6 +127,7 @@ def main(out_dir=None, quick=False) -> dict:
     return {
         "energy_start": float(r.energy[0]),
         "energy_end": float(r.energy[-1]),
+        "energy_lost": lost,
         "max_energy_rise": float(np.diff(r.energy).max()),
         "distance_to_hanging_first_second": float(distance[second].mean()),
         "distance_to_hanging_last_second": float(distance[r.t >= r.t[-1] - 1.0].mean()),

@@ -1,40 +1,49 @@
 """Task 5 - Joint PD regulation (lab 3.2).
 
 A PD controller (Problem 2.2.1) drives the arm from q_i = [-60, -30, 20] deg
-to the desired pose q_d, with the gravity compensation of Task 4 added:
+to the desired pose q_d, with the gravity compensation of Task 4 added to
+its torque. Its two gains are constant diagonal matrices: Kp acts as a
+spring pulling each joint towards q_d, Kd as a damper on the joint velocity.
+BEGIN SOLUTION
+The law for regulation (dq_d = 0), with the compensation added:
 
     tau = Kp (q_d - q) - Kd dq + g(q).
-
-Kp acts as a spring pulling each joint towards q_d, Kd as a damper on the
-joint velocity; both are constant diagonal matrices here.
+END SOLUTION
 
 How the gains are chosen. With gravity compensated, and if the other joints
 were locked, joint i alone would be a mass-spring-damper with the inertia
-M_ii(q_d) (the diagonal entry of the mass matrix at the goal):
-M_ii ddq_i + Kd_i dq_i + Kp_i q_i = ... . Asking every joint for the same
-natural frequency omega (the speed of the response) and damping factor
-zeta (its shape) gives
+M_ii(q_d) (the diagonal entry of the mass matrix at the goal). Ask every
+joint for the same natural frequency omega (the speed of the response) and
+the same damping factor zeta (its shape), and solve for its two gains.
+BEGIN SOLUTION
+Joint i alone obeys M_ii ddq_i + Kd_i dq_i + Kp_i q_i = ...; comparing with
+ddq + 2 zeta omega dq + omega^2 q = 0 gives
 
     Kp_i = omega^2 M_ii(q_d),    Kd_i = 2 zeta omega M_ii(q_d).
+END SOLUTION
 
 The script takes omega = 8 rad/s and zeta = 1 (critical damping for a joint
 on its own): the heavy base joint gets a large gain, the light wrist a small
-one, and all three should arrive together, in roughly 1 s.
+one (``Kp``, ``Kd``), and all three should arrive together, in roughly 1 s.
 
 What the figures and numbers show:
 
-* The arm reaches q_d without steady-state error: gravity is compensated, so
-  at rest nothing but the spring acts, and the spring is relaxed only at q_d.
-* The response is fast and well damped, but not exactly the critically
-  damped curve that was asked for: a few percent overshoot remains. The
-  joints are not alone. The off-diagonal entries of M(q) couple them, so the
-  closed loop M ddq + Kd dq + Kp q = 0 has modes that mix the joints, and the
-  slowest of them has a damping factor of only about 0.64 ("modal damping"
-  in the returned numbers, from the eigenvalues of the loop linearised at
-  q_d). Diagonal gains cannot fix this; the damping design of Task 8 can.
-* The torque is largest right at the start: Kp times the initial error, a
-  step the motors would have to deliver at once (on a real robot one would
-  interpolate q_d along a trajectory instead of jumping to it).
+* The arm reaches q_d without steady-state error (``final_error``: a few
+  micro-radians): gravity is compensated, so at rest nothing but the spring
+  acts, and the spring is relaxed only at q_d.
+* The response is fast and well damped (2 % settling after 1.0 to 1.4 s,
+  ``settling_time``), but not exactly the critically damped curve that was
+  asked for: a few percent overshoot remains (up to about 8 %,
+  ``overshoot``). The joints are not alone. The off-diagonal entries of M(q)
+  couple them, so the closed loop has modes that mix the joints, and the
+  slowest of them has a damping factor of only about 0.64
+  (``modal_damping``, at about 5 rad/s, ``modal_frequency``; from the
+  eigenvalues of the loop linearised at q_d). Diagonal gains cannot fix
+  this; the damping design of Task 8 can.
+* The torque is largest right at the start (``peak_torque``: about 200 N m
+  at the base): the spring times the initial error, a step the motors would
+  have to deliver at once (on a real robot one would interpolate q_d along a
+  trajectory instead of jumping to it).
 """
 
 # %% Parameters a student may want to change
@@ -64,7 +73,8 @@ def joint_gains(inertias, omega: float, zeta: float) -> tuple[np.ndarray, np.nda
     """Diagonal Kp (N m/rad) and Kd (N m s/rad), each (3, 3), for joint inertias (kg m^2)."""
     m = np.asarray(inertias, dtype=float)
     # BEGIN SOLUTION (Task 5) per-joint stiffness and damping for a natural frequency and damping
-    # HINT: a mass m on a spring k with damper d has omega = sqrt(k / m), zeta = d / (2 sqrt(k m))
+    # HINT: joint i alone is m ddq + Kd_i dq + Kp_i q = 0 with m = inertias[i]; compare it
+    # HINT: with the standard form ddq + 2 zeta omega dq + omega^2 q = 0
     Kp = np.diag(omega**2 * m)
     Kd = np.diag(2.0 * zeta * omega * m)
     # END SOLUTION
@@ -85,6 +95,20 @@ def pd_controller(Kp: np.ndarray, Kd: np.ndarray, q_d: np.ndarray):
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "Kp": "N m/rad",
+    "Kd": "N m s/rad",
+    "rise_time": "s",
+    "settling_time": "s",
+    "overshoot": "",
+    "final_error": "rad",
+    "peak_torque": "N m",
+    "modal_frequency": "rad/s",
+    "modal_damping": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams())
@@ -119,7 +143,7 @@ def main(out_dir=None, quick=False) -> dict:
         fontsize=10)
     plot_torques(axes[1], r.t, r.tau, reference=r.tau_parts["gravity"],
                  reference_label="gravity part $g(q)$")
-    axes[1].set_title(r"commanded torque $K_p(q_d - q) - K_d\dot q + g(q)$ (solid)",
+    axes[1].set_title("commanded torque: PD part plus gravity compensation (solid)",
                       fontsize=10)
     figures = [save_figure(fig, out, "task05_joint_pd.png")]
 

@@ -5,25 +5,39 @@ towards q_d: with the gravity compensation of Task 4, without it, and with
 it switched off in the middle of the run (as the lab's "Enable" input
 would). The gains are Task 5's, rounded.
 
+Where does the arm come to rest without the compensation? At rest the
+velocity terms vanish; ask which torques are left and must balance, and
+solve that balance for the rest pose q* (first blank). The second blank is a
+quick estimate of the error q_d - q* that gets by without an equation
+solver.
+BEGIN SOLUTION
+At rest the PD spring has to carry the gravity load alone,
+
+    Kp (q_d - q*) = g(q*),
+
+which it can only do if it is stretched by the steady-state error
+e = q_d - q*. Because g is evaluated at q*, not at q_d, the equation is
+nonlinear and is solved numerically; the first-order estimate takes g at
+q_d instead, e ~ Kp^-1 g(q_d). The error therefore shrinks like 1/Kp.
+END SOLUTION
+
 What the figures and numbers show:
 
-* With compensation the arm settles exactly at q_d.
-* Without it the arm sags and stops short of q_d: at rest the velocity
-  terms vanish, and the PD spring has to carry the gravity load alone,
-
-      Kp (q_d - q*) = g(q*),
-
-  which it can only do if it is stretched by the steady-state error
-  e = q_d - q*. The figure draws q* solved from this equation (dashed) and the
-  simulation settles on it. Because g is evaluated at q*, not at q_d, the
-  equation is nonlinear; the first-order estimate e ~ Kp^-1 g(q_d) is close
+* With compensation the arm settles exactly at q_d
+  (``error_with_compensation``: below 1e-7 rad).
+* Without it the arm sags and stops short of q_d, by about 11, 15 and
+  20 deg (``predicted_error``: 0.18, 0.26, 0.35 rad). The figure draws the
+  predicted rest pose q* (dashed) and the simulation settles on it
+  (``simulated_error_without``; ``prediction_mismatch``: below 1e-6 rad).
+  The quick estimate (``linear_estimate``: 0.18, 0.24, 0.49 rad) is close
   for the stiff joints 1 and 2 but noticeably off for the soft wrist.
-* The error shrinks like 1/Kp, so a stiffer PD hides gravity better, but it
-  never vanishes where gravity exerts a torque; only the compensation removes
-  it (or an integral term, which the lab does not use).
+* A stiffer PD hides gravity better, but the error never vanishes where
+  gravity exerts a torque; only the compensation removes it (or an integral
+  term, which the lab does not use).
 * Switched off mid-run, the compensation's torque disappears at once, the arm
-  drops to the same q* and the PD torque rises until it has taken over the
-  gravity load (bottom panel: solid PD torque, dashed g(q)).
+  drops to the same q* (``simulated_error_switched``) and the PD torque rises
+  until it has taken over the gravity load (bottom panel: solid PD torque,
+  dashed g(q)).
 """
 
 # %% Parameters a student may want to change
@@ -46,8 +60,9 @@ T_FINAL = 6.0  # s
 # %% The predicted rest pose without compensation
 def predicted_rest_pose(arm: Arm, Kp: np.ndarray, q_d: np.ndarray) -> np.ndarray:
     """Joint angles q* (rad) where PD control without gravity compensation comes to rest."""
-    # BEGIN SOLUTION (Task 6) solve Kp (q_d - q) = g(q) for q numerically
-    # HINT: scipy.optimize.root on the residual torque, starting from q_d; check .success
+    # BEGIN SOLUTION (Task 6) the rest pose q* of PD control without gravity compensation
+    # HINT: at rest, which torques are left in eq. (4)? Their sum must vanish: solve that for q
+    # HINT: with scipy.optimize.root on the residual torque, starting from q_d; check .success
     solution = scipy.optimize.root(lambda q: Kp @ (q_d - q) - arm.gravity(q), q_d, tol=1e-13)
     if not solution.success:
         raise RuntimeError(f"no rest pose found: {solution.message}")
@@ -56,7 +71,28 @@ def predicted_rest_pose(arm: Arm, Kp: np.ndarray, q_d: np.ndarray) -> np.ndarray
     return q_star
 
 
+def estimated_error(arm: Arm, Kp: np.ndarray, q_d: np.ndarray) -> np.ndarray:
+    """First-order estimate of the steady-state error q_d - q* (rad), without a solver."""
+    # BEGIN SOLUTION (Task 6) the error estimate with the gravity load taken at q_d
+    # HINT: the balance of the first blank, with g evaluated at q_d instead of q*: then it is
+    # HINT: linear in the error (np.linalg.solve)
+    error = np.linalg.solve(Kp, arm.gravity(q_d))
+    # END SOLUTION
+    return error
+
+
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "predicted_error": "rad",
+    "linear_estimate": "rad",
+    "simulated_error_without": "rad",
+    "simulated_error_switched": "rad",
+    "error_with_compensation": "rad",
+    "prediction_mismatch": "rad",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams())
@@ -78,7 +114,7 @@ def main(out_dir=None, quick=False) -> dict:
 
     q_star = predicted_rest_pose(arm, Kp, q_d)
     predicted = q_d - q_star
-    linear = np.linalg.solve(Kp, arm.gravity(q_d))  # first-order estimate Kp^-1 g(q_d)
+    linear = estimated_error(arm, Kp, q_d)
     error_without = q_d - without_g.q[-1]
     error_switched = q_d - switched.q[-1]
     error_with = q_d - with_g.q[-1]
@@ -92,8 +128,8 @@ def main(out_dir=None, quick=False) -> dict:
                       f"{np.rad2deg(np.abs(error_with).max()):.1g} deg", fontsize=10)
     plot_joint_angles(axes[1], without_g.t, without_g.q, reference=q_star,
                       reference_label=r"predicted $q^*$")
-    axes[1].set_title(r"without compensation: rest pose $q^*$ from $K_p(q_d - q^*) = g(q^*)$ "
-                      f"(dashed); error {_degrees(predicted)} deg", fontsize=10)
+    axes[1].set_title(r"without compensation: the predicted rest pose $q^*$ (dashed); "
+                      f"error {_degrees(predicted)} deg", fontsize=10)
     before = switched.t < t_off
     plot_joint_angles(axes[2], switched.t, switched.q,
                       reference=np.where(before[:, None], q_d, q_star),
@@ -116,7 +152,7 @@ def main(out_dir=None, quick=False) -> dict:
 
     return {
         "predicted_error": predicted.tolist(),  # rad, q_d - q* from the rest condition
-        "linear_estimate": linear.tolist(),  # rad, Kp^-1 g(q_d)
+        "linear_estimate": linear.tolist(),  # rad, the first-order estimate of q_d - q*
         "simulated_error_without": error_without.tolist(),  # rad, at the end of the run
         "simulated_error_switched": error_switched.tolist(),  # rad
         "error_with_compensation": float(np.abs(error_with).max()),  # rad

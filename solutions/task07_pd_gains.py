@@ -4,23 +4,39 @@ The joint PD controller with gravity compensation of Task 5 moves the arm
 from q_i = [-60, -30, 20] deg to q_d for four representative pairs of
 constant diagonal gains, all made from Task 5's gains (rounded) by scaling:
 
-* soft:         Kp / 4,  Kd / 2   (each joint alone: omega / 2, same zeta)
-* stiff:        Kp * 2.25, Kd * 1.5 (omega * 1.5, same zeta)
-* under-damped: Kp,      Kd / 5   (same omega, zeta / 5)
-* over-damped:  Kp,      Kd * 3   (same omega, zeta * 3)
+* soft:         Kp / 4,    Kd / 2
+* stiff:        Kp * 2.25, Kd * 1.5
+* under-damped: Kp,        Kd / 5
+* over-damped:  Kp,        Kd * 3
 
-For a joint on its own, with inertia m = M_ii(q_d), the pair (Kp_i, Kd_i)
-means a natural frequency omega_i = sqrt(Kp_i / m) and a damping factor
-zeta_i = Kd_i / (2 sqrt(Kp_i m)); the panel titles give these numbers. What
-the figure (angles on the left, torques on the right) shows:
+What does a gain pair mean? For a joint on its own, with inertia
+m = M_ii(q_d), the pair (Kp_i, Kd_i) fixes a natural frequency omega_i and a
+damping factor zeta_i; the blank computes them, and the panel titles give
+the numbers (``cases.joint_omega``, ``cases.joint_zeta``). Work out first
+what each scaling above does to omega and zeta.
+BEGIN SOLUTION
+Comparing m ddq + Kd_i dq + Kp_i q = 0 with ddq + 2 zeta omega dq + omega^2 q = 0:
 
-* Kp sets the speed: four times the stiffness doubles omega and halves the
-  time to the goal, Kd must grow with sqrt(Kp) to keep the same shape.
+    omega_i = sqrt(Kp_i / m),    zeta_i = Kd_i / (2 sqrt(Kp_i m)).
+
+So soft halves omega and keeps zeta, stiff multiplies omega by 1.5 and
+keeps zeta, and the last two keep omega and divide zeta by 5 or multiply it
+by 3. Four times the stiffness doubles omega, and Kd must grow with
+sqrt(Kp) to keep the same shape.
+END SOLUTION
+
+What the figure (angles on the left, torques on the right) shows:
+
+* Kp sets the speed: the stiff case settles in under 1 s, the soft one
+  needs about 3 s (``cases.settling_time``).
 * The price of speed is torque: the PD torque starts at Kp times the initial
-  error, so the stiff case asks for by far the largest torque peak.
+  error, so the stiff case asks for by far the largest torque peak (about
+  440 N m against 60 N m for the soft case, ``cases.peak_torque``).
 * Kd sets the shape: too little damping and the joints overshoot and ring,
-  which couples into the other joints through M(q); too much and they creep
-  towards q_d, slower even than the soft case.
+  which couples into the other joints through M(q) (the under-damped wrist
+  swings past its goal by more than its whole step, ``cases.overshoot``, and
+  has not settled at the end); too much and they creep towards q_d, slower
+  even than the soft case.
 * The torque peak is set by Kp alone: it comes at the start, at rest, when
   the damper exerts nothing yet, so the under- and over-damped cases share it.
 """
@@ -69,6 +85,18 @@ def joint_frequency_and_damping(Kp, Kd, inertias) -> tuple[np.ndarray, np.ndarra
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "cases.Kp": "N m/rad",
+    "cases.Kd": "N m s/rad",
+    "cases.joint_omega": "rad/s",
+    "cases.joint_zeta": "",
+    "cases.overshoot": "",
+    "cases.settling_time": "s",
+    "cases.peak_torque": "N m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams())

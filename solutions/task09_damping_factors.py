@@ -2,38 +2,53 @@
 
 The damped PD controller of Task 8 (damping matrix from the square-root
 method, redesigned from M(q) at every call, gravity compensated) runs for
-three damping factors zeta, in two experiments:
+three damping factors zeta (``zetas``), in two experiments:
 
 1. The step of Tasks 5-8, from q_i = [-60, -30, 20] deg to q_d. First figure:
    one panel per joint, one curve per zeta.
 2. A small step (1 deg at most) along the slowest mode shape of the loop at
-   q_d, i.e. a deflection q - q_d = a v with K_p v = omega^2 M(q_d) v. The loop
-   then moves in this one mode only and behaves like the textbook
-   oscillator x'' + 2 zeta omega x' + omega^2 x = 0, whose overshoot is
-   exp(-pi zeta / sqrt(1 - zeta^2)) (zero for zeta >= 1). Second figure.
+   q_d, i.e. a deflection q - q_d = a v with K_p v = omega^2 M(q_d) v
+   (omega about 4.9 rad/s, ``mode_frequency``). The loop then moves in this
+   one mode only and behaves like the textbook oscillator
+   x'' + 2 zeta omega x' + omega^2 x = 0. Second figure.
+
+The two blanks are that textbook oscillator: the overshoot of its step
+response as a function of zeta, and its free response from rest (it has
+three forms: under-, critically and over-damped).
+BEGIN SOLUTION
+The first maximum comes half a damped period after the start, so the
+overshoot is exp(-pi zeta / sqrt(1 - zeta^2)), and zero for zeta >= 1.
+END SOLUTION
 
 What the figures and numbers show:
 
 * Small zeta: a fast rise, but a large overshoot and a long ringing. zeta = 1:
   no overshoot of the mode and a quick settling without oscillation. In
   between, zeta = 0.7 gives a small overshoot and a settling time close to
-  that of zeta = 1.
+  that of zeta = 1 (``overshoot``: about 54 %, 5.5 % and 0; ``settling_time``:
+  about 4.0, 1.2 and 1.1 s).
 * Along a single mode the simulation follows the textbook curve (dashed in
-  the second figure), and every joint overshoots by the same fraction. What
-  is left of the difference comes from the factorization: its modal damping
-  is a few percent below zeta (Task 8). The textbook formula evaluated with
-  the damping the loop really has in this mode (from its eigenvalues) gives
-  the simulated overshoot almost exactly; METHOD = "double_diagonalization"
-  removes the difference altogether.
-* For zeta = 1 the factorization is exactly critical: M s^2 + Kd s + Kp then
-  equals (M1 s + K1)^2, so every mode has a double real root, at the
-  eigenvalues of M1^-1 K1 rather than at the undamped frequencies. Its
-  response is therefore a little faster than the textbook curve drawn with
-  the undamped omega.
+  the second figure, ``predicted_overshoot``, ``predicted_settling_time``),
+  and every joint overshoots by the same fraction. What is left of the
+  difference comes from the factorization: its modal damping is a few
+  percent below zeta (Task 8; ``loop_zeta``: 0.19 and 0.68 for 0.2 and 0.7).
+  The textbook formula evaluated with the damping the loop really has in
+  this mode (from its eigenvalues) gives the simulated overshoot almost
+  exactly (``predicted_overshoot_loop_zeta``); METHOD =
+  "double_diagonalization" removes the difference altogether.
+* For zeta = 1 the factorization makes every mode exactly critical, with a
+  double real root, but not at the undamped frequencies: its response is
+  therefore a little faster than the textbook curve drawn with the undamped
+  omega (settling after about 1.1 s instead of 1.2 s).
+BEGIN SOLUTION
+  With zeta = 1, M s^2 + Kd s + Kp equals (M1 s + K1)^2, so the double roots
+  lie at the eigenvalues of -M1^-1 K1.
+END SOLUTION
 * For the large step the joints do not follow the textbook numbers: the step
   excites all three modes at once, and each joint sees a mix of them with
   different frequencies (the light wrist overshoots its goal even for
-  zeta = 1). The ordering stays: more damping, less overshoot.
+  zeta = 1, by about 0.9 of its step, ``large_step_overshoot``). The ordering
+  stays: more damping, less overshoot.
 """
 
 # %% Parameters a student may want to change
@@ -99,6 +114,22 @@ def slowest_mode(M: np.ndarray, Kp: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "zetas": "",
+    "mode_frequency": "rad/s",
+    "overshoot": "",
+    "predicted_overshoot": "",
+    "loop_zeta": "",
+    "predicted_overshoot_loop_zeta": "",
+    "settling_time": "s",
+    "predicted_settling_time": "s",
+    "textbook_deviation": "",
+    "large_step_overshoot": "",
+    "large_step_settling_time": "s",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
@@ -177,7 +208,7 @@ def main(out_dir=None, quick=False) -> dict:
         "zetas": list(ZETAS),
         "mode_frequency": omega,  # rad/s, slowest mode at q_d
         "overshoot": [float(x) for x in measured_os],  # fraction, small single-mode step
-        "predicted_overshoot": predicted_os,  # exp(-pi zeta / sqrt(1 - zeta^2))
+        "predicted_overshoot": predicted_os,  # textbook oscillator with zeta
         "loop_zeta": loop_zeta,  # damping factor of the slowest mode of the linear loop
         "predicted_overshoot_loop_zeta": [textbook_overshoot(zl) for zl in loop_zeta],
         "settling_time": [float(x) for x in measured_ts],  # s, 2 % band, small step

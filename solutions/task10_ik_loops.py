@@ -2,39 +2,55 @@
 
 Both iterative inverse kinematics methods of lab section 2.3 are one feedback
 loop (Problem 2.3.6): the pose error e = x_d - f(q_k) is amplified by a gain K,
-mapped to a joint step by J^T(q_k) (gradient method) or J^-1(q_k) (Newton's
-method), and added to q_k by a unit delay, q_{k+1} = q_k + dq_k. The forward
-kinematics closes the loop. You write the two update laws; the script runs
-the loop with them, draws both loops as block diagrams and sweeps the gain.
+mapped to a joint step dq_k, and added to q_k by a unit delay,
+q_{k+1} = q_k + dq_k. The forward kinematics closes the loop. You write the
+two update laws, the joint step of each method (which matrix, evaluated at
+q_k, turns the amplified error into dq_k?); the script runs the loop with them,
+draws both loops as block diagrams and sweeps the gain.
+BEGIN SOLUTION
+The gradient method maps the error with J^T(q_k), Newton's method with
+J^-1(q_k).
+END SOLUTION
 
-What to take away from the figures:
+What to take away from the figures and the printed numbers:
 
 * The loop is an integrator in disguise. With a Simulink integrator and a
   fixed-step Euler solver of step h, the integrator is this unit delay with
   the gain K h. In continuous time the loop would settle for any K > 0; the
   upper limit of the gain comes from taking finite steps.
-* Near the solution the error obeys a linear recursion: e_{k+1} = (1 - K) e_k
-  for Newton, e_{k+1} = (I - K J J^T) e_k for the gradient method. Newton's
-  loop is stable for 0 < K < 2 on any arm, and K = 1 removes the linear term:
-  quadratic convergence in a handful of iterations. The gradient loop is stable
-  for K < 2 / sigma_max^2(J) at the solution, which depends on the arm and the
+* Newton's loop is stable for 0 < K < 2 on any arm
+  (``newton_analytic_bound``), and with K = 1 it converges quadratically, in a
+  handful of iterations (7 here, ``newton_fewest_iterations``, at
+  ``newton_gain_of_fewest`` = 1). The gradient loop is stable for
+  K < 2 / sigma_max^2(J) at the solution (0.463 here,
+  ``gradient_analytic_bound``), which depends on the arm and the
   configuration.
+BEGIN SOLUTION
+  Why: near the solution the error obeys a linear recursion,
+  e_{k+1} = (1 - K) e_k for Newton and e_{k+1} = (I - K J J^T) e_k for the
+  gradient method; K = 1 removes Newton's linear term altogether.
+END SOLUTION
 * The gain sweep shows the trade-off. For the gradient method each error
   mode i shrinks by |1 - K sigma_i^2| per step. Raising K speeds up the slow
   mode (smallest sigma), but the fast mode starts to overshoot (flip sign at
   every step) above 1/sigma_max^2. Close to the bound 2/sigma_max^2 it hardly
   decays any more, and above the bound it grows: the loop never settles. The
-  best gain balances the two modes, just below the bound here. For Newton
-  all modes shrink by |1 - K|, fastest at K = 1. The measured limits agree
-  with the analytic bounds to the resolution of the sweep.
+  best gain balances the two modes (``gradient_optimal_gain``, 0.454), just
+  below the bound here; the sweep needs the fewest iterations at K = 0.45
+  (``gradient_gain_of_fewest``). For Newton all modes shrink by |1 - K|,
+  fastest at K = 1. The measured limits (``gradient_measured_limit`` 0.46,
+  ``newton_measured_limit`` 1.95) agree with the analytic bounds to the
+  resolution of the sweep (``gradient_sweep_step``, ``newton_sweep_step``).
 * The gradient loop's bound at the start (another configuration) is lower
-  than the one at the solution, so it is only an estimate. The safe default
-  gain of planar3dof.ik stays below the bound at every configuration, but it
-  is slow.
-* The gradient method needs hundreds of iterations even at its best gain:
-  its slowest mode shrinks by 1 - K sigma_min^2 per step, and sigma_min of J
-  is small here. Newton needs a 3x3 linear solve per step instead of a
-  matrix-vector product, but only a few steps.
+  than the one at the solution (0.333, ``gradient_bound_at_start``), so it is
+  only an estimate. The safe default gain of planar3dof.ik stays below the
+  bound at every configuration, but it is slow (0.154,
+  ``gradient_safe_gain``).
+* The gradient method needs hundreds of iterations even at its best gain (555,
+  ``gradient_fewest_iterations``): its slowest mode shrinks by
+  1 - K sigma_min^2 per step, and sigma_min of J is small here. Newton needs a
+  3x3 linear solve per step instead of a matrix-vector product, but only a few
+  steps.
 """
 
 # %% Parameters a student may want to change
@@ -59,7 +75,7 @@ NEWTON_MAX_ITER = 1000
 
 # %% The update laws (Problems 2.3.1 and 2.3.3)
 def transpose_update(J, e, gain) -> np.ndarray:
-    """Joint step of the gradient method, dq = K J^T e (rad), for J (3, 3) and e (3,)."""
+    """Joint step dq (3,) in rad of the gradient method, for J (3, 3), e (3,) and the gain K."""
     # BEGIN SOLUTION (Problem 2.3.3) the gradient step that descends H = |e|^2 / 2
     # HINT: the gradient of H(q) with respect to q is -J^T e
     dq = gain * (J.T @ e)
@@ -68,7 +84,7 @@ def transpose_update(J, e, gain) -> np.ndarray:
 
 
 def newton_update(J, e, gain) -> np.ndarray:
-    """Joint step of Newton's method, dq = K J^-1 e (rad), for J (3, 3) and e (3,)."""
+    """Joint step dq (3,) in rad of Newton's method, for J (3, 3), e (3,) and the gain K."""
     # BEGIN SOLUTION (Problem 2.3.1) the Newton step that solves the linearised equation
     # HINT: f(q + dq) ~ f(q) + J dq = x_d; solve J dq = e (np.linalg.solve), do not invert J
     dq = gain * np.linalg.solve(J, e)
@@ -189,23 +205,31 @@ def draw_loop(ax, step_block: str, name: str, law: str, stable: str) -> None:
     ax.axis("off")
 
 
-# %% Run, check and plot
+# %% Run and plot
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "gradient_measured_limit": "",
+    "gradient_analytic_bound": "",
+    "gradient_sweep_step": "",
+    "gradient_bound_at_start": "",
+    "gradient_optimal_gain": "",
+    "gradient_safe_gain": "",
+    "gradient_fewest_iterations": "",
+    "gradient_gain_of_fewest": "",
+    "gradient_solution_deg": "deg",
+    "newton_measured_limit": "",
+    "newton_analytic_bound": "",
+    "newton_sweep_step": "",
+    "newton_fewest_iterations": "",
+    "newton_gain_of_fewest": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     q0 = np.deg2rad(Q0_DEG)
-
-    # the script's loop against the library's solvers, step by step
-    mine = run_loop(arm, x_d, q0, newton_update, 1.0)
-    theirs = ik.newton(arm, x_d, q0, gain=1.0, tol=TOL)
-    mine_g = run_loop(arm, x_d, q0, transpose_update, 0.3, max_iter=GRADIENT_MAX_ITER)
-    theirs_g = ik.gradient(arm, x_d, q0, gain=0.3, tol=TOL, max_iter=GRADIENT_MAX_ITER)
-    same_length = (mine.iterations == theirs.iterations
-                   and mine_g.iterations == theirs_g.iterations)
-    loop_vs_library = max(np.abs(mine.errors - theirs.errors).max(),
-                          np.abs(mine_g.errors - theirs_g.errors).max()) if same_length \
-        else np.inf
 
     # gain sweeps
     g_first, g_last, g_step = (0.20, 0.50, 0.05) if quick else GRADIENT_GAINS
@@ -270,19 +294,20 @@ def main(out_dir=None, quick=False) -> dict:
     fewest_g = min((r for r in gradient_runs if r.converged), key=lambda r: r.iterations)
     fewest_n = min((r for r in newton_runs if r.converged), key=lambda r: r.iterations)
     return {
-        "loop_vs_library": float(loop_vs_library),
         "gradient_measured_limit": float(measured_limit(gradient_runs)),
         "gradient_analytic_bound": float(g_bound),
         "gradient_sweep_step": float(g_step),
         "gradient_bound_at_start": float(g_bound_start),
         "gradient_optimal_gain": float(g_optimal),
         "gradient_safe_gain": float(g_safe),
-        "gradient_fewest_iterations": (float(fewest_g.gain), fewest_g.iterations),
+        "gradient_fewest_iterations": fewest_g.iterations,
+        "gradient_gain_of_fewest": float(fewest_g.gain),
         "gradient_solution_deg": np.rad2deg(q_star).tolist(),
         "newton_measured_limit": float(measured_limit(newton_runs)),
         "newton_analytic_bound": float(n_bound),
         "newton_sweep_step": float(n_step),
-        "newton_fewest_iterations": (float(fewest_n.gain), fewest_n.iterations),
+        "newton_fewest_iterations": fewest_n.iterations,
+        "newton_gain_of_fewest": float(fewest_n.gain),
         "figures": figures,
     }
 

@@ -24,13 +24,16 @@ What to take away from the figures:
 
 * With the interpolator each IK problem starts very close to its solution
   (the target moved little during one sample), so Newton converges in two or
-  three iterations and stays on the branch of the current configuration
-  (elbow up, q2 < 0). The TCP follows the straight path between the waypoints
-  to within about 1.5 cm, and the torques stay moderate.
+  three iterations (``cases.ik_max_iterations``) and stays on the branch of
+  the current configuration (elbow up, q2 < 0; ``cases.branch_changes`` 0).
+  The TCP follows the straight path between the waypoints to within about
+  1.5 cm (``cases.max_path_deviation``), and the torques stay moderate (below
+  40 N m, ``cases.peak_torque``).
 * Without the velocity reference the PD damps the very motion it is asked to
   make: the arm lags behind x_d by roughly Kd/Kp times the speed (about
-  0.1 s here), more than ten centimetres at the fastest point. It still
-  arrives at every waypoint, only later.
+  0.1 s here), more than ten centimetres at the fastest point (14 cm,
+  ``cases.max_position_error``). It still arrives at every waypoint, only
+  later.
 * With a step the IK has to jump a long way, from the current joint angles
   to the new target; this is why the lab says the interpolator needs care.
   Newton's first full step from q_i lands on the other branch, as in
@@ -38,12 +41,14 @@ What to take away from the figures:
   towards q2 = 0. Near q2 = 0 the Jacobian is close to singular and the
   Newton step is huge, so the branch it lands on flips with tiny changes of
   the start: the two basins of attraction meet at the singularity. From one
-  sample to the next q_d switches between elbow up and elbow down. The
-  torques switch with it, by Kp times the distance between the branches
-  (hundreds of N m), and the arm is trapped near the stretched elbow,
-  chattering at the sample rate. It never gets to the waypoints. Some IK
-  calls do not converge within the iteration budget of a real-time block;
-  the block then holds the last good q_d and counts the failure.
+  sample to the next q_d switches between elbow up and elbow down (several
+  hundred times, ``cases.branch_changes``). The torques switch with it, by Kp
+  times the distance between the branches (hundreds of N m; the peak is about
+  950 N m, ``cases.peak_torque``), and the arm is trapped near the stretched
+  elbow, chattering at the sample rate. It never gets to the waypoints (it
+  ends 0.4 m from the last one, ``cases.final_position_error``). Some IK calls
+  do not converge within the iteration budget of a real-time block; the block
+  then holds the last good q_d and counts the failure (``cases.ik_failures``).
 * So the interpolator does more than smooth the torques. It keeps every IK
   problem small, which keeps the solution on one branch and away from the
   basin boundaries of the iteration.
@@ -159,6 +164,25 @@ def summary(result, controller, x_ref, poses) -> dict:
 
 
 # %% Figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "cases.success": "",
+    "cases.max_position_error": "m",
+    "cases.final_position_error": "m",
+    "cases.max_orientation_error_deg": "deg",
+    "cases.max_path_deviation": "m",
+    "cases.peak_torque": "N m",
+    "cases.peak_torques": "N m",
+    "cases.ik_failures": "",
+    "cases.ik_failure_kinds": "",
+    "cases.ik_max_iterations": "",
+    "cases.branch_changes": "",
+    "cases.finite": "",
+    "waypoints": "m, m, rad",  # rows [x, y, phi]; the first is f(q_i)
+    "elbow_of_start": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

@@ -19,47 +19,52 @@ frequency of 10 to 15 rad/s, and D = 50 N s/m a damping factor of 0.6 to
 0.95 (the closed loop linearised at the poses of this run). The same D
 overdamps the light direction (zeta about 2.2), which then creeps in with a
 time constant of about D / K = 0.125 s, still fast. Measured: the TCP stays
-within 1 % of each regular step after 0.4 to 0.6 s. More damping would slow
+within 1 % of each regular step after 0.4 to 0.6 s (``regular.settling_time``).
+More damping would slow
 the light direction down, less would let the heavy one ring (Task 14).
 Joint friction is switched off (FRICTION): then the controller is all the
 damping there is, and what it leaves undamped stays visible.
 
 What the figures and numbers show:
 
-* Regular targets: the TCP arrives and stays (final errors 0.1 to 0.6 mm),
-  but the arm never comes to rest. Two task coordinates and three joints
+* Regular targets: the TCP arrives and stays (final errors 0.1 to 0.6 mm,
+  ``regular.final_error``), but the arm never comes to rest. Two task coordinates and three joints
   leave one direction of joint motion that does not move the TCP (the
   nullspace motion of lab 2.5). The spring does not see it, and the damper,
   which feels only the TCP velocity, cannot slow it down. Every jump of x_d
   sets it going, and without friction it goes on: in the second half of each
-  hold the joints still turn by 34 to 75 deg at about 1 rad/s while the TCP
-  stays on target, and the TCP orientation phi, which nothing controls,
-  drifts by 19 to 38 deg. The kinetic and spring energy T + U_K falls only
-  while the TCP moves; what is left on the plateaus (0.05 to 0.15 J) is the
-  kinetic energy of this motion. Through the velocity-dependent forces it
-  also nudges the TCP (up to 4 mm at target 2).
-* [0, 1.5] m: the TCP comes within 5 cm in half a second, but does not
-  arrive: in the second half of the 6 s hold it still moves 4 to 21 mm below
-  the target, and the arm swings through the stretched pose, elbow and
-  wrist bending to one side and then the other (up to 30 deg at first,
-  still up to 17 deg at the end). The translational manipulability
-  sqrt(det(J_t J_t^T)) swings with them and dips to 0.06 m^2 (about 0.45 at
-  the regular targets), but it never reaches zero. Why: at the stretched arm
-  the TCP can move only along the boundary circle, so the Jacobian loses
-  rank, and with it the mapping from Cartesian forces to joint torques: a
-  force along the arm produces no joint torque at all. Near that pose,
-  bending the elbow or the wrist moves the TCP in or out only by the square
-  of the bending. So the spring's pull towards the boundary hardly reaches
-  the joints (the stiffness along the radius vanishes at the boundary), and
-  the damper hardly feels the bending (the radial TCP velocity it acts on is
-  the bending times its rate, small near the stretched pose). The arm
-  arrives with kinetic energy that the controller can hardly take out; it
-  goes into the bending motion, which there is almost a nullspace motion
+  hold the joints still turn by 34 to 75 deg (``regular.late_joint_travel_deg``)
+  at 0.7 to 1.4 rad/s (``regular.late_nullspace_speed``) while the TCP stays
+  on target, and the TCP orientation phi, which nothing controls, drifts by
+  19 to 38 deg (``regular.late_phi_travel_deg``). The kinetic and spring
+  energy T + U_K falls only while the TCP moves; what is left on the plateaus
+  (0.05 to 0.15 J) is the kinetic energy of this motion. Through the
+  velocity-dependent forces it also nudges the TCP (up to 4 mm at target 2,
+  ``regular.late_max_error``).
+* [0, 1.5] m: the TCP comes within 5 cm in half a second, but does not arrive:
+  in the second half of the 6 s hold it still moves 4 to 21 mm below the
+  target (``singular.late_max_error``), and the arm swings through the
+  stretched pose, elbow and wrist bending to one side and then the other (up
+  to 30 deg at first, still up to 17 deg at the end). The translational
+  manipulability sqrt(det(J_t J_t^T)) swings with them and dips to 0.06 m^2
+  (``singular.min_manipulability``; about 0.45 at the regular targets,
+  ``regular.final_manipulability``), but it never reaches zero. Why: at the
+  stretched arm the TCP can move only along the boundary circle, so the
+  Jacobian loses rank, and with it the mapping from Cartesian forces to joint
+  torques: a force along the arm produces no joint torque at all. Near that
+  pose, bending the elbow or the wrist moves the TCP in or out only by the
+  square of the bending. So the spring's pull towards the boundary hardly
+  reaches the joints (the stiffness along the radius vanishes at the
+  boundary), and the damper hardly feels the bending (the radial TCP velocity
+  it acts on is the bending times its rate, small near the stretched pose).
+  The arm arrives with kinetic energy that the controller can hardly take out;
+  it goes into the bending motion, which there is almost a nullspace motion
   too, and the TCP is pulled inwards whenever the arm bends. T + U_K keeps
-  falling, but slowly, and the arm creeps towards the stretched pose only
-  over tens of seconds: in a side run with a 20 s hold the error was still
-  about 3 mm at the end. With the default joint friction of 0.1 N m s/rad it
-  came down to about 0.1 mm in those 20 s.
+  falling (from 68 J just after the jump to 0.03 J at the end,
+  ``energy_at_last_jump``, ``energy_end``), but slowly, and the arm creeps
+  towards the stretched pose only over tens of seconds: in a side run with a
+  20 s hold the error was still about 3 mm at the end. With the default joint
+  friction of 0.1 N m s/rad it came down to about 0.1 mm in those 20 s.
 """
 
 # %% Parameters a student may want to change
@@ -79,6 +84,7 @@ from planar3dof.plotting import (
     task_figure,
 )
 from planar3dof.tasks import output_dir
+from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import sequence, step
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start at rest (the lab's q_i); x_d starts at f(q_i)
@@ -154,28 +160,27 @@ def translational_jacobian(arm, q) -> np.ndarray:
     return arm.jacobian(q)[:, :2, :]
 
 
-def manipulability(J_t: np.ndarray) -> np.ndarray:
-    """sqrt(det(J_t J_t^T)) (N,) in m^2 for the Jacobians J_t (N, 2, 3)."""
-    return np.sqrt(np.abs(np.linalg.det(J_t @ np.swapaxes(J_t, 1, 2))))
-
-
 def nullspace_speed(J_t: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """Size (N,) in rad/s of the part of dq (N, 3) that does not move the TCP.
 
-    The component of dq orthogonal to the rows of J_t (N, 2, 3), i.e. what is left
-    after removing its projection onto the row space.
+    Two task coordinates and three joints leave one such direction of joint motion:
+    the unit vector n with J_t n = 0, here the normalised cross product of the two
+    rows of J_t (N, 2, 3). The speed is |n . dq|.
     """
-    rows = np.linalg.pinv(J_t) @ J_t  # (N, 3, 3) projector onto the row space
-    return np.linalg.norm(dq - (rows @ dq[..., None])[..., 0], axis=1)
+    n = np.cross(J_t[:, 0], J_t[:, 1])
+    return np.abs(np.einsum("ni,ni->n", n, dq)) / np.linalg.norm(n, axis=1)
 
 
-def hold_summary(r, J_t, x_d, t_a, t_b) -> dict:
-    """Numbers of one hold [t_a, t_b) of the target x_d: error, settling, motion after it."""
+def hold_summary(r, J_t, m, x_d, t_a, t_b) -> dict:
+    """Numbers of one hold [t_a, t_b) of the target x_d: error, settling, motion after it.
+
+    ``J_t`` (N, 2, 3) and the manipulability ``m`` (N,) belong to the samples of ``r``.
+    """
     inside = (r.t >= t_a) & (r.t < t_b)
     t, x, q, dq, J_t = r.t[inside], r.x[inside, :2], r.q[inside], r.dq[inside], J_t[inside]
+    m = m[inside]
     error = np.linalg.norm(x - x_d, axis=1)
     late = t >= 0.5 * (t_a + t[-1])  # second half of the hold
-    m = manipulability(J_t)
     return {
         "target": np.round(x_d, 6).tolist(),  # m
         "final_error": float(error[-1]),  # m, |x - x_d| at the end of the hold
@@ -195,6 +200,38 @@ def hold_summary(r, J_t, x_d, t_a, t_b) -> dict:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+HOLD_UNITS = {  # the fields of hold_summary
+    "target": "m",
+    "final_error": "m",
+    "settling_time": "s",
+    "late_max_error": "m",
+    "late_mean_error": "m",
+    "late_joint_travel_deg": "deg",
+    "late_phi_travel_deg": "deg",
+    "late_nullspace_speed": "rad/s",
+    "late_tcp_speed": "m/s",
+    "final_q_deg": "deg",
+    "final_dq_deg": "deg/s",
+    "final_tcp": "m",
+    "final_manipulability": "m^2",
+    "min_manipulability": "m^2",
+}
+UNITS = {
+    "success": "",
+    "message": "",
+    "K": "N/m",
+    "D": "N s/m",
+    "jump_times": "s",
+    **{f"regular.{name}": unit for name, unit in HOLD_UNITS.items()},
+    **{f"singular.{name}": unit for name, unit in HOLD_UNITS.items()},
+    "singular_final_nullspace_speed": "rad/s",
+    "energy_at_last_jump": "J",
+    "energy_end": "J",
+    "peak_torque": "N m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
@@ -213,12 +250,13 @@ def main(out_dir=None, quick=False) -> dict:
         raise RuntimeError(r.message)
 
     J_t = translational_jacobian(arm, r.q)
+    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)), m^2
     ends = [*jumps[1:], np.inf]  # the last hold runs to the end
-    holds = [hold_summary(r, J_t, targets[k + 1], jumps[k], ends[k]) for k in range(len(jumps))]
+    holds = [hold_summary(r, J_t, m, targets[k + 1], jumps[k], ends[k])
+             for k in range(len(jumps))]
     regular, singular = holds[:-1], holds[-1]
     x_ref = x_d(r.t)[0]
     error = np.linalg.norm(r.x[:, :2] - x_ref, axis=1)
-    m = manipulability(J_t)
     energy = r.kinetic_energy + spring_energy(r.x[:, :2], x_ref, K)
     v_null = nullspace_speed(J_t, r.dq)
     last = r.t >= jumps[-1]

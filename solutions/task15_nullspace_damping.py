@@ -27,42 +27,47 @@ What the figures and numbers show, and why (numbers of the full run):
 
 * Without nullspace damping the self-motion goes on: with gravity compensated
   there is no potential along the self-motion, and the task damper only sees
-  TCP velocities, so the kinetic energy stays in it (99.9 % after 2.5 s). The
-  speed v changes (from 1 to about 0.7 rad/s) because the inertia felt along n
-  changes with the configuration; the joints swing by 50 to 100 deg while the
-  TCP stays within 0.2 mm of the target (figure 1).
+  TCP velocities, so the kinetic energy stays in it (99.9 % after 2.5 s,
+  ``cases.kinetic_energy_ratio_end_start``). The speed v changes (from 1 to
+  about 0.7 rad/s, ``cases.self_motion_speed_end``) because the inertia felt
+  along n changes with the configuration; the joints swing by 50 to 100 deg
+  (``cases.joint_travel_deg``) while the TCP stays within 0.2 mm of the
+  target (``cases.max_tcp_deviation``; figure 1).
 * With nullspace damping the self-motion decays exponentially, to 5 % in about
-  0.39 s and to about 1e-9 rad/s at the end. For the dynamically consistent
-  projector the closed loop linearised at q0 (planar3dof.analysis.linearize)
-  has the eigenvalue -D_n / (n^T M n), the damping divided by the inertia of
-  the arm along n (about 0.063 kg m^2), and its other eigenvalues, those of the
-  TCP, are the same as without nullspace damping: the term does not touch the
-  task dynamics. With the Moore-Penrose projector the TCP eigenvalues move by
-  about 9 %.
+  0.39 s (``cases.decay_time``) and to about 1e-9 rad/s at the end. For the
+  dynamically consistent projector the closed loop linearised at q0
+  (planar3dof.analysis.linearize) has the eigenvalue -D_n / (n^T M n)
+  (``predicted_rate``, ``cases.linearised_rate``: -7.9 1/s), the damping
+  divided by the inertia of the arm along n (about 0.063 kg m^2,
+  ``inertia_along_n``), and its other eigenvalues, those of the TCP, are the
+  same as without nullspace damping: the term does not touch the task
+  dynamics. With the Moore-Penrose projector the TCP eigenvalues move by
+  about 9 % (``cases.task_eigenvalue_shift``).
 * The projectors differ in what "does not interfere with the TCP" means
   (figure 2). The Moore-Penrose projector removes every part of the torque
   that a Cartesian force could produce: (J_t^+)^T tau_n = 0, no static TCP
-  force. But a torque accelerates all joints through M^-1, and J_t M^-1 tau_n
-  is not zero (about 3 m/s^2 at the start): while the self-motion is braked,
-  the TCP is pushed up to about 1 mm off target. The dynamically consistent
-  projector weights with the inertia so that J_t M^-1 tau_n = 0 (here to
-  1e-15 m/s^2, rounding): tau_n gives the TCP no acceleration. It does
-  correspond to a static TCP force, which does not matter while the TCP is
-  free to move. The TCP deviation left in that case (below 0.1 mm) comes from
+  force (``cases.max_static_force_of_tau_n``). But a torque accelerates all
+  joints through M^-1, and J_t M^-1 tau_n is not zero (about 3 m/s^2 at the
+  start, ``cases.max_tcp_acceleration_from_tau_n``): while the self-motion is
+  braked, the TCP is pushed up to about 1 mm off target. The dynamically
+  consistent projector weights with the inertia so that J_t M^-1 tau_n = 0
+  (here to 1e-15 m/s^2, rounding): tau_n gives the TCP no acceleration. It
+  does correspond to a static TCP force (up to 1.8 N), which does not matter
+  while the TCP is free to move. The TCP deviation left in that case (below 0.1 mm) comes from
   the self-motion itself, through the centrifugal and Coriolis forces, and it
   fades with it.
 * Plain joint damping ("unprojected") brakes the self-motion too, and in the
   first scenario it behaves like the Moore-Penrose version: there dq is pure
-  self-motion, and with an isotropic D_n the Moore-Penrose projection leaves
-  a damping torque of pure self-motion unchanged. The
-  difference shows when the TCP has to move (second scenario, bottom panel):
-  unprojected damping also resists the joint motion that carries the TCP, a
-  drag force on the TCP on top of the acceleration through M^-1, and it moves
-  the TCP path furthest from that of the undamped arm (about 2.6 mm, against
-  1.6 mm with the Moore-Penrose and 0.6 mm with the dynamically consistent
-  projector). What is left in the last case again comes from the self-motion
-  (which the move excites in the undamped arm and the damping removes), not
-  from an acceleration by tau_n.
+  self-motion, and with an isotropic D_n the Moore-Penrose projection leaves a
+  damping torque of pure self-motion unchanged. The difference shows when the
+  TCP has to move (second scenario, bottom panel): unprojected damping also
+  resists the joint motion that carries the TCP, a drag force on the TCP on
+  top of the acceleration through M^-1, and it moves the TCP path furthest
+  from that of the undamped arm (about 2.6 mm, against 1.6 mm with the
+  Moore-Penrose and 0.6 mm with the dynamically consistent projector;
+  ``cases.moving_max_path_difference``). What is left in the last case again
+  comes from the self-motion (which the move excites in the undamped arm and
+  the damping removes), not from an acceleration by tau_n.
 """
 
 # %% Parameters a student may want to change
@@ -162,11 +167,21 @@ def self_motion_direction(J: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
-def closed_loop(x_d, projector):
-    """Impedance + gravity compensation (+ nullspace damping with ``projector``)."""
+def closed_loop(x_d, projector) -> ControllerSum:
+    """The controller of one case: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
+
+    The translational impedance of Task 13 (K_T, D_T) and gravity compensation, plus the
+    nullspace damping (D_N, ``projector``) as the part named "nullspace" unless
+    ``projector`` is None.
+    """
+    # BEGIN SOLUTION (Problem 2.5.3) the nullspace damping in the loop, next to the impedance
+    # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d)
+    # HINT: (your law of Task 13), gravity_compensation, and your nullspace_damping(...) as
+    # HINT: "nullspace" (the evaluation reads tau_parts["nullspace"])
     parts = {"impedance": TranslationalImpedance(K_T, D_T, x_d), "gravity": gravity_compensation}
     if projector is not None:
         parts["nullspace"] = nullspace_damping(D_N * np.eye(3), projector)
+    # END SOLUTION
     return ControllerSum(**parts)
 
 
@@ -219,6 +234,32 @@ def task_eigenvalue_shift(A: np.ndarray, A_ref: np.ndarray) -> float:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "cases.max_tcp_deviation": "m",
+    "cases.final_tcp_deviation": "m",
+    "cases.self_motion_speed_start": "rad/s",
+    "cases.self_motion_speed_end": "rad/s",
+    "cases.speed_ratio_end_start": "",
+    "cases.kinetic_energy_ratio_end_start": "",
+    "cases.decay_time": "s",  # "-": not reached
+    "cases.max_tcp_acceleration_from_tau_n": "m/s^2",
+    "cases.max_static_force_of_tau_n": "N",
+    "cases.joint_travel_deg": "deg",
+    "cases.linearised_rate": "1/s",
+    "cases.task_eigenvalue_shift": "",  # relative
+    "cases.linearised_decay_time": "s",
+    "cases.moving_max_path_difference": "m",
+    "cases.moving_max_tracking_error": "m",
+    "cases.moving_final_self_motion_speed": "rad/s",
+    "cases.moving_max_tcp_acceleration_from_tau_n": "m/s^2",
+    "cases.moving_max_static_force_of_tau_n": "N",
+    "inertia_along_n": "kg m^2",
+    "predicted_rate": "1/s",
+    "target": "m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))

@@ -27,22 +27,25 @@ What the figures and numbers show, and why (numbers of the full run):
   cheapest for its inertia. The elbow closes to about 180 deg, the wrist
   straightens and the whole arm turns: at the end of the move in and during
   the pause all three links lie nearly on one line through the base, and m
-  drops to about 0.004 m^2, under 2 % of M0. Nothing in the controller
-  watches m. On the way in the Cartesian error stays near 1 cm, as with the
-  avoidance. The trouble comes on the way back: the target now moves along
+  drops to about 0.004 m^2, under 2 % of M0 (``min_manipulability_off``,
+  ``fold.min_over_m0``). Nothing in the controller watches m. On the way in
+  the Cartesian error stays near 1 cm, as with the avoidance
+  (``fold.max_error_in``). The trouble comes on the way back: the target now moves along
   the line of the folded links, the one direction in which the TCP cannot
   move at that configuration and in which the spring force produces no joint
   torque (Problem 2.5.4). The arm stays put until the error is large enough
   to tip it out of the line; it then swings round through large joint angles,
-  and the Cartesian error peaks at about 25 cm.
+  and the Cartesian error peaks at about 25 cm (``max_error_out_off``).
 * Scenario 1, avoidance on: the avoidance torque keeps the wrist bent while
-  the elbow folds, and m stays above about 0.2 m^2 (about 0.8 M0: the
-  potential only starts to push below M0, and the target keeps pulling the arm
-  in). The return is tracked with an error of about 1.3 cm, and the arm ends
-  near its start configuration. The dynamically consistent projection keeps
-  the torque from accelerating the TCP directly (Task 15); the Cartesian
-  error on the way in still changes a little (about 16 instead of 13 mm),
-  because the arm moves through other configurations, with other inertia.
+  the elbow folds, and m stays above about 0.2 m^2 (about 0.8 M0,
+  ``min_manipulability_on``, ``min_fraction_of_m0_on``: the potential only
+  starts to push below M0, and the target keeps pulling the arm in). The
+  return is tracked with an error of about 1.3 cm (``max_error_out_on``), and
+  the arm ends near its start configuration (``fold.final_q_deg``). The
+  dynamically consistent projection keeps the torque from accelerating the TCP
+  directly (Task 15); the Cartesian error on the way in still changes a little
+  (about 16 instead of 13 mm), because the arm moves through other
+  configurations, with other inertia.
 * How the start matters: the singular configurations are isolated points in
   the (q2, q3) plane (Task 16, figure 1), and whether a path without
   avoidance runs into one depends on where it starts and on the gains. Q0_DEG
@@ -57,15 +60,18 @@ What the figures and numbers show, and why (numbers of the full run):
   TCP position for manipulability. Near the stretched arm the gradient of m
   points mostly along the direction that moves the TCP inwards, and the
   projection removes that part (Task 16, figure 2). With the avoidance off
-  or projected, m falls to a few thousandths of a m^2. Along the stretched
+  or projected, m falls to a few thousandths of a m^2
+  (``boundary.min_manipulability``). Along the stretched
   arm the spring again has almost no effect, so the radial motion of the TCP
   is hardly damped: the arm keeps swinging to the stretched configuration
   and away from it, the elbow and wrist angles changing sign on the way, m
-  and the Cartesian error (up to about 1 cm) going up and down with it. The
-  projected avoidance makes the swing larger, with torques up to about 90 N
-  m on the way. Only the unprojected avoidance torque keeps m above about
-  0.8 M0, and it pays with a steady Cartesian error of about 2.6 cm: it
-  works against the spring of the task. With the Moore-Penrose projector (a
+  and the Cartesian error (up to about 1 cm, ``boundary.max_error``) going up
+  and down with it. The projected avoidance makes the swing larger, with
+  torques up to about 90 N m on the way (``boundary.max_avoidance_torque``).
+  Only the unprojected avoidance torque keeps m above about 0.8 M0
+  (``boundary.min_over_m0``), and it pays with a steady Cartesian error of
+  about 2.6 cm (``boundary.final_error``): it works against the spring of the
+  task. With the Moore-Penrose projector (a
   run with the same parameters, not part of this script because it is slow)
   the arm reached the stretched configuration and the simulation stopped at
   the singularity of the projector.
@@ -84,6 +90,7 @@ from planar3dof.control import (
 )
 from planar3dof.plotting import plot_errors, plot_stroboscopic, save_figure, task_figure
 from planar3dof.tasks import output_dir
+from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import minimum_jerk, sequence
 
 Q0_DEG = [10.0, 60.0, -16.0]  # start at rest; its TCP position is the first target
@@ -130,12 +137,6 @@ def complete_controller(x_d, avoidance: str | None) -> ControllerSum:
 
 
 # %% Runs and their numbers
-def manipulability(arm, q: np.ndarray) -> np.ndarray:
-    """sqrt(det(J_t J_t^T)) in m^2 for joint angles q of shape (N, 3)."""
-    J = arm.jacobian(q)[:, :2]
-    return np.sqrt(np.maximum(np.linalg.det(J @ np.swapaxes(J, 1, 2)), 0.0))
-
-
 def run(arm, x_d, q0, t_final, avoidance, rate=100.0, rtol=1e-8):
     """One simulation, logged at ``rate`` Hz."""
     t = np.linspace(0.0, t_final, int(round(rate * t_final)) + 1)
@@ -145,7 +146,7 @@ def run(arm, x_d, q0, t_final, avoidance, rate=100.0, rtol=1e-8):
 
 def summary(arm, r, x_d, phases=None) -> dict:
     """Numbers of one run; ``phases`` maps a name to a time interval for the Cartesian error."""
-    m = manipulability(arm, r.q)
+    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
     error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)
     out = {
         "success": bool(r.success),
@@ -167,6 +168,36 @@ def summary(arm, r, x_d, phases=None) -> dict:
 
 
 # %% Simulation and figures
+# unit of each number main() returns (printed with them)
+RUN_UNITS = {  # the fields of summary()
+    "success": "",
+    "message": "",
+    "t_end": "s",
+    "min_manipulability": "m^2",
+    "min_over_m0": "",
+    "final_manipulability": "m^2",
+    "max_error": "m",
+    "final_error": "m",
+    "final_q_deg": "deg",
+    "max_avoidance_torque": "N m",
+}
+UNITS = {
+    **{f"fold.{name}": unit for name, unit in RUN_UNITS.items()},
+    "fold.max_error_in": "m",
+    "fold.max_error_out": "m",
+    **{f"boundary.{name}": unit for name, unit in RUN_UNITS.items()},
+    "boundary.max_error_after_arrival": "m",
+    "min_manipulability_off": "m^2",
+    "min_manipulability_on": "m^2",
+    "min_manipulability_squared_off": "m^4",  # det(J_t J_t^T)
+    "min_manipulability_squared_on": "m^4",
+    "min_fraction_of_m0_on": "",
+    "max_error_out_off": "m",
+    "max_error_out_on": "m",
+    "turning_point": "m",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))

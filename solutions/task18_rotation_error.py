@@ -10,39 +10,51 @@ for every pair of frames. Two steps, each a blank of this script:
   for the planar arm, a turn about z by phi - phi_d. The vector part eps of its
   quaternion gives the lab's rotation error 2 eps (eq. 16), on which the
   rotational spring acts with F_r = -K_r 2 eps;
-* the unit quaternion [eta, eps] of a rotation matrix. The lab's eq. (15)
-  gets eta from the trace and then divides by 4 eta. Near a half turn eta goes
-  to zero: the trace is close to -1, so 1 + trace loses almost all its digits
-  to rounding, and at exactly pi the division is 0 / 0 (see the errata). The
-  robust way (Shepperd's method) uses that every product 4 q_i q_j of the
-  quaternion's components is a linear combination of the entries of R; of the
-  four rows of the 4x4 matrix 4 q q^T it normalises the one with the largest
-  diagonal entry, which is at least 1, so nothing small is ever divided by.
+* the unit quaternion [eta, eps] of a rotation matrix, for every rotation. The
+  lab's eq. (15) gets eta from the trace and then divides by 4 eta. Near a
+  half turn eta goes to zero: the trace is close to -1, so 1 + trace loses
+  almost all its digits to rounding, and at exactly pi the division is 0 / 0
+  (see the errata). The blank asks for a conversion that never divides by a
+  small number (Shepperd's method).
+  BEGIN SOLUTION
+  Shepperd's method uses that every product 4 q_i q_j of the quaternion's
+  components is a linear combination of the entries of R; of the four rows
+  of the 4x4 matrix 4 q q^T it normalises the one with the largest diagonal
+  entry, which is at least 1, so nothing small is ever divided by.
+  END SOLUTION
   q and -q are the same rotation; the script picks eta >= 0, the short way
   round (|angle| <= pi).
 
-The blanks are checked against an independent route: SciPy's Rotation on
-random 3-D rotations (not only turns about z), with rotations by pi - 1e-9 and
-by pi exactly among them, and against the axis-angle formula
-q = [cos(theta/2), sin(theta/2) a].
+The script checks the blanks against the axis-angle formula
+q = [cos(theta/2), sin(theta/2) a] on random 3-D rotations (not only turns
+about z), with rotations by pi - 1e-9 and by pi exactly among them: the
+largest deviation is at rounding level, below 5e-16 (``max_deviation``), and
+every quaternion has eta >= 0 (``min_eta``) and unit norm to rounding
+(``max_norm_error``). The tests also compare them with SciPy's Rotation.
 
 What the figures and numbers show:
 
 * task18_quaternion_error.png, left: the arm, driven by a joint PD along a
   minimum-jerk path, turns its TCP by almost 300 deg past a fixed desired
-  orientation. The error quaternion has eps1 = eps2 = 0 throughout (both frames
-  turn about z) and the angle 2 atan2(eps3, eta) recovered from it equals the
-  planar angle error phi - phi_d wrapped to (-180, 180]. When the error passes
-  180 deg, eta touches 0 and eps3 jumps from +1 to -1: with eta >= 0 the
-  quaternion always describes the shorter of the two turns, so from there on
-  the error is counted from the other side. Right: the same on a sweep of
-  the angle error over two full turns.
+  orientation (from 50 to 340 deg, ``motion_phi_range_deg``). The error
+  quaternion has eps1 = eps2 = 0 throughout (``motion_max_eps_xy``: both
+  frames turn about z) and the angle 2 atan2(eps3, eta) recovered from it
+  equals the planar angle error phi - phi_d wrapped to (-180, 180] to rounding
+  (``motion_max_angle_mismatch_deg``). When the error passes 180 deg, eta
+  touches 0 and eps3 jumps from +1 to -1 (at ``motion_flip_time``): with
+  eta >= 0 the quaternion always describes the shorter of the two turns, so
+  from there on the error is counted from the other side. Right: the same on
+  a sweep of the angle error over two full turns
+  (``sweep_max_angle_mismatch_deg``).
 * task18_near_pi.png: the error of eq. (15) and of Shepperd's method against
   the exact quaternion, for rotations by pi - delta about a skew 3-D axis. As
   1 + trace is about delta^2, its rounding error of about 1e-16 spoils eq.
-  (15) like 1e-16 / delta^2: about 1e-12 at delta = 1e-2, 1e-4 at 1e-6, and
+  (15) like 1e-16 / delta^2: about 1e-12 at delta = 1e-2
+  (``eq15_error_delta_1e-2``), 7e-5 at 1e-6 (``eq15_error_delta_1e-6``), and
   below delta ~ 1e-8 the trace rounds to exactly -1 and eq. (15) returns inf
-  or nan. Shepperd's method stays at rounding level everywhere.
+  or nan (``eq15_finite_near_pi`` for pi - 1e-9, ``eq15_finite_at_pi``).
+  Shepperd's method stays at rounding level everywhere
+  (``shepperd_error_near_pi_max``, about 3e-16).
 * task18_spring_moment.png (Problem 2.6.4): the restoring moment about the
   turning axis against the rotation angle, for the quaternion spring (the
   force -K_r 2 eps mapped with the Jacobian of the quaternion coordinates,
@@ -58,16 +70,20 @@ Why the quaternion is the convenient choice:
   always has one somewhere). Only q and -q name the same rotation.
 * The moment of the quaternion spring is -k sin(theta) about the axis. It is
   smooth and 2 pi periodic: an error of 350 deg gives exactly the moment of
-  -10 deg, so the arm turns 10 deg back instead of 350 deg, and it does not
-  depend on the sign chosen for q. A linear spring on an angle counted as 350
-  deg pulls the long way round with 35 times the moment.
+  -10 deg, 3.47 N m for k = 20 N m/rad (``moment_350_deg``,
+  ``moment_minus_10_deg``), so the arm turns 10 deg back instead of 350 deg,
+  and it does not depend on the sign chosen for q. A linear spring on an
+  angle counted as 350 deg pulls the long way round with 35 times the moment
+  (-122 N m, ``linear_moment_350_deg``).
 * Near the desired orientation 2 eps ~ theta a, so thanks to the factor 2 of
-  eq. (16) the small-angle stiffness is K_r itself (a spring on eps alone
-  would be four times softer).
-* The price is an unstable equilibrium at +-pi: there the moment is zero but
-  any deviation is pushed further away, towards the desired orientation the
-  short way. The moment is bounded by k, while the linear spring grows
-  without limit. Its potential k (1 - cos theta) has its maxima there.
+  eq. (16) the small-angle stiffness is K_r itself (``small_angle_stiffness``;
+  a spring on eps alone would be four times softer).
+* The price is an unstable equilibrium at +-pi: there the moment is zero
+  (``moment_180_deg``) but any deviation is pushed further away, towards the
+  desired orientation the short way (the slope there is +k,
+  ``slope_at_180_deg``). The moment is bounded by k (``max_moment``), while
+  the linear spring grows without limit. Its potential k (1 - cos theta) has
+  its maxima there.
 * Using the force on 2 eps directly as a moment, without the Jacobian of
   Problem 2.6.3 (grey dashes), gives -2 k sin(theta/2): the same stiffness at
   0, but a jump at +-pi, where eps changes sign.
@@ -92,7 +108,7 @@ T_MOVE = 0.25, 3.0  # s: start and duration of the minimum-jerk joint move
 KP = [300.0, 150.0, 30.0]  # N m/rad, joint PD that moves the arm
 KD = [40.0, 15.0, 2.0]  # N m s/rad
 K_ROT = 20.0  # N m/rad, rotational stiffness for the spring comparison (Problem 2.6.4)
-N_RANDOM = 2000  # random 3-D rotations checked against scipy
+N_RANDOM = 2000  # random 3-D rotations checked against the axis-angle formula
 NEAR_PI = 1e-9  # rad: the "almost half turn" pi - NEAR_PI of the checks
 AXIS = [1.0, -2.0, 2.0]  # a skew rotation axis for the near-pi study (normalised below)
 SEED = 18
@@ -120,11 +136,11 @@ def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
     """
     # BEGIN SOLUTION (Task 18) robust rotation-matrix-to-quaternion conversion with eta >= 0
     # HINT: each entry of the 4x4 matrix 4 q q^T is linear in the r_ij: 4 eta^2 = 1 + trace(R),
-    # HINT: 4 eta eps1 = r32 - r23 (eq. 15), and R + R^T gives the products 4 eps_i eps_j
+    # HINT: 4 eta eps = axial_differences(R) (eq. 15), and R + R^T gives the products 4 eps_i eps_j
     # HINT: normalise the row with the largest diagonal entry (Shepperd); flip the sign if eta < 0
     R = np.asarray(R, dtype=float)
     trace = R[0, 0] + R[1, 1] + R[2, 2]
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    v = axial_differences(R)
     Q = np.empty((4, 4))  # 4 q q^T
     Q[0, 0] = 1.0 + trace
     Q[0, 1:] = v
@@ -139,11 +155,17 @@ def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
 
 
 # %% Helpers (given)
+def axial_differences(R: np.ndarray) -> np.ndarray:
+    """[r32 - r23, r13 - r31, r21 - r12] (3,) of a rotation matrix R (3, 3): 4 eta eps, eq. (15)."""
+    R = np.asarray(R)
+    return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+
+
 def quaternion_eq15(R: np.ndarray) -> np.ndarray:
     """The lab's eq. (15) taken literally (divides by 4 eta): to show where it breaks."""
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = 0.5 * np.sqrt(max(1.0 + np.trace(R), 0.0))
-        eps = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (4.0 * eta)
+        eps = axial_differences(R) / (4.0 * eta)
     return np.concatenate([[eta], eps])
 
 
@@ -159,19 +181,6 @@ def half_turn(axis) -> np.ndarray:
     return 2.0 * np.outer(a, a) - np.eye(3)
 
 
-def scipy_deviation(q: np.ndarray, R: np.ndarray) -> float:
-    """|q - q_scipy| with scipy's quaternion reordered to scalar first and signed to eta >= 0.
-
-    At eta = 0 (a half turn) both signs are valid and the smaller difference counts.
-    """
-    x, y, z, w = Rotation.from_matrix(R).as_quat()
-    s = np.array([w, x, y, z])
-    if s[0] < 0.0:
-        s = -s
-    deviation = np.linalg.norm(q - s)
-    return float(min(deviation, np.linalg.norm(q + s)) if s[0] == 0.0 else deviation)
-
-
 def planar_error_quaternion(phi, phi_d: float) -> np.ndarray:
     """Error quaternions (N, 4) of TCP angles phi (N,) against phi_d, via the two blanks."""
     R_d = rotation_z(phi_d)
@@ -180,30 +189,40 @@ def planar_error_quaternion(phi, phi_d: float) -> np.ndarray:
 
 
 # %% Checks, simulation and figures
-def check_against_scipy(n_random: int, rng: np.random.Generator) -> dict:
-    """Deviation of the blanks' quaternion from scipy and from axis-angle, 3-D rotations."""
-    random = Rotation.random(n_random, random_state=rng).as_matrix()
-    axes = rng.normal(size=(4, 3))
-    axes = np.vstack([np.eye(3), axes / np.linalg.norm(axes, axis=1, keepdims=True)])
-    near_pi = [Rotation.from_rotvec((np.pi - NEAR_PI) * a).as_matrix() for a in axes]
-    at_pi = [half_turn(a) for a in axes]
-    quaternions = {name: [quaternion_from_rotation(R) for R in mats]
-                   for name, mats in (("random", random), ("near_pi", near_pi), ("at_pi", at_pi))}
-    deviation = {name: max(scipy_deviation(q, R) for q, R in zip(quaternions[name], mats))
-                 for name, mats in (("random", random), ("near_pi", near_pi), ("at_pi", at_pi))}
-    exact = [axis_angle_quaternion(a, np.pi - NEAR_PI) for a in axes]
-    axis_angle = max(np.linalg.norm(q - e) for q, e in zip(quaternions["near_pi"], exact))
-    half = [axis_angle_quaternion(a, np.pi) for a in axes]  # eta = cos(pi/2) ~ 6e-17
-    axis_angle_pi = max(min(np.linalg.norm(q - e), np.linalg.norm(q + e))
-                        for q, e in zip(quaternions["at_pi"], half))
-    everything = np.array([q for qs in quaternions.values() for q in qs])
+def check_against_axis_angle(n_random: int, rng: np.random.Generator) -> dict:
+    """Deviation of the blank's quaternion from the axis-angle formula, on 3-D rotations.
+
+    Random axes and angles in [-pi, pi], then rotations by pi - NEAR_PI and by pi exactly
+    about the three base axes and four random ones; the matrices come from SciPy's rotation
+    vectors (the half turns from ``half_turn``). At a half turn both signs of q are valid.
+    """
+    axes = rng.normal(size=(n_random, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = rng.uniform(-np.pi, np.pi, n_random)
+    special = rng.normal(size=(4, 3))
+    special = np.vstack([np.eye(3), special / np.linalg.norm(special, axis=1, keepdims=True)])
+    sets = {
+        "random": [(a, angle, Rotation.from_rotvec(angle * a).as_matrix())
+                   for a, angle in zip(axes, angles)],
+        "near_pi": [(a, np.pi - NEAR_PI, Rotation.from_rotvec((np.pi - NEAR_PI) * a).as_matrix())
+                    for a in special],
+        "at_pi": [(a, np.pi, half_turn(a)) for a in special],  # eta = cos(pi/2) ~ 6e-17
+    }
+    deviation, everything = {}, []
+    for name, cases in sets.items():
+        errors = []
+        for a, angle, R in cases:
+            q, exact = quaternion_from_rotation(R), axis_angle_quaternion(a, angle)
+            error = np.linalg.norm(q - exact)
+            errors.append(min(error, np.linalg.norm(q + exact)) if name == "at_pi" else error)
+            everything.append(q)
+        deviation[name] = float(max(errors))
+    everything = np.array(everything)
     return {
-        "max_deviation_from_scipy": max(deviation.values()),  # over all checked rotations
-        "deviation_from_scipy_random": deviation["random"],
-        "deviation_from_scipy_near_pi": deviation["near_pi"],  # angle pi - 1e-9
-        "deviation_from_scipy_at_pi": deviation["at_pi"],  # angle pi exactly
-        "deviation_from_axis_angle_near_pi": float(axis_angle),
-        "deviation_from_axis_angle_at_pi": float(axis_angle_pi),
+        "max_deviation": max(deviation.values()),  # over all checked rotations
+        "deviation_random": deviation["random"],
+        "deviation_near_pi": deviation["near_pi"],  # angle pi - 1e-9
+        "deviation_at_pi": deviation["at_pi"],  # angle pi exactly
         "min_eta": float(everything[:, 0].min()),  # >= 0 by convention
         "max_norm_error": float(np.abs(np.linalg.norm(everything, axis=1) - 1.0).max()),
         "rotations_checked": int(len(everything)),
@@ -223,10 +242,40 @@ def near_pi_study(deltas: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     return np.array(eq15), np.array(shepperd), at_pi_finite
 
 
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "max_deviation": "",
+    "deviation_random": "",
+    "deviation_near_pi": "",
+    "deviation_at_pi": "",
+    "min_eta": "",
+    "max_norm_error": "",
+    "rotations_checked": "",
+    "motion_success": "",
+    "motion_phi_range_deg": "deg",
+    "motion_max_angle_mismatch_deg": "deg",
+    "motion_max_eps_xy": "",
+    "motion_flip_time": "s",
+    "sweep_max_angle_mismatch_deg": "deg",
+    "moment_350_deg": "N m",
+    "moment_minus_10_deg": "N m",
+    "linear_moment_350_deg": "N m",
+    "moment_180_deg": "N m",
+    "small_angle_stiffness": "N m/rad",
+    "slope_at_180_deg": "N m/rad",
+    "max_moment": "N m",
+    "eq15_finite_near_pi": "",
+    "eq15_error_delta_1e-2": "",
+    "eq15_error_delta_1e-6": "",
+    "shepperd_error_near_pi_max": "",
+    "eq15_finite_at_pi": "",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     rng = np.random.default_rng(SEED)
-    numbers = check_against_scipy(200 if quick else N_RANDOM, rng)
+    numbers = check_against_axis_angle(200 if quick else N_RANDOM, rng)
 
     # the arm moving past the desired orientation
     arm = Arm()
@@ -342,7 +391,7 @@ def main(out_dir=None, quick=False) -> dict:
     ax.set_ylim(floor / 2, 1.0)
     ax.set_title(f"axis {np.round(np.asarray(AXIS) / np.linalg.norm(AXIS), 3).tolist()}; "
                  r"at $\delta = 0$ eq. (15) gives nan (0 / 0), Shepperd "
-                 f"{numbers['deviation_from_axis_angle_at_pi']:.0e}", fontsize=10)
+                 f"{numbers['deviation_at_pi']:.0e}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper right", fontsize=9)
     figures.append(save_figure(fig, out, "task18_near_pi.png"))

@@ -7,31 +7,40 @@ of the observer is chosen in three steps, and the choice is then tried on a
 test impact:
 
 1. Calibration: one collision-free run with all candidate gains as blocks of
-   the same simulation (same noise for every gain). For each gain the
-   detection threshold is a multiple of the residual's collision-free scatter
-   (``threshold_from_noise``).
-2. Choice (``select_gain``): the largest candidate whose threshold stays below
-   a fraction of the smallest joint torque a collision must produce to be
-   seen, and with K_I T <= 1.
+   the same simulation (same noise for every gain). For each gain a
+   detection threshold is set from the residual's collision-free scatter
+   (``threshold_from_noise``), FACTOR standard deviations away from its
+   typical level.
+2. Choice (``select_gain``): the fastest observer that can still see the
+   smallest collision of interest, TAU_MIN at a joint, with its threshold at
+   most the fraction RATIO of it, and whose sampled response does not
+   overshoot.
+   BEGIN SOLUTION
+   That is the largest candidate whose thresholds are all at most
+   RATIO * TAU_MIN and with K_I T <= 1.
+   END SOLUTION
 3. Test: a new run with fresh noise (another seed), a collision-free stretch
    in which the false alarms are counted, then a force pulse on the TCP.
 
 Noise levels. sigma_q = 1e-4 rad is the order of an incremental encoder's
 quantisation plus electrical noise; sigma_dq = 5e-3 rad/s is the order of a
 velocity obtained by differentiating such a position signal at 1 kHz and
-filtering it lightly. Both are drawn independently at every sample.
+filtering it lightly. Both are drawn independently at every sample
+(``noise_std``).
 
 What the numbers and figures show, and why:
 
-* The noise of the residual grows in proportion to K_I. The residual is K_I
-  times the gap between the measured momentum p = M(q) dq and its estimate.
-  The measured momentum carries the velocity noise, about M sigma_dq, at every
-  sample and unfiltered, while the estimate integrates the known torques,
-  which filters their noise. Working the sampled loop through, the momentum
-  noise reaches r as K_I times a high-pass filter of it, with standard
-  deviation K_I sigma_p sqrt(2 / (2 - K_I T)), sigma_p the noise of the
-  measured momentum of that joint. The part of the noise that enters through
-  the integrated terms (gravity at the noisy angles, friction at the noisy
+* The noise of the residual grows in proportion to K_I (``candidate_std``
+  against ``candidate_gains``; the slope of log std over log K_I is 1.05,
+  ``noise_slope``). The residual is K_I times the gap between the measured
+  momentum p = M(q) dq and its estimate. The measured momentum carries the
+  velocity noise, about M sigma_dq, at every sample and unfiltered, while
+  the estimate integrates the known torques, which filters their noise.
+  Working the sampled loop through, the momentum noise reaches r as K_I
+  times a high-pass filter of it, with standard deviation
+  K_I sigma_p sqrt(2 / (2 - K_I T)), sigma_p the noise of the measured
+  momentum of that joint. The part of the noise that enters through the
+  integrated terms (gravity at the noisy angles, friction at the noisy
   velocities) grows only like sqrt(K_I) and is far smaller here. The torque
   noise the noisy PD produces does not show at all: the observer knows the
   commanded torque, which also really drives the arm. The figure plots the
@@ -39,16 +48,31 @@ What the numbers and figures show, and why:
 * A threshold below the collision-free residual fires without a collision; a
   threshold of six standard deviations makes a false alarm a 2e-9 event per
   sample and joint (Gaussian tail; about one in two days at 1 kHz on three
-  joints), so the test stretch has none.
-  Since the scatter grows with K_I, so does the threshold: a large gain
-  cannot see small collisions at all.
+  joints), so the test stretch of 1500 samples has none (``false_alarms``,
+  ``collision_free_samples``).
+  Since the scatter grows with K_I, so does the threshold
+  (``candidate_thresholds``): a large gain cannot see small collisions at all.
+* The rule of step 2 picks K_I = 20 1/s here (``gain``, K_I T = 0.02), with
+  thresholds of 1.5, 0.74 and 0.21 N m (``threshold``), below the admissible
+  2.5 N m. The test impact, 15 N on the TCP, is detected 3 ms after it
+  starts (``detection_delay``), where joint 3 is the furthest over its
+  threshold (``detection_joint`` = 2, counted from 0), and isolated to the
+  last link (``isolated_link`` = 2: a force on the TCP loads every joint).
 * The residual follows a step of external torque like a first-order lag
-  with time constant 1/K_I, so the detection delay of a step F above a
-  threshold r_bar is about -ln(1 - r_bar/F)/K_I. A small gain makes the
-  estimate slow: it reaches the true torque only after several 1/K_I, which
-  matters for telling which link was hit and how hard. A large gain makes it
-  fast and noisy. The rule of step 2 takes the fastest estimate whose
-  threshold still leaves a margin below the smallest collision of interest.
+  with time constant 1/K_I, so the detection delay of a step grows as the
+  threshold approaches the torque of the collision, and a threshold above it
+  never fires (Task 25 computes the delay).
+  BEGIN SOLUTION
+  For a step F above a threshold r_bar the delay is about
+  -ln(1 - r_bar/F)/K_I.
+  END SOLUTION
+  A small gain makes the estimate slow: it reaches the true torque only
+  after several 1/K_I, which matters for telling which link was hit and how
+  hard. A large gain makes it fast and noisy.
+  BEGIN SOLUTION
+  The rule of step 2 takes the fastest estimate whose threshold still leaves
+  a margin below the smallest collision of interest.
+  END SOLUTION
 * Above K_I T = 1 the sampled observer overshoots a step (it alternates
   around it) and at K_I T = 2 it is unstable; the library refuses K_I T >= 2.
 """
@@ -58,7 +82,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from planar3dof import Arm, simulate
-from planar3dof.collision import detect
+from planar3dof.collision import detect, isolate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.disturbances import Pulse, TcpForce
 from planar3dof.observer import MomentumObserver
@@ -86,8 +110,13 @@ SEED_CALIBRATION, SEED_TEST = 24, 2024  # noise seeds of the two runs
 def threshold_from_noise(r_free, factor: float) -> np.ndarray:
     """Detection threshold (3,) in N m from a collision-free residual r_free (N, 3) in N m.
 
-    Each joint's threshold lies ``factor`` standard deviations beyond the mean
-    of its collision-free residual.
+    One threshold per joint, ``factor`` standard deviations of that joint's
+    collision-free scatter away from its typical level, so that noise alone
+    almost never crosses it.
+    BEGIN SOLUTION
+    Each joint's threshold lies ``factor`` standard deviations beyond the size
+    of the mean of its collision-free residual.
+    END SOLUTION
     """
     # BEGIN SOLUTION (Task 24) threshold from the collision-free residual
     # HINT: per joint (axis=0): the size of the mean plus factor times the scatter
@@ -157,12 +186,35 @@ def test_run(arm, q_hold, gain, t_free, t_final):
 
 
 def false_alarms(t, r, threshold, t_end) -> int:
-    """Samples before t_end (s) where some |r_i| exceeds its threshold."""
-    free = t < t_end
-    return int(np.count_nonzero((np.abs(r[free]) > threshold).any(axis=1)))
+    """Samples before t_end (s) where some |r_i| exceeds its threshold (Task 23's detection)."""
+    return sum(isolate(row, threshold) is not None for row in r[t < t_end])
 
 
 # %% Figures
+# unit of each number main() returns (printed with them)
+UNITS = {
+    "gain": "1/s",
+    "gain_times_period": "",
+    "threshold": "N m",
+    "residual_std": "N m",
+    "candidate_gains": "1/s",
+    "candidate_std": "N m",
+    "candidate_thresholds": "N m",
+    "noise_slope": "",
+    "detected": "",
+    "detection_time": "s",
+    "detection_delay": "s",
+    "detection_joint": "",
+    "isolated_link": "",
+    "impact_start": "s",
+    "peak_external_torque": "N m",
+    "false_alarms": "",
+    "collision_free_samples": "",
+    "hold_pose_deg": "deg",
+    "noise_std": "rad, rad/s",
+}
+
+
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

@@ -84,8 +84,11 @@ def test_run_writes_the_figure_and_prints_its_progress_line(checkout):
     assert figure.read_bytes().startswith(b"\x89PNG")
     lines = out.stdout.splitlines()
     assert re.fullmatch(r"task 01  ok\s+\d+\.\d\d s  figures/task01_gravity_sweep\.png", lines[0])
-    assert lines[1].startswith("1 task ok")
-    assert len(lines) == 2
+    assert lines[-1].startswith("1 task ok")
+    table = lines[1:-1]  # the numbers main() returned, one indented row each
+    assert table and all(line.startswith("  ") for line in table)
+    brief = cli("--root", str(checkout), "run", "1", "--brief", cwd=checkout)
+    assert len(brief.stdout.splitlines()) == 2
 
 
 def test_a_quick_run_never_writes_the_reference_figures(checkout):
@@ -97,7 +100,7 @@ def test_a_quick_run_never_writes_the_reference_figures(checkout):
 
 
 def test_run_all_in_parallel_reports_in_task_order_and_fails_for_a_failing_task(checkout):
-    out = cli("run", "all", "--jobs", "2", "--root", str(checkout), cwd=checkout)
+    out = cli("run", "all", "--jobs", "2", "--brief", "--root", str(checkout), cwd=checkout)
     assert out.returncode == 1
     lines = out.stdout.splitlines()
     assert lines[0].startswith("task 01  ok")
@@ -180,4 +183,4 @@ def test_python_m_planar3dof_lists_and_demo_prints_the_model(checkout):
 def test_without_a_command_the_demo_and_a_pointer_to_the_commands_are_printed(capsys):
     assert main([]) == 0
     out = capsys.readouterr().out
-    assert "M(q) [kg m^2]" in out and "Commands: list, run, make-exercises, demo" in out
+    assert "M(q) [kg m^2]" in out and "Commands: list, run, make-exercises, check, demo" in out

@@ -368,3 +368,106 @@ def test_repository_exercises_are_in_sync_with_the_solutions():
         edited = sorted(name for name in fresh
                         if digest((ROOT / "exercises" / name).read_bytes()) != fresh[name])
         assert not edited, f"exercises/ in a clean checkout differ from the generator: {edited}"
+
+
+# ---------------------------------------------------------------- exercises ask, they don't tell
+
+
+def _code_lines(text: str) -> dict[int, str]:
+    """The code of each source line without comments, docstrings and whitespace."""
+    import io
+    import tokenize
+
+    skip = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT,
+            tokenize.ENCODING, tokenize.ENDMARKER}
+    lines: dict[int, list[str]] = {}
+    for token in tokenize.generate_tokens(io.StringIO(text).readline):
+        if token.type in skip or (token.type == tokenize.STRING
+                                  and token.start[0] != token.end[0]):
+            continue
+        lines.setdefault(token.start[0], []).append(token.string)
+    return {number: "".join(parts) for number, parts in lines.items()}
+
+
+def _expression(code: str) -> str:
+    """What a line computes: the right-hand side of an assignment or a return."""
+    import re
+
+    match = re.match(r"^(?:return|[\w.\[\],()]+=(?!=))(.*)$", code)
+    return match.group(1) if match else code
+
+
+def _solution_expressions() -> list[tuple[str, int, str]]:
+    """(script, line, expression) of every non-trivial code line inside a solution block.
+
+    Left out: short expressions (``x = m``, ``return q``), and a single call of a named
+    function on plain names (``axial_differences(R)``, a helper the exercise gives), which
+    names an ingredient rather than the answer.
+    """
+    import re
+
+    plain_call = re.compile(r"^[\w.]+\([\w.,]*\)$")
+    found = []
+    for path in sorted((ROOT / "solutions").glob("task*.py")):
+        source = path.read_text(encoding="utf-8")
+        code = _code_lines(source)
+        for block in solution_blocks(source):
+            for number in range(block.begin + 1, block.end):
+                expression = _expression(code.get(number, ""))
+                if len(expression) >= 12 and not plain_call.match(expression):
+                    found.append((path.name, number, expression))
+    return found
+
+
+def test_no_exercise_contains_the_code_of_any_blank():
+    """The solution of a blank appears in no exercise: not in its own (outside the block)
+    and not in a later task's given code, however the line is written around it."""
+    exercises = {name: "\n".join(_code_lines(text).values())
+                 for name, text in generated_exercises(ROOT / "solutions").items()}
+    leaks = [f"{script}:{line} `{expression}` appears in {name}"
+             for script, line, expression in _solution_expressions()
+             for name, code in exercises.items() if expression in code]
+    assert not leaks, "\n".join(leaks)
+
+
+def test_marked_docstring_passages_are_left_out_of_the_exercise():
+    source = textwrap.dedent('''\
+        """Task 5: gains.
+
+        How are the gains chosen?
+        BEGIN SOLUTION
+        Kp = omega^2 m, the secret.
+        END SOLUTION
+        The rest stays.
+        """
+
+
+        def gains(m, omega):
+            """Gains for inertia m.
+
+                BEGIN SOLUTION
+                The formula is omega^2 m.
+                END SOLUTION
+            """
+            # BEGIN SOLUTION (Task 5) the stiffness
+            k = omega**2 * m
+            # END SOLUTION
+            return k
+        ''')
+    exercise = make_exercise(source, 5)
+    assert "secret" not in exercise and "omega^2 m" not in exercise
+    assert "SOLUTION" not in exercise.replace("NotImplementedError", "")
+    assert "How are the gains chosen?" in exercise and "The rest stays." in exercise
+    assert "Gains for inertia m." in exercise
+    ast.parse(exercise)
+
+
+@pytest.mark.parametrize("docstring, message", [
+    ('"""A.\n\nBEGIN SOLUTION\nsecret\n"""\n', "line 3: BEGIN SOLUTION is not closed"),
+    ('"""A.\n\nEND SOLUTION\n"""\n', "line 3: END SOLUTION without a BEGIN"),
+    ('"""A.\nBEGIN SOLUTION\nBEGIN SOLUTION\nEND SOLUTION\n"""\n', "line 3: BEGIN SOLUTION "
+     "inside the passage opened at line 2"),
+])
+def test_bad_docstring_markers_are_reported_with_their_line(docstring, message):
+    with pytest.raises(ValueError, match=message):
+        make_exercise(docstring, 5)

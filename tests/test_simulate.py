@@ -495,3 +495,33 @@ def test_a_move_between_two_rests_is_not_stepped_over():
     assert result.success and result.nfev > 100
     middle = np.argmin(np.abs(result.t - 1.5))
     np.testing.assert_allclose(result.x[middle, :2], x1, atol=0.02)
+
+
+def test_a_divergence_from_a_sign_error_says_so():
+    """A PD spring of the wrong sign feeds energy in from the first samples: the message
+    names the sign error as what the logged energy points to."""
+    arm = Arm()
+    q_d = np.deg2rad([0.0, 30.0, -30.0])
+    Kp, Kd = np.diag([180.0, 45.0, 5.0]), np.diag([45.0, 11.0, 1.3])
+
+    def wrong_spring(t, state):
+        return Kp @ (state.q - q_d) - Kd @ state.dq
+
+    controller = ControllerSum(pd=wrong_spring, gravity=gravity_compensation)
+    for rate in (None, 100.0):
+        r = simulate(arm, controller, np.deg2rad([-60.0, -30.0, 20.0]), t_final=5.0,
+                     sample_rate=rate)
+        assert not r.success
+        assert "rose steadily" in r.message and "sign error" in r.message
+        assert np.all(np.diff(r.kinetic_energy) >= 0.0)
+
+
+def test_the_divergence_diagnosis_tells_a_steady_rise_from_growing_swings():
+    from planar3dof.simulate import _divergence_diagnosis
+
+    t = np.linspace(0.0, 1.0, 60)
+    assert "rose steadily" in _divergence_diagnosis(np.exp(8.0 * t) - 1.0)
+    swings = np.exp(4.0 * t) * (1.0 + np.cos(2.0 * np.pi * 8.0 * t))
+    assert "growing peaks" in _divergence_diagnosis(swings)
+    assert _divergence_diagnosis(np.ones(60)) == ""  # no growth: nothing to say
+    assert _divergence_diagnosis(np.array([0.0, 1.0, 2.0])) == ""  # too short to tell

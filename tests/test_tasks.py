@@ -175,6 +175,27 @@ def test_run_script_passes_options_and_prints_one_line_per_figure(tmp_path, caps
     assert lines == [f"wrote {tmp_path / 'task04_a.png'}", f"wrote {tmp_path / 'task04_b.png'}"]
 
 
+def test_run_script_prints_the_numbers_with_their_units_after_the_figures(tmp_path, capsys):
+    script = tmp_path / "exercises" / "task05_joint_pd.py"
+    script.parent.mkdir()
+    script.write_text(
+        "from pathlib import Path\n"
+        "UNITS = {'overshoot': '', 'settling_time': 's'}\n"
+        "def main(out_dir=None, quick=False):\n"
+        "    path = Path(out_dir) / 'task05_a.png'\n"
+        "    path.write_bytes(b'png')\n"
+        "    return {'overshoot': [0.0245, 0.08], 'settling_time': 1.184, 'figures': [path]}\n")
+    module = load_task(script)
+    run_script(module.main, ["--out", str(tmp_path)])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("wrote ")
+    assert lines[1] == "numbers returned by main() of task05_joint_pd.py:"
+    assert lines[2].split() == ["overshoot", "[0.0245,", "0.08]"]
+    assert lines[3].split() == ["settling_time", "1.184", "s"]
+    assert lines[4].startswith("check your answers: planar3dof check ")
+    assert lines[4].endswith("task05_joint_pd.py")
+
+
 def test_run_script_reports_not_implemented_as_one_line_and_status_1(capsys):
     def main(out_dir=None, quick=False):
         raise NotImplementedError("a plain message,\n  over two lines")
@@ -274,7 +295,8 @@ def test_a_solution_script_run_directly_writes_the_reference_figures(tmp_path):
     out = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py"],
                          cwd=root, env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.splitlines() == ["wrote figures/task01_gravity_sweep.png"]
+    assert out.stdout.splitlines()[0] == "wrote figures/task01_gravity_sweep.png"
+    assert out.stdout.splitlines()[1].startswith("numbers returned by main()")
     png = (root / "figures" / "task01_gravity_sweep.png").read_bytes()
     assert png.startswith(b"\x89PNG\r\n\x1a\n")
 
@@ -289,7 +311,7 @@ def test_a_quick_run_of_a_solution_script_leaves_the_reference_figures_alone(tmp
                          cwd=root, env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     quick = Path("build") / "quick-figures"
-    assert out.stdout.splitlines() == [
+    assert out.stdout.splitlines()[:2] == [
         f"--quick: short run, figures go to {quick}/ "
         "(only a full run writes the reference figures in figures/)",
         f"wrote {quick / 'task01_gravity_sweep.png'}",
@@ -300,7 +322,7 @@ def test_a_quick_run_of_a_solution_script_leaves_the_reference_figures_alone(tmp
     explicit = subprocess.run([sys.executable, "solutions/task01_gravity_sweep.py", "--quick",
                                "--out", "mine"], cwd=root, env=env, capture_output=True,
                               text=True, timeout=60)  # an explicit --out still wins
-    assert explicit.stdout.splitlines() == [f"wrote {Path('mine', 'task01_gravity_sweep.png')}"]
+    assert explicit.stdout.splitlines()[0] == f"wrote {Path('mine', 'task01_gravity_sweep.png')}"
     assert reference.read_bytes() == b"the reference figure"
 
 
@@ -364,3 +386,59 @@ def test_repository_task_scripts_follow_the_conventions(folder):
         arguments = [(a.arg, ast.literal_eval(d))
                      for a, d in zip(main.args.args, main.args.defaults)]
         assert arguments == [("out_dir", None), ("quick", False)], script.name
+
+
+def test_numbers_table_shows_names_values_and_units():
+    from planar3dof.tasks import number_paths, numbers_table
+
+    result = {
+        "Kp": [181.3456, 45.9, 5.3],
+        "final_error": 0.0012845,
+        "success": True,
+        "long": list(range(50)),
+        "noise": {"observer": 0.09, "eq. 18a": 1.2},
+        "cases": {"soft": {"overshoot": 0.09, "peak_torque": 59.0},
+                  "stiff": {"overshoot": 0.1, "peak_torque": 436.0}},
+        "figures": ["a.png"],
+    }
+    units = {"Kp": "N m/rad", "final_error": "rad", "success": "", "long": "",
+             "noise.observer": "N m", "noise.eq. 18a": "N m", "cases.overshoot": "",
+             "cases.peak_torque": "N m"}
+    assert number_paths(result) == list(units)
+    table = numbers_table(result, units, title="numbers:")
+    lines = table.splitlines()
+    assert lines[0] == "numbers:"
+    assert any(line.split()[:1] == ["Kp"] and "[181.3, 45.9, 5.3]" in line
+               and line.endswith("N m/rad") for line in lines)
+    assert any("final_error" in line and "0.001285" in line and line.endswith("rad")
+               for line in lines)
+    assert any("[0, 1, ..., 49] (50 values)" in line for line in lines)
+    assert any("noise.eq. 18a" in line and line.endswith("N m") for line in lines)
+    header = next(line for line in lines if line.strip().startswith("cases:"))
+    assert header.split()[1:] == ["soft", "stiff"]
+    peak = next(line for line in lines if line.strip().startswith("peak_torque"))
+    assert peak.split() == ["peak_torque", "N", "m", "59", "436"]
+    assert "a.png" not in table
+    with pytest.raises(ValueError, match="result must be a dict"):
+        numbers_table([1, 2])
+
+
+def test_run_script_reports_the_scripts_own_runtime_error_in_one_line(tmp_path, capsys):
+    script = tmp_path / "task05_joint_pd.py"
+    script.write_text(
+        "def helper():\n"
+        "    return {}['missing']\n"
+        "def main(out_dir=None, quick=False):\n"
+        "    if quick:\n"
+        "        helper()\n"
+        "    raise RuntimeError('diverged at t = 0.6 s: a joint speed\\n exceeded max_speed')\n")
+    module = load_task(script)
+    with pytest.raises(SystemExit) as info:
+        run_script(module.main, ["--out", str(tmp_path)])
+    assert info.value.code == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    assert err.startswith("task05_joint_pd.py: the run failed (reported at ")
+    assert err.endswith(":6): diverged at t = 0.6 s: a joint speed exceeded max_speed")
+    with pytest.raises(KeyError):  # any other error keeps its traceback
+        run_script(module.main, ["--out", str(tmp_path), "--quick"])

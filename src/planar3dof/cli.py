@@ -6,6 +6,7 @@
     planar3dof run 2 5 7 [--quick]         run task scripts, figures to <root>/figures
     planar3dof run all [--jobs 2]          every implemented task, in parallel
     planar3dof make-exercises              regenerate exercises/ from solutions/
+    planar3dof check [PATH ...]            grade exercise files against the solutions
     planar3dof demo                        the model at the start pose of Task 2
 
 ``--root DIR`` names the project checkout (default: found from the working
@@ -38,6 +39,7 @@ from .tasks import (
     figures_of,
     get_task,
     load_task,
+    numbers_table,
     solution_path,
 )
 
@@ -68,6 +70,8 @@ class TaskOutcome:
         One-line description of the failure (empty if ``ok``).
     details : str
         The traceback of the failure (empty if ``ok``).
+    numbers : str
+        The returned numbers as a table (:func:`planar3dof.tasks.numbers_table`).
     """
 
     number: int
@@ -76,6 +80,7 @@ class TaskOutcome:
     figures: list[str] = field(default_factory=list)
     error: str = ""
     details: str = ""
+    numbers: str = ""
 
 
 def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) -> TaskOutcome:
@@ -89,7 +94,8 @@ def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) 
         module = load_task(script)
         result = module.main(out_dir=out_dir, quick=quick)
         figures = [str(p) for p in figures_of(result, Path(script).name)]
-        return TaskOutcome(number, True, time.perf_counter() - start, figures)
+        numbers = numbers_table(result, getattr(module, "UNITS", None))
+        return TaskOutcome(number, True, time.perf_counter() - start, figures, numbers=numbers)
     except (Exception, SystemExit) as exc:
         return TaskOutcome(number, False, time.perf_counter() - start,
                            error=_one_line(exc), details=traceback.format_exc())
@@ -129,6 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="number of worker processes (default: 2)")
     run.add_argument("--verbose", "-v", action="store_true",
                      help="print the traceback of a failing task")
+    run.add_argument("--brief", action="store_true",
+                     help="one line per task, without the table of its numbers")
 
     make = commands.add_parser(
         "make-exercises", parents=[common], help="regenerate exercises/ from solutions/",
@@ -137,6 +145,25 @@ def build_parser() -> argparse.ArgumentParser:
                     "never overwritten: they are left alone and listed, unless --force.")
     make.add_argument("--force", action="store_true",
                       help="also replace edited exercises (a copy of each is kept as .bak)")
+    check = commands.add_parser(
+        "check", parents=[common], help="grade exercise files against the reference solutions",
+        description="Check task files against the reference solutions: each function with a "
+                    "blank on seeded random inputs, then the task's quick closed-loop run. "
+                    "Each file runs in its own process with a time limit; the files are only "
+                    "read. Exit status 0 only if every check passed.",
+        epilog="PATH is a task file (taskNN_<name>.py), a folder of them (default: exercises/ "
+               "of the checkout), or a folder of student folders (one row per student and "
+               "task).")
+    check.add_argument("paths", nargs="*", metavar="PATH", help="files or folders to check")
+    check.add_argument("--task", "-t", dest="tasks", action="append", metavar="N",
+                       help="only these tasks: 5, 1-4 or 5,7 (may be repeated)")
+    check.add_argument("--json", metavar="FILE", help="also write every result to FILE as JSON")
+    check.add_argument("--jobs", "-j", metavar="J", type=_positive_int, default=2,
+                       help="files checked at the same time (default: 2)")
+    check.add_argument("--timeout", metavar="S", type=_positive_float, default=None,
+                       help="seconds each file may take (default: 120)")
+    check.add_argument("--seed", metavar="N", type=int, default=0,
+                       help="seed of the random inputs (default: 0)")
     commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
                         description="Print kinematics and dynamics of the default arm at the "
                                     "start pose of Task 2.")
@@ -159,9 +186,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "make-exercises":
             return _make_exercises(args)
+        if args.command == "check":
+            return _check(args)
         _demo()
         if args.command is None:
-            print(f"\nCommands: list, run, make-exercises, demo (see '{_PROG} --help').")
+            print(f"\nCommands: list, run, make-exercises, check, demo (see '{_PROG} --help').")
         return 0
     except (_UsageError, FileNotFoundError) as exc:
         _error(str(exc))
@@ -217,6 +246,8 @@ def _run(args: argparse.Namespace) -> int:
     outcomes = []
     for outcome in _outcomes(numbers, scripts, out_dir, args.quick, args.jobs):
         print(_progress_line(outcome), flush=True)
+        if outcome.numbers and not args.brief:
+            print(outcome.numbers, flush=True)
         if not outcome.ok and args.verbose and outcome.details:
             print(outcome.details.rstrip(), flush=True)
         outcomes.append(outcome)
@@ -352,6 +383,71 @@ def _one_line(exc: BaseException) -> str:
 
 def _error(message: str) -> None:
     print(f"{_PROG}: error: {message}", file=sys.stderr)
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .grading import DEFAULT_TIMEOUT, find_submissions, grade, report, summary
+
+    root = checkout_root(args.root)
+    paths = args.paths or [root / "exercises"]
+    tasks = _task_filter(args.tasks)
+    try:
+        submissions = find_submissions(paths, root, tasks)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    if not submissions:
+        from .grading import CHECKS
+
+        without = [str(t) for t in (tasks or []) if t not in CHECKS]
+        why = (f"task {', '.join(without)} has no blanks" if without
+               else "no task file matches --task")
+        raise _UsageError(f"nothing to check: {why}")
+    by_student = len({s.student for s in submissions}) > 1 or any(s.student for s in submissions)
+    count = len(submissions)
+    print(f"checking {count} task file{'s' if count != 1 else ''} "
+          f"({args.jobs} at a time)...", flush=True)
+    timeout = DEFAULT_TIMEOUT if args.timeout is None else args.timeout
+    results = grade(submissions, root, jobs=args.jobs, timeout=timeout, seed=args.seed)
+    report(results, by_student=by_student)
+    if args.json:
+        target = Path(args.json).expanduser()
+        import json
+
+        target.write_text(json.dumps(summary(results, seed=args.seed), indent=1) + "\n",
+                          encoding="utf-8")
+        print(f"wrote {_display_path(target)}")
+    return 0 if results and all(r.passed for r in results) else 1
+
+
+def _task_filter(tokens: Sequence[str] | None) -> list[int] | None:
+    """Task numbers from ``--task`` values such as ``5``, ``1-4`` or ``5,7``."""
+    if not tokens:
+        return None
+    numbers: set[int] = set()
+    for token in (t for value in tokens for t in value.split(",") if t.strip()):
+        first, _, last = token.strip().partition("-")
+        try:
+            low, high = int(first), int(last or first)
+        except ValueError:
+            raise _UsageError(f"--task {token!r}: expected a task number (5), a range (1-4) "
+                              f"or a list (5,7)") from None
+        for number in (low, high):
+            try:
+                get_task(number)
+            except ValueError as exc:
+                raise _UsageError(f"--task {token}: {exc}") from None
+        numbers.update(range(low, high + 1))
+    return sorted(numbers)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text}")
+    return value
 
 
 def _positive_int(text: str) -> int:

@@ -22,6 +22,18 @@ writes in ``exercises/.generated.json`` and rewrites only files that still match
 
 Markers are recognised only as comments on a line of their own (never inside
 strings). Blocks may appear several times in a file but never nest.
+
+Prose that gives an answer away (the explanation of what a blank computes, its
+formula) is marked the same way inside a docstring or another string, with the
+markers as lines of their own and without ``#``::
+
+    How the gains are chosen: ask every joint for the same frequency omega.
+    BEGIN SOLUTION
+    Kp_i = omega^2 M_ii(q_d), Kd_i = 2 zeta omega M_ii(q_d).
+    END SOLUTION
+
+The exercise keeps the question and drops the marked lines with the markers
+(:func:`text_solutions` finds them).
 """
 
 from __future__ import annotations
@@ -37,12 +49,14 @@ from pathlib import Path
 
 from .tasks import get_task
 
-__all__ = ["SolutionBlock", "solution_blocks", "make_exercise", "make_exercises",
+__all__ = ["SolutionBlock", "solution_blocks", "text_solutions", "make_exercise", "make_exercises",
            "ExerciseUpdate", "generated_exercises", "read_record", "digest", "RECORD_NAME"]
 
 _BEGIN = re.compile(r"^#+\s*BEGIN SOLUTION\b(?P<rest>.*)$")
 _END = re.compile(r"^#+\s*END SOLUTION\b")
 _HINT = re.compile(r"^#\s*HINT:")
+_TEXT_BEGIN = re.compile(r"^\s*BEGIN SOLUTION\s*$")
+_TEXT_END = re.compile(r"^\s*END SOLUTION\s*$")
 _REFERENCE = re.compile(r"^\(\s*(?P<ref>(?:Problems?|Tasks?)\b[^)]*?)\s*\)(?P<desc>.*)$")
 _SCRIPT_NAME = re.compile(r"^task(?P<number>\d\d)_.+\.py$")
 _LINE_LENGTH = 100
@@ -130,10 +144,53 @@ def solution_blocks(source_text: str) -> list[SolutionBlock]:
     return blocks
 
 
+def text_solutions(source_text: str) -> list[tuple[int, int]]:
+    """The marked passages inside strings (docstrings): ``(begin, end)`` marker line numbers.
+
+    A passage starts at a line of a string literal that reads only ``BEGIN
+    SOLUTION`` and ends at the next such line ``END SOLUTION`` in the same
+    string; both are 1-based line numbers of the source.
+
+    Raises
+    ------
+    ValueError
+        With the line number, if the source is not valid Python, or a passage
+        is not closed within its string, nests, or ends without a start.
+    """
+    if not isinstance(source_text, str):
+        raise ValueError(f"source_text must be a str, got {type(source_text).__name__}")
+    _check_python(source_text, "source_text")
+    passages: list[tuple[int, int]] = []
+    tokens = tokenize.generate_tokens(io.StringIO(source_text).readline)
+    for token in tokens:
+        if token.type != tokenize.STRING:
+            continue
+        first = token.start[0]
+        open_line = 0
+        for offset, line in enumerate(token.string.splitlines()):
+            number = first + offset
+            if _TEXT_BEGIN.match(line):
+                if open_line:
+                    raise ValueError(f"line {number}: BEGIN SOLUTION inside the passage opened "
+                                     f"at line {open_line}; passages cannot nest")
+                open_line = number
+            elif _TEXT_END.match(line):
+                if not open_line:
+                    raise ValueError(f"line {number}: END SOLUTION without a BEGIN SOLUTION "
+                                     f"before it in the same string")
+                passages.append((open_line, number))
+                open_line = 0
+        if open_line:
+            raise ValueError(f"line {open_line}: BEGIN SOLUTION is not closed by END SOLUTION "
+                             f"within its string")
+    return passages
+
+
 def make_exercise(source_text: str, task_number: int, *, source_name: str | None = None) -> str:
     """The student version of a reference script.
 
-    Every solution block becomes its hint lines followed by
+    Every marked passage of a string (:func:`text_solutions`) is dropped with
+    its markers, and every solution block becomes its hint lines followed by
 
     ``raise NotImplementedError("Task N (Problem x.y.z): <description>")``
 
@@ -170,15 +227,20 @@ def make_exercise(source_text: str, task_number: int, *, source_name: str | None
     if blocks and blocks[0].begin <= header_at:
         raise ValueError(f"line {blocks[0].begin}: solution blocks must come after the "
                          f"module docstring")
+    dropped = {n for begin, end in text_solutions(source_text) for n in range(begin, end + 1)}
+
+    def kept(start: int, stop: int) -> list[str]:  # lines start+1 ... stop (1-based), unmarked
+        return [lines[i] for i in range(start, stop) if i + 1 not in dropped]
+
     header = _header(source_name, task_number, bool(blocks))
-    out = lines[:header_at] + ([""] if header_at else []) + header
+    out = kept(0, header_at) + ([""] if header_at else []) + header
     position = header_at
     for block in blocks:
-        out += lines[position:block.begin - 1]
+        out += kept(position, block.begin - 1)
         out += [block.indent + hint for hint in block.hints]
         out += _raise_lines(block.indent, block.message(task_number))
         position = block.end
-    out += lines[position:]
+    out += kept(position, len(lines))
     text = "\n".join(out) + "\n"
     _check_python(text, "the generated exercise")
     return text
@@ -421,7 +483,11 @@ def _header(source_name: str | None, task_number: int, has_blocks: bool) -> list
     lines = [
         f"# Student version, generated from {source}",
         "# by `planar3dof make-exercises`: fill in the places that raise NotImplementedError,",
-        "# then run this file. Running make-exercises again overwrites this file.",
+        "# then run this file. `planar3dof make-exercises` never overwrites a file you edited.",
+    ] if has_blocks else [
+        f"# Student version, generated from {source}",
+        "# by `planar3dof make-exercises`. Nothing to fill in: change the parameters and run it.",
+        "# `planar3dof make-exercises` never overwrites a file you edited.",
     ]
     if has_blocks:
         lines += [

@@ -528,6 +528,9 @@ class _Run:
                                     empty, empty, np.empty(0), np.empty(0), False,
                                     failure or "no samples", self.nfev, rate, names)
         q, dq = states[:, :3], states[:, 3:]
+        kinetic = plant.kinetic_energy(q, dq)
+        if failure is not None and failure.startswith("diverged"):
+            failure += _divergence_diagnosis(kinetic)
         tau = np.array([c[0] for c in logged])
         parts = {name: np.array([c[1][name] for c in logged]) for name in logged[0][1]}
         ext = np.array([c[2] for c in logged])
@@ -539,7 +542,7 @@ class _Run:
             tau_parts=parts, tau_ext=ext,
             x=plant.forward_kinematics(q), dx=(J @ dq[..., None])[..., 0],
             q_measured=measured[:, :3], dq_measured=measured[:, 3:],
-            kinetic_energy=plant.kinetic_energy(q, dq),
+            kinetic_energy=kinetic,
             potential_energy=plant.potential_energy(q),
             success=failure is None,
             message=failure or f"completed {t[-1]:g} s",
@@ -704,6 +707,29 @@ def _diverged(t: float, reason: str) -> str:
             "controller (a spring or damper that pushes away instead of back), controller "
             "gains too high (for the sample rate, in sampled-data mode), or an integration "
             "step too large (lower max_step or rtol).")
+
+
+def _divergence_diagnosis(kinetic_energy: np.ndarray) -> str:
+    """One sentence on how the kinetic energy grew before a divergence (empty if unclear).
+
+    A spring or damper term that pushes away instead of back feeds energy in
+    from the first samples on, so the kinetic energy rises steadily. Gains too high for the
+    step or the sample rate, or a damper that feeds energy in, make it swing up
+    and down with growing peaks.
+    """
+    energy = np.asarray(kinetic_energy, dtype=float)
+    if len(energy) < 4 or not np.isfinite(energy).all() or energy[-1] <= 10.0 * energy[1]:
+        return ""
+    change = np.diff(energy)
+    if np.mean(change >= 0.0) >= 0.9:
+        return (" Here the kinetic energy rose steadily from the first samples on: that "
+                "points to the sign error (a spring or damper term that pushes away instead "
+                "of back).")
+    peaks = np.flatnonzero((change[:-1] > 0.0) & (change[1:] <= 0.0)) + 1
+    if len(peaks) >= 3 and energy[peaks[-1]] > 3.0 * energy[peaks[0]]:
+        return (" Here the kinetic energy swung up and down with growing peaks: that points "
+                "to gains too high for the step or sample rate, or a damper of the wrong sign.")
+    return ""
 
 
 def _singular(t: float, err: SingularityError) -> str:

@@ -29,7 +29,7 @@ import itertools
 import re
 import sys
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -44,6 +44,8 @@ __all__ = [
     "load_task",
     "output_dir",
     "figures_of",
+    "numbers_table",
+    "number_paths",
     "run_script",
 ]
 
@@ -325,6 +327,157 @@ def figures_of(result: object, script: str = "the task script") -> list[Path]:
     return paths
 
 
+def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
+                  title: str | None = None) -> str:
+    """The numbers a task's ``main`` returned, as a short plain-text table with units.
+
+    One row per key (the ``"figures"`` list is left out): name, value, unit.
+    Nested dicts are flattened with dotted names (``"case.overshoot"``). A list
+    of dicts (e.g. one per gain case), or a dict of dicts, becomes a sub-table
+    with one column per element, headed by its key or its ``"name"`` (or
+    ``"label"``, ``"case"``) entry, and one row per field. Floats are shown
+    with 4 significant digits, long arrays shortened to their first and last
+    entries. :func:`number_paths` lists the names of the rows.
+
+    Parameters
+    ----------
+    result : mapping
+        What ``main`` returned.
+    units : mapping of str to str, optional
+        Unit of each entry, by dotted name without list indices (``"Kp"``,
+        ``"cases.overshoot"``); ``""`` for a pure number. A script declares
+        its units in a module-level dict ``UNITS``. Entries without a unit
+        show none.
+    title : str, optional
+        First line of the table.
+
+    Returns
+    -------
+    str
+        The table, lines joined by newlines (no trailing newline).
+    """
+    if not isinstance(result, Mapping):
+        raise ValueError(f"result must be a dict of the task's numbers, got "
+                         f"{type(result).__name__}")
+    units = {} if units is None else dict(units)
+    rows: list[tuple[str, str, str]] = []
+    tables: list[list[str]] = []
+    for path, value in _walk_numbers(result):
+        if isinstance(value, list) and _is_records(value):
+            tables.append(_records_table(path, value, units))
+        else:
+            rows.append((path, _format_value(value), units.get(path, "")))
+    lines = [title] if title else []
+    if rows:
+        name_width = max(len(r[0]) for r in rows)
+        # a long text or array runs over; the others keep their units in one column
+        value_width = max([len(r[1]) for r in rows if len(r[1]) <= 32] + [1])
+        for name, value, unit in rows:
+            lines.append(f"  {name:<{name_width}}  {value:<{value_width}}  {unit}".rstrip())
+    for table in tables:
+        lines += table
+    return "\n".join(lines)
+
+
+def number_paths(result: Mapping) -> list[str]:
+    """The names under which :func:`numbers_table` shows the entries of ``result``.
+
+    These are the keys a script's ``UNITS`` must have: dotted paths of the
+    returned entries (``"figures"`` left out), a sub-table's fields as
+    ``"<name>.<field>"``.
+    """
+    paths = []
+    for path, value in _walk_numbers(result):
+        if isinstance(value, list) and _is_records(value):
+            fields = dict.fromkeys(k for record in value for k in record
+                                   if k not in ("name", "label", "case"))
+            paths += [f"{path}.{field}" for field in fields]
+        else:
+            paths.append(path)
+    return paths
+
+
+def _walk_numbers(result: Mapping, prefix: str = ""):
+    """``(path, value)`` of each row; a sub-table comes as ``(path, list of dicts)``."""
+    for key, value in result.items():
+        if not prefix and key == "figures":
+            continue
+        path = f"{prefix}{key}"
+        if isinstance(value, Mapping) and len(value) > 1 and _is_records(list(value.values())):
+            yield path, [{"name": str(k), **v} for k, v in value.items()]
+        elif isinstance(value, Mapping):
+            yield from _walk_numbers(value, path + ".")
+        elif _is_records(value):
+            yield path, list(value)
+        else:
+            yield path, value
+
+
+def _is_records(value) -> bool:
+    return (isinstance(value, (list, tuple)) and len(value) > 0
+            and all(isinstance(v, Mapping) for v in value))
+
+
+def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
+    heads = []
+    for index, record in enumerate(records):
+        label = next((record[k] for k in ("name", "label", "case") if k in record), None)
+        heads.append(str(label) if label is not None else f"[{index}]")
+    fields: list[str] = []
+    for record in records:
+        fields += [k for k in record if k not in fields and k not in ("name", "label", "case")]
+    cells = [[_format_value(r.get(f), digits=3) if f in r else "" for r in records]
+             for f in fields]
+    field_units = [units.get(f"{name}.{f}", "") for f in fields]
+    first = max([len(f) for f in fields] + [len(name) + 1])
+    widths = [max([len(h)] + [len(row[i]) for row in cells]) for i, h in enumerate(heads)]
+    unit_width = max([len(u) for u in field_units] + [0])
+    lines = [f"  {name + ':':<{first}}  {'':<{unit_width}}  "
+             + "  ".join(f"{h:>{w}}" for h, w in zip(heads, widths))]
+    for f, u, row in zip(fields, field_units, cells):
+        lines.append((f"    {f:<{first - 2}}  {u:<{unit_width}}  "
+                      + "  ".join(f"{c:>{w}}" for c, w in zip(row, widths))).rstrip())
+    return lines
+
+
+def _format_value(value, digits: int = 4) -> str:
+    """A compact text for one returned value (number, string, flag, array)."""
+    if value is None:
+        return "-"
+    if isinstance(value, (bool, str)):
+        return str(value)
+    if isinstance(value, Path):
+        return _display_path(value)
+    try:
+        import numpy as np
+
+        array = np.asarray(value)
+    except (ValueError, TypeError):
+        return str(value)
+    if array.dtype.kind not in "biuf":
+        if array.ndim == 1:
+            return ", ".join(str(v) for v in array)
+        return str(value)
+
+    def number(v) -> str:
+        if array.dtype.kind in "biu":
+            return str(int(v))
+        return f"{float(v):.{digits}g}"
+
+    if array.ndim == 0:
+        return number(array)
+    if array.ndim == 1:
+        if array.size <= 6:
+            return "[" + ", ".join(number(v) for v in array) + "]"
+        return (f"[{number(array[0])}, {number(array[1])}, ..., {number(array[-1])}] "
+                f"({array.size} values)")
+    if array.size <= 9:
+        return "[" + ", ".join("[" + ", ".join(number(v) for v in row) + "]"
+                               for row in array.reshape(array.shape[0], -1)) + "]"
+    shape = "x".join(str(n) for n in array.shape)
+    return f"{shape} array from {number(np.nanmin(array))} to {number(np.nanmax(array))}"
+
+
 def _display_path(path: Path) -> str:
     """``path`` relative to the working directory if it lies below it, else absolute."""
     absolute = Path(path).resolve()
@@ -340,7 +493,9 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     Options: ``--out DIR`` (figure folder, default see :func:`output_dir`),
     ``--quick`` (short run) and ``--show`` (also show the figures on screen;
     without it nothing opens a window and the Agg backend is used). Prints one
-    line per figure written.
+    line per figure written, then the numbers ``main`` returned as a table
+    (:func:`numbers_table`, with the units of the script's ``UNITS`` dict), and
+    for a student's script the command that checks it (``planar3dof check``).
 
     A ``--quick`` run of a reference script (in ``solutions/``) without
     ``--out`` writes to ``<root>/build/quick-figures/`` (git-ignored) and says
@@ -357,7 +512,10 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     ``file:line`` of the ``raise`` in the script, e.g. ``Task 5: not
     implemented yet — fill in joint_gains() at exercises/task05_joint_pd.py:73
     (Problem 2.2.1): description``; any other message is printed as it is.
-    Any other error keeps its traceback.
+    A ``RuntimeError`` raised by the script itself (its report of a failed
+    simulation, e.g. ``raise RuntimeError(result.message)``) is printed the
+    same way, with the place that raised it. Any other error keeps its
+    traceback.
 
     Parameters
     ----------
@@ -398,15 +556,34 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     except NotImplementedError as exc:
         _print_one_line(_not_implemented_line(exc, script_file), sys.stderr)
         raise SystemExit(1) from None
+    except RuntimeError as exc:  # the script's own report of a failed run: no traceback
+        frame = _innermost_frame_in(exc, script_file)
+        if frame is None or traceback.extract_tb(exc.__traceback__)[-1] != frame:
+            raise
+        where = f"{_display_path(Path(frame.filename))}:{frame.lineno}"
+        _print_one_line(f"{script}: the run failed (reported at {where}): "
+                        f"{' '.join(str(exc).split())}", sys.stderr)
+        raise SystemExit(1) from None
     figures = figures_of(result, script)
     for path in figures:
         print(f"wrote {_display_path(path)}")
+    _print_numbers(result, module, script)
+    if script_file and re.match(r"task\d\d_", script) and not _is_reference_script(script_file):
+        print(f"check your answers: planar3dof check {_display_path(Path(script_file))}")
     if args.show:
         if matplotlib.get_backend().lower() == "agg":
             print("--show: no interactive Matplotlib backend (no display?); see the files above",
                   file=sys.stderr)
         else:
             _show(figures)
+
+
+def _print_numbers(result: dict, module: ModuleType | None, script: str) -> None:
+    """Print the numbers ``main`` returned as a table, with the script's ``UNITS``."""
+    table = numbers_table(result, getattr(module, "UNITS", None),
+                          title=f"numbers returned by main() of {script}:")
+    if table.count("\n"):
+        print(table)
 
 
 def _in_ipython() -> bool:

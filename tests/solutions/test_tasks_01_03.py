@@ -1,6 +1,7 @@
 """Tasks 1-3: the dynamics block, free motion and the TCP pose and velocity."""
 
 import numpy as np
+import pytest
 
 
 def test_task01_block_agrees_with_model_and_energy_balance_closes(run_task):
@@ -14,6 +15,7 @@ def test_task02_energy_never_increases_and_arm_heads_for_hanging_pose(run_task):
     r = run_task(2)
     assert r["max_energy_rise"] <= 1e-7
     assert r["energy_end"] < r["energy_start"] - 0.5
+    assert r["energy_lost"] == pytest.approx(r["energy_start"] - r["energy_end"], rel=1e-12)
     assert r["distance_to_hanging_last_second"] < 0.7 * r["distance_to_hanging_first_second"]
     assert any(str(f).endswith(".gif") for f in r["figures"])
 

@@ -138,6 +138,22 @@ def test_task06_rest_pose_solver_agrees_with_the_library():
         np.testing.assert_allclose(q_star, pd_equilibrium(arm, Kp, q_d), atol=1e-10)
 
 
+def test_task06_error_estimate_is_the_first_order_solution_of_the_rest_condition():
+    module = script(6)
+    rng = np.random.default_rng(60)
+    for seed in range(4):
+        arm = random_arm(seed, friction=(0.1, 0.1, 0.1))
+        Kp = np.diag(rng.uniform(100.0, 300.0, 3))
+        q_d = rng.uniform(-math.pi, math.pi, 3)
+        estimate = module.estimated_error(arm, Kp, q_d)
+        np.testing.assert_allclose(Kp @ estimate, arm.gravity(q_d), rtol=1e-12, atol=1e-12)
+        # first order: the relative gap shrinks like 1/Kp
+        for scale, tolerance in ((1.0, 0.2), (10.0, 0.02)):
+            exact = q_d - pd_equilibrium(arm, scale * Kp, q_d)
+            rough = module.estimated_error(arm, scale * Kp, q_d)
+            assert np.abs(rough - exact).max() <= tolerance * np.abs(exact).max()
+
+
 # -- Task 7 ------------------------------------------------------------------------------------
 
 
@@ -188,13 +204,18 @@ def test_task08_script_formula_equals_the_library_factorization():
 def test_task08_designed_loop_has_damping_near_zeta(run_task):
     r = run_task(8)
     module = script(8)
-    assert r["formula_vs_library"] < 1e-10
     np.testing.assert_allclose(r["damping_ratio_double_diagonalization"], module.ZETA, atol=1e-6)
     ratios = np.array(r["damping_ratio_factorization"])
     assert np.all(np.abs(ratios - module.ZETA) < 0.05)
     assert np.all(ratios < module.ZETA)  # for this arm and gain: a few percent low
     sweep = np.array(r["sweep_factorization"])
     assert np.all(np.diff(sweep, axis=0) > 0)  # more zeta designed, more measured
+    zetas = np.array(r["sweep_zeta"])[:, None]
+    assert r["sweep_largest_shortfall"] == pytest.approx(((zetas - sweep) / zetas).max())
+    assert 0.0 < r["sweep_largest_shortfall"] < 0.06
+    # in the configurations of the run the frozen loop stays a few percent below zeta
+    low, high = r["damping_ratio_along_run"]
+    assert 0.9 * module.ZETA < low <= high < module.ZETA
     assert r["final_error"] < 1e-3
     assert r["min_damping_eigenvalue"] > 0.0
     assert min(r["damping_range"]) > 1.0  # Kd really changes along the motion

@@ -38,10 +38,34 @@ def test_task10_measured_gain_limits_agree_with_the_analytic_bounds(run_task):
     assert r["gradient_bound_at_start"] < r["gradient_analytic_bound"]
     assert r["gradient_safe_gain"] < r["gradient_bound_at_start"]
     # Newton is fastest at K = 1 (quadratic), in a handful of iterations
-    assert r["newton_fewest_iterations"] == (1.0, 7)
-    assert r["gradient_fewest_iterations"][1] > 100
-    # the script's own loop reproduces the library solvers' error histories
-    assert r["loop_vs_library"] <= 1e-12
+    assert (r["newton_gain_of_fewest"], r["newton_fewest_iterations"]) == (1.0, 7)
+    assert r["gradient_fewest_iterations"] > 100
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_task10_loop_reproduces_the_library_solvers_error_histories(task10, seed):
+    """The script's loop with its update laws against ik.newton and ik.gradient, step by step."""
+    rng = np.random.default_rng(50 + seed)
+    arm = Arm()
+    q_star = rng.uniform(-math.pi, math.pi, 3)
+    q_star[1] = rng.choice([-1, 1]) * rng.uniform(0.5, 2.5)
+    x_d = arm.forward_kinematics(q_star)
+    q0 = q_star + rng.uniform(-0.3, 0.3, 3)
+    runs = ((task10.newton_update, ik.newton, 1.0, 100),
+            (task10.transpose_update, ik.gradient, 0.3, task10.GRADIENT_MAX_ITER))
+    for update, solver, gain, max_iter in runs:
+        mine = task10.run_loop(arm, x_d, q0, update, gain, max_iter=max_iter)
+        theirs = solver(arm, x_d, q0, gain=gain, tol=task10.TOL, max_iter=max_iter)
+        assert mine.converged == theirs.success
+        assert mine.iterations == theirs.iterations
+        np.testing.assert_allclose(mine.errors, theirs.errors, rtol=0.0, atol=1e-12)
+    # and on the task's own target and guess
+    x_d = np.array([*task10.X_D, np.deg2rad(task10.PHI_D_DEG)])
+    q0 = np.deg2rad(task10.Q0_DEG)
+    mine = task10.run_loop(arm, x_d, q0, task10.newton_update, 1.0)
+    theirs = ik.newton(arm, x_d, q0, gain=1.0, tol=task10.TOL)
+    assert mine.iterations == theirs.iterations == 7
+    np.testing.assert_allclose(mine.errors, theirs.errors, rtol=0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -80,7 +104,7 @@ def test_task11_regular_guess_converges_to_true_solutions(run_task):
     up, down = ik.solutions(arm, X_D)
     np.testing.assert_allclose(r["solutions_deg"]["elbow up"], np.rad2deg(up), atol=1e-5)
     np.testing.assert_allclose(r["solutions_deg"]["elbow down"], np.rad2deg(down), atol=1e-5)
-    case = r["cases"]["guess 1"]
+    case = {method: r["cases"][f"{method}, guess 1"] for method in ("newton", "gradient")}
     for method in ("newton", "gradient"):
         c = case[method]
         assert c["success"] and c["finite"] and c["final_error"] < 1e-9
@@ -96,16 +120,15 @@ def test_task11_regular_guess_converges_to_true_solutions(run_task):
 
 def test_task11_singular_guess_is_reported_honestly(run_task):
     r = run_task(11)
-    case = r["cases"]["guess 2 (q2 = 0)"]
-    newton = case["newton"]
+    newton = r["cases"]["newton, guess 2 (q2 = 0)"]
     assert not newton["success"] and newton["iterations"] == 0
-    assert newton["reason"].startswith("singular Jacobian")
+    assert newton["status"] == "singular Jacobian"
     assert newton["finite"] and newton["solution"] is None
     np.testing.assert_allclose(newton["q_deg"], [10.0, 0.0, 45.0], atol=1e-9)  # unchanged
     # its error is the error of the guess, no NaN
     guess_error = np.linalg.norm(ik.pose_error(Arm(), X_D, np.deg2rad([10.0, 0.0, 45.0])))
     assert newton["final_error"] == pytest.approx(guess_error)
-    gradient = case["gradient"]
+    gradient = r["cases"]["gradient, guess 2 (q2 = 0)"]
     assert gradient["success"] and gradient["final_error"] < 1e-9
     assert reaches(Arm(), gradient["q_deg"], X_D, 1e-8)
     assert r["damped_least_squares_from_guess_2"]["success"]

@@ -40,16 +40,17 @@ def fd_jacobian(arm, q, h=1e-6) -> np.ndarray:
                             for e in np.eye(3)])
 
 
-def blanks(task13, task14):
-    """The two scripts' impedance laws, as functions (state, x_d, K, D) -> tau."""
-    return {"task13": task13.impedance_torque, "task14": task14.impedance_torque}
+def blanks(task13):
+    """The script's impedance law, as a function (state, x_d, K, D) -> tau (Task 14 uses the
+    library's TranslationalImpedance, see test_task14_uses_the_library_law_with_gravity)."""
+    return {"task13": task13.impedance_torque}
 
 
 # ------------------------------------------------------------------------ the blanks
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_impedance_blanks_equal_the_library_controller(task13, task14, seed):
+def test_impedance_blanks_equal_the_library_controller(task13, seed):
     rng = np.random.default_rng(seed)
     arm = random_arm(rng)
     q, dq = rng.uniform(-np.pi, np.pi, 3), rng.normal(scale=2.0, size=3)
@@ -57,7 +58,7 @@ def test_impedance_blanks_equal_the_library_controller(task13, task14, seed):
     K, D = random_spd(rng, 300.0), random_spd(rng, 30.0, semi=seed % 2 == 1)
     state = RobotState(arm, q, dq)
     expected = TranslationalImpedance(K, D, x_d)(0.0, state)
-    for name, law in blanks(task13, task14).items():
+    for name, law in blanks(task13).items():
         tau = law(RobotState(arm, q, dq), x_d, K, D)
         assert tau.shape == (3,), name
         np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12, err_msg=name)
@@ -77,7 +78,7 @@ def test_task13_force_mapping_does_the_work_of_the_force(task13, seed):
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_elastic_torque_is_minus_the_gradient_of_the_spring_energy(task13, task14, seed):
+def test_elastic_torque_is_minus_the_gradient_of_the_spring_energy(task13, seed):
     rng = np.random.default_rng(200 + seed)
     arm = random_arm(rng)
     q = rng.uniform(-np.pi, np.pi, 3)
@@ -90,7 +91,7 @@ def test_elastic_torque_is_minus_the_gradient_of_the_spring_energy(task13, task1
 
     h = 1e-6
     gradient = np.array([(energy(q + h * e) - energy(q - h * e)) / (2 * h) for e in np.eye(3)])
-    laws = dict(blanks(task13, task14),
+    laws = dict(blanks(task13),
                 library=lambda s, x, K_, D_: TranslationalImpedance(K_, D_, x)(0.0, s))
     for name, law in laws.items():
         tau = law(RobotState(arm, q, np.zeros(3)), x_d, K, D)  # at rest: spring only
@@ -100,14 +101,14 @@ def test_elastic_torque_is_minus_the_gradient_of_the_spring_energy(task13, task1
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_damping_part_takes_power_out_at_the_rate_of_the_damper(task13, task14, seed):
+def test_damping_part_takes_power_out_at_the_rate_of_the_damper(task13, seed):
     rng = np.random.default_rng(300 + seed)
     arm = random_arm(rng)
     q, dq = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
     K, D = random_spd(rng, 300.0), random_spd(rng, 30.0)
     h = 1e-6
     dx = (position(arm, q + h * dq) - position(arm, q - h * dq)) / (2 * h)  # TCP velocity
-    for name, law in blanks(task13, task14).items():
+    for name, law in blanks(task13).items():
         tau = law(RobotState(arm, q, dq), position(arm, q), K, D)  # on target: damper only
         assert tau @ dq == pytest.approx(-dx @ D @ dx, rel=1e-6, abs=1e-9), name
 
@@ -192,6 +193,19 @@ def test_task13_singular_target_numbers_agree_with_independent_checks(run_task):
 # ------------------------------------------------------------------------ Task 14 run
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_task14_uses_the_library_law_with_gravity(task14, seed):
+    """Task 14 studies the gains of Task 13's law: the library's, plus gravity compensation."""
+    rng = np.random.default_rng(400 + seed)
+    arm = random_arm(rng)
+    state = RobotState(arm, rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3))
+    x_d = rng.uniform(-0.8, 0.8, 2)
+    K, D = random_spd(rng, 300.0), random_spd(rng, 30.0)
+    controller = task14.make_controller(x_d, K, D)
+    expected = TranslationalImpedance(K, D, x_d)(0.0, state) + arm.gravity(state.q)
+    np.testing.assert_allclose(controller(0.0, state), expected, rtol=1e-12, atol=1e-12)
+
+
 def test_task14_stiffness_row_is_the_same_response_on_a_faster_clock(run_task):
     """With D ~ sqrt(K) the closed loop only changes its time scale (no friction, gravity
     compensated): q(t) for K is q(2 t) for K / 4, so the times halve, the overshoots agree
@@ -236,7 +250,8 @@ def test_task14_measured_damping_is_that_of_the_cartesian_mass_spring_damper(run
     for name, case in r["cases"].items():
         q = np.deg2rad(case["rest_q_deg"])
         np.testing.assert_allclose(position(arm, q), x_d, atol=1e-10, err_msg=name)
-        expected = modes(state_matrix(cartesian_inertia(arm, q), case["D"], case["K"]))
+        D, K = np.diag(case["D"]), np.diag(case["K"])  # the script returns the diagonals
+        expected = modes(state_matrix(cartesian_inertia(arm, q), D, K))
         np.testing.assert_allclose(case["mode_frequencies"], expected.frequency, rtol=1e-5,
                                    err_msg=name)
         np.testing.assert_allclose(case["mode_damping"], expected.damping, rtol=1e-5,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from planar3dof import Arm, ArmParams, RobotState
-from planar3dof.control import NullspaceDamping, SingularityAvoidance
+from planar3dof.control import NullspaceDamping, SingularityAvoidance, TranslationalImpedance
 from planar3dof.taskspace import POSITION, manipulability, manipulability_gradient
 
 PROJECTORS = ("moore_penrose", "dynamically_consistent", "none")
@@ -97,6 +97,25 @@ def test_nullspace_torques_do_not_interfere_with_the_task(task15, seed):
     n = task15.self_motion_direction(J)
     np.testing.assert_allclose(J @ n, 0.0, atol=1e-14)
     assert np.linalg.norm(n) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_task15_closed_loop_is_impedance_gravity_and_the_nullspace_damping(task15, seed):
+    """The controller of each case against its parts, written out from the library."""
+    rng = np.random.default_rng(700 + seed)
+    arm = random_arm(rng)
+    state = random_regular_state(rng, arm)
+    x_d = state.x[:2] + rng.normal(0.0, 0.05, 2)
+    base = (TranslationalImpedance(task15.K_T, task15.D_T, x_d)(0.0, state)
+            + arm.gravity(state.q))
+    np.testing.assert_allclose(task15.closed_loop(x_d, None)(0.0, state), base, atol=1e-9)
+    assert "nullspace" not in task15.closed_loop(x_d, None).parts
+    for projector in PROJECTORS:
+        controller = task15.closed_loop(x_d, projector)
+        damping = NullspaceDamping(task15.D_N, projector)(0.0, state)
+        np.testing.assert_allclose(controller(0.0, state), base + damping, atol=1e-9)
+        np.testing.assert_allclose(controller.torques(0.0, state)["nullspace"], damping,
+                                   atol=1e-10)
 
 
 def test_task15_self_motion_decays_with_damping_and_the_tcp_is_left_alone(run_task):
@@ -217,7 +236,7 @@ def test_task16_potential_is_continuous_with_zero_slope_at_m0(task16):
 
 def test_task16_script_numbers(run_task):
     r = run_task(16)
-    assert r["gradient_error_vs_differences"] < 1e-6
+    assert r["dV_dalpha_relative_error"] < 0.01  # the torque is -dV/dq along the line
     assert r["max_torque_where_m_above_m0"] == 0.0
     assert r["max_potential_where_m_above_m0"] == 0.0
     assert r["potential_jump_at_m0"] < 1e-12 and r["torque_jump_at_m0"] < 1e-6
@@ -229,13 +248,37 @@ def test_task16_script_numbers(run_task):
     assert r["max_projected_torque_on_line"] < 0.3 * r["max_unprojected_torque_on_line"]
     assert r["min_manipulability_map"] < 1e-6 and r["max_manipulability_map"] > 0.6
     # in the loop: without avoidance the arm stays near the singularity, with it m reaches m0
-    final = r["final_manipulability_over_m0"]
-    assert final["avoidance off"] == pytest.approx(r["start_manipulability"] / 0.2, rel=1e-6)
-    assert final["dynamically consistent"] >= 1.0
-    assert r["max_tcp_deviation"]["dynamically consistent"] < 1e-3
-    if "Moore-Penrose" in final:  # full run only
-        assert r["max_tcp_deviation"]["Moore-Penrose"] > \
-            5 * r["max_tcp_deviation"]["dynamically consistent"]
+    runs = r["runs"]
+    off, dc = runs["avoidance off"], runs["dynamically consistent"]
+    assert off["final_manipulability_over_m0"] == pytest.approx(r["start_manipulability"] / 0.2,
+                                                                rel=1e-6)
+    assert off["max_avoidance_torque"] == 0.0 < dc["max_avoidance_torque"]
+    assert dc["final_manipulability_over_m0"] >= 1.0
+    assert dc["max_tcp_deviation"] < 1e-3
+    if "Moore-Penrose" in runs:  # full run only
+        assert runs["Moore-Penrose"]["max_tcp_deviation"] > 5 * dc["max_tcp_deviation"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_task16_loop_controller_is_impedance_damping_gravity_and_avoidance(task16, seed):
+    """The controller of figure 3 against its parts, written out from the library."""
+    rng = np.random.default_rng(600 + seed)
+    arm = Arm(ArmParams(friction=(0.0, 0.0, 0.0)))
+    state = random_regular_state(rng, arm, min_m=0.01, max_m=0.08)  # m < M0 = 0.2 m^2
+    x_d = state.x[:2] + rng.normal(0.0, 0.05, 2)
+    base = (TranslationalImpedance(task16.K_T, task16.D_T, x_d)(0.0, state)
+            + NullspaceDamping(task16.D_N, "dynamically_consistent")(0.0, state)
+            + arm.gravity(state.q))
+    off = task16.avoidance_in_the_loop(x_d, None)
+    np.testing.assert_allclose(off(0.0, state), base, atol=1e-9)
+    for projector in PROJECTORS:
+        controller = task16.avoidance_in_the_loop(x_d, projector)
+        avoidance = SingularityAvoidance(task16.K_S, task16.M0, projector)(0.0, state)
+        assert np.abs(avoidance).max() > 0.0
+        np.testing.assert_allclose(controller(0.0, state), base + avoidance,
+                                   atol=1e-6 * task16.K_S)
+        np.testing.assert_allclose(controller.torques(0.0, state)["avoidance"], avoidance,
+                                   atol=1e-6 * task16.K_S)
 
 
 # ------------------------------------------------------------------------ Task 17

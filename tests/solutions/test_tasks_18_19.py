@@ -146,11 +146,12 @@ def test_task18_rotation_error_matrix_is_the_tcp_seen_from_the_desired_frame(tas
 
 def test_task18_returned_numbers(run_task):
     r = run_task(18)
-    assert r["max_deviation_from_scipy"] < 1e-13
-    assert r["deviation_from_scipy_near_pi"] < 1e-13
-    assert r["deviation_from_scipy_at_pi"] < 1e-13
-    assert r["deviation_from_axis_angle_near_pi"] < 1e-13
-    assert r["deviation_from_axis_angle_at_pi"] < 1e-13
+    # against the axis-angle formula (the comparison with SciPy is in the tests above)
+    assert r["max_deviation"] < 1e-13
+    assert r["deviation_random"] <= r["max_deviation"]
+    assert r["deviation_near_pi"] < 1e-13
+    assert r["deviation_at_pi"] < 1e-13
+    assert r["rotations_checked"] > 200
     assert r["min_eta"] >= 0.0 and r["max_norm_error"] < 1e-14
     # the arm turned past the desired orientation by more than a half turn
     phi0, phi1 = r["motion_phi_range_deg"]

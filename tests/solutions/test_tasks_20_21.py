@@ -263,7 +263,7 @@ def test_task21_damping_torque_is_the_library_damper_designed_in_tcp_coordinates
 
 def check_task21_numbers(r, module):
     zetas = np.array(r["zetas"])
-    assert list(zetas) == sorted(zetas) and all(r["success"])
+    assert list(zetas) == sorted(zetas) and r["success"] is True
     assert min(r["min_abs_q2_deg"]) > 15.0  # the motion stays clear of q2 = 0
     assert max(r["final_error"][1:]) < 5e-3  # zeta = 0.7 and 1 have arrived (quick run)
     np.testing.assert_allclose(r["textbook_overshoot"],

@@ -1,0 +1,372 @@
+"""Tests of the grader (planar3dof.grading, ``planar3dof check``).
+
+The function checks run here in-process on the reference scripts, on the
+generated exercises and on reference scripts with one deliberate mistake
+each; the guarded worker processes and the command line are tested end to
+end on a small class of made-up students.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import shutil
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planar3dof.exercises import generated_exercises, solution_blocks
+from planar3dof.grading import CHECKS, FunctionCheck, TaskChecks, block_hints, compare
+from planar3dof.grading.checks import (
+    _Mismatch,
+    loop_numbers,
+    run_function_check,
+    run_loop_check,
+)
+from planar3dof.tasks import TASKS, load_task, solution_path
+
+ROOT = Path(__file__).resolve().parents[1]
+SOLUTIONS = ROOT / "solutions"
+
+
+# ---------------------------------------------------------------- compare
+
+
+def test_compare_accepts_equal_structures_and_reports_the_largest_deviation():
+    expected = {"a": (np.eye(2), 1.5), "b": [True, "x", None]}
+    got = {"a": (np.eye(2) + 1e-12, 1.5 + 3e-10), "b": [True, "x", None], "extra": 1}
+    assert compare(expected, got) == pytest.approx(3e-10, rel=1e-3)
+
+
+@pytest.mark.parametrize("expected, got, words", [
+    (np.zeros(3), np.zeros((3, 1)), ["shape (3, 1)", "expected (3,)", "reshape"]),
+    (np.zeros(3), None, ["None", "return"]),
+    (np.zeros(3), "abc", ["str"]),
+    ((np.zeros(3), np.zeros(3)), np.zeros(3), ["ndarray", "tuple of 2"]),
+    ((1.0, 2.0, 3.0, 4.0, 5.0), (1.0, 2.0), ["shape (2,)", "expected (5,)"]),
+    ((np.zeros(3), 1.0), (np.zeros(3),), ["1 entry", "expected 2"]),
+    (np.ones(2), np.array([1.0, np.nan]), ["NaN"]),
+    (np.ones(2), np.array([1.0, np.inf]), ["infinite"]),
+    ({"k": 1.0}, {}, ["no entry 'k'"]),
+    (None, 0, ["int", "None"]),
+    (np.array([1.0, 2.0]), np.array([1.0, 2.1]), ["[1] is 2.1", "expected 2"]),
+])
+def test_compare_names_what_is_wrong(expected, got, words):
+    with pytest.raises(_Mismatch) as info:
+        compare(expected, got)
+    for word in words:
+        assert word in info.value.args[0]
+
+
+def test_compare_checks_symmetry_only_when_asked():
+    A = np.array([[2.0, 1.0], [0.0, 2.0]])
+    assert compare(A, A) == 0.0
+    with pytest.raises(_Mismatch, match="not symmetric"):
+        compare(A, A, symmetric=True)
+
+
+# ---------------------------------------------------------------- coverage of the checks
+
+
+def _functions_with_blocks(path: Path) -> set[str]:
+    return set(block_hints(path.read_text(encoding="utf-8")))
+
+
+@pytest.mark.parametrize("task", [t.number for t in TASKS])
+def test_every_function_with_a_blank_is_checked(task):
+    path = solution_path(task, ROOT)
+    assert path is not None
+    source = path.read_text(encoding="utf-8")
+    if not solution_blocks(source):  # nothing to fill in (Task 14): nothing to grade
+        assert task not in CHECKS
+        return
+    checked = {c.function for c in CHECKS[task].functions}
+    assert _functions_with_blocks(path) <= checked, "a function with a blank has no check"
+    assert checked <= {n.name for n in ast.parse(source).body
+                       if isinstance(n, ast.FunctionDef)}, "a check names no function"
+    # every block lies in a top-level function that the grader can call
+    tree = ast.parse(source)
+    spans = [(n.lineno, n.end_lineno) for n in tree.body if isinstance(n, ast.FunctionDef)
+             and n.name != "main"]
+    for block in solution_blocks(source):
+        assert any(a <= block.begin <= b for a, b in spans), (
+            f"the block at line {block.begin} is not inside a checked function")
+
+
+def test_block_hints_name_the_lab_problem():
+    hints = block_hints((SOLUTIONS / "task05_joint_pd.py").read_text(encoding="utf-8"))
+    assert hints["pd_controller"].startswith("Problem 2.2.1: ")
+    assert set(hints) == {"joint_gains", "pd_controller"}
+
+
+# ---------------------------------------------------------------- in-process function checks
+
+
+@pytest.fixture(scope="module")
+def references():
+    return {t.number: load_task(solution_path(t.number, ROOT)) for t in TASKS}
+
+
+@pytest.fixture(scope="module")
+def exercises(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("exercises")
+    modules = {}
+    for name, text in generated_exercises(SOLUTIONS).items():
+        (folder / name).write_text(text, encoding="utf-8")
+        modules[int(name[4:6])] = load_task(folder / name)
+    return modules
+
+
+def _function_results(task, student, reference):
+    return [run_function_check(check, student, reference, task=task)
+            for check in CHECKS[task].functions]
+
+
+@pytest.mark.parametrize("task", sorted(CHECKS))
+def test_the_reference_passes_and_the_untouched_exercise_is_not_implemented(
+        task, references, exercises):
+    reference = references[task]
+    for result in _function_results(task, reference, reference):
+        assert result.status == "pass", (result.check, result.detail)
+    for result in _function_results(task, exercises[task], reference):
+        assert result.status == "not implemented", (result.check, result.detail)
+
+
+#: Wrong answers a student could give: (task, text in the reference, replacement, mistake).
+MISTAKES = [
+    (1, "tau - K_f @ dq - C @ dq - g", "tau - C @ dq - g", "friction left out"),
+    (1, "tau - K_f @ dq - C @ dq - g", "tau - K_f @ dq - g", "Coriolis term left out"),
+    (1, "tau - K_f @ dq - C @ dq - g", "tau - K_f @ dq - C @ dq + g", "gravity sign"),
+    (1, "np.linalg.solve(M, tau - K_f @ dq - C @ dq - g)", "M @ (tau - K_f @ dq - C @ dq - g)",
+     "multiplied by M instead of solving"),
+    (2, "simulate(arm, zero_torque, np.deg2rad(Q_I_DEG)", "simulate(arm, zero_torque, "
+     "np.array(Q_I_DEG)", "degrees for radians"),
+    (3, "y = l1 * np.sin(a1)", "y = l1 * np.cos(a1)", "sine and cosine swapped"),
+    (3, "J = np.array([[-y1, -y2, -y3], [x1, x2, x3], [1.0, 1.0, 1.0]])",
+     "J = np.array([[-y1, -y2, -y3], [x1, x2, x3], [1.0, 1.0, 1.0]]).T", "Jacobian transposed"),
+    (4, "tau = model.gravity(q)", "tau = -model.gravity(q)", "sign of the compensation"),
+    (5, "np.diag(2.0 * zeta * omega * m)", "np.diag(zeta * omega * m)", "factor 2 missing"),
+    (5, "np.diag(omega**2 * m)", "np.diag(omega * m)", "square missing"),
+    (5, "Kp @ (q_d - state.q)", "Kp @ (state.q - q_d)", "sign of the spring"),
+    (6, "Kp @ (q_d - q) - arm.gravity(q)", "Kp @ (q_d - q) + arm.gravity(q)", "gravity sign"),
+    (6, "np.linalg.solve(Kp, arm.gravity(q_d))", "Kp @ arm.gravity(q_d)",
+     "multiplied by Kp instead of solving"),
+    (7, "omega = np.sqrt(Kp / m)", "omega = Kp / m", "square root missing"),
+    (7, "zeta = Kd / (2.0 * np.sqrt(Kp * m))", "zeta = Kd / (2.0 * (Kp * m))",
+     "square root missing"),
+    (8, "Kd = M1 @ Dz @ K1 + K1 @ Dz @ M1", "Kd = 2.0 * M1 @ Dz @ K1", "not symmetric"),
+    (9, "os = float(np.exp(-np.pi * zeta / np.sqrt(1.0 - zeta**2)))",
+     "os = float(np.exp(-np.pi * zeta / (1.0 - zeta**2)))", "square root missing"),
+    (10, "dq = gain * np.linalg.solve(J, e)", "dq = gain * (J.T @ e)",
+     "transpose where the inverse belongs"),
+    (10, "dq = gain * (J.T @ e)", "dq = gain * (J @ e)", "Jacobian not transposed"),
+    (11, "wrap_angle(q - solution)", "(q - solution)", "angles not wrapped"),
+    (12, "velocity_feedforward=feedforward", "velocity_feedforward=True",
+     "feed-forward always on"),
+    (13, "tau = J_t.T @ F", "tau = np.linalg.pinv(J_t) @ F",
+     "inverse where the transpose belongs"),
+    (13, "F = -K @ (state.position.x - x_d)", "F = K @ (state.position.x - x_d)",
+     "sign of the spring"),
+    (15, "tau_n = N @ (-D_n @ state.dq)", "tau_n = N @ (D_n @ state.dq)", "sign of the damper"),
+    (15, "N = np.eye(3) - J.T @ X.T", "N = np.eye(3) - X @ J", "projector transposed"),
+    (15, 'parts["nullspace"] = nullspace_damping(D_N * np.eye(3), projector)',
+     'parts["nullspace"] = nullspace_damping(D_N * np.eye(3), "none")',
+     "projector ignored"),
+    (16, '"nullspace_damping": NullspaceDamping(D_N, "dynamically_consistent"),', "",
+     "nullspace damping left out"),
+    (16, "V = 0.5 * k_s * (m - m0) ** 2", "V = k_s * (m - m0) ** 2", "factor 1/2 missing"),
+    (16, "tau0 = k_s * (m0 - m) * gradient", "tau0 = k_s * (m - m0) * gradient",
+     "sign of the avoidance"),
+    (17, "if avoidance is not None:", "if False:", "avoidance never switched on"),
+    (18, "R_e = R_d.T @ R", "R_e = R_d @ R.T", "error rotation the wrong way round"),
+    (18, "row = Q[np.argmax(np.diag(Q))]", "row = Q[0]", "divides by eta (eq. 15 literally)"),
+    (19, "F_r = -K_r @ (2.0 * eps)", "F_r = K_r @ (2.0 * eps)", "sign of the rotational spring"),
+    (20, "Lam = np.linalg.inv(G)", "Lam = G", "inverse missing"),
+    (20, "tau = -J.T @ (D @ dx)", "tau = -np.linalg.inv(J) @ (D @ dx)",
+     "inverse where the transpose belongs"),
+    (21, "D_tcp = design(P.T @ state.pose.Lambda @ P)", "D_tcp = design(state.pose.Lambda)",
+     "Lambda not rotated into TCP coordinates"),
+    (22, "model.coriolis_matrix(q, dq).T @ dq", "model.coriolis_matrix(q, dq) @ dq",
+     "C where C^T belongs"),
+    (22, "model.coriolis_matrix(q, dq).T @ dq - model.gravity(q)",
+     "model.coriolis_matrix(q, dq).T @ dq", "gravity left out"),
+    (22, "p_hat = p_hat + period * (tau + beta + r)", "p_hat = p_hat + period * (tau + beta)",
+     "residual not fed back"),
+    (23, "link = int(above[-1])", "link = int(above[0])", "first joint instead of the last"),
+    (23, "tau = state.g + Kp", "tau = Kp", "gravity left out"),
+    (24, "factor * r_free.std(axis=0)", "factor * r_free.var(axis=0)",
+     "variance for standard deviation"),
+    (25, "a = 1.0 - gain * period", "a = gain * period", "the wrong fraction"),
+]
+
+
+@pytest.mark.parametrize("task, old, new, mistake", MISTAKES,
+                         ids=[f"task{m[0]:02d}-{m[3].replace(' ', '-')}" for m in MISTAKES])
+def test_each_mistake_is_rejected_by_a_check(task, old, new, mistake, references, tmp_path):
+    path = solution_path(task, ROOT)
+    source = path.read_text(encoding="utf-8")
+    assert source.count(old) >= 1, f"{old!r} is no longer in {path.name}: update the mistake"
+    wrong = tmp_path / path.name
+    wrong.write_text(source.replace(old, new), encoding="utf-8")
+    results = _function_results(task, load_task(wrong), references[task])
+    failed = [r for r in results if r.status in ("fail", "error")]
+    assert failed, f"{mistake}: every check passed"
+    assert all(r.hint for r in failed)
+
+
+def test_a_right_answer_written_differently_passes_the_loop(references, tmp_path):
+    """Task 1 with an explicit inverse instead of a solve: the loop numbers still agree."""
+    task = 1
+    path = solution_path(task, ROOT)
+    source = path.read_text(encoding="utf-8").replace(
+        "np.linalg.solve(M, tau - K_f @ dq - C @ dq - g)",
+        "np.linalg.inv(M) @ (-(C + K_f) @ dq + tau - g)")
+    student = tmp_path / path.name
+    student.write_text(source, encoding="utf-8")
+    module = load_task(student)
+    for result in _function_results(task, module, references[task]):
+        assert result.status == "pass", result.detail
+    expected = loop_numbers(references[task].main(out_dir=str(tmp_path / "ref"), quick=True))
+    result = run_loop_check(CHECKS[task], module, expected, tmp_path / "out", task=task)
+    assert result.status == "pass", result.detail
+
+
+def test_the_loop_check_reports_a_changed_number(tmp_path):
+    module = type("M", (), {})()
+    module.main = lambda out_dir=None, quick=False: {"a": 1.0, "b": [1.0, 2.0], "figures": []}
+    spec = TaskChecks(functions=())
+    ok = run_loop_check(spec, module, {"a": 1.0, "b": [1.0, 2.0]}, tmp_path, task=5)
+    assert ok.status == "pass"
+    bad = run_loop_check(spec, module, {"a": 1.0, "b": [1.0, 2.5]}, tmp_path, task=5)
+    assert bad.status == "fail" and "b[1] is 2" in bad.detail
+    missing = run_loop_check(spec, module, {"c": 1.0}, tmp_path, task=5)
+    assert missing.status == "fail" and "'c'" in missing.detail
+
+
+def test_a_function_check_reports_errors_and_exits_of_the_students_code(references):
+    check = FunctionCheck("joint_gains", lambda rng: (np.ones(3), 2.0, 1.0))
+    for body, status, words in [
+        ("raise ValueError('bad')", "error", ["ValueError: bad"]),
+        ("raise SystemExit(3)", "error", ["exit(3)"]),
+        ("return None", "fail", ["None"]),
+        ("raise NotImplementedError('Task 5: x')", "not implemented", []),
+    ]:
+        module = type("Student", (), {})()
+        namespace: dict = {}
+        exec(textwrap.dedent(f"""
+            def joint_gains(inertias, omega, zeta):
+                {body}
+            """), namespace)
+        module.joint_gains = namespace["joint_gains"]
+        module.__file__ = "student.py"
+        result = run_function_check(check, module, references[5], task=5)
+        assert result.status == status, result.detail
+        for word in words:
+            assert word in result.detail
+
+
+# ---------------------------------------------------------------- end to end: a class of students
+
+
+CLASS = {
+    "right": None,  # the reference itself
+    "untouched": "exercise",
+    "raises_at_import": "raise RuntimeError('oops at import')\n",
+    "exits_at_import": "import sys\nsys.exit(0)\n",
+    "hangs": ("def joint_gains(inertias, omega, zeta):\n    while True:\n        pass\n"),
+    "kills_itself": ("import os\n\ndef joint_gains(inertias, omega, zeta):\n    os._exit(7)\n"),
+    "floods": ("def joint_gains(inertias, omega, zeta):\n    while True:\n"
+               "        print('x' * 1000)\n"),
+    "wrong_shape": ("import numpy as np\n\ndef joint_gains(inertias, omega, zeta):\n"
+                    "    m = np.asarray(inertias)\n"
+                    "    return omega**2 * m, 2 * zeta * omega * m\n"),
+    "missing": "",
+}
+
+
+def _write_class(folder: Path) -> None:
+    reference = (SOLUTIONS / "task05_joint_pd.py").read_text(encoding="utf-8")
+    exercise = generated_exercises(SOLUTIONS)["task05_joint_pd.py"]
+    for student, change in CLASS.items():
+        target = folder / student
+        target.mkdir(parents=True)
+        if change == "":
+            continue
+        text = reference if change is None else exercise if change == "exercise" else (
+            reference.replace("\nif __name__ ==", "\n" + change + "\n\nif __name__ ==", 1))
+        if change and change.startswith(("raise", "import sys")):
+            text = change + reference  # fails before anything else
+        if student == "right":  # unpacked with a folder of its own
+            target = target / "exercises"
+            target.mkdir()
+        (target / "task05_joint_pd.py").write_text(text, encoding="utf-8")
+
+
+def test_check_grades_a_class_and_survives_every_kind_of_failure(tmp_path, capsys):
+    from planar3dof import cli
+
+    _write_class(tmp_path / "class")
+    before = {p: p.read_bytes() for p in (tmp_path / "class").rglob("*") if p.is_file()}
+    report = tmp_path / "grades.json"
+    status = cli.main(["--root", str(ROOT), "check", str(tmp_path / "class"), "--task", "5",
+                       "--timeout", "12", "--json", str(report), "--jobs", "2"])
+    out = capsys.readouterr().out
+    assert status == 1
+    grades = json.loads(report.read_text(encoding="utf-8"))
+    by_student = {}
+    for row in grades["results"]:
+        by_student.setdefault(row["student"], []).append(row)
+    assert set(by_student) == set(CLASS)
+    statuses = {s: [r["status"] for r in rows] for s, rows in by_student.items()}
+    assert statuses["right"] == ["pass", "pass", "pass"]
+    assert statuses["untouched"] == ["not implemented"] * 3
+    assert statuses["raises_at_import"][0] == "error"
+    assert "oops at import" in by_student["raises_at_import"][0]["detail"]
+    assert "exit(0)" in by_student["exits_at_import"][0]["detail"]
+    assert statuses["hangs"][0] == "timeout"
+    assert statuses["kills_itself"][0] == "crashed"
+    assert "exit status 7" in by_student["kills_itself"][0]["detail"]
+    assert statuses["floods"][0] == "flood"
+    assert statuses["wrong_shape"][0] == "fail"
+    assert "shape (3,)" in by_student["wrong_shape"][0]["detail"]
+    assert statuses["missing"] == ["missing"] * 3
+    assert grades["students"]["right"]["passed"] == 3
+    # the table has one row per student and task, and no student's file was touched
+    for student in CLASS:
+        assert any(line.startswith(student) for line in out.splitlines())
+    after = {p: p.read_bytes() for p in (tmp_path / "class").rglob("*") if p.is_file()}
+    assert after == before
+
+
+def test_check_of_a_single_file_prints_a_row_per_check(tmp_path, capsys):
+    from planar3dof import cli
+
+    student = tmp_path / "task07_pd_gains.py"
+    source = (SOLUTIONS / "task07_pd_gains.py").read_text(encoding="utf-8")
+    student.write_text(source.replace("omega = np.sqrt(Kp / m)", "omega = Kp / m"),
+                       encoding="utf-8")
+    status = cli.main(["--root", str(ROOT), "check", str(student)])
+    out = capsys.readouterr().out
+    assert status == 1
+    assert "joint_frequency_and_damping()" in out and "FAIL" in out
+    assert "hint: Task 7: natural frequency" in out
+    shutil.rmtree(tmp_path)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["check", "nowhere.py"], ["nowhere.py", "does not exist"]),
+    (["check", "--task", "0"], ["--task 0", "no task 0"]),
+    (["check", "--task", "x"], ["--task 'x'"]),
+    (["check", "README.md"], ["not a task script"]),
+])
+def test_check_usage_errors_are_one_line(argv, words, capsys, monkeypatch):
+    from planar3dof import cli
+
+    monkeypatch.chdir(ROOT)
+    assert cli.main(["--root", str(ROOT), *argv]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    for word in words:
+        assert word in err
