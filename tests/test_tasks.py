@@ -442,3 +442,28 @@ def test_run_script_reports_the_scripts_own_runtime_error_in_one_line(tmp_path, 
     assert err.endswith(":6): diverged at t = 0.6 s: a joint speed exceeded max_speed")
     with pytest.raises(KeyError):  # any other error keeps its traceback
         run_script(module.main, ["--out", str(tmp_path), "--quick"])
+
+
+def test_in_a_notebook_the_figures_show_inline_and_a_blank_ends_the_cell(tmp_path, monkeypatch,
+                                                                         capsys):
+    import types
+
+    shown = []
+    display = types.ModuleType("IPython.display")
+    display.Image = lambda filename: ("image", filename)
+    display.display = shown.append
+    monkeypatch.setitem(sys.modules, "IPython", types.ModuleType("IPython"))
+    monkeypatch.setitem(sys.modules, "IPython.display", display)
+    monkeypatch.setitem(sys.modules, "ipykernel", sys.modules["pytest"])
+    monkeypatch.setattr(sys, "argv", ["ipykernel_launcher.py", "-f", "kernel.json"])
+    png = tmp_path / "task05_a.png"
+    png.write_bytes(b"png")
+    run_script(lambda out_dir=None, quick=False: {"figures": [png]})
+    assert shown == [("image", str(png))]
+
+    def blank(out_dir=None, quick=False):
+        raise NotImplementedError("Task 5: per-joint gains")
+
+    run_script(blank)  # no SystemExit: the notebook's cell just ends, with the one line
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("Task 5: not implemented yet") and err.count("\n") == 0

@@ -407,7 +407,17 @@ def _check(args: argparse.Namespace) -> int:
     print(f"checking {count} task file{'s' if count != 1 else ''} "
           f"({args.jobs} at a time)...", flush=True)
     timeout = DEFAULT_TIMEOUT if args.timeout is None else args.timeout
-    results = grade(submissions, root, jobs=args.jobs, timeout=timeout, seed=args.seed)
+    done = []
+
+    def progress(submission, results) -> None:  # one line per file, to stderr
+        done.append(submission)
+        passed = sum(r.passed for r in results)
+        who = f"{submission.student} " if submission.student else ""
+        print(f"  [{len(done)}/{count}] {who}task {submission.task:02d}: {passed} of "
+              f"{len(results)} checks passed", file=sys.stderr, flush=True)
+
+    results = grade(submissions, root, jobs=args.jobs, timeout=timeout, seed=args.seed,
+                    progress=progress if count > 1 else None)
     report(results, by_student=by_student)
     if args.json:
         target = Path(args.json).expanduser()

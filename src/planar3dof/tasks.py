@@ -503,7 +503,9 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
 
     Inside IPython or a Jupyter kernel (e.g. a ``# %%`` cell run in VS Code),
     ``sys.argv`` holds the kernel's own arguments: unknown ones are then
-    ignored. On a real command line an unknown option is an error.
+    ignored, the Matplotlib backend is left as it is, the saved figures are
+    shown inline, and a failure ends the cell without ``SystemExit``. On a
+    real command line an unknown option is an error.
 
     A ``NotImplementedError`` is reported on one line to stderr, without a
     traceback, and the script exits with status 1. For the message of an
@@ -549,13 +551,13 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
         out_dir = str(Path(script_file).resolve().parent.parent / QUICK_FIGURES)
         print(f"--quick: short run, figures go to {_display_path(Path(out_dir))}/ "
               f"(only a full run writes the reference figures in figures/)")
-    if not args.show:
+    if not args.show and not lenient:  # a notebook keeps its backend: figures show inline
         _use_agg()
     try:
         result = main(out_dir=out_dir, quick=args.quick)
     except NotImplementedError as exc:
         _print_one_line(_not_implemented_line(exc, script_file), sys.stderr)
-        raise SystemExit(1) from None
+        return _failed(lenient)
     except RuntimeError as exc:  # the script's own report of a failed run: no traceback
         frame = _innermost_frame_in(exc, script_file)
         if frame is None or traceback.extract_tb(exc.__traceback__)[-1] != frame:
@@ -563,7 +565,7 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
         where = f"{_display_path(Path(frame.filename))}:{frame.lineno}"
         _print_one_line(f"{script}: the run failed (reported at {where}): "
                         f"{' '.join(str(exc).split())}", sys.stderr)
-        raise SystemExit(1) from None
+        return _failed(lenient)
     figures = figures_of(result, script)
     for path in figures:
         print(f"wrote {_display_path(path)}")
@@ -576,6 +578,25 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
                   file=sys.stderr)
         else:
             _show(figures)
+    elif lenient:
+        _display_inline(figures)
+
+
+def _failed(in_kernel: bool) -> None:
+    """End a failed run: exit status 1 on a command line; in a notebook, just return."""
+    if not in_kernel:
+        raise SystemExit(1) from None
+
+
+def _display_inline(figures: list[Path]) -> None:
+    """Show the saved images in a notebook (IPython.display), if there is one."""
+    try:
+        from IPython.display import Image, display
+    except ImportError:
+        return
+    for path in figures:
+        if path.suffix.lower() == ".png":
+            display(Image(filename=str(path)))
 
 
 def _print_numbers(result: dict, module: ModuleType | None, script: str) -> None:

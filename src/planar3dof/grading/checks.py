@@ -16,7 +16,9 @@ here never catch what the student's code does to the process (a hang, an
 from __future__ import annotations
 
 import copy
+import sys
 import traceback
+import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,9 +26,11 @@ from types import ModuleType
 
 import numpy as np
 
-__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "compare",
+__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "LOOP_LABEL", "compare",
            "run_function_check", "run_loop_check", "loop_numbers"]
 
+#: Name of the loop check in the table.
+LOOP_LABEL = "closed loop (quick run of main)"
 #: Every status a check can end with; only ``"pass"`` passes.
 STATUSES = ("pass", "fail", "not implemented", "error", "timeout", "crashed", "flood",
             "missing", "not run")
@@ -343,7 +347,8 @@ def _call(check: FunctionCheck, function, args: tuple):
 
 
 def _stable_hash(text: str) -> int:
-    return sum((i + 1) * ord(c) for i, c in enumerate(text)) % (2**31)
+    """The same number for the same text in every process (``hash`` is salted)."""
+    return zlib.crc32(text.encode("utf-8"))
 
 
 def _error_line(exc: BaseException, where: ModuleType | str | Path | None = None) -> str:
@@ -393,7 +398,7 @@ def run_loop_check(spec: TaskChecks, student: ModuleType, expected: Mapping, out
 
     ``expected`` is :func:`loop_numbers` of the reference's quick run.
     """
-    label = "closed loop (quick run of main)"
+    label = LOOP_LABEL
     hint = spec.loop_hint
     try:
         result = student.main(out_dir=str(out_dir), quick=True)
@@ -407,7 +412,7 @@ def run_loop_check(spec: TaskChecks, student: ModuleType, expected: Mapping, out
     except Exception as exc:
         return CheckResult(task, label, "error", detail=_error_line(exc, student), hint=hint)
     finally:
-        pyplot = __import__("sys").modules.get("matplotlib.pyplot")
+        pyplot = sys.modules.get("matplotlib.pyplot")
         if pyplot is not None:
             pyplot.close("all")
     if not isinstance(result, Mapping):

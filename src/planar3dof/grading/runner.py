@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..tasks import TASKS, _display_path, solution_path
-from .checks import CheckResult
+from .checks import LOOP_LABEL, CheckResult
 from .registry import CHECKS, checks_for
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
@@ -39,7 +39,6 @@ DEFAULT_TIMEOUT = 120.0
 #: Bytes a file may print to stdout and stderr before its process is stopped.
 OUTPUT_LIMIT = 1_000_000
 _TASK_FILE = re.compile(r"^task(?P<number>\d\d)_\w*\.py$")
-_LOOP = "closed loop (quick run of main)"
 
 
 @dataclass(frozen=True)
@@ -286,7 +285,7 @@ def _reference_numbers(task: int, root: Path, timeout: float) -> tuple[Path | No
 
 def _labels(task: int) -> list[str]:
     spec = checks_for(task)
-    return [c.label for c in spec.functions] + ([_LOOP] if spec.loop else [])
+    return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
 
 
 def _results_of(submission: Submission, run: _Run, timeout: float) -> list[CheckResult]:
@@ -409,19 +408,19 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
 
 def _brief(results: list[CheckResult]) -> list[CheckResult]:
     """Results with runs of the same unsuccessful status in one task folded into one row."""
-    rows: list[CheckResult] = []
+    groups: list[list[CheckResult]] = []
     for result in results:
-        last = rows[-1] if rows else None
-        if (last is not None and not result.passed and last.status == result.status
+        last = groups[-1][-1] if groups else None
+        if (last is not None and result.status == last.status
                 and result.status in ("not implemented", "missing", "not run")
                 and (last.student, last.task) == (result.student, result.task)):
-            count = int(re.match(r"(\d+) checks", last.check).group(1)) if re.match(
-                r"\d+ checks", last.check) else 1
-            rows[-1] = CheckResult(last.task, f"{count + 1} checks", last.status, None,
-                                   last.detail, last.hint, last.student, last.file)
+            groups[-1].append(result)
         else:
-            rows.append(result)
-    return rows
+            groups.append([result])
+    return [group[0] if len(group) == 1 else
+            CheckResult(group[0].task, f"{len(group)} checks", group[0].status, None,
+                        group[0].detail, group[0].hint, group[0].student, group[0].file)
+            for group in groups]
 
 
 def report(results: Sequence[CheckResult], stream=None, *, by_student: bool = False) -> None:

@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     from ..tasks import load_task
-    from .checks import run_function_check, run_loop_check
+    from .checks import LOOP_LABEL, run_function_check, run_loop_check
     from .registry import block_hints, checks_for
 
     task = int(job["task"])
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         functions_pass = functions_pass and outcome.passed
         events.send("result", **outcome.as_dict())
     if spec.loop:
-        events.send("start", check="closed loop (quick run of main)")
+        events.send("start", check=LOOP_LABEL)
         start = time.perf_counter()
         expected = json.loads(Path(job["expected"]).read_text(encoding="utf-8"))["numbers"]
         outcome = run_loop_check(spec, student, expected, job["scratch"], task=task)
