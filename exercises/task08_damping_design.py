@@ -68,6 +68,7 @@ from planar3dof.control import (
     JointPD,
     damping_matrix,
     gravity_compensation,
+    symmetric_sqrt,
 )
 from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
 from planar3dof.tasks import output_dir
@@ -82,17 +83,6 @@ T_FINAL = 4.0  # s
 
 
 # %% The damping design
-def symmetric_sqrt(A: np.ndarray) -> np.ndarray:
-    """The symmetric positive definite square root A1 of a symmetric positive definite A.
-
-    From the eigendecomposition A = V diag(w) V^T: A1 = V diag(sqrt(w)) V^T, so A1 A1 = A.
-    """
-    w, V = np.linalg.eigh(A)
-    if w.min() <= 0.0:
-        raise ValueError(f"the matrix must be positive definite, its eigenvalues are {w}")
-    return (V * np.sqrt(w)) @ V.T
-
-
 def factorization_damping(M: np.ndarray, Kp: np.ndarray, zeta: float) -> np.ndarray:
     """Damping matrix Kd (3, 3) in N m s/rad for inertia M and stiffness Kp, square-root method."""
     # HINT: the square roots M1 of M and K1 of Kp come from symmetric_sqrt; Dz is zeta times the

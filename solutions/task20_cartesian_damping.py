@@ -84,6 +84,7 @@ from planar3dof.control import (
     ControllerSum,
     damping_matrix,
     gravity_compensation,
+    symmetric_sqrt,
 )
 from planar3dof.errors import SingularityError
 from planar3dof.plotting import (
@@ -108,17 +109,6 @@ MIN_MANIPULABILITY = 0.01  # m^2, |det J| below which the damping design gives u
 
 
 # %% The damping design
-def symmetric_sqrt(A: np.ndarray) -> np.ndarray:
-    """The symmetric positive definite square root A1 of a symmetric positive definite A.
-
-    From the eigendecomposition A = V diag(w) V^T: A1 = V diag(sqrt(w)) V^T, so A1 A1 = A.
-    """
-    w, V = np.linalg.eigh(A)
-    if w.min() <= 0.0:
-        raise ValueError(f"the matrix must be positive definite, its eigenvalues are {w}")
-    return (V * np.sqrt(w)) @ V.T
-
-
 def cartesian_inertia(J: np.ndarray, M: np.ndarray) -> np.ndarray:
     """Cartesian inertia Lambda (k, k) of a task with Jacobian J (k, 3) and mass matrix M (3, 3).
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -280,3 +281,20 @@ def test_design_object_names_its_stiffness():
         DampingDesign(-GOOD, 0.7, name="Kp")
     with pytest.raises(ValueError, match="M must be a 3x3 matrix"):
         DampingDesign(GOOD, 0.7)(np.eye(2))
+
+
+def test_symmetric_sqrt_squares_back_and_matches_scipy():
+    from planar3dof.control import symmetric_sqrt
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        A = random_spd(rng, 3, condition=1e4)
+        A1 = symmetric_sqrt(A)
+        np.testing.assert_allclose(A1 @ A1, A, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(A1, A1.T, atol=1e-12)
+        assert np.linalg.eigvalsh(A1).min() > 0.0
+        np.testing.assert_allclose(A1, scipy.linalg.sqrtm(A).real, rtol=1e-8, atol=1e-10)
+    with pytest.raises(ValueError, match="Lam"):
+        symmetric_sqrt(np.diag([1.0, -1.0, 2.0]), "Lam")
+    with pytest.raises(ValueError, match="Lam"):
+        symmetric_sqrt(np.ones((2, 3)), "Lam")

@@ -359,6 +359,7 @@ def test_check_of_a_single_file_prints_a_row_per_check(tmp_path, capsys):
     (["check", "nowhere.py"], ["nowhere.py", "does not exist"]),
     (["check", "--task", "0"], ["--task 0", "no task 0"]),
     (["check", "--task", "x"], ["--task 'x'"]),
+    (["check", "--task", "7-5"], ["--task 7-5", "5-7"]),
     (["check", "README.md"], ["not a task script"]),
 ])
 def test_check_usage_errors_are_one_line(argv, words, capsys, monkeypatch):

@@ -19,6 +19,7 @@ no checkout).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -402,7 +403,7 @@ def _check(args: argparse.Namespace) -> int:
         why = (f"task {', '.join(without)} has no blanks" if without
                else "no task file matches --task")
         raise _UsageError(f"nothing to check: {why}")
-    by_student = len({s.student for s in submissions}) > 1 or any(s.student for s in submissions)
+    by_student = any(s.student for s in submissions)
     count = len(submissions)
     print(f"checking {count} task file{'s' if count != 1 else ''} "
           f"({args.jobs} at a time)...", flush=True)
@@ -421,8 +422,6 @@ def _check(args: argparse.Namespace) -> int:
     report(results, by_student=by_student)
     if args.json:
         target = Path(args.json).expanduser()
-        import json
-
         target.write_text(json.dumps(summary(results, seed=args.seed), indent=1) + "\n",
                           encoding="utf-8")
         print(f"wrote {_display_path(target)}")
@@ -446,6 +445,9 @@ def _task_filter(tokens: Sequence[str] | None) -> list[int] | None:
                 get_task(number)
             except ValueError as exc:
                 raise _UsageError(f"--task {token}: {exc}") from None
+        if low > high:
+            raise _UsageError(f"--task {token}: a range goes from the lower number up, e.g. "
+                              f"{high}-{low}")
         numbers.update(range(low, high + 1))
     return sorted(numbers)
 

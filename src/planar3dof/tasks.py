@@ -111,6 +111,8 @@ TASKS: tuple[Task, ...] = _registry()
 _ROOT_HINT = "run from the planar3dof checkout or pass --root"
 _PROJECT_NAME = re.compile(r"""^\s*name\s*=\s*["']planar3dof["']""", re.MULTILINE)
 _module_counter = itertools.count(1)
+#: Entries that name an element of a sub-table of :func:`numbers_table` (not shown as rows).
+_LABELS = ("name", "label", "case")
 #: Where a ``--quick`` run of a reference script puts its figures, relative to the
 #: checkout (``build/`` is git-ignored), so that only a full run writes ``figures/``.
 QUICK_FIGURES = Path("build") / "quick-figures"
@@ -389,8 +391,7 @@ def number_paths(result: Mapping) -> list[str]:
     paths = []
     for path, value in _walk_numbers(result):
         if isinstance(value, list) and _is_records(value):
-            fields = dict.fromkeys(k for record in value for k in record
-                                   if k not in ("name", "label", "case"))
+            fields = dict.fromkeys(k for record in value for k in record if k not in _LABELS)
             paths += [f"{path}.{field}" for field in fields]
         else:
             paths.append(path)
@@ -421,11 +422,11 @@ def _is_records(value) -> bool:
 def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
     heads = []
     for index, record in enumerate(records):
-        label = next((record[k] for k in ("name", "label", "case") if k in record), None)
+        label = next((record[k] for k in _LABELS if k in record), None)
         heads.append(str(label) if label is not None else f"[{index}]")
     fields: list[str] = []
     for record in records:
-        fields += [k for k in record if k not in fields and k not in ("name", "label", "case")]
+        fields += [k for k in record if k not in fields and k not in _LABELS]
     cells = [[_format_value(r.get(f), digits=3) if f in r else "" for r in records]
              for f in fields]
     field_units = [units.get(f"{name}.{f}", "") for f in fields]

@@ -15,7 +15,13 @@
 from ..analysis import overshoot, rise_time, second_order_overshoot, settling_time, step_info
 from ..validation import gain_matrix
 from .base import Controller, ControllerSum, Switched, reset, switch_times, zero_torque
-from .damping import DAMPING_METHODS, DampingDesign, damping_factors, damping_matrix
+from .damping import (
+    DAMPING_METHODS,
+    DampingDesign,
+    damping_factors,
+    damping_matrix,
+    symmetric_sqrt,
+)
 from .ik_block import IK_METHODS, IKController, IKRecord
 from .impedance import CartesianImpedance, TranslationalImpedance, rotational_spring
 from .joint import DampedJointPD, JointPD, gravity_compensation, pd_equilibrium, steady_state_error
@@ -49,6 +55,7 @@ __all__ = [
     "DampingDesign",
     "damping_factors",
     "damping_matrix",
+    "symmetric_sqrt",
     "gain_matrix",
     "pd_equilibrium",
     "steady_state_error",

@@ -26,7 +26,8 @@ import scipy.linalg
 
 from ..validation import symmetric_matrix
 
-__all__ = ["damping_matrix", "DampingDesign", "damping_factors", "DAMPING_METHODS"]
+__all__ = ["damping_matrix", "DampingDesign", "damping_factors", "symmetric_sqrt",
+           "DAMPING_METHODS"]
 
 DAMPING_METHODS = ("factorization", "double_diagonalization")
 
@@ -206,8 +207,30 @@ def _double_diagonalization(M: np.ndarray, K: np.ndarray, z: np.ndarray) -> np.n
     return 0.5 * (D + D.T)
 
 
+def symmetric_sqrt(A, name: str = "A") -> np.ndarray:
+    """The symmetric positive definite square root ``A1`` of a symmetric positive definite ``A``.
+
+    From the eigendecomposition :math:`A = V \\mathrm{diag}(w) V^T`:
+    :math:`A_1 = V \\mathrm{diag}(\\sqrt{w}) V^T`, so that :math:`A_1 A_1 = A`.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Symmetric positive definite (an inertia or a stiffness).
+    name : str
+        What to call ``A`` in an error message.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, if ``A`` is not a finite, square, symmetric, positive
+        definite matrix.
+    """
+    return _spd_sqrt(name, symmetric_matrix(name, A))
+
+
 def _spd_sqrt(name: str, A: np.ndarray) -> np.ndarray:
-    """Symmetric positive definite square root of a symmetric matrix, via its eigenvectors.
+    """:func:`symmetric_sqrt` of a checked symmetric matrix (the controllers' fast path).
 
     NumPy's ``eigh`` (the same LAPACK routine as SciPy's) is used for its lower
     overhead on small matrices: this runs at every controller evaluation.

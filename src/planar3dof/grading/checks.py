@@ -20,11 +20,13 @@ import sys
 import traceback
 import zlib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+
+from ..tasks import _LABELS, _is_records, _walk_numbers
 
 __all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "LOOP_LABEL", "compare",
            "run_function_check", "run_loop_check", "loop_numbers"]
@@ -134,6 +136,8 @@ class CheckResult:
         The student (folder name), empty for a single file.
     file : str
         The file checked.
+    seconds : float
+        Wall time of the check, in s.
     """
 
     task: int
@@ -145,7 +149,6 @@ class CheckResult:
     student: str = ""
     file: str = ""
     seconds: float = 0.0
-    output: str = field(default="", repr=False)
 
     @property
     def passed(self) -> bool:
@@ -168,7 +171,8 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9,
 
     Tuples, lists and dicts are compared entry by entry; numbers and arrays by
     shape and value (NaN and inf must match); strings, flags and ``None`` by
-    equality; dataclass-like objects by their numeric attributes.
+    equality. Anything else is the grader's own error (``TypeError``): a
+    check's ``call`` reduces objects to these types first.
 
     Returns
     -------
@@ -206,21 +210,16 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9,
         return max([compare(e, g, rtol=rtol, atol=atol, symmetric=symmetric,
                             where=f"{where}[{i}]") for i, (e, g) in enumerate(zip(expected, got))],
                    default=0.0)
-    if not _numeric(expected):
-        fields = _numeric_fields(expected)
-        if fields is None:
-            raise TypeError(f"the reference returned a {type(expected).__name__}, which the "
-                            f"grader cannot compare")
-        return max([compare(value, getattr(got, name, None), rtol=rtol, atol=atol,
-                            symmetric=symmetric, where=f"{where}.{name}")
-                    for name, value in fields.items()], default=0.0)
+    if not _numeric(expected):  # a check's `call` must reduce objects to these types
+        raise TypeError(f"the reference returned a {type(expected).__name__}, which the "
+                        f"grader cannot compare")
     return _compare_numbers(np.asarray(expected, dtype=float), got, rtol, atol, symmetric, where)
 
 
 def _numeric(value) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return True
-    if isinstance(value, (int, float, complex, np.number, np.ndarray)):
+    if isinstance(value, (int, float, np.number, np.ndarray)):
         return True
     if isinstance(value, tuple) and not all(isinstance(v, (int, float, np.number))
                                             for v in value):
@@ -231,22 +230,6 @@ def _numeric(value) -> bool:
         except (ValueError, TypeError):
             return False
     return False
-
-
-def _numeric_fields(value) -> dict | None:
-    names = getattr(value, "__dataclass_fields__", None) or getattr(value, "__slots__", None)
-    if names is None and hasattr(value, "__dict__"):
-        names = vars(value)
-    if names is None:
-        return None
-    fields = {}
-    for name in names:
-        if name.startswith("_"):
-            continue
-        item = getattr(value, name, None)
-        if _numeric(item):
-            fields[name] = item
-    return fields or None
 
 
 def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) -> float:
@@ -369,26 +352,27 @@ def _error_line(exc: BaseException, where: ModuleType | str | Path | None = None
     return text
 
 
-def loop_numbers(result: Mapping, prefix: str = "") -> dict[str, object]:
+def loop_numbers(result: Mapping) -> dict[str, object]:
     """The comparable entries of a ``main`` result, by dotted path.
 
-    Dicts and lists of dicts are flattened (``"cases.soft.overshoot"``,
-    ``"cases.0.overshoot"``); ``"figures"`` is left out; numbers, arrays,
-    flags and strings are kept as they are.
+    The rows of :func:`planar3dof.tasks.numbers_table`, with each element of
+    a sub-table under its own name (``"cases.soft.overshoot"``, or
+    ``"cases.0.overshoot"`` for unnamed elements); numbers, arrays, flags and
+    strings are kept as they are.
     """
     numbers: dict[str, object] = {}
-    for key, value in result.items():
-        if not prefix and key == "figures":
-            continue
-        path = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            numbers.update(loop_numbers(value, path + "."))
-        elif isinstance(value, (list, tuple)) and value and all(isinstance(v, Mapping)
-                                                                 for v in value):
-            for index, item in enumerate(value):
-                numbers.update(loop_numbers(item, f"{path}.{index}."))
-        else:
+    for path, value in _walk_numbers(result):
+        if not (isinstance(value, list) and _is_records(value)):
             numbers[path] = value
+            continue
+        labels = [next((str(r[k]) for k in _LABELS if k in r), str(i))
+                  for i, r in enumerate(value)]
+        if len(set(labels)) < len(labels):  # names repeat: count instead
+            labels = [str(i) for i in range(len(value))]
+        for label, record in zip(labels, value):
+            fields = {k: v for k, v in record.items() if k not in _LABELS}
+            numbers.update({f"{path}.{label}.{key}": item
+                            for key, item in loop_numbers(fields).items()})
     return numbers
 
 

@@ -165,7 +165,6 @@ class _Run:
     returncode: int | None = None
     timed_out: bool = False
     flooded: bool = False
-    output_head: str = ""
     output_tail: str = ""
     seconds: float = 0.0
 
@@ -189,7 +188,6 @@ def _run_worker(job: dict, timeout: float, scratch: Path) -> _Run:
         [sys.executable, "-m", "planar3dof.grading.worker", str(job_file)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         cwd=scratch, env=_worker_env(), start_new_session=(os.name == "posix"))
-    head = bytearray()
     tail: deque[bytes] = deque(maxlen=8)
     total = 0
 
@@ -198,8 +196,6 @@ def _run_worker(job: dict, timeout: float, scratch: Path) -> _Run:
         assert process.stdout is not None
         while chunk := process.stdout.read1(65536):
             total += len(chunk)
-            if len(head) < 4000:
-                head.extend(chunk[:4000 - len(head)])
             tail.append(chunk[-1000:])
             if total > OUTPUT_LIMIT:
                 run.flooded = True
@@ -216,7 +212,6 @@ def _run_worker(job: dict, timeout: float, scratch: Path) -> _Run:
     reader.join(timeout=5)
     run.seconds = time.perf_counter() - start
     run.returncode = process.returncode
-    run.output_head = head.decode("utf-8", "replace")
     run.output_tail = b"".join(tail).decode("utf-8", "replace")[-1000:]
     if events_file.is_file():
         for line in events_file.read_text(encoding="utf-8", errors="replace").splitlines():
