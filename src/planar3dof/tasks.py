@@ -430,7 +430,7 @@ def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
     cells = [[_format_value(r.get(f), digits=3) if f in r else "" for r in records]
              for f in fields]
     field_units = [units.get(f"{name}.{f}", "") for f in fields]
-    first = max([len(f) for f in fields] + [len(name) + 1])
+    first = max([len(f) + 2 for f in fields] + [len(name) + 1])  # rows indent 2 more
     widths = [max([len(h)] + [len(row[i]) for row in cells]) for i, h in enumerate(heads)]
     unit_width = max([len(u) for u in field_units] + [0])
     lines = [f"  {name + ':':<{first}}  {'':<{unit_width}}  "

@@ -64,7 +64,8 @@ CHECKS = {
                       hint="check J N^T = 0 (Moore-Penrose) or J M^-1 N^T = 0 (dynamically "
                            "consistent) on your result; 'none' means no projection"),
         FunctionCheck("nullspace_damping_torque", _damping_case, cases=9,
-                      hint="the joint damping torque, projected with N"),
+                      hint="it is built on your projector: if nullspace_projector() fails, "
+                           "fix that first"),
         FunctionCheck("closed_loop", _complete_case, call=_complete_torque,
                       name="closed_loop(): torque at a state", cases=8, hint=_IN_THE_LOOP),
     )),
