@@ -26,13 +26,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from planar3dof import Arm, ArmParams, simulate
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     plot_joint_angles,
     plot_joint_velocities,
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 Q_START_DEG = [-90.0, 0.0, 0.0]  # hanging straight down
 TAU_STEP = [6.0, 0.0, 0.0]  # N m, applied from t = 0 (joint 1 only)
@@ -121,6 +121,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

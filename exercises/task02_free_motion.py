@@ -34,6 +34,7 @@ from matplotlib.lines import Line2D
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.animation import animate_motion
 from planar3dof.control import zero_torque
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     JOINT_COLORS,
     plot_energy,
@@ -42,7 +43,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 FRICTION = (0.1, 0.1, 0.1)  # N m s/rad (the ArmParams default)
@@ -140,6 +140,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -23,8 +23,8 @@ import numpy as np
 
 from planar3dof import Arm, simulate
 from planar3dof.control import zero_torque
+from planar3dof.course import output_dir
 from planar3dof.plotting import plot_errors, plot_tcp_position, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start of the free fall (Task 2)
 T_FINAL = 4.0  # s
@@ -94,6 +94,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -70,8 +70,8 @@ from planar3dof.control import (
     gravity_compensation,
     symmetric_sqrt,
 )
+from planar3dof.course import output_dir
 from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
@@ -242,6 +242,6 @@ def _percent(values) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

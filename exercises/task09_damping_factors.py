@@ -56,8 +56,8 @@ import scipy.linalg
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.analysis import modes, overshoot, settling_time, state_matrix
 from planar3dof.control import ControllerSum, DampedJointPD, damping_matrix, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
@@ -214,6 +214,6 @@ def _seconds(value: float, t_final: float) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

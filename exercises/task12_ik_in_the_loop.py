@@ -65,6 +65,7 @@ import numpy as np
 
 from planar3dof import Arm, ik, simulate
 from planar3dof.control.ik_block import IKController
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     TARGET_COLOR,
     plot_errors,
@@ -75,7 +76,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 from planar3dof.trajectory import minimum_jerk, sequence, step
 
 Q_I_DEG = [0.0, -15.0, 35.0]  # start at rest (guess 1 of Task 11); the first waypoint is f(q_i)
@@ -262,6 +262,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

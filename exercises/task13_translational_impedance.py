@@ -79,6 +79,7 @@ import numpy as np
 from planar3dof import Arm, ArmParams, RobotState, simulate
 from planar3dof.analysis import settling_time
 from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     CARTESIAN_COLORS,
     TARGET_COLOR,
@@ -89,7 +90,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import sequence, step
 
@@ -387,6 +387,6 @@ def _mark_jumps(axes, jumps) -> None:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -94,8 +94,8 @@ from planar3dof.control import (
     TranslationalImpedance,
     gravity_compensation,
 )
+from planar3dof.course import output_dir
 from planar3dof.plotting import plot_errors, plot_stroboscopic, save_figure, task_figure
-from planar3dof.tasks import output_dir
 from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import minimum_jerk, sequence
 
@@ -298,6 +298,6 @@ def _figure_boundary(out, boundary):
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -73,6 +73,7 @@ import numpy as np
 from planar3dof import Arm, simulate
 from planar3dof.angles import wrap_angle
 from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.disturbances import Pulse, TcpForce
 from planar3dof.orientation import (
     pose_to_transform,
@@ -90,7 +91,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 K_T_DIAG = (800.0, 200.0, 500.0)  # N/m in TCP coordinates: along the tool (x), across (y), z
 K_R_DIAG = (30.0, 30.0, 30.0)  # N m/rad in TCP coordinates (only z acts on the planar arm)
@@ -370,6 +370,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -55,9 +55,9 @@ import numpy as np
 
 from planar3dof import Arm, simulate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
 from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
-from planar3dof.tasks import output_dir
 from planar3dof.trajectory import minimum_jerk
 
 Q_START_DEG = [-30.0, 60.0, 30.0]  # start of the move, at rest
@@ -320,6 +320,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

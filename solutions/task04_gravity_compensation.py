@@ -33,13 +33,13 @@ import numpy as np
 
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.control import zero_torque
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     plot_joint_angles,
     plot_stroboscopic,
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 T_FINAL = 5.0  # s
@@ -131,6 +131,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

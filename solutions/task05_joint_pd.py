@@ -52,6 +52,7 @@ import numpy as np
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.analysis import modes, state_matrix, step_info
 from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     plot_joint_angles,
     plot_stroboscopic,
@@ -59,7 +60,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d
@@ -169,6 +169,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -52,8 +52,8 @@ from planar3dof.control import (
     overshoot,
     settling_time,
 )
+from planar3dof.course import output_dir
 from planar3dof.plotting import plot_joint_angles, plot_torques, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
@@ -155,6 +155,6 @@ def _numbers(values) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

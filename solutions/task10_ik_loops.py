@@ -60,8 +60,8 @@ import matplotlib.patches as mpatches
 import numpy as np
 
 from planar3dof import Arm, ik, wrap_angle
+from planar3dof.course import output_dir
 from planar3dof.plotting import save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 X_D = [0.93, 0.19]  # desired TCP position in m (the Task 11 target)
 PHI_D_DEG = 35.0  # desired TCP orientation
@@ -313,6 +313,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

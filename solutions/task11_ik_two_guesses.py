@@ -40,8 +40,8 @@ What to take away:
 import numpy as np
 
 from planar3dof import Arm, ik, wrap_angle
+from planar3dof.course import output_dir
 from planar3dof.plotting import draw_arm, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 X_D = [0.93, 0.19]  # desired TCP position in m
 PHI_D_DEG = 35.0  # desired TCP orientation
@@ -203,6 +203,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

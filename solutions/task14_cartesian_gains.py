@@ -73,8 +73,8 @@ import numpy as np
 from planar3dof import Arm, ArmParams, RobotState, ik, simulate
 from planar3dof.analysis import linearize, modes, overshoot, settling_time
 from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.plotting import CARTESIAN_COLORS, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q0_DEG = [-30.0, 90.0, 40.0]  # start at rest (elbow down), TCP at about [0.60, 0.68] m
 STEP = [0.15, -0.15]  # m, x_d = f(q0) + STEP
@@ -312,6 +312,6 @@ def _gains(diagonal) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -76,6 +76,7 @@ import numpy as np
 from planar3dof import Arm, ArmParams, simulate
 from planar3dof.analysis import linearize
 from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     plot_errors,
     plot_joint_angles,
@@ -83,7 +84,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 from planar3dof.trajectory import minimum_jerk
 
 Q0_DEG = [20.0, 60.0, 45.0]  # start configuration; its TCP position is the target
@@ -393,6 +393,6 @@ def _figure_tcp(out, numbers, t, t2):
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -80,6 +80,7 @@ from planar3dof.control import (
     TranslationalImpedance,
     gravity_compensation,
 )
+from planar3dof.course import output_dir
 from planar3dof.plotting import (
     plot_errors,
     plot_stroboscopic,
@@ -87,7 +88,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 K_S = 200.0  # J/m^4 (m is in m^2), gain of the avoidance potential
 M0 = 0.2  # m^2, the avoidance acts below this manipulability
@@ -371,6 +371,6 @@ def _figure_loop(out, arm, runs, m_runs, deviation, x_d, t):
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -96,9 +96,9 @@ from scipy.spatial.transform import Rotation
 from planar3dof import Arm, simulate
 from planar3dof.angles import wrap_angle
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation, rotational_spring
+from planar3dof.course import output_dir
 from planar3dof.orientation import rotation_z
 from planar3dof.plotting import CARTESIAN_COLORS, JOINT_COLORS, save_figure, task_figure
-from planar3dof.tasks import output_dir
 from planar3dof.trajectory import minimum_jerk
 
 Q_START_DEG = [-30.0, 60.0, 20.0]  # start of the motion: TCP orientation phi = 50 deg
@@ -462,6 +462,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -86,6 +86,7 @@ from planar3dof.control import (
     gravity_compensation,
     symmetric_sqrt,
 )
+from planar3dof.course import output_dir
 from planar3dof.errors import SingularityError
 from planar3dof.plotting import (
     CARTESIAN_COLORS,
@@ -94,7 +95,6 @@ from planar3dof.plotting import (
     save_figure,
     task_figure,
 )
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m
@@ -372,6 +372,6 @@ def _percent(values) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -79,9 +79,9 @@ from planar3dof.control import (
     DampingDesign,
     gravity_compensation,
 )
+from planar3dof.course import output_dir
 from planar3dof.orientation import rotation_z
 from planar3dof.plotting import CARTESIAN_COLORS, plot_errors, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m (as in Task 20)
@@ -272,6 +272,6 @@ def _seconds(value: float, t_final: float) -> str:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

@@ -84,10 +84,10 @@ from matplotlib.lines import Line2D
 from planar3dof import Arm, simulate
 from planar3dof.collision import detect, isolate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
+from planar3dof.course import output_dir
 from planar3dof.disturbances import Pulse, TcpForce
 from planar3dof.observer import MomentumObserver
 from planar3dof.plotting import JOINT_COLORS, plot_errors, save_figure, task_figure
-from planar3dof.tasks import output_dir
 
 SAMPLE_RATE = 1000.0  # Hz, rate of the controller and the observer
 SIGMA_Q = 1e-4  # rad, noise on the measured joint angles
@@ -312,6 +312,6 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 if __name__ == "__main__":
-    from planar3dof.tasks import run_script
+    from planar3dof.course import run_script
 
     run_script(main)

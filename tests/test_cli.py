@@ -1,4 +1,4 @@
-"""Tests of the ``planar3dof`` command (planar3dof.cli), in-process and as ``python -m``."""
+"""Tests of the ``planar3dof`` command (planar3dof.course.cli), in-process and as ``python -m``."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from planar3dof.cli import main
-from planar3dof.tasks import TASKS
+from planar3dof.course.cli import main
+from planar3dof.course.tasks import TASKS
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 ENV = {**os.environ, "MPLBACKEND": "Agg"}

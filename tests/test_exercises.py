@@ -1,4 +1,4 @@
-"""Tests of the exercise generator (planar3dof.exercises)."""
+"""Tests of the exercise generator (planar3dof.course.exercises)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planar3dof.exercises import (
+from planar3dof.course.exercises import (
     RECORD_NAME,
     digest,
     generated_exercises,

@@ -1,4 +1,4 @@
-"""Tests of the grader (planar3dof.grading, ``planar3dof check``).
+"""Tests of the grader (planar3dof.course.grading, ``planar3dof check``).
 
 The function checks run here in-process on the reference scripts, on the
 generated exercises and on reference scripts with one deliberate mistake
@@ -17,15 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planar3dof.exercises import generated_exercises, solution_blocks
-from planar3dof.grading import CHECKS, FunctionCheck, TaskChecks, block_hints, compare
-from planar3dof.grading.checks import (
+from planar3dof.course.exercises import generated_exercises, solution_blocks
+from planar3dof.course.grading import CHECKS, FunctionCheck, TaskChecks, block_hints, compare
+from planar3dof.course.grading.checks import (
     _Mismatch,
     loop_numbers,
     run_function_check,
     run_loop_check,
 )
-from planar3dof.tasks import TASKS, load_task, solution_path
+from planar3dof.course.tasks import TASKS, load_task, solution_path
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "solutions"
@@ -305,7 +305,7 @@ def _write_class(folder: Path) -> None:
 
 
 def test_check_grades_a_class_and_survives_every_kind_of_failure(tmp_path, capsys):
-    from planar3dof import cli
+    from planar3dof.course import cli
 
     _write_class(tmp_path / "class")
     before = {p: p.read_bytes() for p in (tmp_path / "class").rglob("*") if p.is_file()}
@@ -341,7 +341,7 @@ def test_check_grades_a_class_and_survives_every_kind_of_failure(tmp_path, capsy
 
 
 def test_check_of_a_single_file_prints_a_row_per_check(tmp_path, capsys):
-    from planar3dof import cli
+    from planar3dof.course import cli
 
     student = tmp_path / "task07_pd_gains.py"
     source = (SOLUTIONS / "task07_pd_gains.py").read_text(encoding="utf-8")
@@ -363,7 +363,7 @@ def test_check_of_a_single_file_prints_a_row_per_check(tmp_path, capsys):
     (["check", "README.md"], ["not a task script"]),
 ])
 def test_check_usage_errors_are_one_line(argv, words, capsys, monkeypatch):
-    from planar3dof import cli
+    from planar3dof.course import cli
 
     monkeypatch.chdir(ROOT)
     assert cli.main(["--root", str(ROOT), *argv]) == 2

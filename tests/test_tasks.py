@@ -1,4 +1,4 @@
-"""Tests of the task registry and the script machinery (planar3dof.tasks)."""
+"""Tests of the task registry and the script machinery (planar3dof.course.tasks)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from planar3dof import tasks
-from planar3dof.tasks import (
+from planar3dof.course import tasks
+from planar3dof.course.tasks import (
     TASKS,
     checkout_root,
     figures_of,
@@ -221,7 +221,7 @@ BLANK_SCRIPT = (
     "    pd_law() if quick else joint_gains([1.0])\n"
     "    return {'figures': []}\n"
     "if __name__ == '__main__':\n"
-    "    from planar3dof.tasks import run_script\n"
+    "    from planar3dof.course import run_script\n"
     "    run_script(main)\n"
 )
 
@@ -361,7 +361,7 @@ def test_show_displays_the_saved_figures_when_a_display_is_there(tmp_path, monke
 
 
 SCRIPT_BOTTOM = ('if __name__ == "__main__":\n'
-                 "    from planar3dof.tasks import run_script\n"
+                 "    from planar3dof.course import run_script\n"
                  "    run_script(main)\n")
 
 
@@ -389,7 +389,7 @@ def test_repository_task_scripts_follow_the_conventions(folder):
 
 
 def test_numbers_table_shows_names_values_and_units():
-    from planar3dof.tasks import number_paths, numbers_table
+    from planar3dof.course.tasks import number_paths, numbers_table
 
     result = {
         "Kp": [181.3456, 45.9, 5.3],

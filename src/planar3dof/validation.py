@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ._arrays import as_float, checked
+from .params import ArmParams
 
 __all__ = [
     "check_arm",
@@ -101,12 +102,23 @@ def check_callable(name: str, value: object, signature: str) -> Callable:
 
 
 def check_arm(value: object, name: str = "arm"):
-    """``value`` if it is a :class:`planar3dof.Arm`; ``ValueError`` otherwise."""
-    from .arm import Arm
+    """``value`` if it is an arm model; ``ValueError`` otherwise.
 
-    if not isinstance(value, Arm):
+    An arm model is a :class:`planar3dof.Arm` or anything built like one: an
+    :class:`~planar3dof.ArmParams` in ``params`` and the model's evaluation
+    methods. The check looks at that shape rather than at the class, so that this
+    module (the bottom layer, which every model module uses) never imports the
+    model built on top of it.
+    """
+    if not (isinstance(getattr(value, "params", None), ArmParams)
+            and all(callable(getattr(value, m, None)) for m in _ARM_METHODS)):
         raise ValueError(f"{name} must be a planar3dof.Arm, got {type(value).__name__}")
     return value
+
+
+# what check_arm requires of an arm model besides its ArmParams
+_ARM_METHODS = ("forward_kinematics", "jacobian", "mass_matrix", "coriolis_matrix", "gravity",
+                "single_state_dynamics")
 
 
 def finite_array(name: str, value: object, last: int | None = None,

@@ -16,7 +16,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from planar3dof.tasks import TASKS, load_task, solution_path  # noqa: E402
+from planar3dof.course.tasks import TASKS, load_task, solution_path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 _modules: dict = {}

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from planar3dof.tasks import TASKS, number_paths, numbers_table
+from planar3dof.course.tasks import TASKS, number_paths, numbers_table
 
 #: Units a script may use: SI and derived units as text, degrees at the edges, "" for a pure
 #: number, a count, a flag or a text.

@@ -24,7 +24,7 @@ from planar3dof.control import (
     pd_equilibrium,
     second_order_overshoot,
 )
-from planar3dof.tasks import load_task, solution_path
+from planar3dof.course.tasks import load_task, solution_path
 from strategies import central_difference, oscillator_modes, random_arm, random_spd
 
 ROOT = Path(__file__).resolve().parents[2]

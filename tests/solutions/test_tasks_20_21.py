@@ -26,8 +26,8 @@ from planar3dof.control import (
     damping_matrix,
     gravity_compensation,
 )
+from planar3dof.course.tasks import load_task, solution_path
 from planar3dof.orientation import rotation_z
-from planar3dof.tasks import load_task, solution_path
 from strategies import random_arm, random_spd
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -10,7 +10,7 @@
     planar3dof demo                        the model at the start pose of Task 2
 
 ``--root DIR`` names the project checkout (default: found from the working
-directory, see :func:`planar3dof.tasks.find_root`). Without a command the
+directory, see :func:`planar3dof.course.tasks.find_root`). Without a command the
 model printout of ``demo`` is shown. Exit status: 0 on success, 1 if a task
 or the generation failed, 2 for a usage error (unknown or unimplemented task,
 no checkout).
@@ -72,7 +72,7 @@ class TaskOutcome:
     details : str
         The traceback of the failure (empty if ``ok``).
     numbers : str
-        The returned numbers as a table (:func:`planar3dof.tasks.numbers_table`).
+        The returned numbers as a table (:func:`planar3dof.course.tasks.numbers_table`).
     """
 
     number: int
@@ -359,7 +359,7 @@ def _demo() -> None:
     """The model printout at the start pose of Task 2."""
     import numpy as np
 
-    from .arm import Arm
+    from ..arm import Arm
 
     arm = Arm()
     q = np.deg2rad([-60.0, -30.0, 20.0])  # start pose of Task 2

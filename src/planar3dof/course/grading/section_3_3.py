@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..simulate import simulate
+from ...simulate import simulate
 from .checks import FunctionCheck, TaskChecks
 from .inputs import random_arm, regular_angles
 

@@ -8,7 +8,7 @@ A task's checks (:class:`TaskChecks`) are of two kinds:
 * the loop check runs the student's ``main(quick=True)`` and compares the
   numbers it returns with those of the reference's quick run.
 
-Both run in the process of :mod:`planar3dof.grading.worker`; the functions
+Both run in the process of :mod:`planar3dof.course.grading.worker`; the functions
 here never catch what the student's code does to the process (a hang, an
 ``os._exit``), only exceptions, including ``SystemExit``.
 """
@@ -355,7 +355,7 @@ def _error_line(exc: BaseException, where: ModuleType | str | Path | None = None
 def loop_numbers(result: Mapping) -> dict[str, object]:
     """The comparable entries of a ``main`` result, by dotted path.
 
-    The rows of :func:`planar3dof.tasks.numbers_table`, with each element of
+    The rows of :func:`planar3dof.course.tasks.numbers_table`, with each element of
     a sub-table under its own name (``"cases.soft.overshoot"``, or
     ``"cases.0.overshoot"`` for unnamed elements); numbers, arrays, flags and
     strings are kept as they are.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..state import RobotState
+from ...state import RobotState
 from .checks import FunctionCheck, TaskChecks
 from .inputs import random_arm, random_spd, random_state, regular_angles
 

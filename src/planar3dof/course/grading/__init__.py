@@ -1,7 +1,7 @@
 """The grader behind ``planar3dof check``: does a student's task script do what the reference does?
 
 For every task file it grades, :func:`grade` starts a worker process
-(:mod:`~planar3dof.grading.worker`) with a time limit and a limit on what
+(:mod:`~planar3dof.course.grading.worker`) with a time limit and a limit on what
 it may print. The worker imports the student's file next to the reference
 script ``solutions/taskNN_<name>.py`` and runs the task's checks
 (:data:`CHECKS`, one module per lab section, ``section_3_1`` ...

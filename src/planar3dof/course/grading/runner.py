@@ -2,9 +2,9 @@
 
 :func:`find_submissions` turns the paths of ``planar3dof check`` into
 (student, task, file) triples; :func:`grade` runs every file in its own
-process (:mod:`planar3dof.grading.worker`) with a time limit and a limit on
+process (:mod:`planar3dof.course.grading.worker`) with a time limit and a limit on
 what it may print, and turns whatever happened into one
-:class:`~planar3dof.grading.checks.CheckResult` per check; :func:`report`
+:class:`~planar3dof.course.grading.checks.CheckResult` per check; :func:`report`
 prints the table and :func:`summary` gives the JSON for a learning-management
 system.
 """
@@ -185,7 +185,7 @@ def _run_worker(job: dict, timeout: float, scratch: Path) -> _Run:
     run = _Run()
     start = time.perf_counter()
     process = subprocess.Popen(
-        [sys.executable, "-m", "planar3dof.grading.worker", str(job_file)],
+        [sys.executable, "-m", "planar3dof.course.grading.worker", str(job_file)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         cwd=scratch, env=_worker_env(), start_new_session=(os.name == "posix"))
     tail: deque[bytes] = deque(maxlen=8)
@@ -472,7 +472,7 @@ def _report_by_student(results: list[CheckResult], stream) -> None:
 
 def summary(results: Iterable[CheckResult], *, seed: int = 0) -> dict:
     """The results as a JSON-able dict: every check, and totals per student and task."""
-    from .. import __version__
+    from ... import __version__
 
     results = list(results)
     students: dict[str, dict] = {}

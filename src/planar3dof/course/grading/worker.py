@@ -1,7 +1,7 @@
 """The grader's worker process: runs the checks of one task file and reports as it goes.
 
-Run as ``python -m planar3dof.grading.worker JOB.json`` by
-:mod:`planar3dof.grading.runner`, never by hand. The job file names the
+Run as ``python -m planar3dof.course.grading.worker JOB.json`` by
+:mod:`planar3dof.course.grading.runner`, never by hand. The job file names the
 task, the reference script, the student's file (none for a reference run),
 the file the events go to and a scratch folder. Each event is one JSON line,
 written and flushed before the next step starts, so that the parent knows
@@ -9,7 +9,7 @@ which check was running when the process hung, exited or flooded the
 terminal:
 
 * ``{"event": "start", "check": ...}`` before each check;
-* ``{"event": "result", ...}`` with a :class:`~planar3dof.grading.checks.CheckResult`;
+* ``{"event": "result", ...}`` with a :class:`~planar3dof.course.grading.checks.CheckResult`;
 * ``{"event": "numbers", "numbers": ...}`` the reference's quick-run numbers;
 * ``{"event": "done"}`` at the end.
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..arm import Arm
-from ..params import ArmParams
-from ..state import RobotState
+from ...arm import Arm
+from ...params import ArmParams
+from ...state import RobotState
 
 __all__ = ["random_arm", "random_angles", "random_spd", "random_state", "regular_angles"]
 

@@ -9,14 +9,14 @@ is about, with the list of figure paths under the key ``"figures"``. Its last
 lines are::
 
     if __name__ == "__main__":
-        from planar3dof.tasks import run_script
+        from planar3dof.course import run_script
         run_script(main)
 
 This module holds the registry :data:`TASKS`, finds the checkout
 (:func:`find_root`) and a task's script (:func:`solution_path`), imports a
 script without running it (:func:`load_task`), chooses where figures go
 (:func:`output_dir`) and is the command-line entry of a script
-(:func:`run_script`). ``planar3dof run`` (:mod:`planar3dof.cli`) uses the same
+(:func:`run_script`). ``planar3dof run`` (:mod:`planar3dof.course.cli`) uses the same
 pieces.
 """
 
@@ -116,7 +116,7 @@ _LABELS = ("name", "label", "case")
 #: Where a ``--quick`` run of a reference script puts its figures, relative to the
 #: checkout (``build/`` is git-ignored), so that only a full run writes ``figures/``.
 QUICK_FIGURES = Path("build") / "quick-figures"
-#: The message :mod:`planar3dof.exercises` gives the ``NotImplementedError`` of a blank:
+#: The message :mod:`planar3dof.course.exercises` gives the ``NotImplementedError`` of a blank:
 #: ``"Task N: description"`` or ``"Task N (reference): description"``.
 _BLANK_MESSAGE = re.compile(r"Task (?P<number>\d+)(?: \((?P<reference>[^()]*)\))?: "
                             r"(?P<description>.*)", re.DOTALL)
@@ -511,7 +511,7 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     A ``NotImplementedError`` is reported on one line to stderr, without a
     traceback, and the script exits with status 1. For the message of an
     exercise blank (``"Task N (reference): description"``, see
-    :mod:`planar3dof.exercises`) the line names the function and the
+    :mod:`planar3dof.course.exercises`) the line names the function and the
     ``file:line`` of the ``raise`` in the script, e.g. ``Task 5: not
     implemented yet — fill in joint_gains() at exercises/task05_joint_pd.py:73
     (Problem 2.2.1): description``; any other message is printed as it is.

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..control import DampingDesign
-from ..orientation import rotation_z
+from ...control import DampingDesign
+from ...orientation import rotation_z
 from .checks import FunctionCheck, TaskChecks
 from .inputs import random_arm, random_spd, random_state, regular_angles
 
