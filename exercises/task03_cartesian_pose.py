@@ -50,13 +50,6 @@ def tcp_jacobian(l, q) -> np.ndarray:
 
 
 # %% Run, check and plot
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "pose_error": "m or rad",  # largest over x, y (m) and phi (rad)
-    "velocity_error": "m/s or rad/s",
-    "velocity_vs_pose_derivative": "m/s or rad/s",
-    "max_tcp_speed": "m/s",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -71,15 +71,6 @@ def estimated_error(arm: Arm, Kp: np.ndarray, q_d: np.ndarray) -> np.ndarray:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "predicted_error": "rad",
-    "linear_estimate": "rad",
-    "simulated_error_without": "rad",
-    "simulated_error_switched": "rad",
-    "error_with_compensation": "rad",
-    "prediction_mismatch": "rad",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -105,22 +105,6 @@ def damped_pd_controller(Kp: np.ndarray, zeta: float, q_d: np.ndarray):
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "damping_ratio_factorization": "",
-    "damping_ratio_double_diagonalization": "",
-    "damping_ratio_along_run": "",
-    "sweep_zeta": "",
-    "sweep_factorization": "",
-    "sweep_largest_shortfall": "",
-    "overshoot_factorization": "",
-    "overshoot_double_diagonalization": "",
-    "settling_time_factorization": "s",
-    "settling_time_double_diagonalization": "s",
-    "final_error": "rad",
-    "damping_range": "",
-    "min_damping_eigenvalue": "N m s/rad",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

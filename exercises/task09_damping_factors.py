@@ -99,20 +99,6 @@ def slowest_mode(M: np.ndarray, Kp: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "zetas": "",
-    "mode_frequency": "rad/s",
-    "overshoot": "",
-    "predicted_overshoot": "",
-    "loop_zeta": "",
-    "predicted_overshoot_loop_zeta": "",
-    "settling_time": "s",
-    "predicted_settling_time": "s",
-    "textbook_deviation": "",
-    "large_step_overshoot": "",
-    "large_step_settling_time": "s",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

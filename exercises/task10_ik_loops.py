@@ -203,23 +203,6 @@ def draw_loop(ax, step_block: str, name: str, law: str, stable: str) -> None:
 
 
 # %% Run and plot
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "gradient_measured_limit": "",
-    "gradient_analytic_bound": "",
-    "gradient_sweep_step": "",
-    "gradient_bound_at_start": "",
-    "gradient_optimal_gain": "",
-    "gradient_safe_gain": "",
-    "gradient_fewest_iterations": "",
-    "gradient_gain_of_fewest": "",
-    "gradient_solution_deg": "deg",
-    "newton_measured_limit": "",
-    "newton_analytic_bound": "",
-    "newton_sweep_step": "",
-    "newton_fewest_iterations": "",
-    "newton_gain_of_fewest": "",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

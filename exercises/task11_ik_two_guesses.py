@@ -98,23 +98,6 @@ def plot_histories(ax, runs, last) -> None:
     ax.grid(True, which="major", alpha=0.35)
 
 
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "cases.success": "",
-    "cases.status": "",
-    "cases.iterations": "",
-    "cases.final_error": "m, rad",  # |x_d - f(q)|, metres and radians weighted alike
-    "cases.q_deg": "deg",
-    "cases.solution": "",
-    "cases.finite": "",
-    "solutions_deg.elbow up": "deg",
-    "solutions_deg.elbow down": "deg",
-    "damped_least_squares_from_guess_2.success": "",
-    "damped_least_squares_from_guess_2.iterations": "",
-    "damped_least_squares_from_guess_2.solution": "",
-}
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

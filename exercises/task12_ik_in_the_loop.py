@@ -163,23 +163,6 @@ def summary(result, controller, x_ref, poses) -> dict:
 
 
 # %% Figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "cases.success": "",
-    "cases.max_position_error": "m",
-    "cases.final_position_error": "m",
-    "cases.max_orientation_error_deg": "deg",
-    "cases.max_path_deviation": "m",
-    "cases.peak_torque": "N m",
-    "cases.peak_torques": "N m",
-    "cases.ik_failures": "",
-    "cases.ik_failure_kinds": "",
-    "cases.ik_max_iterations": "",
-    "cases.branch_changes": "",
-    "cases.finite": "",
-    "waypoints": "m, m, rad",  # rows [x, y, phi]; the first is f(q_i)
-    "elbow_of_start": "",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -205,36 +205,6 @@ def hold_summary(r, J_t, m, x_d, t_a, t_b) -> dict:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-HOLD_UNITS = {  # the fields of hold_summary
-    "target": "m",
-    "final_error": "m",
-    "settling_time": "s",
-    "late_max_error": "m",
-    "late_mean_error": "m",
-    "late_joint_travel_deg": "deg",
-    "late_phi_travel_deg": "deg",
-    "late_nullspace_speed": "rad/s",
-    "late_tcp_speed": "m/s",
-    "final_q_deg": "deg",
-    "final_dq_deg": "deg/s",
-    "final_tcp": "m",
-    "final_manipulability": "m^2",
-    "min_manipulability": "m^2",
-}
-UNITS = {
-    "success": "",
-    "message": "",
-    "K": "N/m",
-    "D": "N s/m",
-    "jump_times": "s",
-    **{f"regular.{name}": unit for name, unit in HOLD_UNITS.items()},
-    **{f"singular.{name}": unit for name, unit in HOLD_UNITS.items()},
-    "singular_final_nullspace_speed": "rad/s",
-    "energy_at_last_jump": "J",
-    "energy_end": "J",
-    "peak_torque": "N m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

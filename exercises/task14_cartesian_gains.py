@@ -177,31 +177,6 @@ def self_motion_sweep(arm, x_d, K, D, phi):
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "x0": "m",
-    "x_d": "m",
-    "cases.K": "N/m",  # diagonal [x, y]
-    "cases.D": "N s/m",  # diagonal [x, y]
-    "cases.overshoot": "",  # fraction of the step, along it
-    "cases.overshoot_xy": "",  # fraction, per coordinate
-    "cases.settling_time": "s",
-    "cases.settling_time_xy": "s",
-    "cases.final_error": "m",
-    "cases.max_path_deviation": "m",
-    "cases.peak_torque": "N m",
-    "cases.final_nullspace_speed": "rad/s",
-    "cases.rest_q_deg": "deg",
-    "cases.mode_frequencies": "rad/s",
-    "cases.mode_damping": "",
-    "sweep_phi_deg": "deg",
-    "sweep_damping": "",  # [branch][phi][slow, fast]
-    "sweep_inertia": "kg",  # [branch][phi][light, heavy]
-    "reference_slow_mode_damping_range": "",
-    "reference_fast_mode_damping_range": "",
-    "heavy_inertia_range": "kg",
-    "light_inertia_range": "kg",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

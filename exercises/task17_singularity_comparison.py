@@ -168,34 +168,6 @@ def summary(arm, r, x_d, phases=None) -> dict:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-RUN_UNITS = {  # the fields of summary()
-    "success": "",
-    "message": "",
-    "t_end": "s",
-    "min_manipulability": "m^2",
-    "min_over_m0": "",
-    "final_manipulability": "m^2",
-    "max_error": "m",
-    "final_error": "m",
-    "final_q_deg": "deg",
-    "max_avoidance_torque": "N m",
-}
-UNITS = {
-    **{f"fold.{name}": unit for name, unit in RUN_UNITS.items()},
-    "fold.max_error_in": "m",
-    "fold.max_error_out": "m",
-    **{f"boundary.{name}": unit for name, unit in RUN_UNITS.items()},
-    "boundary.max_error_after_arrival": "m",
-    "min_manipulability_off": "m^2",
-    "min_manipulability_on": "m^2",
-    "min_manipulability_squared_off": "m^4",  # det(J_t J_t^T)
-    "min_manipulability_squared_on": "m^4",
-    "min_fraction_of_m0_on": "",
-    "max_error_out_off": "m",
-    "max_error_out_on": "m",
-    "turning_point": "m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -187,29 +187,6 @@ class DesignedImpedance:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "q_d_deg": "deg",
-    "lambda_pose": "kg, kg m, kg m^2",
-    "lambda_position": "kg",
-    "pinv_formula_position": "kg",
-    "pinv_formula_excess": "kg",
-    "mode_frequency": "rad/s",
-    "damping_ratio_factorization": "",
-    "damping_ratio_double_diagonalization": "",
-    "damping_ratio_unit_mass": "",
-    "sweep_zeta": "",
-    "sweep_factorization": "",
-    "sweep_double_diagonalization": "",
-    "sweep_unit_mass": "",
-    "overshoot_factorization": "",
-    "overshoot_double_diagonalization": "",
-    "settling_time_factorization": "s",
-    "final_error": "m or rad",
-    "damping_range": "",
-    "min_damping_eigenvalue": "N s/m, N s, N m s/rad",
-    "designs_max_difference": "N s/m, N s, N m s/rad",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -135,28 +135,6 @@ def start_on_branch(arm: Arm, x0: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     return ik.nearest_equivalent(up if q_ref[1] < 0.0 else down, q_ref)
 
 
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "zetas": "",
-    "method": "",
-    "success": "",
-    "final_error": "m or rad",
-    "min_abs_q2_deg": "deg",
-    "overshoot": "",
-    "settling_time": "s",
-    "overshoot_small_step": "",
-    "textbook_overshoot": "",
-    "loop_zeta": "",
-    "loop_frequency": "rad/s",
-    "mode_frequency": "rad/s",
-    "mode_shape": "m, m, rad",
-    "slow_mode_share": "",
-    "mode_overshoot": "",
-    "textbook_overshoot_loop_zeta": "",
-    "peak_torque": "N m",
-}
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))

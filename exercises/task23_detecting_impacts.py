@@ -221,33 +221,6 @@ def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
 
 
 # %% Figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "threshold": "N m",
-    "cases.success": "",
-    "cases.detected": "",
-    "cases.detection_time": "s",
-    "cases.detection_delay": "s",
-    "cases.false_alarm": "",
-    "cases.isolated_link_at_detection": "",
-    "cases.isolated_link": "",
-    "cases.true_link": "",
-    "cases.max_free_residual": "N m",
-    "cases.steady_error": "N m",
-    "cases.force_true": "N",
-    "cases.force_identified": "N",
-    "cases.force_felt": "N",
-    "noise_rms_free.observer r": "N m",
-    "noise_rms_free.eq. 18a (measurements)": "N m",
-    "noise_rms_free.eq. 18b (desired trajectory)": "N m",
-    "noise_max_observer": "N m",
-    "reactions.success": "",
-    "reactions.detection_time": "s",
-    "reactions.isolated_link": "",
-    "reactions.final_speed": "rad/s",
-    "reactions.tcp_shift_along_force": "m",
-    "reactions.mean_tcp_velocity_along_force": "m/s",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

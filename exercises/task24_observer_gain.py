@@ -171,28 +171,6 @@ def false_alarms(t, r, threshold, t_end) -> int:
 
 
 # %% Figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "gain": "1/s",
-    "gain_times_period": "",
-    "threshold": "N m",
-    "residual_std": "N m",
-    "candidate_gains": "1/s",
-    "candidate_std": "N m",
-    "candidate_thresholds": "N m",
-    "noise_slope": "",
-    "detected": "",
-    "detection_time": "s",
-    "detection_delay": "s",
-    "detection_joint": "",
-    "isolated_link": "",
-    "impact_start": "s",
-    "peak_external_torque": "N m",
-    "false_alarms": "",
-    "collision_free_samples": "",
-    "hold_pose_deg": "deg",
-    "noise_std": "rad, rad/s",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -177,31 +177,6 @@ def _delay_text(numbers: dict, event: str) -> str:
     return ("missed" if delay is None else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
 
 
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "gains": "1/s",
-    "per_gain.gain": "1/s",
-    "per_gain.gain_times_period": "",
-    "per_gain.residual_std": "N m",
-    "per_gain.residual_std_test": "N m",
-    "per_gain.threshold": "N m",
-    "per_gain.false_alarms": "",
-    "per_gain.false_alarms_common": "",
-    "per_gain.impact_delay": "s",
-    "per_gain.impact_predicted": "s",
-    "per_gain.push_delay": "s",
-    "per_gain.push_predicted": "s",
-    "per_gain.impact_peak": "N m",
-    "threshold_kind": "",
-    "common_threshold": "N m",
-    "collision_free_samples": "",
-    "impact_start": "s",
-    "push_start": "s",
-    "external_torque_impact": "N m",
-    "external_torque_push": "N m",
-}
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

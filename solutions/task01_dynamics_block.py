@@ -67,8 +67,6 @@ def dynamics_block(arm: Arm, tau_of_t):
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {"block_error": "rad", "energy_balance_error": "J", "energy_gain": "J"}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -55,15 +55,6 @@ def run(t_final: float):
 
 
 # %% Figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "energy_start": "J",
-    "energy_end": "J",
-    "energy_lost": "J",
-    "max_energy_rise": "J",
-    "distance_to_hanging_first_second": "rad",
-    "distance_to_hanging_last_second": "rad",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -73,12 +73,6 @@ def online_model(arm: Arm, mass_scale: float) -> Arm:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "max_drift_compensated": "rad",
-    "max_fall_uncompensated": "rad",
-    "tcp_travel_uncompensated": "m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

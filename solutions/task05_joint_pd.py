@@ -95,18 +95,6 @@ def pd_controller(Kp: np.ndarray, Kd: np.ndarray, q_d: np.ndarray):
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "Kp": "N m/rad",
-    "Kd": "N m s/rad",
-    "rise_time": "s",
-    "settling_time": "s",
-    "overshoot": "",
-    "final_error": "rad",
-    "peak_torque": "N m",
-    "modal_frequency": "rad/s",
-    "modal_damping": "",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

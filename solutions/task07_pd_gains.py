@@ -85,16 +85,6 @@ def joint_frequency_and_damping(Kp, Kd, inertias) -> tuple[np.ndarray, np.ndarra
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "cases.Kp": "N m/rad",
-    "cases.Kd": "N m s/rad",
-    "cases.joint_omega": "rad/s",
-    "cases.joint_zeta": "",
-    "cases.overshoot": "",
-    "cases.settling_time": "s",
-    "cases.peak_torque": "N m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -234,30 +234,6 @@ def task_eigenvalue_shift(A: np.ndarray, A_ref: np.ndarray) -> float:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "cases.max_tcp_deviation": "m",
-    "cases.final_tcp_deviation": "m",
-    "cases.self_motion_speed_start": "rad/s",
-    "cases.self_motion_speed_end": "rad/s",
-    "cases.speed_ratio_end_start": "",
-    "cases.kinetic_energy_ratio_end_start": "",
-    "cases.decay_time": "s",  # "-": not reached
-    "cases.max_tcp_acceleration_from_tau_n": "m/s^2",
-    "cases.max_static_force_of_tau_n": "N",
-    "cases.joint_travel_deg": "deg",
-    "cases.linearised_rate": "1/s",
-    "cases.task_eigenvalue_shift": "",  # relative
-    "cases.linearised_decay_time": "s",
-    "cases.moving_max_path_difference": "m",
-    "cases.moving_max_tracking_error": "m",
-    "cases.moving_final_self_motion_speed": "rad/s",
-    "cases.moving_max_tcp_acceleration_from_tau_n": "m/s^2",
-    "cases.moving_max_static_force_of_tau_n": "N",
-    "inertia_along_n": "kg m^2",
-    "predicted_rate": "1/s",
-    "target": "m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -185,23 +185,6 @@ def line_configurations(alpha: np.ndarray) -> np.ndarray:
 
 
 # %% Simulation and figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "dV_dalpha_relative_error": "",
-    "max_torque_where_m_above_m0": "N m",
-    "max_potential_where_m_above_m0": "J",
-    "alpha_at_m0_deg": "deg",
-    "potential_jump_at_m0": "J",
-    "torque_jump_at_m0": "N m",
-    "max_unprojected_torque_on_line": "N m",
-    "max_projected_torque_on_line": "N m",
-    "min_manipulability_map": "m^2",
-    "max_manipulability_map": "m^2",
-    "start_manipulability": "m^2",
-    "runs.final_manipulability_over_m0": "",
-    "runs.max_tcp_deviation": "m",
-    "runs.max_avoidance_torque": "N m",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -242,36 +242,6 @@ def near_pi_study(deltas: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     return np.array(eq15), np.array(shepperd), at_pi_finite
 
 
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "max_deviation": "",
-    "deviation_random": "",
-    "deviation_near_pi": "",
-    "deviation_at_pi": "",
-    "min_eta": "",
-    "max_norm_error": "",
-    "rotations_checked": "",
-    "motion_success": "",
-    "motion_phi_range_deg": "deg",
-    "motion_max_angle_mismatch_deg": "deg",
-    "motion_max_eps_xy": "",
-    "motion_flip_time": "s",
-    "sweep_max_angle_mismatch_deg": "deg",
-    "moment_350_deg": "N m",
-    "moment_minus_10_deg": "N m",
-    "linear_moment_350_deg": "N m",
-    "moment_180_deg": "N m",
-    "small_angle_stiffness": "N m/rad",
-    "slope_at_180_deg": "N m/rad",
-    "max_moment": "N m",
-    "eq15_finite_near_pi": "",
-    "eq15_error_delta_1e-2": "",
-    "eq15_error_delta_1e-6": "",
-    "shepperd_error_near_pi_max": "",
-    "eq15_finite_at_pi": "",
-}
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     rng = np.random.default_rng(SEED)

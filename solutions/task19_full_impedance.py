@@ -207,31 +207,6 @@ def pose_errors(result, x_d) -> dict:
             "peak_torque": float(np.abs(result.tau).max())}  # N m
 
 
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "move.final_position_error": "m",
-    "move.final_orientation_error_deg": "deg",
-    "move.max_joint2_deg": "deg",
-    "move.min_joint2_deg": "deg",
-    "move.peak_torque": "N m",
-    "move.orientation_change_deg": "deg",
-    "turn.final_position_error": "m",
-    "turn.final_orientation_error_deg": "deg",
-    "turn.max_joint2_deg": "deg",
-    "turn.min_joint2_deg": "deg",
-    "turn.peak_torque": "N m",
-    "turn.commanded_turn_deg": "deg",
-    "turn.turn_made_deg": "deg",
-    "turn.largest_excursion_deg": "deg",
-    "stiffness.force_tcp": "N",
-    "stiffness.deflection": "m",
-    "stiffness.predicted": "m",
-    "stiffness.rotation_deg": "deg",
-    "stiffness.speed_at_end": "m/s",
-    "hold_pose": "m, m, deg",
-}
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()

@@ -201,24 +201,6 @@ def step_response(arm, rate, gain=K_I, samples=60):
 
 
 # %% Figures
-# unit of each number main() returns (printed with them)
-UNITS = {
-    "success": "",
-    "gain_K_I": "1/s",
-    "sample_period": "s",
-    "max_free_residual": "N m",
-    "max_free_torque": "N m",
-    "impact_peak_true": "N m",
-    "impact_peak_residual": "N m",
-    "push_steady_error": "N m",
-    "push_torque": "N m",
-    "push_residual": "N m",
-    "friction_residual_error": "N m",
-    "max_friction_torque": "N m",
-    "step_max_deviation": "N m",
-    "step_fraction_after_time_constant": "",
-    "step_expected_after_time_constant": "",
-}
 
 
 def main(out_dir=None, quick=False) -> dict:

@@ -180,7 +180,6 @@ def test_run_script_prints_the_numbers_with_their_units_after_the_figures(tmp_pa
     script.parent.mkdir()
     script.write_text(
         "from pathlib import Path\n"
-        "UNITS = {'overshoot': '', 'settling_time': 's'}\n"
         "def main(out_dir=None, quick=False):\n"
         "    path = Path(out_dir) / 'task05_a.png'\n"
         "    path.write_bytes(b'png')\n"

@@ -1,4 +1,4 @@
-"""Every task script declares the unit of each number its main() returns (issue 11, item 3)."""
+"""Every number a task script returns has its unit in the one table, planar3dof.course.units."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import re
 import pytest
 
 from planar3dof.course.tasks import TASKS, number_paths, numbers_table
+from planar3dof.course.units import TASK_UNITS, UNITS, units_of
 
 #: Units a script may use: SI and derived units as text, degrees at the edges, "" for a pure
 #: number, a count, a flag or a text.
@@ -14,18 +15,22 @@ _UNIT = re.compile(r"^$|^(rad|deg|m|s|N|J|kg|1/s|Hz|[A-Za-z0-9 ^/*.,-]+)$")
 
 
 @pytest.mark.parametrize("number", [t.number for t in TASKS])
-def test_units_name_exactly_the_returned_numbers(number, request, run_task):
-    module = request.getfixturevalue(f"task{number}")
-    units = getattr(module, "UNITS", None)
-    assert isinstance(units, dict), f"task {number}: the script has no UNITS dict"
+def test_every_returned_number_has_a_unit(number, run_task):
     result = run_task(number)
     paths = number_paths(result)
+    units = units_of(paths, number)
     missing = [p for p in paths if p not in units]
-    unused = [k for k in units if k not in paths]
-    assert not missing, f"task {number}: no unit for {missing}"
-    assert not unused, f"task {number}: UNITS names {unused}, which main() does not return"
+    assert not missing, f"task {number}: no unit in planar3dof.course.units for {missing}"
     for name, unit in units.items():
         assert isinstance(unit, str) and _UNIT.match(unit), (name, unit)
-    table = numbers_table(result, units)
+    table = numbers_table(result, task=number)
     for path in paths:
         assert path.split(".")[0] in table
+
+
+def test_the_units_table_has_no_unused_entry(run_task):
+    """Every name in the table is returned by some task (no stale units after a rename)."""
+    used = {p.rsplit(".", 1)[-1] for t in TASKS for p in number_paths(run_task(t.number))}
+    assert not set(UNITS) - used
+    for number, overrides in TASK_UNITS.items():
+        assert set(overrides) <= set(number_paths(run_task(number))), number

@@ -95,7 +95,7 @@ def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) 
         module = load_task(script)
         result = module.main(out_dir=out_dir, quick=quick)
         figures = [str(p) for p in figures_of(result, Path(script).name)]
-        numbers = numbers_table(result, getattr(module, "UNITS", None))
+        numbers = numbers_table(result, task=number)
         return TaskOutcome(number, True, time.perf_counter() - start, figures, numbers=numbers)
     except (Exception, SystemExit) as exc:
         return TaskOutcome(number, False, time.perf_counter() - start,

@@ -34,6 +34,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
+from .units import units_of
+
 __all__ = [
     "Task",
     "TASKS",
@@ -330,7 +332,7 @@ def figures_of(result: object, script: str = "the task script") -> list[Path]:
 
 
 def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
-                  title: str | None = None) -> str:
+                  task: int | None = None, title: str | None = None) -> str:
     """The numbers a task's ``main`` returned, as a short plain-text table with units.
 
     One row per key (the ``"figures"`` list is left out): name, value, unit.
@@ -347,9 +349,11 @@ def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
         What ``main`` returned.
     units : mapping of str to str, optional
         Unit of each entry, by dotted name without list indices (``"Kp"``,
-        ``"cases.overshoot"``); ``""`` for a pure number. A script declares
-        its units in a module-level dict ``UNITS``. Entries without a unit
-        show none.
+        ``"cases.overshoot"``); ``""`` for a pure number. Default: the
+        project's one table of units (:mod:`planar3dof.course.units`), for
+        the task ``task``. Entries without a unit show none.
+    task : int, optional
+        The task whose numbers these are (a task may use a name with its own unit).
     title : str, optional
         First line of the table.
 
@@ -361,7 +365,7 @@ def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
     if not isinstance(result, Mapping):
         raise ValueError(f"result must be a dict of the task's numbers, got "
                          f"{type(result).__name__}")
-    units = {} if units is None else dict(units)
+    units = units_of(number_paths(result), task) if units is None else dict(units)
     rows: list[tuple[str, str, str]] = []
     tables: list[list[str]] = []
     for path, value in _walk_numbers(result):
@@ -384,7 +388,7 @@ def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
 def number_paths(result: Mapping) -> list[str]:
     """The names under which :func:`numbers_table` shows the entries of ``result``.
 
-    These are the keys a script's ``UNITS`` must have: dotted paths of the
+    Each needs a unit in :mod:`planar3dof.course.units`: dotted paths of the
     returned entries (``"figures"`` left out), a sub-table's fields as
     ``"<name>.<field>"``.
     """
@@ -495,7 +499,7 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     ``--quick`` (short run) and ``--show`` (also show the figures on screen;
     without it nothing opens a window and the Agg backend is used). Prints one
     line per figure written, then the numbers ``main`` returned as a table
-    (:func:`numbers_table`, with the units of the script's ``UNITS`` dict), and
+    (:func:`numbers_table`, with the units of :mod:`planar3dof.course.units`), and
     for a student's script the command that checks it (``planar3dof check``).
 
     A ``--quick`` run of a reference script (in ``solutions/``) without
@@ -601,8 +605,9 @@ def _display_inline(figures: list[Path]) -> None:
 
 
 def _print_numbers(result: dict, module: ModuleType | None, script: str) -> None:
-    """Print the numbers ``main`` returned as a table, with the script's ``UNITS``."""
-    table = numbers_table(result, getattr(module, "UNITS", None),
+    """Print the numbers ``main`` returned as a table, with their units."""
+    number = re.match(r"task(\d+)_", Path(script).name)
+    table = numbers_table(result, task=int(number.group(1)) if number else None,
                           title=f"numbers returned by main() of {script}:")
     if table.count("\n"):
         print(table)
