@@ -19,7 +19,9 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from . import validation
-from .plotting import PATH_COLOR, _reach, _samples, _target, _times, draw_arm, update_arm
+from .plotting import draw_arm, update_arm
+from .plotting.style import PATH_COLOR, _samples, _target, _times
+from .plotting.workspace import _reach
 
 __all__ = ["animate_motion", "frame_times"]
 
