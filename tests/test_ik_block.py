@@ -8,14 +8,14 @@ and the closed loop with forward kinematics and the known workspace boundary.
 
 import dataclasses
 import math
-import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 
 from planar3dof import Arm, ArmParams, ik, simulate
 from planar3dof.angles import wrap_angle
-from planar3dof.control.ik_block import IK_METHODS, IKController
+from planar3dof.control.ik_block import IK_METHODS, IKController, ik_log
 from planar3dof.ik import IKStatus
 from planar3dof.state import RobotState
 from planar3dof.trajectory import minimum_jerk, sequence
@@ -25,6 +25,23 @@ KP = np.array([400.0, 200.0, 40.0])
 KD = np.array([50.0, 20.0, 3.0])
 Q_START = np.deg2rad([30.0, -90.0, 90.0])  # elbow up, well away from q2 = 0
 TARGET = np.array([0.93, 0.19, np.deg2rad(35.0)])
+
+
+def drive(controller, states, period=0.01):
+    """Evaluate the controller at ``states`` in order, its IK block stepped as the loop does.
+
+    Returns the torques (N, 3) and the block's outputs (N, 8).
+    """
+    block, memory, taus, outputs = controller.solver, None, [], []
+    for k, state in enumerate(states):
+        if k == 0:
+            memory, out = block.start(state.t, state, period)
+        else:
+            memory, out = block.update(state.t, state, np.zeros(3), memory)
+        state.signals = {controller.name: out}
+        taus.append(controller(state.t, state))
+        outputs.append(out)
+    return np.array(taus), np.array(outputs)
 
 
 def closed_form_near(arm, x_d, q):
@@ -40,23 +57,23 @@ def test_torque_is_the_pd_law_on_the_closed_form_solution():
     dq = np.array([0.3, -0.2, 0.5])
     x_d = arm.forward_kinematics(q + [0.05, -0.04, 0.03])
     block = IKController(x_d, KP, KD)
-    tau = block(0.0, RobotState(arm, q, dq, 0.0))
+    tau, out = drive(block, [RobotState(arm, q, dq, 0.0)])
     q_d = closed_form_near(arm, x_d, q)
     expected = KP * (q_d - q) - KD * dq + arm.gravity(q)
-    np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(block.q_d[0], q_d, atol=1e-10)
+    np.testing.assert_allclose(tau[0], expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out[0, :3], q_d, atol=1e-10)
     # without gravity compensation the gravity torque is missing, nothing else
     bare = IKController(x_d, KP, KD, gravity=False)
-    np.testing.assert_allclose(bare(0.0, RobotState(arm, q, dq, 0.0)), expected - arm.gravity(q),
-                               atol=1e-9)
+    np.testing.assert_allclose(drive(bare, [RobotState(arm, q, dq, 0.0)])[0][0],
+                               expected - arm.gravity(q), atol=1e-9)
 
 
 def test_q_d_is_sent_without_full_turns():
     arm = Arm()
     q = Q_START + np.array([2 * math.pi, -4 * math.pi, 2 * math.pi])  # unwrapped angles
     block = IKController(arm.forward_kinematics(Q_START + 0.02), KP, KD)
-    block(0.0, RobotState(arm, q, np.zeros(3), 0.0))
-    assert np.all(np.abs(block.q_d[0] - q) < 0.1)
+    _, out = drive(block, [RobotState(arm, q, np.zeros(3), 0.0)])
+    assert np.all(np.abs(out[0, :3] - q) < 0.1)
 
 
 def test_closed_loop_at_rest_converges_to_a_reachable_target():
@@ -73,7 +90,8 @@ def test_closed_loop_at_rest_converges_to_a_reachable_target():
                                atol=1e-4)
     assert np.abs(r.dq[-1]).max() < 1e-3
     # one IK per sample, all successful; the error shrinks over the run
-    assert len(block.records) == len(r.t) and block.failures == 0
+    log = ik_log(r)
+    assert len(log.statuses) == len(r.t) and log.failures == 0
     error = np.linalg.norm(r.x[:, :2] - TARGET[:2], axis=1)
     assert error[-1] < 1e-3 * error[0]
 
@@ -84,15 +102,16 @@ def test_unreachable_target_is_held_and_reported_without_nan():
     r = simulate(arm, block, Q_START, t_final=0.5, sample_rate=200.0)
     assert r.success
     assert np.isfinite(r.q).all() and np.isfinite(r.tau).all()
-    assert block.failures == len(r.t)
-    assert block.failure_statuses == [IKStatus.OUT_OF_REACH]
-    assert block.failure_reasons == ["target out of reach"]
-    assert {rec.status for rec in block.records} == {IKStatus.OUT_OF_REACH}
-    np.testing.assert_allclose(block.failure_times, r.t)
+    log = ik_log(r)
+    assert log.failures == len(r.t)
+    assert log.failure_statuses == [IKStatus.OUT_OF_REACH]
+    assert log.failure_reasons == ["target out of reach"]
+    assert set(log.statuses) == {IKStatus.OUT_OF_REACH}
+    np.testing.assert_allclose(log.failure_times, r.t)
     # never a good q_d: each sample commands the current angles, so with gravity
     # compensated the arm at rest stays at rest
     np.testing.assert_allclose(r.q, np.broadcast_to(Q_START, r.q.shape), atol=1e-9)
-    assert all(not rec.success and "beyond the reach" in rec.reason for rec in block.records)
+    np.testing.assert_allclose(log.q_d, r.q_measured, atol=1e-12)
 
 
 def test_target_leaving_the_workspace_holds_the_last_good_q_d():
@@ -106,10 +125,11 @@ def test_target_leaving_the_workspace_holds_the_last_good_q_d():
     # the first failure is the first sample at which x_d(t) has no closed-form solution
     reachable = np.array([bool(ik.solutions(arm, path(t)[0])) for t in r.t])
     first_out = r.t[np.argmin(reachable)]
-    assert not reachable.all() and block.failure_times[0] == first_out
-    assert block.failures == np.count_nonzero(~reachable)
+    log = ik_log(r)
+    assert not reachable.all() and log.failure_times[0] == first_out
+    assert log.failures == np.count_nonzero(~reachable)
     # from then on q_d is frozen at the last solved value, which solves the last reachable x_d
-    q_d = block.q_d
+    q_d = log.q_d
     held = q_d[r.t >= first_out]
     np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))
     last_ok = r.t[r.t < first_out][-1]
@@ -123,15 +143,13 @@ def test_singular_start_fails_with_newton_and_passes_with_damped_least_squares()
     arm = Arm()
     q0 = np.deg2rad([10.0, 0.0, 45.0])  # q2 = 0: J is singular
     state = RobotState(arm, q0, np.zeros(3), 0.0)
-    newton = IKController(TARGET, KP, KD)
-    tau = newton(0.0, state)
-    assert newton.failure_statuses == [IKStatus.SINGULAR]
-    assert newton.failure_reasons == ["singular Jacobian"]
-    np.testing.assert_allclose(tau, arm.gravity(q0), atol=1e-12)  # q_d = q, dq = 0
-    dls = IKController(TARGET, KP, KD, method="damped_least_squares")
-    dls(0.0, state)
-    assert dls.failures == 0
-    assert np.allclose(arm.forward_kinematics(dls.q_d[0]), TARGET, rtol=0.0, atol=1e-9)
+    tau, out = drive(IKController(TARGET, KP, KD), [state])
+    assert IKStatus(int(out[0, 6])) is IKStatus.SINGULAR
+    np.testing.assert_allclose(tau[0], arm.gravity(q0), atol=1e-12)  # q_d = q, dq = 0
+    _, out = drive(IKController(TARGET, KP, KD, method="damped_least_squares"),
+                   [RobotState(arm, q0, np.zeros(3), 0.0)])
+    assert IKStatus(int(out[0, 6])) is IKStatus.SUCCESS
+    assert np.allclose(arm.forward_kinematics(out[0, :3]), TARGET, rtol=0.0, atol=1e-9)
 
 
 def test_velocity_reference_is_the_derivative_of_the_ik_solution_along_the_path():
@@ -142,10 +160,11 @@ def test_velocity_reference_is_the_derivative_of_the_ik_solution_along_the_path(
     t, h = 0.37, 1e-6
     q = q_a + 0.1 * (q_b - q_a)
     state = RobotState(arm, q, np.zeros(3), t)
-    tau = block(t, state)
+    tau, out = drive(block, [state])
+    tau = tau[0]
     numeric = (closed_form_near(arm, path(t + h)[0], q)
                - closed_form_near(arm, path(t - h)[0], q)) / (2 * h)
-    np.testing.assert_allclose(block.records[-1].dq_d, numeric, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(out[0, 3:6], numeric, rtol=1e-5, atol=1e-7)
     q_d = closed_form_near(arm, path(t)[0], q)
     np.testing.assert_allclose(tau, KP * (q_d - q) + KD * (numeric - 0.0) + arm.gravity(q),
                                rtol=1e-5, atol=1e-5)
@@ -159,7 +178,7 @@ def test_velocity_reference_removes_most_of_the_lag():
     for feedforward in (False, True):
         block = IKController(path, KP, KD, velocity_feedforward=feedforward)
         r = simulate(arm, block, Q_START, t_final=1.6, sample_rate=250.0)
-        assert r.success and block.failures == 0
+        assert r.success and ik_log(r).failures == 0
         errors[feedforward] = np.linalg.norm(path(r.t)[0][:, :2] - r.x[:, :2], axis=1)
     # the PD alone lags by about Kd/Kp times the speed (peak speed 1.875 |delta| / T)
     peak_speed = 1.875 * np.linalg.norm(TARGET[:2] - start[:2]) / 1.0
@@ -171,9 +190,9 @@ def test_velocity_reference_removes_most_of_the_lag():
 def test_a_plain_callable_pose_is_accepted():
     arm = Arm()
     block = IKController(lambda t: TARGET, KP, KD)
-    block(0.0, RobotState(arm, Q_START, np.zeros(3), 0.0))
-    assert block.failures == 0
-    x, dx = block.reference(0.0)
+    _, out = drive(block, [RobotState(arm, Q_START, np.zeros(3), 0.0)])
+    assert out[0, 6] == IKStatus.SUCCESS
+    x, dx = block.solver.reference(0.0)
     np.testing.assert_array_equal(x, TARGET)
     assert not dx.any()
 
@@ -188,94 +207,51 @@ def test_failures_are_classified_by_status_not_by_wording(monkeypatch):
 
     def reworded(*args, **kwargs):  # the same run, with the reason reworded
         result = solver(*args, **kwargs)
-        if result.success:
-            return result
-        return dataclasses.replace(result, reason=f"Sorry ({len(block.records)}): no luck")
+        return result if result.success else dataclasses.replace(result, reason="Sorry")
 
     monkeypatch.setitem(IK_METHODS, "newton", reworded)
     arm = Arm()
-    block = IKController(reachable_until_1s, KP, KD)
-    block(0.0, RobotState(arm, Q_START, np.zeros(3), 0.0))
-    for t in (1.0, 1.1):
-        block(t, RobotState(arm, Q_START, np.zeros(3), t))
-    block(1.2, RobotState(arm, np.deg2rad([10.0, 0.0, 45.0]), np.zeros(3), 1.2))
-    assert [r.status for r in block.records] == [IKStatus.SUCCESS, IKStatus.OUT_OF_REACH,
-                                                 IKStatus.OUT_OF_REACH, IKStatus.OUT_OF_REACH]
-    assert block.records[1].reason == "Sorry (1): no luck"
-    assert block.failure_statuses == [IKStatus.OUT_OF_REACH]
-    assert block.failure_reasons == ["target out of reach"]
+    states = [RobotState(arm, Q_START, np.zeros(3), t) for t in (0.0, 1.0, 1.1)]
+    states.append(RobotState(arm, np.deg2rad([10.0, 0.0, 45.0]), np.zeros(3), 1.2))
+    _, out = drive(IKController(reachable_until_1s, KP, KD), states)
+    assert [IKStatus(int(s)) for s in out[:, 6]] == [
+        IKStatus.SUCCESS, IKStatus.OUT_OF_REACH, IKStatus.OUT_OF_REACH, IKStatus.OUT_OF_REACH]
+    np.testing.assert_array_equal(out[1:, :3], np.broadcast_to(out[0, :3], (3, 3)))  # held
     # a singular start with a reachable target, reworded too
-    singular = IKController(TARGET, KP, KD)
-    singular(0.0, RobotState(arm, np.deg2rad([10.0, 0.0, 45.0]), np.zeros(3), 0.0))
-    assert singular.failure_statuses == [IKStatus.SINGULAR]
-    assert singular.records[0].reason.startswith("Sorry")
+    _, out = drive(IKController(TARGET, KP, KD), [states[-1]])
+    assert IKStatus(int(out[0, 6])) is IKStatus.SINGULAR
 
 
-def test_backwards_time_warns_and_reset_forgets():
-    arm = Arm()
-    block = IKController(TARGET, KP, KD)
-    state = RobotState(arm, Q_START, np.zeros(3), 0.0)
-    block(0.5, state)
-    with pytest.warns(RuntimeWarning, match="sampled-data"):
-        block(0.2, state)
-    block.reset()
-    assert block.records == [] and block.failures == 0
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        block(0.0, state)
-
-
-def test_reset_with_start_time_state_and_period_forgets_the_held_q_d():
+def test_the_held_q_d_is_the_runs_memory_not_the_blocks():
+    """A second run starts with nothing held, and two threads share one controller."""
     arm = Arm()
     block = IKController(reachable_until_1s, KP, KD)
     here = RobotState(arm, Q_START, np.zeros(3), 0.0)
     elsewhere = RobotState(arm, Q_START + 0.1, np.zeros(3), 2.0)
-    block(0.0, here)
-    solved = block.q_d[0]
-    block(2.0, elsewhere)
-    np.testing.assert_array_equal(block.q_d[1], solved)  # held
-    block.reset(1.5, elsewhere, 0.002)
-    assert block.records == []
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        block(2.0, elsewhere)
-    np.testing.assert_array_equal(block.q_d[0], elsewhere.q)  # nothing held any more
-    # an evaluation before the start time counts as time running backwards
-    block.reset(t0=3.0, period=None)
-    with pytest.warns(RuntimeWarning, match="sampled-data"):
-        block(2.5, elsewhere)
-    block.reset()  # still fine without arguments
-    assert block.records == []
+    _, out = drive(block, [here, elsewhere])
+    np.testing.assert_array_equal(out[1, :3], out[0, :3])  # held within the run
+    _, out = drive(block, [RobotState(arm, Q_START + 0.1, np.zeros(3), 2.0)])
+    np.testing.assert_array_equal(out[0, :3], elsewhere.q)  # nothing held in a new run
+
+    def run(t_final):
+        return simulate(arm, block, Q_START, t_final=t_final, sample_rate=250.0)
+
+    serial = [run(0.2), run(1.2)]
+    with ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(run, [0.2, 1.2]))
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.signals["ik"], b.signals["ik"])
+    assert ik_log(serial[1]).failures > 0 and ik_log(serial[0]).failures == 0
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"t0": np.nan}, "t0"), ({"t0": "start"}, "t0"), ({"period": 0.0}, "period"),
-    ({"period": -0.01}, "period"), ({"state": np.zeros(3)}, "state"),
-])
-def test_bad_reset_arguments(kwargs, name):
-    with pytest.raises(ValueError, match=name):
-        IKController(TARGET, KP, KD).reset(**kwargs)
-
-
-def test_simulate_resets_the_block_so_it_can_be_reused():
-    arm = Arm()
-    block = IKController(TARGET, KP, KD)
-    runs = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        for _ in range(2):
-            r = simulate(arm, block, Q_START, t_final=0.2, sample_rate=250.0)
-            assert r.success and len(block.records) == len(r.t)
-            runs.append((r.q, block.q_d))
-    np.testing.assert_array_equal(runs[0][0], runs[1][0])
-    np.testing.assert_array_equal(runs[0][1], runs[1][1])
-
-
-def test_continuous_simulation_is_flagged():
-    arm = Arm()
-    block = IKController(TARGET, KP, KD)
-    with pytest.warns(RuntimeWarning, match="sampled-data"):
-        simulate(arm, block, Q_START, t_final=0.05)
+def test_continuous_simulation_is_refused():
+    with pytest.raises(ValueError, match="block 'ik' runs once per sample"):
+        simulate(Arm(), IKController(TARGET, KP, KD), Q_START, t_final=0.05)
+    with pytest.raises(ValueError, match="sampled-data mode"):
+        IKController(TARGET, KP, KD).solver.start(0.0, RobotState(Arm(), Q_START, Q_START), None)
+    with pytest.raises(ValueError, match="reads its IK block 'ik'"):
+        IKController(TARGET, KP, KD)(0.0, RobotState(Arm(), Q_START, np.zeros(3)))
 
 
 def test_switch_times_come_from_the_trajectory():
@@ -294,6 +270,7 @@ def test_switch_times_come_from_the_trajectory():
     ({"gravity": 1}, "gravity"),
     ({"velocity_feedforward": "yes"}, "velocity_feedforward"),
     ({"tolerance": 1e-6}, "ik_options"),
+    ({"name": ""}, "name"),
 ])
 def test_bad_arguments(kwargs, name):
     args = {"x_d": TARGET, "Kp": KP, "Kd": KD, **kwargs}
@@ -304,10 +281,10 @@ def test_bad_arguments(kwargs, name):
 def test_bad_ik_option_values_are_the_solvers_business():
     block = IKController(TARGET, KP, KD, max_iter=0)
     with pytest.raises(ValueError, match="max_iter"):
-        block(0.0, RobotState(Arm(), Q_START, np.zeros(3), 0.0))
+        drive(block, [RobotState(Arm(), Q_START, np.zeros(3), 0.0)])
 
 
 def test_trajectory_returning_nan_is_rejected():
     block = IKController(lambda t: (np.array([np.nan, 0.0, 0.0]),), KP, KD)
     with pytest.raises(ValueError, match="x_d"):
-        block(0.0, RobotState(Arm(ArmParams()), Q_START, np.zeros(3), 0.0))
+        drive(block, [RobotState(Arm(ArmParams()), Q_START, np.zeros(3), 0.0)])

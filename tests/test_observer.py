@@ -12,7 +12,14 @@ import numpy as np
 import pytest
 
 from planar3dof import Arm, ArmParams, RobotState, simulate
-from planar3dof.collision import CollisionDetector, detect, identify_force, isolate
+from planar3dof.collision import (
+    CollisionDetector,
+    contact_pose,
+    detect,
+    detection_of,
+    identify_force,
+    isolate,
+)
 from planar3dof.control import (
     CollisionReaction,
     ControllerSum,
@@ -86,7 +93,7 @@ def test_gain_at_the_stability_bound_is_refused_and_just_below_it_converges():
     arm = Arm()
     state = RobotState(arm, Q0, np.zeros(3))
     with pytest.raises(ValueError, match=r"K_I T = 2\b.*unstable for K_I T >= 2"):
-        MomentumObserver(arm, 2000.0).reset(0.0, state, 1e-3)
+        MomentumObserver(arm, 2000.0).start(0.0, state, 1e-3)
     hold = holding()
     result = run(arm, hold, {"r": MomentumObserver(arm, 1950.0)}, 0.3, 1000.0,
                  tau_ext=JointTorque(Pulse(0.1, 1.0, [0.0, 1.0, 0.0])))
@@ -220,26 +227,28 @@ def test_reactions_after_a_collision():
     force = np.array([-30.0, -30.0])
     push = LinkForce(1, 0.3, Pulse(0.8, 0.05, force))
     runs = {}
-    for strategy in ("stop", "float", "reflex"):
-        observer = MomentumObserver(arm, 100.0)
-        detector = CollisionDetector(observer, 1.0)
-        controller = CollisionReaction(nominal, detector, strategy)
+    observer, detector = MomentumObserver(arm, 100.0), CollisionDetector(1.0, settle=0.03)
+    for strategy in ("stop", "float", "reflex"):  # the same blocks for every run
+        controller = CollisionReaction(nominal, strategy)
         result = run(arm, controller, {"r": observer, "detection": detector}, 2.0,
                      tau_ext=push)
-        assert detector.detected and 0.8 < detector.time < 0.81 and detector.link == 1
-        runs[strategy] = (result, controller, detector)
-    result, controller, detector = runs["stop"]
+        detection = detection_of(result)
+        assert detection.detected and 0.8 < detection.time < 0.81 and detection.link == 1
+        runs[strategy] = (result, controller, detection)
+    result, controller, detection = runs["stop"]
     assert np.abs(result.dq[-1]).max() < 0.01  # at rest, and held near the contact pose
-    np.testing.assert_allclose(result.q[-1], controller.q_contact, atol=0.05)
-    result, _, detector = runs["float"]
-    after = result.t > detector.time
+    q_contact = contact_pose(result)
+    np.testing.assert_array_equal(q_contact, result.q_measured[detection.index])
+    np.testing.assert_allclose(result.q[-1], q_contact, atol=0.05)
+    result, _, detection = runs["float"]
+    after = result.t > detection.time
     np.testing.assert_allclose(result.tau[after], arm.gravity(result.q[after]), atol=1e-9)
     # how far the contact point gives way along the force in the 0.2 s after the detection
     direction = force / np.linalg.norm(force)
 
     def give(strategy):
-        result, _, detector = runs[strategy]
-        k0, k1 = (int(np.searchsorted(result.t, detector.time + dt)) for dt in (0.0, 0.2))
+        result, _, detection = runs[strategy]
+        k0, k1 = (int(np.searchsorted(result.t, detection.time + dt)) for dt in (0.0, 0.2))
         points = [arm.link_point(result.q[k], 1, 0.3) for k in (k0, k1)]
         return float((points[1] - points[0]) @ direction)
 
@@ -260,16 +269,22 @@ def test_observer_refuses_bad_arguments(bad, match):
         MomentumObserver(**(dict(model=Arm(), gain=50.0) | bad))
 
 
-def test_observer_detector_and_reaction_need_sampled_mode_and_good_arguments():
-    with pytest.raises(ValueError, match="sample_rate"):
-        MomentumObserver(Arm(), 50.0).reset(0.0, RobotState(Arm(), Q0, np.zeros(3)), None)
+def test_detector_and_reaction_need_sampled_mode_their_blocks_and_good_arguments():
     with pytest.raises(ValueError, match="threshold"):
-        CollisionDetector(MomentumObserver(Arm(), 50.0), -1.0)
-    detector = CollisionDetector(MomentumObserver(Arm(), 1.0), 1.0)
+        CollisionDetector(-1.0)
+    with pytest.raises(ValueError, match="settle"):
+        CollisionDetector(1.0, settle=-0.1)
     with pytest.raises(ValueError, match="strategy"):
-        CollisionReaction(zero_torque, detector, "run away")
-    with pytest.raises(ValueError, match="sample_rate"):
-        CollisionReaction(zero_torque, detector).reset(0.0, None, None)
+        CollisionReaction(zero_torque, "run away")
+    with pytest.raises(ValueError, match="block 'detection' runs once per sample"):
+        simulate(Arm(), CollisionReaction(gravity_compensation), Q0, t_final=0.1,
+                 blocks={"r": MomentumObserver(Arm(), 50.0), "detection": CollisionDetector(1.0)})
+    with pytest.raises(ValueError, match="reads the block 'detection'"):
+        simulate(Arm(), CollisionReaction(gravity_compensation), Q0, t_final=0.1,
+                 sample_rate=100.0)
+    with pytest.raises(ValueError, match="reads the residual of the block 'r'"):
+        simulate(Arm(), zero_torque, Q0, t_final=0.1, sample_rate=100.0,
+                 blocks={"detection": CollisionDetector(1.0)})
 
 
 def test_residual_starts_at_zero_when_the_arm_is_already_moving():
@@ -292,12 +307,53 @@ def test_isolation_waits_for_the_distal_residuals_to_rise():
     detection sample, as 2 once settled)."""
     arm = Arm()
     observer = MomentumObserver(arm, 50.0)
-    detector = CollisionDetector(observer, [1.0, 1.0, 0.5])
-    assert detector.settle == pytest.approx(3.0 / 50.0)
+    detector = CollisionDetector([1.0, 1.0, 0.5], settle=3.0 / 50.0)
     result = run(arm, holding(), {"r": observer, "detection": detector}, 0.4,
                  tau_ext=TcpForce(Pulse(0.1, 0.5, [-8.0, 6.0])))
-    assert detector.detected and detector.link == 2
+    detection = detection_of(result)
+    assert detection.detected and detection.link == 2
     r = result.signals["r"]
-    at_detection = int(np.searchsorted(result.t, detector.time))
+    at_detection = detection.index
+    assert result.signals["detection"][at_detection, 1] < 2  # the link named at first
     assert isolate(r[at_detection], [1.0, 1.0, 0.5]) < 2
     assert detect(result.t, r, [1.0, 1.0, 0.5], settle=0.06).link == 2
+
+
+@pytest.mark.parametrize("friction", ["model", "ignore"])
+def test_in_continuous_mode_the_residual_rises_as_a_first_order_lag(friction):
+    """Continuous mode integrates p_hat with the plant: for a step of tau_ext at t = 0 each
+    residual is tau_ext (1 - exp(-K_I t)), joint by joint, to the integration tolerance,
+    with the observer's friction mode matching the plant's friction (none for "ignore")."""
+    arm = random_arm(6, friction=(0.3, 0.2, 0.1) if friction == "model" else (0.0, 0.0, 0.0))
+    gain = np.array([40.0, 25.0, 60.0])
+    step = np.array([1.5, -0.8, 0.4])
+    t = np.linspace(0.0, 0.3, 301)
+    result = simulate(arm, holding(), Q0, np.array([0.5, -1.0, 2.0]), t_final=0.3, t_eval=t,
+                      tau_ext=JointTorque(step), rtol=1e-10, atol=1e-12,
+                      blocks={"r": MomentumObserver(arm, gain, friction)})
+    assert result.success, result.message
+    expected = step * (1.0 - np.exp(-gain * result.t[:, None]))
+    np.testing.assert_allclose(result.signals["r"], expected, atol=1e-6)
+
+
+def test_the_same_observer_and_detector_give_identical_runs_twice_and_from_two_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    arm = random_arm(8)
+    observer, detector = MomentumObserver(arm, 80.0), CollisionDetector([1.0, 1.0, 0.5], 0.04)
+    reaction = CollisionReaction(holding(), "stop")
+
+    def run_once(force):
+        return run(arm, reaction, {"r": observer, "detection": detector}, 0.4,
+                   tau_ext=TcpForce(Pulse(0.1, 0.2, force)))
+
+    forces = ([-8.0, 6.0], [5.0, 9.0])
+    serial = [run_once(f) for f in forces]
+    with ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(run_once, forces))
+    for a, b in zip(serial, threaded):
+        for name in ("r", "detection"):
+            np.testing.assert_array_equal(a.signals[name], b.signals[name])
+        np.testing.assert_array_equal(a.q, b.q)
+    assert detection_of(serial[0]).time != detection_of(serial[1]).time or not np.array_equal(
+        serial[0].q, serial[1].q)

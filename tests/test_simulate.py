@@ -215,20 +215,23 @@ def test_disturbance_sees_the_true_state_while_the_controller_sees_the_noisy_one
 
 
 class Recorder:
-    """A block that records what the loop gives it and outputs the sample count and time."""
+    """A block that outputs the sample count and time; its memory is the count.
+
+    What the loop gives it is recorded in ``calls`` (the test's own instrument: the
+    block's behaviour, its output, depends only on the memory the loop hands back).
+    """
 
     def __init__(self):
-        self.resets, self.calls, self.output = [], [], None
+        self.starts, self.calls = [], []
 
-    def reset(self, t0, state, period):
-        self.resets.append((t0, state.q.copy(), period))
-        self.count = 0
+    def start(self, t0, state, period):
+        self.starts.append((t0, state.q.copy(), period))
+        self.calls.append((t0, state.q.copy(), state.dq.copy(), np.zeros(3)))
+        return 1, np.array([1.0, t0])
 
-    def update(self, t, state, tau):
+    def update(self, t, state, tau, count):
         self.calls.append((t, state.q.copy(), state.dq.copy(), np.array(tau)))
-        self.count += 1
-        self.output = np.array([self.count, t])
-        return self.output
+        return count + 1, np.array([count + 1.0, t])
 
 
 def test_a_block_sees_every_sample_once_in_order_with_the_torque_of_the_last_interval():
@@ -238,10 +241,10 @@ def test_a_block_sees_every_sample_once_in_order_with_the_torque_of_the_last_int
     r = simulate(arm, c, Q_I, t_final=0.3, sample_rate=200.0, blocks={"rec": block},
                  noise_std=(1e-3, 1e-2), seed=4)
     assert r.success, r.message
-    assert len(block.resets) == 1
-    t0, q0, period = block.resets[0]
+    assert len(block.starts) == 1
+    t0, q0, period = block.starts[0]
     assert t0 == 0.0 and period == pytest.approx(1 / 200.0)
-    np.testing.assert_array_equal(q0, r.q_measured[0])  # reset sees the first measurement
+    np.testing.assert_array_equal(q0, r.q_measured[0])  # start sees the first measurement
     times = [call[0] for call in block.calls]
     np.testing.assert_array_equal(times, r.t)  # once per sample, in order
     np.testing.assert_array_equal([call[1] for call in block.calls], r.q_measured)
@@ -253,37 +256,97 @@ def test_a_block_sees_every_sample_once_in_order_with_the_torque_of_the_last_int
     np.testing.assert_array_equal(r.signals["rec"][:, 0], np.arange(1, len(r.t) + 1))
 
 
-def test_a_controller_reads_a_blocks_output_of_the_same_sample():
-    block = Recorder()
+def test_a_controller_and_later_blocks_read_a_blocks_output_of_the_same_sample():
+    class Doubler:  # reads the recorder's output of this sample from state.signals
+        def start(self, t0, state, period):
+            return None, 2.0 * state.signals["b"]
 
-    def controller(t, state):  # acts on what the block said at this very sample
-        return np.full(3, block.output[1])
+        def update(self, t, state, tau, memory):
+            return None, 2.0 * state.signals["b"]
 
-    r = simulate(Arm(), controller, Q_I, t_final=0.05, sample_rate=100.0, blocks={"b": block})
+    def controller(t, state):  # acts on what the blocks said at this very sample
+        return np.array([state.signals["b"][1], state.signals["d"][1], 0.0])
+
+    r = simulate(Arm(), controller, Q_I, t_final=0.05, sample_rate=100.0,
+                 blocks={"b": Recorder(), "d": Doubler()})
     np.testing.assert_allclose(r.tau[:, 0], r.t)
+    np.testing.assert_allclose(r.tau[:, 1], 2.0 * r.t)
+    np.testing.assert_allclose(r.signals["d"], 2.0 * r.signals["b"])
 
 
-def test_a_controller_with_memory_is_reset_by_simulate_in_both_modes():
-    class Counting:
-        def __init__(self):
-            self.resets = []
+def test_a_controller_declares_its_own_blocks_and_wrappers_pass_them_on():
+    recorder = Recorder()
 
-        def reset(self, t0, state, period):
-            self.resets.append((t0, period))
+    class Reading:
+        blocks = {"mine": recorder}
 
         def __call__(self, t, state):
-            return state.g
+            return np.full(3, state.signals["mine"][0])
 
-    c = Counting()
-    simulate(Arm(), ControllerSum(part=Switched(c, off_at=0.5)), Q_I, t_final=0.1,
-             sample_rate=100.0)
-    simulate(Arm(), c, Q_I, t_final=0.1)
-    assert c.resets == [(0.0, pytest.approx(0.01)), (0.0, None)]
+    r = simulate(Arm(), ControllerSum(part=Switched(Reading(), off_at=0.5)), Q_I, t_final=0.1,
+                 sample_rate=100.0)
+    np.testing.assert_array_equal(r.signals["mine"][:, 0], np.arange(1, 12))
+    np.testing.assert_array_equal(r.tau[:, 2], np.arange(1, 12))
+    with pytest.raises(ValueError, match="block name 'mine' is used by the controller"):
+        simulate(Arm(), Reading(), Q_I, t_final=0.1, sample_rate=100.0,
+                 blocks={"mine": Recorder()})
+
+
+class Integrator:
+    """A continuous block: x' = q_1 (the integral of joint 1's angle), output [x, 2 x]."""
+
+    def start(self, t0, state, period):
+        return np.array([0.5]), np.array([0.5, 1.0])
+
+    def derivative(self, t, state, tau, x):
+        return np.array([state.q[0]])
+
+    def output(self, t, state, x):
+        return np.array([x[0], 2.0 * x[0]])
+
+
+def test_a_continuous_block_is_integrated_with_the_plant():
+    """Its state is the integral of q_1 (trapezoid rule on a fine grid), seen by the controller."""
+    seen = []
+
+    def controller(t, state):
+        seen.append(state.signals["int"][0])
+        return gravity_compensation(t, state) + np.array([1.0, -0.5, 0.2])
+
+    t_eval = np.linspace(0.0, 0.5, 501)
+    r = simulate(random_arm(5), controller, Q_I, t_final=0.5, t_eval=t_eval,
+                 blocks={"int": Integrator()}, rtol=1e-10, atol=1e-12)
+    assert r.success, r.message
+    integral = 0.5 + np.concatenate([[0.0], np.cumsum(0.5 * (r.q[1:, 0] + r.q[:-1, 0])
+                                                      * np.diff(r.t))])
+    np.testing.assert_allclose(r.signals["int"][:, 0], integral, atol=1e-6)
+    np.testing.assert_allclose(r.signals["int"][:, 1], 2.0 * r.signals["int"][:, 0])
+    assert len(set(seen)) > 10  # the controller saw the state move
+
+
+def test_one_block_instance_gives_the_same_results_twice_and_from_two_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    arm, block = random_arm(3), Recorder()
+    c = ControllerSum(g=gravity_compensation, pd=JointPD([30, 20, 5], [6, 4, 1], [0.2, 0, 0]))
+
+    def run(seed):
+        return simulate(arm, c, Q_I, t_final=0.2, sample_rate=200.0, blocks={"rec": block},
+                        noise_std=(1e-3, 1e-2), seed=seed)
+
+    serial = [run(1), run(2)]
+    with ThreadPoolExecutor(2) as pool:
+        parallel = list(pool.map(run, [1, 2]))
+    for a, b in zip(serial, parallel):
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.signals["rec"], b.signals["rec"])
+    assert not np.array_equal(serial[0].q, serial[1].q)  # the seeds differ
 
 
 @pytest.mark.parametrize(("blocks", "sample_rate", "message"), [
     ({"obs": Recorder()}, None, "block 'obs' runs once per sample and needs sample_rate"),
-    ({"obs": object()}, 100.0, r"block 'obs' has no reset\(\) method"),
+    ({"obs": object()}, 100.0, r"block 'obs' has no start\(\) method"),
+    ({"obs": Integrator()}, 100.0, r"block 'obs' has no update\(\) method"),
     ([Recorder()], 100.0, "blocks must be a dict"),
 ])
 def test_bad_blocks_are_refused_with_their_name(blocks, sample_rate, message):
@@ -293,11 +356,18 @@ def test_bad_blocks_are_refused_with_their_name(blocks, sample_rate, message):
 
 def test_a_block_with_a_bad_output_is_named():
     class Flat(Recorder):
-        def update(self, t, state, tau):
-            return np.zeros((2, 2))
+        def update(self, t, state, tau, count):
+            return count, np.zeros((2, 2))
 
-    with pytest.raises(ValueError, match="block 'flat' returned shape"):
+    with pytest.raises(ValueError, match="block 'flat' returned an output of shape"):
         simulate(Arm(), zero_torque, Q_I, t_final=0.1, sample_rate=100.0, blocks={"flat": Flat()})
+
+    class Wide(Integrator):
+        def derivative(self, t, state, tau, x):
+            return np.zeros(2)
+
+    with pytest.raises(ValueError, match=r"block 'wide' returned shape \(2,\) from derivative"):
+        simulate(Arm(), zero_torque, Q_I, t_final=0.1, blocks={"wide": Wide()})
 
 
 @pytest.mark.parametrize("option", ["blokcs", "sample_rte", "tolerance", "events"])
@@ -372,10 +442,10 @@ def test_a_singularity_in_the_controller_ends_the_run_with_a_message(sample_rate
 
 def test_a_singularity_in_a_block_ends_the_run():
     class Singular(Recorder):
-        def update(self, t, state, tau):
+        def update(self, t, state, tau, count):
             if t > 0.05:
                 _singular_controller(0.0)(t, state)
-            return super().update(t, state, tau)
+            return super().update(t, state, tau, count)
 
     r = simulate(Arm(), gravity_compensation, Q_I, t_final=0.2, sample_rate=100.0,
                  blocks={"s": Singular()})
@@ -443,14 +513,14 @@ def test_the_built_in_pair_takes_the_steps_of_scipys_rk45(rtol, atol):
     RK45 agree step for step: the same end state to rounding and the same evaluations."""
     from scipy.integrate import solve_ivp
 
-    from planar3dof.simulate import _dp45_interval
+    from planar3dof.stepper import dp45_interval
 
     def rhs(t, y):  # a damped oscillator with a forcing term, six states like the arm
         return [y[3], y[4], y[5], -400.0 * y[0] - 2.0 * y[3] + math.sin(7 * t),
                 -30.0 * y[1] - 0.5 * y[4], -y[2] ** 3 - 0.1 * y[5]]
 
     y0 = [1.0, -0.5, 0.3, 0.0, 2.0, -1.0]
-    ours, nfev = _dp45_interval(rhs, 0.0, 2.0, y0, 2.0, rtol, atol)
+    ours, nfev = dp45_interval(rhs, 0.0, 2.0, y0, 2.0, rtol, atol)
     ref = solve_ivp(lambda t, y: rhs(t, y), (0.0, 2.0), y0, method="RK45", rtol=rtol, atol=atol,
                     first_step=2.0)
     assert nfev == ref.nfev and nfev > 200

@@ -1,9 +1,9 @@
 """planar3dof: dynamics and control of a 3-DOF planar manipulator.
 
 The model of lab section 2.1 (:class:`Arm` with :class:`ArmParams`), the
-closed-loop simulation (:func:`simulate`) with sampled blocks
-(:mod:`planar3dof.blocks`), the task space (:mod:`planar3dof.taskspace`) and
-orientations (:mod:`planar3dof.orientation`), controllers in
+closed-loop simulation (:func:`simulate`, its result and :class:`SimStatus`)
+with blocks whose memory the loop holds (:mod:`planar3dof.blocks`), the task
+space (:mod:`planar3dof.taskspace`) and orientations (:mod:`planar3dof.orientation`), controllers in
 :mod:`planar3dof.control`, analysis in :mod:`planar3dof.analysis`, disturbances
 in :mod:`planar3dof.disturbances`. Angles in rad and SI units throughout.
 """
@@ -13,10 +13,11 @@ from .arm import Arm
 from .blocks import Block
 from .errors import SingularityError
 from .params import ArmParams
-from .simulate import SimulationResult, simulate
+from .result import SimStatus, SimulationResult
+from .simulate import simulate
 from .state import RobotState
 from .taskspace import POSE, POSITION, Task, TaskState
 
-__all__ = ["POSE", "POSITION", "Arm", "ArmParams", "Block", "RobotState", "SimulationResult",
-           "SingularityError", "Task", "TaskState", "simulate", "wrap_angle"]
+__all__ = ["POSE", "POSITION", "Arm", "ArmParams", "Block", "RobotState", "SimStatus",
+           "SimulationResult", "SingularityError", "Task", "TaskState", "simulate", "wrap_angle"]
 __version__ = "0.1.0"

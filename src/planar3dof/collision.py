@@ -23,7 +23,8 @@ estimates the external joint torque :math:`\tau_{ext}`. From it:
 
 :class:`CollisionDetector` does detection and isolation online, as a sampled
 block after the observer, so that a reaction
-(:class:`~planar3dof.control.CollisionReaction`) can switch in the same sample.
+(:class:`~planar3dof.control.CollisionReaction`) can switch in the same sample;
+:func:`detection_of` reads what it latched from the run's result.
 """
 
 from __future__ import annotations
@@ -33,10 +34,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from .state import RobotState
-from .validation import check_arm, finite_array, finite_number, link, per_joint
+from .validation import (
+    check_arm,
+    check_callable,
+    finite_array,
+    finite_number,
+    link,
+    non_negative,
+    per_joint,
+)
 
-__all__ = ["Detection", "CollisionDetector", "detect", "isolate", "identify_force",
-           "thresholds"]
+__all__ = ["Detection", "CollisionDetector", "contact_pose", "detect", "detection_of",
+           "identify_force", "isolate", "thresholds"]
 
 
 def thresholds(threshold) -> np.ndarray:
@@ -158,71 +167,110 @@ def identify_force(arm, q, r, link_index: int | None = None, distance: float | N
 class CollisionDetector:
     """Online detection and isolation, a sampled block placed after its observer.
 
-    At every sample it reads the observer's latest residual (``observer.output``,
-    updated earlier in the same sample: list the observer first in
-    ``simulate(..., blocks=...)``) and latches the first detection. Its output is
-    ``[detected, link]`` (1 or 0; the isolated link or -1).
+    At every sample it reads the observer's residual of the same sample from
+    ``state.signals[residual]`` (list the observer before it in
+    ``simulate(..., blocks=...)``) and latches the first detection: the first
+    sample at which the isolation rule names a link, i.e. some :math:`|r_i|`
+    exceeds its threshold. For ``settle`` s after it the isolated link is updated
+    to the most distal one met (module notes).
 
-    The detection (and so a reaction) happens in the first sample above the
-    threshold; the isolated link is updated for ``settle`` s after it (module
-    notes).
+    Its output, shape (6,), is ``[detected, link, time, q_1, q_2, q_3]``: 1 or
+    0; the isolated link (0 next to the base) or -1; the detection time in s and
+    the measured joint angles at the detection in rad (NaN before a detection).
+    :func:`detection_of` reads it back from a result, and
+    :class:`~planar3dof.control.CollisionReaction` reacts to it. The memory (the
+    latched detection) is held by the simulation, not here.
 
     Parameters
     ----------
-    observer : MomentumObserver
-        Any block with an ``output`` residual of shape (3,) (and a ``gain`` for the
-        default ``settle``).
     threshold : float or array_like, shape (3,)
         In N m.
-    settle : float, optional
-        In s; default three time constants ``3 / min(observer.gain)``.
-
-    Attributes
-    ----------
-    time : float or None
-        Time in s of the detection.
-    link : int or None
-        The isolated link (final once ``settle`` s have passed).
-    residual_at_detection : ndarray or None
+    settle : float
+        In s, e.g. three time constants ``3 / K_I`` of the observer, when a
+        residual has reached 95 % of a step; 0 isolates at the detection only.
+    residual : str
+        The name of the observer's block in the run.
+    isolate : callable ``(r, threshold) -> int or None``, optional
+        The isolation rule for one residual sample (shape (3,), N m) and the
+        thresholds (3,); default :func:`isolate`. A student's own rule plugs in
+        here (Task 23).
     """
 
-    def __init__(self, observer, threshold, settle: float | None = None) -> None:
-        if not hasattr(observer, "output"):
-            raise ValueError("observer must be a block with an output residual, e.g. a "
-                             "MomentumObserver")
-        self.observer = observer
+    def __init__(self, threshold, settle: float = 0.0, *, residual: str = "r",
+                 isolate=None) -> None:
         self.threshold = thresholds(threshold)
-        if settle is None:
-            gain = getattr(observer, "gain", None)
-            settle = 0.0 if gain is None else 3.0 / float(np.min(gain))
-        self.settle = finite_number("settle", settle, "s")
-        self.reset()
+        self.settle = non_negative("settle", settle, "s")
+        if not isinstance(residual, str) or not residual:
+            raise ValueError(f"residual must be the name of the observer's block, got "
+                             f"{residual!r}")
+        self.residual = residual
+        self.isolate = _isolate if isolate is None else check_callable(
+            "isolate", isolate, "(r, threshold) -> link or None")
 
-    @property
-    def detected(self) -> bool:
-        return self.time is not None
+    def start(self, t0: float, state: RobotState, period: float | None):
+        """No detection yet; then the first sample is checked like any other."""
+        return self.update(t0, state, np.zeros(3), None)
 
-    def reset(self, t0: float | None = None, state: RobotState | None = None,
-              period: float | None = None) -> None:
-        """Forget a detection."""
-        self.time: float | None = None
-        self.link: int | None = None
-        self.residual_at_detection: np.ndarray | None = None
-        self.output = np.array([0.0, -1.0])
+    def update(self, t: float, state: RobotState, tau: np.ndarray, memory):
+        """Latch the first detection, refine the link while it settles: ``(memory, output)``."""
+        r = self._residual(state)
+        link = self.isolate(r, self.threshold)
+        if memory is None:
+            if link is None:
+                return None, _NOT_DETECTED
+            memory = (float(t), int(link), state.q.copy())
+        elif link is not None and link > memory[1] and t <= memory[0] + self.settle:
+            memory = (memory[0], int(link), memory[2])
+        time, hit, q = memory
+        return memory, np.array([1.0, float(hit), time, *q])
 
-    def update(self, t: float, state: RobotState, tau: np.ndarray) -> np.ndarray:
-        r = np.asarray(self.observer.output, dtype=float)
-        if self.time is None:
-            if (np.abs(r) > self.threshold).any():
-                self.time, self.link = float(t), isolate(r, self.threshold)
-                self.residual_at_detection = r.copy()
-        elif t <= self.time + self.settle:
-            link = isolate(r, self.threshold)
-            if link is not None and link > self.link:
-                self.link = link
-        if self.time is not None:
-            self.output = np.array([1.0, float(self.link)])
-        return self.output
+    def _residual(self, state: RobotState) -> np.ndarray:
+        try:
+            r = state.signals[self.residual]
+        except KeyError:
+            raise ValueError(f"CollisionDetector reads the residual of the block "
+                             f"{self.residual!r}, which the run does not have (it has "
+                             f"{sorted(state.signals)}); list the observer before the detector "
+                             "in simulate(..., blocks=...) under that name") from None
+        return np.asarray(r, dtype=float)
 
     def __repr__(self) -> str:
-        return f"CollisionDetector(threshold={self.threshold.tolist()})"
+        return (f"CollisionDetector(threshold={self.threshold.tolist()}, settle={self.settle}, "
+                f"residual={self.residual!r})")
+
+
+#: The detector's output before a detection.
+_NOT_DETECTED = np.array([0.0, -1.0, np.nan, np.nan, np.nan, np.nan])
+_isolate = isolate
+
+
+def detection_of(result, name: str = "detection") -> Detection:
+    """The detection that the :class:`CollisionDetector` block ``name`` latched in a run.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A sampled run with the detector among its blocks.
+    name : str
+        The detector's block name.
+
+    Returns
+    -------
+    Detection
+        ``time`` and ``index`` of the detection sample and the settled link, or
+        ``Detection(False, None, None, None)``.
+    """
+    signal = getattr(result, "signals", {}).get(name)
+    if signal is None:
+        raise ValueError(f"the result has no block {name!r}; its blocks are "
+                         f"{sorted(getattr(result, 'signals', {}))}")
+    if signal.size == 0 or signal[-1, 0] < 0.5:
+        return Detection(False, None, None, None)
+    time = float(signal[-1, 2])
+    return Detection(True, time, int(np.flatnonzero(result.t >= time)[0]), int(signal[-1, 1]))
+
+
+def contact_pose(result, name: str = "detection") -> np.ndarray | None:
+    """Joint angles in rad, shape (3,), at the detection of the block ``name``; ``None`` if none."""
+    detection = detection_of(result, name)
+    return None if not detection.detected else result.signals[name][-1, 3:6].copy()

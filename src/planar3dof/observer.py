@@ -26,7 +26,7 @@ with :math:`\tau_f` the joint friction. Two ways to estimate it:
   :math:`\dot{\hat p} = \tau + \tau_f + C^T\dot q - g + r`. Then
   :math:`\dot r = K_I(\tau_{ext} - r)`: each residual follows its external
   torque like a first-order lag with time constant :math:`1/K_I`, decoupled
-  joint by joint. :class:`MomentumObserver` is its sampled version.
+  joint by joint. :class:`MomentumObserver` runs it in either mode of the loop.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from .state import RobotState
-from .validation import check_arm, finite_array, per_joint, positive
+from .validation import check_arm, finite_array, per_joint, positive, series, time_samples
 
 __all__ = ["MomentumObserver", "torque_from_measurements", "torque_from_trajectory",
            "FRICTION_MODES"]
@@ -46,31 +46,43 @@ FRICTION_MODES = ("model", "ignore")
 
 
 class MomentumObserver:
-    r"""Momentum observer of the external joint torques, a sampled block (Problems 2.7.3-2.7.5).
+    r"""Momentum observer of the external joint torques, a block (Problems 2.7.3-2.7.5).
 
-    At the sample times :math:`t_k = kT` it computes, from the measured state and
-    the commanded torque only (never the true external torque),
+    **Continuous mode** (``simulate`` without ``sample_rate``): the block's
+    continuous state is the momentum estimate :math:`\hat p`, integrated with the
+    plant,
+
+    .. math::
+        \dot{\hat p} = \tau + \beta(q, \dot q) + r, \qquad r = K_I\,(p - \hat p),
+
+    with :math:`p = M(q)\dot q`, :math:`\beta = C^T(q, \dot q)\dot q - g(q)
+    + \tau_f(\dot q)` (the friction term only with ``friction="model"``) and
+    :math:`\tau` the commanded torque. Then :math:`\dot r = K_I (\tau_{ext} - r)`
+    exactly: from :math:`\hat p(0) = p(0)` a step of :math:`\tau_{ext}` at
+    :math:`t = 0` gives :math:`r(t) = \tau_{ext} (1 - e^{-K_I t})`, joint by joint.
+
+    **Sampled mode** (``sample_rate=...``): at the sample times :math:`t_k = kT`
+    it computes, from the measured state and the commanded torque only (never
+    the true external torque),
 
     .. math::
         \hat p_k = \hat p_{k-1} + T\,\big(\tau_{k-1} + \beta_{k-1} + r_{k-1}\big),
         \qquad r_k = K_I\,(p_k - \hat p_k),
 
-    with :math:`p_k = M(q_k)\dot q_k`, :math:`\beta = C^T(q, \dot q)\dot q - g(q)
-    + \tau_f(\dot q)` evaluated at the previous sample (forward Euler; the
-    friction term only with ``friction="model"``), :math:`\tau_{k-1}` the torque
-    that acted over the interval just ended (what :func:`~planar3dof.simulate`
-    passes to ``update``) and :math:`K_I` diagonal. The memory starts from the
-    first measurement, :math:`\hat p_0 = p_0 = M(q_0)\dot q_0` and :math:`r_0 = 0`,
-    so that the residual does not jump at :math:`t = 0` when the arm starts
-    moving.
+    with :math:`\beta` evaluated at the previous sample (forward Euler) and
+    :math:`\tau_{k-1}` the torque that acted over the interval just ended (what
+    :func:`~planar3dof.simulate` passes to ``update``). The memory starts from
+    the first measurement, :math:`\hat p_0 = p_0 = M(q_0)\dot q_0` and
+    :math:`r_0 = 0`, so that the residual does not jump at :math:`t = 0` when the
+    arm starts moving.
 
-    **Dynamics of the estimate** (Problem 2.7.5). Up to the integration error of
-    one sample, :math:`r_k = r_{k-1} + K_I T (\tau_{ext} - r_{k-1})`: after a step
-    of :math:`\tau_{ext}` each residual reaches :math:`1 - (1 - K_I T)^n` of it
-    after ``n`` samples. This is stable only for :math:`0 < K_I T < 2` (refused
-    otherwise); for :math:`K_I T \le 1` it approaches the step without
-    overshoot, like the continuous first-order lag with time constant
-    :math:`\approx 1/K_I` (63 % after :math:`1/K_I`); for
+    **Dynamics of the sampled estimate** (Problem 2.7.5). Up to the integration
+    error of one sample, :math:`r_k = r_{k-1} + K_I T (\tau_{ext} - r_{k-1})`:
+    after a step of :math:`\tau_{ext}` each residual reaches
+    :math:`1 - (1 - K_I T)^n` of it after ``n`` samples. This is stable only for
+    :math:`0 < K_I T < 2` (refused otherwise); for :math:`K_I T \le 1` it
+    approaches the step without overshoot, like the continuous lag with time
+    constant :math:`\approx 1/K_I` (63 % after :math:`1/K_I`); for
     :math:`1 < K_I T < 2` it alternates around it. The larger :math:`K_I`, the
     faster the detection and the more measurement noise passes into :math:`r`
     (Tasks 24-25).
@@ -78,6 +90,10 @@ class MomentumObserver:
     :math:`C^T\dot q` must come from the Christoffel :math:`C` of the model:
     another factorisation with the same :math:`C\dot q` gives a false residual in
     free motion, because only the Christoffel one satisfies :math:`\dot M = C + C^T`.
+
+    The object holds the configuration only; the memory of a run
+    (:math:`\hat p`, and in sampled mode :math:`\beta` and :math:`r` of the last
+    sample) is held by the simulation (:mod:`planar3dof.blocks`).
 
     Parameters
     ----------
@@ -88,11 +104,6 @@ class MomentumObserver:
     friction : {"model", "ignore"}
         Whether the model's joint friction is part of the known torques
         (:data:`FRICTION_MODES`).
-
-    Attributes
-    ----------
-    output : ndarray, shape (3,)
-        The latest residual :math:`r` in N m (what ``update`` returned).
 
     Examples
     --------
@@ -115,13 +126,17 @@ class MomentumObserver:
         self.model = check_arm(model, "model")
         self.gain = per_joint("gain", gain, "K_I in 1/s")
         self.friction = _friction_mode(friction)
-        self.output = np.zeros(3)
-        self.period: float | None = None
 
-    def reset(self, t0: float, state: RobotState, period: float | None) -> None:
-        """Start from the first measurement; refuse a sample period with ``K_I T >= 2``."""
+    def start(self, t0: float, state: RobotState, period: float | None):
+        r"""Memory and output at the first sample: :math:`\hat p_0 = p_0`, :math:`r_0 = 0`.
+
+        In sampled mode the memory is ``(T, p_hat, beta, r)``; in continuous mode
+        (``period=None``) it is the continuous state :math:`\hat p`, shape (3,).
+        A sample period with :math:`K_I T \ge 2` is refused.
+        """
+        p0 = self._momentum(state)
         if period is None:
-            raise ValueError("MomentumObserver is a sampled block: give simulate a sample_rate")
+            return p0, np.zeros(3)
         period = positive("period", period, "s")
         worst = float(self.gain.max()) * period
         if worst >= 2.0:
@@ -129,23 +144,23 @@ class MomentumObserver:
                              f"T = {period:g} s gives K_I T = {worst:.3g}: the discrete observer "
                              f"is unstable for K_I T >= 2 (and overshoots for K_I T > 1); use "
                              f"K_I <= {1.0 / period:g} 1/s or a higher sample rate")
-        self.period = period
-        self._p_hat = self._momentum(state)
-        self._beta = self._known(state)
-        self._started = False
-        self.output = np.zeros(3)
+        return (period, p0, self._known(state), np.zeros(3)), np.zeros(3)
 
-    def update(self, t: float, state: RobotState, tau: np.ndarray) -> np.ndarray:
-        """One sample: integrate the momentum estimate over the last interval, return ``r``."""
-        if self.period is None:
-            raise ValueError("MomentumObserver.update before reset: run it through simulate")
-        if self._started:  # the first sample is the reset's measurement: nothing to integrate
-            self._p_hat = self._p_hat + self.period * (tau + self._beta + self.output)
-        self._started = True
-        p = self._momentum(state)
-        self._beta = self._known(state)
-        self.output = self.gain * (p - self._p_hat)
-        return self.output
+    def update(self, t: float, state: RobotState, tau: np.ndarray, memory):
+        """One sample: integrate the momentum estimate over the last interval; ``(memory, r)``."""
+        period, p_hat, beta, r = memory
+        p_hat = p_hat + period * (tau + beta + r)
+        r = self.gain * (self._momentum(state) - p_hat)
+        return (period, p_hat, self._known(state), r), r
+
+    def derivative(self, t: float, state: RobotState, tau: np.ndarray,
+                   p_hat: np.ndarray) -> np.ndarray:
+        r""":math:`\dot{\hat p} = \tau + \beta + K_I (p - \hat p)` (continuous mode)."""
+        return tau + self._known(state) + self.output(t, state, p_hat)
+
+    def output(self, t: float, state: RobotState, p_hat: np.ndarray) -> np.ndarray:
+        r"""The residual :math:`r = K_I (p - \hat p)` in N m (continuous mode)."""
+        return self.gain * (self._momentum(state) - p_hat)
 
     def _momentum(self, state: RobotState) -> np.ndarray:
         return self.model.mass_matrix(state.q) @ state.dq
@@ -249,14 +264,5 @@ def _friction_mode(friction) -> str:
 
 def _series(t, **arrays):
     """Checked sample times (N,) and arrays (N, 3) of the same length."""
-    t = finite_array("t", t, what="times in s")
-    if t.ndim != 1 or t.size < 2 or not (np.diff(t) > 0.0).all():
-        raise ValueError(f"t must be increasing sample times in s, at least two, got shape "
-                         f"{t.shape}")
-    out = [t]
-    for name, value in arrays.items():
-        a = finite_array(name, value, last=3)
-        if a.shape != (t.size, 3):
-            raise ValueError(f"{name} must have shape ({t.size}, 3) like t, got {a.shape}")
-        out.append(a)
-    return out
+    t = time_samples("t", t, increasing=True, minimum=2)
+    return [t] + [series(name, value, 3, len(t)) for name, value in arrays.items()]

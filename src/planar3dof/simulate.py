@@ -6,20 +6,26 @@ r"""Closed-loop simulation: the Dynamics block and the Controller block (lab Fig
     M(q)\ddot q + C(q, \dot q)\dot q + g(q) = \tau + \tau_f + \tau_{ext},
     \qquad \tau = \text{controller}(t, \text{state})
 
-and returns a :class:`SimulationResult` of arrays over time. Two modes:
+and returns a :class:`~planar3dof.result.SimulationResult` of arrays over time,
+with a :class:`~planar3dof.result.SimStatus` saying how the run ended. Two modes:
 
 * **continuous** (default): the controller is evaluated inside the
   right-hand side of :func:`scipy.integrate.solve_ivp`, as an analogue
-  controller would act;
+  controller would act. Blocks with a continuous state (:mod:`planar3dof.blocks`)
+  are integrated with the plant.
 * **sampled-data** (``sample_rate=...``): the controller runs at a fixed rate
   and its torque is held between samples (zero-order hold); it sees the state
   sampled at that rate, optionally with measurement noise drawn there from a
-  seeded generator. Sampled blocks (:mod:`planar3dof.blocks`: observers,
-  filters) run here, once per sample, before the controller. Between two
-  samples the plant is integrated by an embedded Runge-Kutta pair, by default
-  scipy's RK45 pair (Dormand-Prince 5(4)) with scipy's step-size control,
-  written out on floats (see :func:`_dp45_interval`): the same results as one
+  seeded generator. Blocks (observers, detectors, filters, the IK block) run
+  here, once per sample, before the controller. Between two samples the plant is
+  integrated by an embedded Runge-Kutta pair, by default scipy's RK45 pair
+  (Dormand-Prince 5(4)) with scipy's step-size control, written out on floats
+  (:func:`planar3dof.stepper.dp45_interval`): the same results as one
   ``solve_ivp`` call per hold interval at a fraction of its fixed cost.
+
+The loop owns the memory: a block's memory of a run lives in the run, never on
+the block, so the same controller and blocks can be simulated again, or from
+several threads at once, with the results of separate runs.
 
 Who sees what: the controller and the blocks see states built on the online
 ``model`` (the plant unless another is given), measured with noise in
@@ -31,18 +37,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from .arm import Arm
-from .control.base import ControllerSum, reset, switch_times
+from .blocks import declared_blocks, is_continuous
+from .control.base import ControllerSum, switch_times
 from .errors import SingularityError
+from .result import SimStatus, SimulationResult
 from .state import RobotState
+from .stepper import StepFailure, dp45_interval
 from .validation import check_arm, check_callable, joint_vector, positive, torque
 
-__all__ = ["simulate", "SimulationResult"]
+__all__ = ["simulate", "SimulationResult", "SimStatus"]
 
 LOG_RATE = 100.0  # Hz: default output grid of continuous simulations
 
@@ -57,73 +66,34 @@ _METHOD_OPTIONS = {
 _SOLVER_OPTIONS = tuple(dict.fromkeys(o for opts in _METHOD_OPTIONS.values() for o in opts))
 
 
-@dataclass(frozen=True)
-class SimulationResult:
-    """Arrays over time of one simulation run (N samples).
-
-    Attributes
-    ----------
-    t : ndarray, shape (N,)
-        Sample times in s.
-    q, dq, ddq : ndarray, shape (N, 3)
-        True joint angles (rad), velocities (rad/s), accelerations (rad/s^2).
-    tau : ndarray, shape (N, 3)
-        Joint torques the controller commanded at the sample times (N m);
-        in sampled-data mode, the torque held from each sample on.
-    tau_parts : dict of str to ndarray, shape (N, 3)
-        Each sub-controller's share of ``tau`` (a :class:`ControllerSum`'s
-        parts by name; otherwise one entry ``"controller"``).
-    tau_ext : ndarray, shape (N, 3)
-        External joint torque from the disturbance (N m); zeros without one.
-    x, dx : ndarray, shape (N, 3)
-        TCP pose ``[x, y, phi]`` (m, m, rad) and its velocity ``J dq``.
-    q_measured, dq_measured : ndarray, shape (N, 3)
-        The state the controller saw (with noise, in sampled-data mode).
-    kinetic_energy, potential_energy : ndarray, shape (N,)
-        In J, of the plant; ``energy`` is their sum.
-    success : bool
-        False if the run stopped early (divergence, singularity, solver failure).
-    message : str
-        Why it stopped, with a hint when it failed.
-    nfev : int
-        Evaluations of the plant's right-hand side.
-    sample_rate : float or None
-        The controller rate in Hz, ``None`` for continuous simulations.
-    signals : dict of str to ndarray, shape (N, k)
-        Output of each sampled block at the sample times, by the block's name.
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    tau: np.ndarray
-    tau_parts: dict[str, np.ndarray]
-    tau_ext: np.ndarray
-    x: np.ndarray
-    dx: np.ndarray
-    q_measured: np.ndarray
-    dq_measured: np.ndarray
-    kinetic_energy: np.ndarray
-    potential_energy: np.ndarray
-    success: bool
-    message: str
-    nfev: int
-    sample_rate: float | None = None
-    signals: dict[str, np.ndarray] = field(default_factory=dict)
-
-    @property
-    def energy(self) -> np.ndarray:
-        """Total mechanical energy ``kinetic_energy + potential_energy`` in J."""
-        return self.kinetic_energy + self.potential_energy
-
-
 class _Stop(Exception):
-    """Raised inside the loop to end a run early, with the time and the full message."""
+    """Raised inside the loop to end a run early: the time, the status and the full message."""
 
-    def __init__(self, t: float, message: str) -> None:
+    def __init__(self, t: float, status: SimStatus, message: str) -> None:
         super().__init__(message)
-        self.t, self.message = t, message
+        self.t, self.status, self.message = t, status, message
+
+
+class _Command(NamedTuple):
+    """What the controller and the disturbance produced at one sample."""
+
+    tau: np.ndarray
+    parts: dict[str, np.ndarray]
+    tau_ext: np.ndarray
+
+
+class _Sample(NamedTuple):
+    """One logged sample: the command and the blocks' outputs."""
+
+    command: _Command
+    signals: dict[str, np.ndarray]
+
+
+class _Failure(NamedTuple):
+    """Why a run ended early."""
+
+    status: SimStatus
+    message: str
 
 
 def simulate(
@@ -156,10 +126,11 @@ def simulate(
         Joint torques in N m from the time in s and a :class:`RobotState`.
         Sub-controllers are combined with :class:`~planar3dof.control.ControllerSum`;
         switching times of its parts (:class:`~planar3dof.control.Switched`,
-        references that jump) are integration breakpoints. A controller with a
-        ``reset(t0, state, period)`` method (memory, e.g. the IK block) is
-        reset before the run. In continuous mode it must be a pure function
-        of ``(t, state)``: it is also re-evaluated at the logged samples.
+        references that jump) are integration breakpoints. It keeps no
+        memory: it reads the outputs of the blocks in ``state.signals``, and the
+        blocks it declares in a ``blocks`` attribute (the IK controller's) are
+        added to the run. It is a pure function of ``(t, state)``: in continuous
+        mode it is also re-evaluated at the logged samples.
     q0 : array_like, shape (3,)
         Initial joint angles in rad.
     dq0 : array_like, shape (3,), optional
@@ -171,9 +142,11 @@ def simulate(
         built on it (Task 4: a model whose masses differ from the plant's).
         Default: the plant.
     blocks : dict of str to block, optional
-        Sampled blocks (see :mod:`planar3dof.blocks`), updated in this order
-        at every sample before the controller; their outputs are logged in
-        ``SimulationResult.signals``. Needs ``sample_rate``.
+        Blocks (see :mod:`planar3dof.blocks`): in sampled-data mode updated in
+        this order at every sample before the controller; in continuous mode
+        their continuous state is integrated with the plant (blocks with
+        ``derivative`` and ``output`` only). Their outputs reach the controller
+        in ``state.signals`` and are logged in ``SimulationResult.signals``.
     t_eval : array_like, optional
         Output times within ``[0, t_final]`` (continuous mode). Default: every
         10 ms. In sampled-data mode the output is at the sample times.
@@ -210,10 +183,11 @@ def simulate(
     Returns
     -------
     SimulationResult
-        With ``success=False`` and an explanatory ``message`` if the run
-        diverged, met a singularity (:class:`~planar3dof.SingularityError`
-        raised by a controller or block) or the solver failed; the arrays then
-        end where it stopped. In continuous mode a failure met in a segment
+        With a ``status`` other than :attr:`SimStatus.COMPLETED` (and
+        ``success=False``) and an explanatory ``message`` if the run diverged,
+        met a singularity (:class:`~planar3dof.SingularityError` raised by a
+        controller or block) or the solver failed; the arrays then end where it
+        stopped. In continuous mode a failure met in a segment
         (between switch times) is first retried with steps no longer than the
         output spacing: a long trial step that the solver would have rejected
         may have left the valid region although the solution never does.
@@ -241,7 +215,7 @@ def simulate(
     max_speed = positive("max_speed", max_speed, "rad/s")
     rtol = positive("rtol", rtol)
     atol = positive("atol", atol)
-    blocks = _blocks(blocks, sample_rate)
+    blocks = _blocks(blocks, controller, sample_rate)
     switches = _switch_times(controller, tau_ext, t_final)
     run = _Run(arm, model, controller, tau_ext, blocks, max_speed, method,
                dict(rtol=rtol, atol=atol, **solver_options))
@@ -259,13 +233,19 @@ def simulate(
 
 
 class _Run:
-    """One simulation: right-hand side, segment integration and logging."""
+    """One simulation: right-hand side, segment integration and logging.
+
+    A run is built for one call of :func:`simulate` and holds everything that
+    changes during it: the blocks' memory, the evaluation count. The controller
+    and the blocks are only called.
+    """
 
     def __init__(self, plant, model, controller, tau_ext, blocks, max_speed, method, options):
         self.plant, self.model, self.controller = plant, model, controller
         self.tau_ext, self.blocks = tau_ext, blocks
         self.max_speed, self.method, self.options = max_speed, method, options
         self.nfev = 0
+        self.slices: dict[str, slice] = {}  # continuous block states within y
 
     # -- the plant ------------------------------------------------------------------
 
@@ -275,17 +255,17 @@ class _Run:
         Only for runs with a disturbance, which sees the true state on the plant.
         """
         if state is None:
-            state = RobotState(self.plant, np.array(y[:3]), np.array(y[3:]), t)
+            state = RobotState(self.plant, np.array(y[:3]), np.array(y[3:6]), t)
         e = torque("tau_ext", self.tau_ext(t, state)).tolist()
-        return self.plant.single_state_dynamics(*y, tau[0] + e[0], tau[1] + e[1], tau[2] + e[2])
+        return self.plant.single_state_dynamics(*y[:6], tau[0] + e[0], tau[1] + e[1],
+                                                tau[2] + e[2])
 
     def _check(self, t: float, y: list[float]) -> None:
         """Stop the run if the state is not finite or a joint is faster than ``max_speed``."""
         if not math.isfinite(sum(y)):
-            raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+            raise _diverged(t, "the state became NaN or infinite")
         if max(abs(y[3]), abs(y[4]), abs(y[5])) > self.max_speed:
-            raise _Stop(t, _diverged(
-                t, f"a joint speed exceeded max_speed = {self.max_speed:g} rad/s"))
+            raise _diverged(t, f"a joint speed exceeded max_speed = {self.max_speed:g} rad/s")
 
     def _controlled(self, a: float, b: float):
         """Right-hand side on [a, b] with the controller in the loop (continuous mode).
@@ -293,6 +273,8 @@ class _Run:
         Controller and disturbance see times up to just below ``b``: a switch at
         ``b`` belongs to the next segment, so the right-hand side stays smooth here.
         """
+        if self.blocks:
+            return self._controlled_with_blocks(a, b)
         t_hold = math.nextafter(b, a)
         model, controller, check = self.model, self.controller, self._check
         fd = self.plant.single_state_dynamics
@@ -311,7 +293,7 @@ class _Run:
             try:
                 tau = controller(t, state)
             except SingularityError as err:
-                raise _Stop(t, _singular(t, err)) from None
+                raise _singular(t, err) from None
             if type(tau) is not ndarray or tau.shape != (3,):
                 tau = torque("the controller", tau)
             tau = tau.tolist()
@@ -323,6 +305,40 @@ class _Run:
 
         return rhs
 
+    def _controlled_with_blocks(self, a: float, b: float):
+        """Right-hand side of plant and continuous blocks, ``y = [q, dq, x_1, x_2, ...]``."""
+        t_hold = math.nextafter(b, a)
+
+        def rhs(t, y):
+            yl = y.tolist()
+            self._check(t, yl)
+            t = min(t, t_hold)
+            state = self._continuous_state(t, y)
+            try:
+                tau = torque("the controller", self.controller(t, state))
+                rates = [_vector(f"block {name!r}", "derivative()",
+                                 block.derivative(t, state, tau, y[self.slices[name]]),
+                                 self.slices[name])
+                         for name, block in self.blocks.items()]
+            except SingularityError as err:
+                raise _singular(t, err) from None
+            tau = tau.tolist()
+            if self.tau_ext is not None:
+                acc = self._accelerations(t, yl, tau, state if self.model is self.plant else None)
+            else:
+                acc = self.plant.single_state_dynamics(*yl[:6], *tau)
+            return np.concatenate([yl[3:6], acc, *rates])
+
+        return rhs
+
+    def _continuous_state(self, t: float, y: np.ndarray) -> RobotState:
+        """The controller's state at ``y``, with the continuous blocks' outputs as signals."""
+        signals: dict[str, np.ndarray] = {}
+        state = RobotState(self.model, y[:3], y[3:6], t, signals)
+        for name, block in self.blocks.items():
+            signals[name] = _output(name, block.output(t, state, y[self.slices[name]]))
+        return state
+
     def _held(self, held: list[float], b: float):
         """Right-hand side for a torque held constant until ``b`` (sampled-data mode)."""
         t_hold = math.nextafter(b, -math.inf)
@@ -333,13 +349,13 @@ class _Run:
         if self.tau_ext is not None:
             def rhs(t, y):
                 if not isfinite(sum(y)):
-                    raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+                    raise _diverged(t, "the state became NaN or infinite")
                 a = self._accelerations(min(t, t_hold), y, held)
                 return [y[3], y[4], y[5], a[0], a[1], a[2]]
         else:
             def rhs(t, y):
                 if not isfinite(sum(y)):
-                    raise _Stop(t, _diverged(t, "the state became NaN or infinite"))
+                    raise _diverged(t, "the state became NaN or infinite")
                 a = fd(*y, t1, t2, t3)
                 return [y[3], y[4], y[5], a[0], a[1], a[2]]
 
@@ -358,17 +374,18 @@ class _Run:
         self.nfev += sol.nfev
         if sol.status < 0:
             t_fail = float(sol.t[-1]) if sol.t.size else a
-            raise _Stop(t_fail, f"the integrator failed after t = {t_fail:.4g} s: {sol.message}")
-        return sol.t, np.asarray(sol.y, dtype=float).reshape(6, -1).T
+            raise _Stop(t_fail, SimStatus.SOLVER_FAILED,
+                        f"the integrator failed after t = {t_fail:.4g} s: {sol.message}")
+        return sol.t, np.asarray(sol.y, dtype=float).reshape(len(y), -1).T
 
     def continuous(self, y0, t_final, t_out, switches):
-        start = RobotState(self.model, y0[:3], y0[3:], 0.0)
-        ts, ys, failure = [], [], None
         try:
-            _reset(self.controller, 0.0, start, None)
-            self._command(0.0, start, None)  # fail early on a controller's wrong output shape
+            y0 = self._start_continuous(y0)
+            self._command(0.0, self._continuous_state(0.0, y0), None)  # a wrong shape fails early
         except _Stop as stop:
-            return self._result(np.empty(0), np.empty((0, 6)), [], [], stop.message, None)
+            return self._result(np.empty(0), np.empty((0, 6)), np.empty((0, 6)), [],
+                                _Failure(stop.status, stop.message), None)
+        ts, ys, failure = [], [], None
         breaks = [0.0, *switches, t_final]
         y = y0
         for a, b in zip(breaks[:-1], breaks[1:]):
@@ -388,7 +405,7 @@ class _Run:
                     failure, t, states = self._before(stop, a, y, grid, cautious)
             keep = np.isin(t, out)
             ts.append(t[keep])
-            ys.append(states[keep])
+            ys.append(states[keep].reshape(-1, len(y0)))
             if failure is not None:
                 break
             y = states[-1]
@@ -396,14 +413,30 @@ class _Run:
         states = np.concatenate(ys)[first]
         logged = []
         for tk, yk in zip(t, states):
-            state = RobotState(self.model, yk[:3], yk[3:], tk)
+            state = self._continuous_state(tk, yk)
             try:
-                logged.append(self._command(tk, state, None))
+                logged.append(_Sample(self._command(tk, state, None), dict(state.signals)))
             except _Stop as stop:
-                failure = failure or stop.message
+                failure = failure or _Failure(stop.status, stop.message)
                 break
-        states = states[: len(logged)]
+        states = states[: len(logged), :6]
         return self._result(t[: len(logged)], states, states, logged, failure, None)
+
+    def _start_continuous(self, y0: np.ndarray) -> np.ndarray:
+        """Start the continuous blocks at ``t = 0``; the initial ``[q, dq, x_1, ...]``."""
+        parts, end = [y0], 6
+        state = RobotState(self.model, y0[:3], y0[3:], 0.0, {})
+        for name, block in self.blocks.items():
+            try:
+                x0, y_out = block.start(0.0, state, None)
+            except SingularityError as err:
+                raise _singular(0.0, err) from None
+            x0 = _vector(f"block {name!r}", "start()", x0)
+            self.slices[name] = slice(end, end + x0.size)
+            end += x0.size
+            parts.append(x0)
+            state.signals[name] = _output(name, y_out)
+        return np.concatenate(parts)
 
     def _before(self, stop: _Stop, a: float, y, grid: np.ndarray, max_step: float):
         """What a continuous segment from ``a`` computed before it stopped at ``stop``.
@@ -411,9 +444,9 @@ class _Run:
         The failure showed at the evaluation time ``stop.t``, which the solver may
         have reached with a large trial step. Bisect over the output times to find
         the last one up to which the segment integrates without failing; return the
-        earliest failure message met, and the outputs up to that time.
+        earliest failure met, and the outputs up to that time.
         """
-        good = (np.empty(0), np.empty((0, 6)))
+        good = (np.empty(0), np.empty((0, len(y))))
         candidates = grid[(grid > a) & (grid < stop.t)]
         while candidates.size:
             mid = candidates[(candidates.size - 1) // 2]
@@ -424,7 +457,7 @@ class _Run:
             except _Stop as again:
                 stop = again if again.t < stop.t else stop
                 candidates = candidates[(candidates < mid) & (candidates < stop.t)]
-        return stop.message, good[0], good[1]
+        return _Failure(stop.status, stop.message), good[0], good[1]
 
     def sampled(self, y0, t_final, rate, switches, sigma_q, sigma_dq, rng):
         n = int(math.floor(t_final * rate + 1e-9))
@@ -438,6 +471,7 @@ class _Run:
         noisy = sigma_q is not None
         t_log, true_log, measured_log, logged = [], [], [], []
         failure = None
+        memory: dict[str, Any] = {}
         y = y0.tolist()
         applied = np.zeros(3)
         for k, t_k in enumerate(times.tolist()):
@@ -445,37 +479,38 @@ class _Run:
             if noisy:
                 q = q + sigma_q * rng.standard_normal(3)
                 dq = dq + sigma_dq * rng.standard_normal(3)
-            measured = RobotState(self.model, q, dq, t_k)
+            signals: dict[str, np.ndarray] = {}
+            measured = RobotState(self.model, q, dq, t_k, signals)
             try:
-                if k == 0:
-                    _reset(self.controller, t_k, measured, period)
-                    for block in self.blocks.values():
-                        block.reset(t_k, measured, period)
-                signals = {name: _output(name, block.update(t_k, measured, applied))
-                           for name, block in self.blocks.items()}
+                for name, block in self.blocks.items():
+                    if k == 0:
+                        memory[name], out = block.start(t_k, measured, period)
+                    else:
+                        memory[name], out = block.update(t_k, measured, applied, memory[name])
+                    signals[name] = _output(name, out)
                 command = self._command(t_k, measured, y)
             except _Stop as stop:
-                failure = stop.message
+                failure = _Failure(stop.status, stop.message)
                 break
             except SingularityError as err:  # raised by a block
-                failure = _singular(t_k, err)
+                stop = _singular(t_k, err)
+                failure = _Failure(stop.status, stop.message)
                 break
             t_log.append(t_k)
             true_log.append(y)
             measured_log.append(np.concatenate((q, dq)) if noisy else y)
-            logged.append((*command, signals))
+            logged.append(_Sample(command, dict(signals)))
             if k == n:
                 break
-            applied = command[0]
+            applied = command.tau
             held = applied.tolist()
             t_next = float(times[k + 1])
             inner = [s for s in switches if t_k < s < t_next] if switches else []
             try:
                 for a, b in zip([t_k, *inner], [*inner, t_next]):
                     if fast:
-                        y, nfev = _dp45_interval(self._held(held, b), a, b, y,
-                                                 min(first_step, b - a), rtol, atol, max_step,
-                                                 self._check)
+                        y, nfev = self._dp45(self._held(held, b), a, b, y, min(first_step, b - a),
+                                             rtol, atol, max_step)
                         self.nfev += nfev
                     else:
                         rhs = self._held(held, b)
@@ -485,16 +520,27 @@ class _Run:
                         y = states[-1].tolist()
                         self._check(b, y)
             except _Stop as stop:
-                failure = stop.message
+                failure = _Failure(stop.status, stop.message)
                 break
         return self._result(np.array(t_log), np.array(true_log).reshape(-1, 6),
                             np.array(measured_log).reshape(-1, 6), logged, failure, rate)
 
+    def _dp45(self, rhs, a, b, y, h, rtol, atol, max_step):
+        """:func:`~planar3dof.stepper.dp45_interval` with its failures as the run's stops."""
+        try:
+            return dp45_interval(rhs, a, b, y, h, rtol, atol, max_step, self._check)
+        except StepFailure as failure:
+            if failure.diverged:
+                raise _diverged(failure.t, failure.reason) from None
+            raise _Stop(failure.t, SimStatus.SOLVER_FAILED,
+                        f"the integrator failed after t = {failure.t:.4g} s: "
+                        f"{failure.reason}") from None
+
     # -- logging ----------------------------------------------------------------------
 
-    def _command(self, t, measured, y_true):
-        """(tau, parts, tau_ext) at one sample: the controller sees the measured state,
-        the disturbance the true one (``y_true``, or the measured state if ``None``)."""
+    def _command(self, t, measured, y_true) -> _Command:
+        """The command at one sample: the controller sees the measured state, the
+        disturbance the true one (``y_true``, or the measured state if ``None``)."""
         controller = self.controller
         try:
             if isinstance(controller, ControllerSum):  # checks the shape of each part
@@ -505,37 +551,40 @@ class _Run:
             else:
                 parts = {"controller": torque("the controller", controller(t, measured))}
         except SingularityError as err:
-            raise _Stop(t, _singular(t, err)) from None
+            raise _singular(t, err) from None
         tau = None
         for part in parts.values():
             tau = part if tau is None else tau + part
         if self.tau_ext is None:
-            return tau, parts, np.zeros(3)
+            return _Command(tau, parts, np.zeros(3))
         if y_true is None and measured.arm is self.plant:
             true = measured
         else:
             y = (np.concatenate((measured.q, measured.dq)) if y_true is None
                  else np.asarray(y_true))
             true = RobotState(self.plant, y[:3], y[3:], t)
-        return tau, parts, torque("tau_ext", self.tau_ext(t, true))
+        return _Command(tau, parts, torque("tau_ext", self.tau_ext(t, true)))
 
-    def _result(self, t, states, measured, logged, failure, rate) -> SimulationResult:
+    def _result(self, t, states, measured, logged: list[_Sample], failure: _Failure | None,
+                rate) -> SimulationResult:
         plant = self.plant
         if len(logged) == 0:
             empty = np.empty((0, 3))
             names = {name: np.empty((0, 0)) for name in self.blocks}
+            status, message = failure or (SimStatus.NO_SAMPLES, "no samples")
             return SimulationResult(t, empty, empty, empty, empty, {}, empty, empty, empty,
-                                    empty, empty, np.empty(0), np.empty(0), False,
-                                    failure or "no samples", self.nfev, rate, names)
+                                    empty, empty, np.empty(0), np.empty(0), status,
+                                    message, self.nfev, rate, names)
         q, dq = states[:, :3], states[:, 3:]
         kinetic = plant.kinetic_energy(q, dq)
-        if failure is not None and failure.startswith("diverged"):
-            failure += _divergence_diagnosis(kinetic)
-        tau = np.array([c[0] for c in logged])
-        parts = {name: np.array([c[1][name] for c in logged]) for name in logged[0][1]}
-        ext = np.array([c[2] for c in logged])
-        signals = ({name: np.array([c[3][name] for c in logged]) for name in self.blocks}
-                   if rate is not None else {})
+        status, message = failure or (SimStatus.COMPLETED, f"completed {t[-1]:g} s")
+        if status is SimStatus.DIVERGED:
+            message += _divergence_diagnosis(kinetic)
+        tau = np.array([s.command.tau for s in logged])
+        parts = {name: np.array([s.command.parts[name] for s in logged])
+                 for name in logged[0].command.parts}
+        ext = np.array([s.command.tau_ext for s in logged])
+        signals = {name: np.array([s.signals[name] for s in logged]) for name in self.blocks}
         J = plant.jacobian(q)
         return SimulationResult(
             t=t, q=q, dq=dq, ddq=plant.forward_dynamics(q, dq, tau, ext), tau=tau,
@@ -544,156 +593,59 @@ class _Run:
             q_measured=measured[:, :3], dq_measured=measured[:, 3:],
             kinetic_energy=kinetic,
             potential_energy=plant.potential_energy(q),
-            success=failure is None,
-            message=failure or f"completed {t[-1]:g} s",
+            status=status, message=message,
             nfev=self.nfev, sample_rate=rate, signals=signals,
         )
-
-
-# -- the embedded Runge-Kutta pair ----------------------------------------------------
-
-# Dormand-Prince 5(4), the tableau of scipy.integrate.RK45: nodes c, stage weights a,
-# fifth-order weights b (b2 = 0) and the error weights e = b - b_hat (e2 = 0, e7 for the
-# FSAL stage).
-_C2, _C3, _C4, _C5 = 0.2, 0.3, 0.8, 8.0 / 9.0
-_A21 = 0.2
-_A31, _A32 = 3.0 / 40.0, 9.0 / 40.0
-_A41, _A42, _A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
-_A51, _A52, _A53, _A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
-_A61, _A62, _A63, _A64, _A65 = (9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0,
-                                -5103.0 / 18656.0)
-_B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
-_E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
-                                17253.0 / 339200.0, -22.0 / 525.0, 1.0 / 40.0)
-_SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -0.2
-
-
-def _dp45_interval(rhs, a, b, y, h, rtol, atol, max_step=math.inf, check=None):
-    r"""Integrate ``y' = rhs(t, y)`` from ``a`` to ``b`` with the Dormand-Prince 5(4) pair.
-
-    The same method as :class:`scipy.integrate.RK45`, step by step: the fifth-order
-    solution is propagated, the embedded fourth-order one gives the error estimate
-
-    .. math::
-        \mathrm{err} = \sqrt{\tfrac1n \sum_i \left(\frac{h \sum_j e_j k_{j,i}}
-        {\mathrm{atol} + \mathrm{rtol}\,\max(|y_i|, |y_{\mathrm{new},i}|)}\right)^2}
-
-    a step is accepted when ``err < 1``, and the next step is scaled by
-    ``0.9 err^(-1/5)`` within [0.2, 10] (no growth right after a rejection), as in
-    scipy. Plain floats: for six states this avoids the fixed cost of a
-    ``solve_ivp`` call (its set-up, the initial evaluation bookkeeping, the dense
-    output), which dominates a hold interval of one millisecond.
-
-    Parameters
-    ----------
-    rhs : callable ``(t, y) -> list of floats``
-    a, b : float
-        Interval in s, ``b > a``.
-    y : list of float
-        State at ``a``.
-    h : float
-        First step to try (the whole interval, as the sampled loop asks).
-    rtol, atol : float
-        Tolerances, with ``solve_ivp``'s meaning.
-    max_step : float
-        Upper bound of the step.
-    check : callable ``(t, y)``, optional
-        Called on every accepted state (the divergence test).
-
-    Returns
-    -------
-    y : list of float
-        State at ``b``.
-    nfev : int
-        Evaluations of ``rhs``.
-    """
-    n = len(y)
-    t = a
-    f = rhs(t, y)
-    nfev = 1
-    h_abs = min(h, max_step)
-    while t < b:
-        min_step = 10.0 * (math.nextafter(t, math.inf) - t)
-        h_abs = max(h_abs, min_step)
-        rejected = False
-        while True:
-            h_abs = min(h_abs, max_step)
-            t_new = min(t + h_abs, b)
-            h = t_new - t
-            k1 = f
-            k2 = rhs(t + _C2 * h, [u + h * (_A21 * p) for u, p in zip(y, k1)])
-            k3 = rhs(t + _C3 * h, [u + h * (_A31 * p + _A32 * r)
-                                   for u, p, r in zip(y, k1, k2)])
-            k4 = rhs(t + _C4 * h, [u + h * (_A41 * p + _A42 * r + _A43 * s)
-                                   for u, p, r, s in zip(y, k1, k2, k3)])
-            k5 = rhs(t + _C5 * h, [u + h * (_A51 * p + _A52 * r + _A53 * s + _A54 * v)
-                                   for u, p, r, s, v in zip(y, k1, k2, k3, k4)])
-            k6 = rhs(t + h, [u + h * (_A61 * p + _A62 * r + _A63 * s + _A64 * v + _A65 * w)
-                             for u, p, r, s, v, w in zip(y, k1, k2, k3, k4, k5)])
-            y_new = [u + h * (_B1 * p + _B3 * s + _B4 * v + _B5 * w + _B6 * x)
-                     for u, p, s, v, w, x in zip(y, k1, k3, k4, k5, k6)]
-            f_new = rhs(t_new, y_new)
-            nfev += 6
-            total = 0.0
-            for u, un, p, s, v, w, x, z in zip(y, y_new, k1, k3, k4, k5, k6, f_new):
-                e = h * (_E1 * p + _E3 * s + _E4 * v + _E5 * w + _E6 * x + _E7 * z)
-                e /= atol + max(abs(u), abs(un)) * rtol
-                total += e * e
-            error = math.sqrt(total / n)
-            if error < 1.0:
-                factor = _MAX_FACTOR if error == 0.0 else min(_MAX_FACTOR,
-                                                              _SAFETY * error**_EXPONENT)
-                h_abs *= min(1.0, factor) if rejected else factor
-                break
-            if not math.isfinite(error):
-                raise _Stop(t_new, _diverged(t_new, "the integration step produced NaN or inf"))
-            h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
-            rejected = True
-            if h_abs < min_step:
-                raise _Stop(t, f"the integrator failed after t = {t:.4g} s: the required step "
-                            "fell below the smallest step the time resolution allows")
-        t, y, f = t_new, y_new, f_new
-        if check is not None:
-            check(t, y)
-    return y, nfev
 
 
 # -- helpers --------------------------------------------------------------------------
 
 
-def _reset(controller, t0, state, period) -> None:
-    """Reset a controller with memory (wrappers pass it on to their parts)."""
-    try:
-        reset(controller, t0, state, period)
-    except SingularityError as err:
-        raise _Stop(t0, _singular(t0, err)) from None
-
-
 def _output(name: str, value) -> np.ndarray:
     out = np.asarray(value, dtype=float)
     if out.ndim != 1:
-        raise ValueError(f"block {name!r} returned shape {out.shape} from update(); expected a "
+        raise ValueError(f"block {name!r} returned an output of shape {out.shape}; expected a "
                          "1-D array of its outputs")
     return out
 
 
-def _blocks(blocks, sample_rate) -> dict:
-    if blocks is None:
-        return {}
-    if not isinstance(blocks, Mapping):
+def _vector(who: str, what: str, value, where: slice | None = None) -> np.ndarray:
+    """A block's continuous state or its derivative: a 1-D float array (of the state's size)."""
+    x = np.asarray(value, dtype=float)
+    size = None if where is None else where.stop - where.start
+    if x.ndim != 1 or (size is not None and x.size != size):
+        expected = "a 1-D array" if size is None else f"shape ({size},) like its state"
+        raise ValueError(f"{who} returned shape {x.shape} from {what}; expected {expected}")
+    return x
+
+
+def _blocks(blocks, controller, sample_rate) -> dict:
+    """The run's blocks: those the controller declares, then the given ones, checked."""
+    if blocks is not None and not isinstance(blocks, Mapping):
         raise ValueError(f"blocks must be a dict of name to block, got {type(blocks).__name__}")
-    for name, block in blocks.items():
+    found = declared_blocks(controller)
+    for name, block in (blocks or {}).items():
+        if name in found and found[name] is not block:
+            raise ValueError(f"block name {name!r} is used by the controller for its own block; "
+                             "choose another name")
+        found[name] = block
+    for name, block in found.items():
         if not isinstance(name, str) or not name:
             raise ValueError(f"block names must be non-empty strings, got {name!r}")
-        for method in ("reset", "update"):
-            if not callable(getattr(block, method, None)):
-                raise ValueError(f"block {name!r} has no {method}() method; a block needs "
-                                 "reset(t0, state, period) and update(t, state, tau) "
-                                 "(see planar3dof.blocks)")
-        if sample_rate is None:
+        if not callable(getattr(block, "start", None)):
+            raise ValueError(f"block {name!r} has no start() method; a block needs "
+                             "start(t0, state, period) and update(t, state, tau, memory), or "
+                             "derivative() and output() in continuous mode (see "
+                             "planar3dof.blocks)")
+        if sample_rate is not None and not callable(getattr(block, "update", None)):
+            raise ValueError(f"block {name!r} has no update() method, which sampled-data mode "
+                             "calls at every sample: update(t, state, tau, memory) -> "
+                             "(memory, output) (see planar3dof.blocks)")
+        if sample_rate is None and not is_continuous(block):
             raise ValueError(f"block {name!r} runs once per sample and needs sample_rate=...; "
-                             "continuous mode has no samples")
-    return dict(blocks)
+                             "in continuous mode a block needs derivative() and output() "
+                             "(see planar3dof.blocks)")
+    return found
 
 
 def _cautious_step(a: float, b: float, out: np.ndarray) -> float:
@@ -702,11 +654,12 @@ def _cautious_step(a: float, b: float, out: np.ndarray) -> float:
     return min(spacing, (b - a) / 100.0)
 
 
-def _diverged(t: float, reason: str) -> str:
-    return (f"diverged at t = {t:.4g} s: {reason}. Likely causes: a sign error in the "
-            "controller (a spring or damper that pushes away instead of back), controller "
-            "gains too high (for the sample rate, in sampled-data mode), or an integration "
-            "step too large (lower max_step or rtol).")
+def _diverged(t: float, reason: str) -> _Stop:
+    return _Stop(t, SimStatus.DIVERGED, (
+        f"diverged at t = {t:.4g} s: {reason}. Likely causes: a sign error in the "
+        "controller (a spring or damper that pushes away instead of back), controller "
+        "gains too high (for the sample rate, in sampled-data mode), or an integration "
+        "step too large (lower max_step or rtol)."))
 
 
 def _divergence_diagnosis(kinetic_energy: np.ndarray) -> str:
@@ -732,9 +685,10 @@ def _divergence_diagnosis(kinetic_energy: np.ndarray) -> str:
     return ""
 
 
-def _singular(t: float, err: SingularityError) -> str:
-    return (f"stopped at t = {t:.4g} s at a singularity: {err}. The controller needs a "
-            "task-space quantity that does not exist there.")
+def _singular(t: float, err: SingularityError) -> _Stop:
+    return _Stop(t, SimStatus.SINGULAR, (
+        f"stopped at t = {t:.4g} s at a singularity: {err}. The controller needs a "
+        "task-space quantity that does not exist there."))
 
 
 def _output_times(t_eval, t_final: float) -> np.ndarray:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -12,6 +14,8 @@ if TYPE_CHECKING:
     from .arm import Arm
 
 __all__ = ["RobotState"]
+
+_NO_SIGNALS: Mapping[str, np.ndarray] = MappingProxyType({})
 
 
 class _cached:  # noqa: N801 (used like functools.cached_property)
@@ -58,6 +62,10 @@ class RobotState:
         attribute then carries the same leading axes.
     t : float
         Time in s.
+    signals : mapping of str to ndarray, optional
+        Outputs of the loop's blocks at this instant, by block name (see
+        :mod:`planar3dof.blocks`): what :func:`~planar3dof.simulate` hands the
+        controller and the later blocks. Empty outside a simulation.
 
     Attributes
     ----------
@@ -79,11 +87,13 @@ class RobotState:
         and ``M`` of this state.
     """
 
-    def __init__(self, arm: Arm, q, dq, t: float = 0.0) -> None:
+    def __init__(self, arm: Arm, q, dq, t: float = 0.0,
+                 signals: Mapping[str, np.ndarray] | None = None) -> None:
         self.arm = arm
         self.t = float(t)
         self.q = np.asarray(q, dtype=float)
         self.dq = np.asarray(dq, dtype=float)
+        self.signals = _NO_SIGNALS if signals is None else signals
 
     @_cached
     def x(self) -> np.ndarray:

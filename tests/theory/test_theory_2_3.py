@@ -183,7 +183,9 @@ def test_ik_block_feeds_the_joint_pd(seed):
     q, dq = q_star + rng.uniform(-0.1, 0.1, 3), rng.uniform(-1, 1, 3)
     Kp, Kd = np.array([300.0, 200.0, 50.0]), np.array([30.0, 20.0, 4.0])
     block = IKController(x_d, Kp, Kd)
-    block.reset()
-    tau = block(0.0, RobotState(arm, q, dq))
+    state = RobotState(arm, q, dq)
+    _, out = block.solver.start(0.0, state, 0.002)  # what the loop does at the first sample
+    state.signals = {block.name: out}
+    tau = block(0.0, state)
     q_d = ik.solutions(arm, x_d)[0]  # elbow up, the branch of q
     assert np.allclose(tau, Kp * (q_d - q) - Kd * dq + arm.gravity(q), atol=1e-6)

@@ -5,7 +5,6 @@ p = M(q) dq along the motion, the observer against the first-order lag it
 should be, the naive estimators against what their formulas predict.
 """
 
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -117,7 +116,7 @@ def test_2_7_5_sixty_three_percent_after_one_time_constant_and_gain_limit():
     k = np.argmin(np.abs(t - 1 / 50.0))
     np.testing.assert_allclose(r[k] / size, 1 - np.exp(-1.0), atol=0.01)
     with pytest.raises(ValueError, match="unstable"):
-        MomentumObserver(arm, 2000.0).reset(0.0, RobotState(arm, np.zeros(3), np.zeros(3)),
+        MomentumObserver(arm, 2000.0).start(0.0, RobotState(arm, np.zeros(3), np.zeros(3)),
                                             1e-3)
 
 
@@ -155,18 +154,21 @@ def test_2_7_6_isolation_and_identification_of_a_force_on_a_link(seed):
 def test_2_7_6_reactions_stop_float_reflex():
     arm = random_arm(1)
     residual = np.array([1.0, -2.0, 0.5])
-    detector = SimpleNamespace(detected=True, observer=SimpleNamespace(output=residual))
-    state = RobotState(arm, np.array([0.2, 0.8, -0.3]), np.array([0.5, -0.2, 0.1]))
+    q = np.array([0.2, 0.8, -0.3])
+    q_c = q + np.array([0.05, -0.02, 0.01])  # where the detector latched the contact
+    detected = np.array([1.0, 1.0, 0.3, *q_c])  # detected, link 1, at 0.3 s
+    state = RobotState(arm, q, np.array([0.5, -0.2, 0.1]),
+                       signals={"r": residual, "detection": detected})
     g = arm.gravity(state.q)
 
     def nominal(t, s):
         return np.full(3, 99.0)
 
-    np.testing.assert_allclose(CollisionReaction(nominal, detector, "float")(0.0, state), g)
-    reflex = CollisionReaction(nominal, detector, "reflex", K_R=2.0)(0.0, state)
+    np.testing.assert_allclose(CollisionReaction(nominal, "float")(0.0, state), g)
+    reflex = CollisionReaction(nominal, "reflex", K_R=2.0)(0.0, state)
     np.testing.assert_allclose(reflex, g + 2.0 * residual)
     assert (reflex - g) @ residual > 0  # pushes along the estimated contact torque
-    stop = CollisionReaction(nominal, detector, "stop", Kp=200.0, Kd=30.0)
-    np.testing.assert_allclose(stop(0.0, state), g - 30.0 * state.dq)  # holds q at detection
-    detector.detected = False
-    np.testing.assert_allclose(CollisionReaction(nominal, detector)(0.0, state), 99.0)
+    stop = CollisionReaction(nominal, "stop", Kp=200.0, Kd=30.0)
+    np.testing.assert_allclose(stop(0.0, state), g + 200.0 * (q_c - q) - 30.0 * state.dq)
+    state.signals = {"r": residual, "detection": np.array([0.0, -1.0, *[np.nan] * 4])}
+    np.testing.assert_allclose(CollisionReaction(nominal)(0.0, state), 99.0)

@@ -14,7 +14,7 @@
 
 from ..analysis import overshoot, rise_time, second_order_overshoot, settling_time, step_info
 from ..validation import gain_matrix
-from .base import Controller, ControllerSum, Switched, reset, switch_times, zero_torque
+from .base import Controller, ControllerSum, Switched, switch_times, zero_torque
 from .damping import (
     DAMPING_METHODS,
     DampingDesign,
@@ -22,7 +22,7 @@ from .damping import (
     damping_matrix,
     symmetric_sqrt,
 )
-from .ik_block import IK_METHODS, IKController, IKRecord
+from .ik_block import IK_METHODS, IKBlock, IKController, IKLog, ik_log
 from .impedance import CartesianImpedance, TranslationalImpedance, rotational_spring
 from .joint import DampedJointPD, JointPD, gravity_compensation, pd_equilibrium, steady_state_error
 from .nullspace import PROJECTORS, NullspaceDamping, SingularityAvoidance
@@ -36,7 +36,8 @@ __all__ = [
     "ControllerSum",
     "DampedJointPD",
     "IKController",
-    "IKRecord",
+    "IKBlock",
+    "IKLog",
     "IK_METHODS",
     "JointPD",
     "NullspaceDamping",
@@ -46,7 +47,7 @@ __all__ = [
     "Switched",
     "TranslationalImpedance",
     "gravity_compensation",
-    "reset",
+    "ik_log",
     "rotational_spring",
     "switch_times",
     "zero_torque",

@@ -11,8 +11,13 @@ wrappers here pass both on from the controllers they wrap, however deeply nested
 
 * ``switch_times``: times in s at which the output jumps (a switch, a step in
   the reference); :func:`~planar3dof.simulate` stops its integration there;
-* ``reset(t0, state, period)``: forget the memory before a run (see
-  :mod:`planar3dof.blocks`); :func:`~planar3dof.simulate` calls it.
+* ``blocks``: the blocks (parts with memory, :mod:`planar3dof.blocks`) the
+  controller needs, by name; :func:`~planar3dof.simulate` runs them and hands
+  their outputs to the controller in ``state.signals``.
+
+A controller keeps no memory of its own between calls: what must be remembered
+during a run is a block's memory, which the simulation holds. So the same
+controller can be simulated twice, or from two threads at once.
 """
 
 from __future__ import annotations
@@ -22,10 +27,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..blocks import declared_blocks
 from ..state import RobotState
 from ..validation import check_callable, torque
 
-__all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "reset", "switch_times"]
+__all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "switch_times"]
 
 Controller = Callable[[float, RobotState], np.ndarray]
 
@@ -69,10 +75,10 @@ class Switched:
         inner = {s for s in switch_times(self.controller) if self.on_at <= s < self.off_at}
         return tuple(sorted(own | inner))
 
-    def reset(self, t0: float | None = None, state: RobotState | None = None,
-              period: float | None = None) -> None:
-        """Pass a reset on to the wrapped controller (see the module notes)."""
-        reset(self.controller, t0, state, period)
+    @property
+    def blocks(self) -> dict[str, object]:
+        """The blocks the wrapped controller declares (see :mod:`planar3dof.blocks`)."""
+        return declared_blocks(self.controller)
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         if self.on_at <= t < self.off_at:
@@ -125,11 +131,17 @@ class ControllerSum:
         """Sorted times in s at which any sub-controller's output jumps."""
         return tuple(sorted({s for p in self.parts.values() for s in switch_times(p)}))
 
-    def reset(self, t0: float | None = None, state: RobotState | None = None,
-              period: float | None = None) -> None:
-        """Pass a reset on to every sub-controller that has memory (see the module notes)."""
-        for part in self.parts.values():
-            reset(part, t0, state, period)
+    @property
+    def blocks(self) -> dict[str, object]:
+        """The blocks the sub-controllers declare, in order (see :mod:`planar3dof.blocks`)."""
+        found: dict[str, object] = {}
+        for name, part in self.parts.items():
+            for key, block in declared_blocks(part).items():
+                if key in found and found[key] is not block:
+                    raise ValueError(f"sub-controller {name!r} declares a block {key!r}, a name "
+                                     "another sub-controller uses for a different block")
+                found[key] = block
+        return found
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={v!r}" for k, v in self.parts.items())
@@ -140,10 +152,3 @@ def switch_times(controller) -> tuple[float, ...]:
     """The times in s at which a controller's output jumps; ``()`` if it declares none."""
     return tuple(getattr(controller, "switch_times", ()))
 
-
-def reset(controller, t0: float | None = None, state: RobotState | None = None,
-          period: float | None = None) -> None:
-    """Call ``controller.reset(t0, state, period)`` if it has memory to forget; else nothing."""
-    method = getattr(controller, "reset", None)
-    if method is not None:
-        method(t0, state, period)

@@ -1,54 +1,46 @@
 r"""Cartesian set points through inverse kinematics and a joint PD (lab Fig. 2 and 5, Task 12).
 
-:class:`IKController` is the inverse kinematics block in the control loop. At
-every evaluation it
+Two pieces, as in the lab's block diagram:
 
-1. reads the desired TCP pose :math:`x_d(t)` (a constant, a function of time or a
-   trajectory from :mod:`planar3dof.trajectory`, read through
-   :class:`~planar3dof.trajectory.Reference`),
-2. solves :math:`f(q_d) = x_d` with an iterative solver of :mod:`planar3dof.ik`
-   (Newton's method by default), started from the current joint angles
-   ``state.q``, as the lab asks,
-3. applies the joint PD regulator of Task 5 to ``q_d``, plus gravity
-   compensation (Task 4):
+* :class:`IKBlock`, the inverse kinematics block: a sampled block (see
+  :mod:`planar3dof.blocks`) that at every sample
+
+  1. reads the desired TCP pose :math:`x_d(t)` (a constant, a function of time or
+     a trajectory from :mod:`planar3dof.trajectory`, read through
+     :class:`~planar3dof.trajectory.Reference`),
+  2. solves :math:`f(q_d) = x_d` with an iterative solver of :mod:`planar3dof.ik`
+     (Newton's method by default), started from the current joint angles
+     ``state.q``, as the lab asks;
+
+* :class:`IKController`, the joint PD regulator of Task 5 on the block's
+  :math:`q_d` plus gravity compensation (Task 4):
 
 .. math::
-    \tau = K_p (q_d - q) - K_d \dot q + g(q), \qquad f(q_d) = x_d(t)
+    \tau = K_p (q_d - q) + K_d (\dot q_d - \dot q) + g(q), \qquad f(q_d) = x_d(t)
 
-Optionally (``velocity_feedforward=True``) the PD also tracks the joint velocity
-that the trajectory asks for, :math:`\dot q_d = J(q_d)^{-1} \dot x_d`, which removes
-most of the lag behind a moving target.
-
-The torque law is not written here again: it is
-:class:`~planar3dof.control.joint.JointPD` plus
-:func:`~planar3dof.control.joint.gravity_compensation`.
+with :math:`\dot q_d = 0` (the lab's scheme) or, with ``velocity_feedforward``,
+:math:`\dot q_d = J(q_d)^{-1} \dot x_d` from the trajectory's velocity, which
+removes most of the lag behind a moving target. The controller declares its
+block (``IKController.blocks``), so ``simulate(arm, IKController(...), ...,
+sample_rate=500.0)`` runs both; it reads the block's output from
+``state.signals`` and keeps no memory itself.
 
 IK failure
 ----------
 If the solver fails (target out of reach, singular Jacobian, no convergence),
 the block keeps the last ``q_d`` that was solved (before the first success it
-uses the joint angles of that moment, so the PD only damps the motion) and
-records the failure with its time, the solver's :class:`~planar3dof.ik.IKStatus`
-and its reason. It never passes NaN on. Every evaluation is recorded in
-:attr:`IKController.records`; :attr:`IKController.failure_statuses` lists the kinds
-of failure, read from the status codes (never from the wording of the reasons).
+uses the joint angles of that moment, so the PD only damps the motion). That
+held value is the block's memory, which the simulation keeps for the run. It
+never passes NaN on. Each sample's outcome is logged in
+``result.signals["ik"]``; :func:`ik_log` reads it back as an :class:`IKLog`
+(the kinds of failure come from the solver's status codes, never from the
+wording of its messages).
 
 Which simulation mode
 ---------------------
-Run it in sampled-data mode, ``simulate(..., sample_rate=500.0)`` or faster
-(a rate a real IK block runs at). The hold of the last good ``q_d`` is memory,
-and a controller with memory must be called once per sample and in time order.
-In continuous mode the simulation also evaluates the controller at trial points
-of the integrator and, afterwards, again at the logged samples, so the held
-value and the records would depend on the solver's internals. (As long as no
-failure occurs the torque is a function of ``(t, state)`` alone, so a continuous
-run is then valid too, only slower and with cluttered records.)
-
-:func:`planar3dof.simulate` calls :meth:`IKController.reset` with the start time,
-the initial state and the sample period before the first evaluation, so one
-block can be used for several simulations. Within a run the block warns once
-if it is called at an earlier time than before (or than the start time), the
-sign of a continuous-mode simulation.
+Sampled-data mode only, ``simulate(..., sample_rate=500.0)`` or faster (a rate
+a real IK block runs at): the hold of the last good ``q_d`` is memory between
+samples. In continuous mode ``simulate`` refuses the block.
 
 Joint angles from the solvers are wrapped to (-pi, pi]; ``q_d`` is the
 equivalent angle nearest to the current one
@@ -58,7 +50,6 @@ equivalent angle nearest to the current one
 from __future__ import annotations
 
 import inspect
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,10 +58,10 @@ from .. import ik
 from ..ik import IKStatus
 from ..state import RobotState
 from ..trajectory import Reference
-from ..validation import check_flag, finite_number, positive
-from .joint import JointPD, gravity_compensation
+from ..validation import check_flag, gain_matrix
+from .joint import gravity_compensation
 
-__all__ = ["IKController", "IKRecord", "IK_METHODS"]
+__all__ = ["IKBlock", "IKController", "IKLog", "IK_METHODS", "ik_log"]
 
 #: Solvers the block can use, by name.
 IK_METHODS = {
@@ -83,116 +74,41 @@ IK_METHODS = {
 _SINGULAR = 1e-9  # J(q_d) counts as singular when |det J| < _SINGULAR * max|J_ij|^3
 
 
-@dataclass(frozen=True)
-class IKRecord:
-    r"""One evaluation of the IK block.
+class IKBlock:
+    r"""The inverse kinematics block: :math:`q_d` from :math:`f(q_d) = x_d(t)` at every sample.
 
-    Attributes
-    ----------
-    t : float
-        Time in s.
-    x_d : ndarray, shape (3,)
-        Desired pose ``[x, y, phi]`` (m, m, rad) at ``t``.
-    q_d : ndarray, shape (3,)
-        Joint angles commanded to the PD (rad): the solution, or the held value.
-    dq_d : ndarray, shape (3,)
-        Joint velocity reference (rad/s): :math:`J(q_d)^{-1} \dot x_d` with
-        ``velocity_feedforward``, zero otherwise (and whenever the IK failed).
-    status : IKStatus
-        How the solver's run ended (:attr:`planar3dof.ik.IKResult.status`).
-    success : bool
-        Whether the solver converged at this evaluation (``status`` is ``SUCCESS``).
-    iterations : int
-        Solver iterations used.
-    reason : str or None
-        The solver's sentence about a failure, ``None`` on success.
-    """
-
-    t: float
-    x_d: np.ndarray
-    q_d: np.ndarray
-    dq_d: np.ndarray
-    status: IKStatus
-    iterations: int
-    reason: str | None
-
-    @property
-    def success(self) -> bool:
-        return self.status is IKStatus.SUCCESS
-
-
-class IKController:
-    r"""Inverse kinematics block + joint PD + gravity compensation: ``(t, state) -> tau``.
-
-    .. math::
-        \tau = K_p (q_d - q) + K_d (\dot q_d - \dot q) + g(q), \qquad
-        q_d = \mathrm{IK}(x_d(t);\ \text{initial guess } q)
-
-    with :math:`\dot q_d = 0` (the lab's scheme, the default) or, with
-    ``velocity_feedforward=True``, :math:`\dot q_d = J(q_d)^{-1} \dot x_d(t)` from the
-    trajectory's velocity (eq. 3 solved for the joint velocity). Without it the PD
-    damps the very motion it is asked to make, and the arm lags behind a moving
-    target by roughly :math:`K_p^{-1} K_d \dot q_d`.
+    Its output, shape (8,), is ``[q_d (3), dq_d (3), status, iterations]``:
+    commanded joint angles (rad) and velocities (rad/s, zero unless
+    ``velocity_feedforward``), the solver's :class:`~planar3dof.ik.IKStatus` as
+    a number and the iterations it used. Its memory is the last good
+    :math:`q_d` (``None`` before the first success).
 
     Parameters
     ----------
     x_d : array_like, shape (3,), or callable ``t -> x`` or ``t -> (x, dx, ddx)``
         Desired TCP pose ``[x, y, phi]`` in m, m, rad: constant, a function of time,
-        or a trajectory such as :func:`planar3dof.trajectory.minimum_jerk` (the pose
-        ``x`` is solved for; the velocity ``dx`` is used only with
-        ``velocity_feedforward``). Read through :class:`~planar3dof.trajectory.Reference`.
-    Kp : float, array_like (3,) or (3, 3)
-        Joint stiffness in N m/rad.
-    Kd : float, array_like (3,) or (3, 3)
-        Joint damping in N m s/rad.
+        or a trajectory such as :func:`planar3dof.trajectory.minimum_jerk`.
     method : {"newton", "gradient", "damped_least_squares"}, default "newton"
         The solver of :mod:`planar3dof.ik`.
-    gravity : bool, default True
-        Add :math:`g(q)` (Task 4). Without it the arm sags below ``q_d``.
     velocity_feedforward : bool, default False
-        Also track the desired joint velocity :math:`J(q_d)^{-1}\dot x_d` (needs a
-        trajectory ``x_d``). Skipped (zero) where the IK failed or :math:`J(q_d)`
-        is singular (:math:`|\det J| < 10^{-9} \max_{ij} |J_{ij}|^3`).
+        Also output :math:`\dot q_d = J(q_d)^{-1}\dot x_d` (needs a trajectory
+        ``x_d``); zero where the IK failed or :math:`J(q_d)` is singular
+        (:math:`|\det J| < 10^{-9} \max_{ij} |J_{ij}|^3`).
     **ik_options
         Passed to the solver, e.g. ``tol``, ``max_iter``, ``gain``.
 
-    Attributes
-    ----------
-    x_d : ndarray, shape (3,), or callable
-        The desired pose as given (the constant checked).
-    records : list of IKRecord
-        Every evaluation since construction or the last :meth:`reset`.
-
     Notes
     -----
-    Use it in sampled-data simulations (see the module notes). The block uses
-    the controller's online model, ``state.arm``, for the inverse kinematics.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from planar3dof import Arm, simulate
-    >>> from planar3dof.control.ik_block import IKController
-    >>> block = IKController([0.93, 0.19, np.deg2rad(35.0)], Kp=[400, 200, 40], Kd=[50, 20, 3])
-    >>> result = simulate(Arm(), block, np.deg2rad([30.0, -90.0, 90.0]), t_final=3.0,
-    ...                   sample_rate=500.0)
-    >>> bool(np.abs(result.x[-1] - [0.93, 0.19, np.deg2rad(35.0)]).max() < 1e-3)
-    True
-    >>> block.failures
-    0
+    The block uses the controller's online model, ``state.arm``.
     """
 
-    def __init__(self, x_d, Kp, Kd, *, method: str = "newton", gravity: bool = True,
-                 velocity_feedforward: bool = False, **ik_options) -> None:
+    def __init__(self, x_d, *, method: str = "newton", velocity_feedforward: bool = False,
+                 **ik_options) -> None:
         self._reference = Reference("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
         self.x_d = self._reference.value
         if method not in IK_METHODS:
             raise ValueError(f"method must be one of {sorted(IK_METHODS)}, got {method!r}")
         self.method = method
-        # the PD follows the latest IK output (q_d, dq_d), which __call__ stores in _latest
-        self._latest = (np.zeros(3), np.zeros(3))
-        self._pd = JointPD(Kp, Kd, lambda t: self._latest)
-        self.gravity = check_flag("gravity", gravity)
         self.velocity_feedforward = check_flag("velocity_feedforward", velocity_feedforward)
         self._solver = IK_METHODS[method]
         try:
@@ -202,19 +118,11 @@ class IKController:
             raise ValueError(f"ik_options {sorted(ik_options)} are not all options of "
                              f"ik.{method}; it takes {allowed}") from None
         self.ik_options = dict(ik_options)
-        self.reset()
 
     @property
-    def Kp(self) -> np.ndarray:
-        """Joint stiffness in N m/rad, shape (3, 3)."""
-        return self._pd.Kp
-
-    @property
-    def Kd(self) -> np.ndarray:
-        """Joint damping in N m s/rad, shape (3, 3)."""
-        return self._pd.Kd
-
-    # -- the block ----------------------------------------------------------------------
+    def switch_times(self) -> tuple[float, ...]:
+        """Jump times of the desired pose (e.g. of a :func:`~planar3dof.trajectory.step`)."""
+        return self._reference.switch_times
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired pose ``x_d(t)`` and velocity ``dx_d(t)``, shape (3,) each, checked finite.
@@ -225,103 +133,153 @@ class IKController:
         x_d, dx_d, _ = self._reference(t)
         return x_d, dx_d
 
-    def solve(self, t: float, state: RobotState) -> IKRecord:
-        """Run the IK for ``x_d(t)`` from ``state.q``; record and return the outcome.
+    def start(self, t0: float, state: RobotState, period: float | None):
+        """Solve at the first sample, with nothing held yet."""
+        if period is None:
+            raise ValueError("the IK block holds its last good solution between samples: "
+                             "simulate it in sampled-data mode (sample_rate=...)")
+        return self.update(t0, state, np.zeros(3), None)
 
-        On failure ``q_d`` is the last good solution (or ``state.q`` if there is
-        none yet).
-        """
-        if t < self._t_last and not self._warned:
-            self._warned = True
-            warnings.warn(
-                f"IKController evaluated at t = {t:.6g} s after t = {self._t_last:.6g} s within "
-                "one run: it holds the last good q_d (memory), so the result depends on the "
-                "order of evaluation; simulate it in sampled-data mode (sample_rate=...)",
-                RuntimeWarning, stacklevel=3)
-        self._t_last = max(self._t_last, t)
+    def update(self, t: float, state: RobotState, tau: np.ndarray, held):
+        """Run the IK for ``x_d(t)`` from ``state.q``: ``(held q_d, output)``."""
         x_d, dx_d, _ = self._reference(t)
         q = np.asarray(state.q, dtype=float)
         result = self._solver(state.arm, x_d, q, **self.ik_options)
         dq_d = np.zeros(3)
         if result.success:
-            q_d = ik.nearest_equivalent(result.q, q)
-            self._held = q_d
+            held = q_d = ik.nearest_equivalent(result.q, q)
             if self.velocity_feedforward:
                 dq_d = _joint_velocity(state.arm, q_d, dx_d)
         else:
-            q_d = q.copy() if self._held is None else self._held
-        record = IKRecord(t=float(t), x_d=x_d, q_d=q_d, dq_d=dq_d, status=result.status,
-                          iterations=result.iterations, reason=result.reason)
-        self.records.append(record)
-        return record
+            q_d = q.copy() if held is None else held
+        return held, np.concatenate([q_d, dq_d, [float(result.status), result.iterations]])
 
-    def __call__(self, t: float, state: RobotState) -> np.ndarray:
-        record = self.solve(t, state)
-        self._latest = (record.q_d, record.dq_d)
-        tau = self._pd(t, state)
-        if self.gravity:
-            tau = tau + gravity_compensation(t, state)
-        return tau
+    def __repr__(self) -> str:
+        return (f"IKBlock(x_d={self.x_d!r}, method={self.method!r}, "
+                f"velocity_feedforward={self.velocity_feedforward})")
 
-    def reset(self, t0: float | None = None, state: RobotState | None = None,
-              period: float | None = None) -> None:
-        """Start a new run: forget the records and the held ``q_d``.
 
-        :func:`planar3dof.simulate` calls it before the first evaluation of every
-        run; call it by hand (without arguments) when driving the block yourself.
+class IKController:
+    r"""Inverse kinematics block + joint PD + gravity compensation: ``(t, state) -> tau``.
 
-        Parameters
-        ----------
-        t0 : float, optional
-            Start time of the run in s. An evaluation before it counts as time
-            running backwards (a warning, see the module notes).
-        state : RobotState, optional
-            The measured state at ``t0``. Not needed: before its first successful
-            solve the block commands the joint angles of the moment anyway.
-        period : float, optional
-            Sample period ``1 / sample_rate`` in s, ``None`` in continuous mode. Not
-            needed: the block solves at every evaluation.
-        """
-        self._t_last = -np.inf if t0 is None else finite_number("t0", t0, "s")
-        if state is not None and not isinstance(state, RobotState):
-            raise ValueError(f"state must be a RobotState or None, got {type(state).__name__}")
-        if period is not None:
-            positive("period", period, "s")
-        self.records: list[IKRecord] = []
-        self._held: np.ndarray | None = None
-        self._warned = False
+    .. math::
+        \tau = K_p (q_d - q) + K_d (\dot q_d - \dot q) + g(q), \qquad
+        q_d = \mathrm{IK}(x_d(t);\ \text{initial guess } q)
 
-    # -- what happened --------------------------------------------------------------------
+    with :math:`q_d, \dot q_d` from its :class:`IKBlock` (declared in
+    :attr:`blocks` under ``name``, so :func:`~planar3dof.simulate` runs it). Without
+    ``velocity_feedforward`` the PD damps the very motion it is asked to make, and
+    the arm lags behind a moving target by roughly :math:`K_p^{-1} K_d \dot q_d`.
+
+    Parameters
+    ----------
+    x_d, method, velocity_feedforward, **ik_options
+        As for :class:`IKBlock`.
+    Kp : float, array_like (3,) or (3, 3)
+        Joint stiffness in N m/rad.
+    Kd : float, array_like (3,) or (3, 3)
+        Joint damping in N m s/rad.
+    gravity : bool, default True
+        Add :math:`g(q)` (Task 4). Without it the arm sags below ``q_d``.
+    name : str, default "ik"
+        The block's name in the run (``result.signals[name]``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planar3dof import Arm, simulate
+    >>> from planar3dof.control.ik_block import IKController, ik_log
+    >>> block = IKController([0.93, 0.19, np.deg2rad(35.0)], Kp=[400, 200, 40], Kd=[50, 20, 3])
+    >>> result = simulate(Arm(), block, np.deg2rad([30.0, -90.0, 90.0]), t_final=3.0,
+    ...                   sample_rate=500.0)
+    >>> bool(np.abs(result.x[-1] - [0.93, 0.19, np.deg2rad(35.0)]).max() < 1e-3)
+    True
+    >>> ik_log(result).failures
+    0
+    """
+
+    def __init__(self, x_d, Kp, Kd, *, method: str = "newton", gravity: bool = True,
+                 velocity_feedforward: bool = False, name: str = "ik", **ik_options) -> None:
+        self.solver = IKBlock(x_d, method=method, velocity_feedforward=velocity_feedforward,
+                              **ik_options)
+        self.Kp = gain_matrix("Kp", Kp)
+        self.Kd = gain_matrix("Kd", Kd)
+        self.gravity = check_flag("gravity", gravity)
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"name must be a non-empty block name, got {name!r}")
+        self.name = name
+
+    @property
+    def blocks(self) -> dict[str, IKBlock]:
+        """The IK block this controller reads, by name."""
+        return {self.name: self.solver}
 
     @property
     def switch_times(self) -> tuple[float, ...]:
         """Jump times of the desired pose (e.g. of a :func:`~planar3dof.trajectory.step`)."""
-        return self._reference.switch_times
+        return self.solver.switch_times
+
+    def __call__(self, t: float, state: RobotState) -> np.ndarray:
+        try:
+            out = state.signals[self.name]
+        except KeyError:
+            raise ValueError(f"IKController reads its IK block {self.name!r} from the run: "
+                             "simulate it with simulate(..., sample_rate=...), which runs the "
+                             "block it declares") from None
+        tau = self.Kp @ (out[:3] - state.q) + self.Kd @ (out[3:6] - state.dq)
+        if self.gravity:
+            tau = tau + gravity_compensation(t, state)
+        return tau
+
+    def __repr__(self) -> str:
+        return (f"IKController(x_d={self.solver.x_d!r}, Kp={self.Kp.tolist()}, "
+                f"Kd={self.Kd.tolist()}, method={self.solver.method!r}, gravity={self.gravity}, "
+                f"velocity_feedforward={self.solver.velocity_feedforward})")
+
+
+@dataclass(frozen=True)
+class IKLog:
+    r"""What an :class:`IKBlock` did in a run, read from its logged output (:func:`ik_log`).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times in s.
+    q_d : ndarray, shape (N, 3)
+        Joint angles commanded to the PD (rad): the solution, or the held value.
+    dq_d : ndarray, shape (N, 3)
+        Joint velocity references (rad/s).
+    statuses : tuple of IKStatus
+        How the solver's run ended at each sample.
+    iterations : ndarray of int, shape (N,)
+        Solver iterations used at each sample.
+    """
+
+    t: np.ndarray
+    q_d: np.ndarray
+    dq_d: np.ndarray
+    statuses: tuple[IKStatus, ...]
+    iterations: np.ndarray
 
     @property
-    def times(self) -> np.ndarray:
-        """Times of the evaluations in s, shape (N,)."""
-        return np.array([r.t for r in self.records])
-
-    @property
-    def q_d(self) -> np.ndarray:
-        """Commanded joint angles at the evaluations in rad, shape (N, 3)."""
-        return np.array([r.q_d for r in self.records]).reshape(-1, 3)
+    def failed(self) -> np.ndarray:
+        """Whether the IK failed (and ``q_d`` was held) at each sample, shape (N,)."""
+        return np.array([s is not IKStatus.SUCCESS for s in self.statuses], dtype=bool)
 
     @property
     def failures(self) -> int:
-        """Number of evaluations at which the IK failed (and ``q_d`` was held)."""
-        return sum(not r.success for r in self.records)
+        """Number of samples at which the IK failed."""
+        return int(self.failed.sum())
 
     @property
     def failure_times(self) -> np.ndarray:
-        """Times in s of the failed evaluations, shape (failures,)."""
-        return np.array([r.t for r in self.records if not r.success])
+        """Times in s of the failed samples, shape (failures,)."""
+        return self.t[self.failed]
 
     @property
     def failure_statuses(self) -> list[IKStatus]:
         """The kinds of failure that occurred (:class:`~planar3dof.ik.IKStatus`), in order."""
-        return list(dict.fromkeys(r.status for r in self.records if not r.success))
+        return list(dict.fromkeys(s for s in self.statuses if s is not IKStatus.SUCCESS))
 
     @property
     def failure_reasons(self) -> list[str]:
@@ -329,15 +287,21 @@ class IKController:
 
         E.g. ``["target out of reach"]``; one of ``"target out of reach"``,
         ``"singular Jacobian"``, ``"diverged"``, ``"stalled"``,
-        ``"not converged within max_iter"``. The solver's full sentences are in
-        :attr:`records`.
+        ``"not converged within max_iter"``.
         """
         return [status.label for status in self.failure_statuses]
 
-    def __repr__(self) -> str:
-        return (f"IKController(x_d={self.x_d!r}, Kp={self.Kp.tolist()}, Kd={self.Kd.tolist()}, "
-                f"method={self.method!r}, gravity={self.gravity}, "
-                f"velocity_feedforward={self.velocity_feedforward})")
+
+def ik_log(result, name: str = "ik") -> IKLog:
+    """The :class:`IKLog` of the IK block ``name`` in a simulation result."""
+    signal = getattr(result, "signals", {}).get(name)
+    if signal is None:
+        raise ValueError(f"the result has no block {name!r}; its blocks are "
+                         f"{sorted(getattr(result, 'signals', {}))}")
+    signal = np.asarray(signal, dtype=float).reshape(-1, 8)
+    return IKLog(t=np.asarray(result.t, dtype=float), q_d=signal[:, :3], dq_d=signal[:, 3:6],
+                 statuses=tuple(IKStatus(int(s)) for s in signal[:, 6]),
+                 iterations=signal[:, 7].astype(int))
 
 
 def _joint_velocity(arm, q_d: np.ndarray, dx_d: np.ndarray) -> np.ndarray:
