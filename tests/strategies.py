@@ -1,4 +1,19 @@
-"""Hypothesis strategies and independent reference computations for model tests.
+"""Random inputs and independent reference computations for the tests: the one home.
+
+Random inputs, for every test (library, theory and solution tests alike):
+
+* hypothesis strategies: :data:`arms` (from :func:`arm_params`), :data:`joint_angles`,
+  :data:`joint_rates`;
+* seeded generators: :func:`random_arm`, :func:`random_spd`, :func:`regular_angles`,
+  :func:`random_state`.
+
+The arms are deliberately asymmetric (unequal links, masses, centres of mass and
+inertias), so that a formula with two indices swapped or a term missing shows,
+where the lab's symmetric default arm would hide it.
+
+The grader has its own generators (``planar3dof.course.grading.inputs``); they are
+not shared with these on purpose: the graded reference values depend on the exact
+draws the grader makes, and the library's tests should not depend on the course wing.
 
 The reference functions here are written from the geometry of the arm (link
 end points and centres of mass), not from the closed-form model, so that the
@@ -13,7 +28,7 @@ import numpy as np
 import scipy.linalg
 from hypothesis import strategies as st
 
-from planar3dof import Arm, ArmParams
+from planar3dof import Arm, ArmParams, RobotState
 
 angles = st.floats(-math.pi, math.pi, allow_nan=False)
 rates = st.floats(-3.0, 3.0, allow_nan=False)
@@ -39,8 +54,20 @@ def arm_params(draw, friction=True):
 arms = arm_params().map(Arm)
 
 
-def random_arm(seed: int, friction=(0.0, 0.0, 0.0)) -> Arm:
-    """A seeded arm with unequal parameters (for tests that need no hypothesis)."""
+def random_arm(seed: int | np.random.Generator, friction=(0.0, 0.0, 0.0)) -> Arm:
+    """A seeded arm with unequal parameters (for tests that need no hypothesis).
+
+    Links of 0.3-0.9 m, centres of mass at 20-80 % of each link, masses of
+    0.5-4 kg and inertias about the joint of ``m lc^2`` plus 1-20 % of ``m l^2``.
+
+    Parameters
+    ----------
+    seed : int or numpy.random.Generator
+        A seed gives the same arm every time; a generator is drawn from (and
+        advanced), for tests that draw the arm and the rest from one stream.
+    friction : 3 floats, default no friction
+        Viscous friction coefficients in N m s/rad, e.g. ``rng.uniform(0.05, 0.3, 3)``.
+    """
     rng = np.random.default_rng(seed)
     l = rng.uniform(0.3, 0.9, 3)
     lc = rng.uniform(0.2, 0.8, 3) * l
@@ -49,11 +76,41 @@ def random_arm(seed: int, friction=(0.0, 0.0, 0.0)) -> Arm:
     return Arm(ArmParams(l=l, lc=lc, m=m, I=inertia, friction=friction))
 
 
-def random_spd(rng, n=3, condition=100.0, scale=1.0):
-    """A random SPD matrix with eigenvalues spread log-uniformly over ``condition``."""
+def random_spd(rng, n=3, condition=100.0, scale=1.0, rank=None):
+    """A full (not diagonal) random SPD matrix ``Q diag(w) Q^T`` with ``Q`` a random rotation.
+
+    The eigenvalues ``w`` are log-uniform in ``[scale, scale * condition]``. With
+    ``rank`` given, only the ``rank`` largest are kept and the others are zero: a
+    positive semidefinite matrix (e.g. a damping that acts along one direction only).
+    """
     Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
     w = scale * np.exp(rng.uniform(0.0, math.log(condition), n))
+    if rank is not None:
+        w = np.where(np.argsort(np.argsort(-w)) < rank, w, 0.0)
     return (Q * w) @ Q.T
+
+
+def regular_angles(rng, margin=0.35):
+    """Joint angles in rad, uniform, with ``|q2|`` in ``[margin, pi - margin]``.
+
+    Away from the elbow singularities ``q2 = 0`` and ``q2 = pi``, where the
+    translational Jacobian loses rank; ``q1`` and ``q3`` are uniform in ``[-pi, pi)``.
+    """
+    q = rng.uniform(-math.pi, math.pi, 3)
+    q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(margin, math.pi - margin)
+    return q
+
+
+def random_state(seed, arm=None, *, margin=0.35, speed=2.0) -> RobotState:
+    """A state of ``arm`` at :func:`regular_angles`, rates uniform in ``[-speed, speed]`` rad/s.
+
+    ``seed`` (an int or a generator) drives the angles and rates; ``arm`` defaults
+    to a :func:`random_arm` drawn from the same stream.
+    """
+    rng = np.random.default_rng(seed)
+    arm = random_arm(rng) if arm is None else arm
+    q = regular_angles(rng, margin)
+    return RobotState(arm, q, rng.uniform(-speed, speed, 3))
 
 
 def link_geometry(params: ArmParams, q):

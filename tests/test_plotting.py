@@ -1,7 +1,10 @@
 """Tests of planar3dof.plotting: the drawn data, units and labels, and the saved files."""
 
+import ast
 import math
+import re
 import warnings
+from pathlib import Path
 
 import matplotlib
 
@@ -369,6 +372,94 @@ def test_energy_total_defaults_to_the_sum():
     np.testing.assert_allclose(lines[2].get_ydata(), 0.0)
     with pytest.raises(ValueError, match="^potential has"):
         plot_energy(axes(), t, T, U[:-1])
+
+
+# ---------------------------------------------------------------------------- label style
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# a unit in round brackets after a space (or at the start): "time (s)", "(N m)", "(rad/s)",
+# "(mN m)", "(m$^2$)", "(1/s)", "(-)"; not "q(t)", "g(q)", "settling time(s)", "eq. (15)" or
+# "(t = 0.00 s)"
+_UNIT_ATOM = (r"(?:[kmcuµ]?(?:s|m|N|J|W|Hz|rad|deg)|kg|%|°)"
+              r"(?:\^\{?-?\d\}?|\$\^\{?-?\d\}?\$|²|³)?")
+_UNIT = rf"(?:1\s*/\s*)?{_UNIT_ATOM}(?:(?:\s*[/*·]\s*|\s+){_UNIT_ATOM})*"
+ROUND_UNIT = re.compile(rf"(?:^|\s)\(\s*(?:{_UNIT}|-)\s*\)")
+# label-like keywords (of any call) and the methods whose first argument is a label
+LABEL_KEYWORDS = {"xlabel", "ylabel", "zlabel", "unit", "quantity"}
+LABEL_METHODS = {"set_xlabel", "set_ylabel", "set_zlabel", "supxlabel", "supylabel",
+                 "set_label", "_decorate"}
+
+
+def _texts(node):
+    """The string constants an expression can evaluate to; f-string fields read as '{}'."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, str):
+        return [node.value]
+    if isinstance(node, ast.JoinedStr):
+        return ["".join(v.value if isinstance(v, ast.Constant) else "{}" for v in node.values)]
+    return [text for child in ast.iter_child_nodes(node) for text in _texts(child)]
+
+
+def _label_arguments(tree):
+    """(line, text) of every string that ends up in an axis or colour-bar label."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            method = getattr(node.func, "attr", getattr(node.func, "id", ""))
+            args = list(node.args[1:3] if method == "_decorate" else node.args[:1])
+            if method not in LABEL_METHODS:
+                args = []
+            args += [k.value for k in node.keywords if k.arg in LABEL_KEYWORDS
+                     or (k.arg == "label" and method == "colorbar")]
+            for arg in args:
+                yield from ((arg.lineno, text) for text in _texts(arg))
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)) and node.value is not None:
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            names = [getattr(t, "id", "") for t in targets]  # e.g. _TIME_LABEL = "time [s]"
+            if any(name.lower().endswith("label") for name in names):
+                yield from ((node.lineno, text) for text in _texts(node.value))
+
+
+def _round_bracket_units(paths):
+    offenders = []
+    for path in paths:
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        for line, text in _label_arguments(tree):
+            if ROUND_UNIT.search(text):
+                offenders.append(f"{path.relative_to(ROOT)}:{line}: {text!r}")
+    return sorted(set(offenders))
+
+
+@pytest.mark.parametrize("text", ["time (s)", "(rad)", "torque (N m)", "joint {} (N m)",
+                                  "speed (rad/s)", "r - prediction (mN m)", "(mm)",
+                                  r"area (m$^2$)", "rate (1/s)", "acceleration (m/s^2)"])
+def test_the_label_scan_finds_units_in_round_brackets(text):
+    assert ROUND_UNIT.search(text)
+
+
+@pytest.mark.parametrize("text", ["time [s]", r"$\varphi(t)$ [deg]", "settling time(s) [s]",
+                                  "start (t = 0.00 s)", "gravity part $g(q)$", "|e| [m]",
+                                  "error (log scale) [m]", "joint angle [deg]"])
+def test_the_label_scan_leaves_other_brackets_alone(text):
+    assert not ROUND_UNIT.search(text)
+
+
+def test_the_label_scan_reads_calls_keywords_f_strings_and_label_constants():
+    source = "\n".join(['ax.set_ylabel(f"joint {i} (N m)")', 'ax.set(xlabel="time (s)")',
+                        'fig.colorbar(m, label="m (m)")', '_X_LABEL = "x (m)"',
+                        'plot_errors(ax, t, e, unit="m")',
+                        'ax.plot(t, y, label="eq. (15) (rad)")'])
+    found = [line for line, text in _label_arguments(ast.parse(source))
+             if ROUND_UNIT.search(text)]
+    assert sorted(found) == [1, 2, 3, 4]  # a legend entry (label= of plot) is not an axis label
+
+
+def test_axis_labels_read_quantity_then_unit_in_square_brackets():
+    """No axis or colour-bar label anywhere writes its unit as "(s)": it is "quantity [unit]"."""
+    paths = sorted((ROOT / "src" / "planar3dof").rglob("*.py"))
+    paths += sorted((ROOT / "solutions").glob("*.py"))
+    offenders = _round_bracket_units(paths)
+    assert not offenders, "units in round brackets (write 'quantity [unit]'):\n" + "\n".join(
+        offenders)
 
 
 # ---------------------------------------------------------------------------- figures

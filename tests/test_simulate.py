@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from planar3dof import Arm, ArmParams
+from planar3dof import Arm, ArmParams, SimStatus
 from planar3dof.control import ControllerSum, JointPD, Switched, gravity_compensation, zero_torque
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
 from planar3dof.simulate import simulate
@@ -109,13 +109,16 @@ def test_switched_on_later():
 def test_divergent_run_is_reported_not_hidden():
     arm = Arm()
     r = simulate(arm, JointPD(100, 20, [0, 0, 0]), Q_I, t_final=2.0, sample_rate=100.0)
-    assert not r.success
+    assert not r.success and r.status is SimStatus.DIVERGED
     assert "diverged at t =" in r.message and "sample rate" in r.message
     assert r.t[-1] < 2.0
     assert np.isfinite(r.q).all() and np.isfinite(r.tau).all()
     # an unstable continuous loop (negative stiffness) is caught as well
     r = simulate(arm, JointPD(-200, 0, [0, 0, 0]), Q_I, t_final=5.0)
-    assert not r.success and "max_speed" in r.message
+    assert not r.success and "max_speed" in r.message and r.status is SimStatus.DIVERGED
+    # a completed run says so in its status, and success follows the status
+    r = simulate(arm, gravity_compensation, Q_I, t_final=0.1)
+    assert r.status is SimStatus.COMPLETED and r.success and int(r.status) == 0
 
 
 def test_constant_tcp_force_deflects_the_arm_as_statics_predict():
@@ -431,7 +434,7 @@ def _singular_controller(at):
 @pytest.mark.parametrize("at", [0.0, 0.137])
 def test_a_singularity_in_the_controller_ends_the_run_with_a_message(sample_rate, at):
     r = simulate(Arm(), _singular_controller(at), Q_I, t_final=0.5, sample_rate=sample_rate)
-    assert not r.success
+    assert not r.success and r.status is SimStatus.SINGULAR
     assert "singularity" in r.message and "task Jacobian is singular" in r.message
     stopped = float(re.search(r"stopped at t = ([0-9.e+-]+) s", r.message).group(1))
     assert at <= stopped <= at + 0.011  # within one output or sample interval
@@ -450,6 +453,7 @@ def test_a_singularity_in_a_block_ends_the_run():
     r = simulate(Arm(), gravity_compensation, Q_I, t_final=0.2, sample_rate=100.0,
                  blocks={"s": Singular()})
     assert not r.success and "stopped at t = 0.06 s" in r.message
+    assert r.status is SimStatus.SINGULAR
     np.testing.assert_allclose(r.t, [0.0, 0.01, 0.02, 0.03, 0.04, 0.05])
 
 

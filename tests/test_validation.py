@@ -117,3 +117,126 @@ def test_per_joint_values_repeat_a_scalar_and_refuse_non_positive_or_wrong_lengt
     for bad in (0.0, [1.0, -2.0, 3.0], [1.0, 2.0], float("nan")):
         with pytest.raises(ValueError, match="gain"):
             per_joint("gain", bad, "K_I in 1/s")
+
+
+# ------------------------------------------------------------------ logged signals
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_time_samples_accept_times_in_order_and_name_the_first_step_back(seed):
+    rng = np.random.default_rng(seed)
+    steps = rng.uniform(1e-3, 0.1, 40)
+    t = rng.uniform(-5.0, 5.0) + np.concatenate([[0.0], np.cumsum(steps)])
+    out = validation.time_samples("t", list(t))
+    np.testing.assert_array_equal(out, t)
+    out[0] = np.nan  # a copy: the caller's times are never changed
+    assert np.isfinite(t).all()
+    k = int(rng.integers(1, 40))
+    repeated = t.copy()
+    repeated[k] = repeated[k - 1]  # a repeated time (a switch in a log) is in order ...
+    np.testing.assert_array_equal(validation.time_samples("t", repeated), repeated)
+    with pytest.raises(ValueError, match=rf"^t must be strictly increasing .* t\[{k}\]"):
+        validation.time_samples("t", repeated, increasing=True)  # ... but not for differences
+    back = t.copy()
+    back[k] = t[k - 1] - 1e-3
+    with pytest.raises(ValueError, match=rf"^t must be non-decreasing .*t\[{k}\] = "):
+        validation.time_samples("t", back)
+    broken = t.copy()
+    broken[k] = np.inf
+    with pytest.raises(ValueError, match=rf"^t must be finite; found NaN or inf at index \({k},\)"):
+        validation.time_samples("t", broken)
+
+
+@pytest.mark.parametrize(("value", "options", "message"), [
+    ([], {}, r"t must be a non-empty 1-D array of times in s, got shape \(0,\)"),
+    (np.zeros((3, 1)), {}, r"t must be a non-empty 1-D array .* got shape \(3, 1\)"),
+    ([0.0], {"minimum": 2}, r"t must be a 1-D array of at least 2 times in s, got shape \(1,\)"),
+    (["a", "b"], {}, r"t must be an array of real numbers \(times in s\)"),
+    ([0.0, 1j], {}, r"t must be an array of real numbers"),
+])
+def test_time_samples_refuse_other_shapes_and_values(value, options, message):
+    with pytest.raises(ValueError, match=f"^{message}"):
+        validation.time_samples("t", value, **options)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_series_keeps_one_row_per_sample_and_points_at_the_first_bad_entry(seed):
+    rng = np.random.default_rng(10 + seed)
+    n, k = int(rng.integers(3, 30)), int(rng.integers(1, 5))
+    values = rng.normal(size=(n, k))
+    np.testing.assert_array_equal(validation.series("y", values.tolist(), k, n), values)
+    np.testing.assert_array_equal(validation.series("y", values, None), values)  # any k
+    column = values[:, 0]
+    for width in (1, None):  # one column may come flat
+        np.testing.assert_array_equal(validation.series("y", column, width), column[:, None])
+    with pytest.raises(ValueError, match=rf"^y must have shape \(N, {k + 1}\), got shape"):
+        validation.series("y", values, k + 1)
+    with pytest.raises(ValueError, match=rf"^y has {n} samples but time has {n + 1}: they"):
+        validation.series("y", values, k, n + 1, times="time")
+    i, j = int(rng.integers(n)), int(rng.integers(k))
+    values[i, j] = np.nan
+    with pytest.raises(ValueError, match=rf"^y must be finite; found NaN or inf at index "
+                                         rf"\({i}, {j}\)"):
+        validation.series("y", values, k, n)
+
+
+def test_series_with_several_allowed_widths_names_them_all():
+    assert validation.series("x", np.zeros((4, 2)), (2, 3)).shape == (4, 2)
+    with pytest.raises(ValueError, match=r"^x must have shape \(N, 2\) or \(N, 3\), got shape "
+                                         r"\(4,\)"):
+        validation.series("x", np.zeros(4), (2, 3))
+    with pytest.raises(ValueError, match=r"^x must have shape \(N,\) or \(N, k\), got shape "
+                                         r"\(2, 2, 2\)"):
+        validation.series("x", np.zeros((2, 2, 2)), None)
+    with pytest.raises(ValueError, match=r"^x must have shape \(N,\), got shape \(4, 2\)"):
+        validation.series("x", np.zeros((4, 2)), 1)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_constant_or_series_repeats_a_constant_on_every_sample(seed):
+    rng = np.random.default_rng(20 + seed)
+    n, k = int(rng.integers(2, 20)), int(rng.integers(2, 5))
+    constant = rng.normal(size=k)
+    out = validation.constant_or_series("r", constant, n, k)
+    assert out.shape == (n, k)
+    for row in out:  # every sample is the constant (row by row, not by the same broadcast)
+        np.testing.assert_array_equal(row, constant)
+    out[0, 0] += 1.0  # a writable copy
+    assert out[1, 0] == constant[0]
+    signal = rng.normal(size=(n, k))
+    np.testing.assert_array_equal(validation.constant_or_series("r", signal, n, k), signal)
+    np.testing.assert_array_equal(validation.constant_or_series("r", 2.5, n, 1), np.full((n, 1),
+                                                                                     2.5))
+    flat = rng.normal(size=n)
+    np.testing.assert_array_equal(validation.constant_or_series("r", flat, n, 1), flat[:, None])
+    with pytest.raises(ValueError, match=rf"^r must have shape \({k},\) or \({n}, {k}\)"):
+        validation.constant_or_series("r", constant[:-1], n, k)
+    with pytest.raises(ValueError, match=r"^r must be finite; found NaN or inf at index"):
+        validation.constant_or_series("r", np.full(k, np.nan), n, k)
+
+
+def test_unit_interval_position_or_pose_and_strings():
+    assert validation.unit_interval("alpha", 0) == 0.0
+    assert validation.unit_interval("alpha", np.float32(0.25)) == 0.25
+    assert validation.unit_interval("alpha", 1) == 1.0
+    for bad, message in ((1.0 + 1e-12, "alpha must be in \\[0, 1\\]"), (-0.5, "alpha must be in"),
+                         ("half", "alpha must be a number in \\[0, 1\\], got 'half'"),
+                         (True, "alpha must be a number in"), (np.nan, "alpha must be finite")):
+        with pytest.raises(ValueError, match=f"^{message}"):
+            validation.unit_interval("alpha", bad)
+
+    np.testing.assert_array_equal(validation.position_or_pose("x_d", (0.4, -0.7)), [0.4, -0.7])
+    np.testing.assert_array_equal(validation.position_or_pose("x_d", [1, 2, 3]), [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"^x_d must have shape \(2,\) for a position .* \(3,\) "
+                                         r"for a pose .* got shape \(4,\)"):
+        validation.position_or_pose("x_d", np.zeros(4))
+    with pytest.raises(ValueError, match=r"^x_d must be finite"):
+        validation.position_or_pose("x_d", [0.0, np.inf])
+
+    assert validation.strings("labels", ("a", 2, "c"), 3) == ["a", "2", "c"]
+    with pytest.raises(ValueError, match=r"^labels must have 3 entries \(one per column\), got 2"):
+        validation.strings("labels", ["a", "b"], 3)
+    with pytest.raises(ValueError, match=r"^labels must be a sequence of 3 strings, not one"):
+        validation.strings("labels", "abc", 3)  # not split into its characters
+    with pytest.raises(ValueError, match=r"^labels must be a sequence of 3 strings, got 5"):
+        validation.strings("labels", 5, 3)

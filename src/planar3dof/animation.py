@@ -19,9 +19,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from . import validation
-from .plotting import draw_arm, update_arm
-from .plotting.style import PATH_COLOR, _samples, _target, _times
-from .plotting.workspace import _reach
+from .plotting import PATH_COLOR, draw_arm, update_arm
 
 __all__ = ["animate_motion", "frame_times"]
 
@@ -54,7 +52,7 @@ def frame_times(t, fps: float = 20, max_frames: int = 200) -> np.ndarray:
     -------
     times : ndarray, shape (n_frames,)
     """
-    t = _times(t)
+    t = validation.time_samples("t", t)
     fps, max_frames = _rates(fps, max_frames)
     duration = float(t[-1] - t[0])
     n = math.floor(duration * fps + 1e-9) + 1
@@ -116,17 +114,18 @@ def animate_motion(
         For a ``path`` without ``.gif``, mismatched or non-finite ``t`` and ``q``,
         a bad ``target``, ``fps`` or ``max_frames``.
     """
-    limit = _MARGIN * _reach(arm)  # also checks that arm is an Arm
-    path = Path(path)
+    limit = _MARGIN * float(sum(validation.check_arm(arm).params.l))  # the reach, plus margin
+    try:
+        path = Path(path)
+    except TypeError:
+        raise ValueError(f"path must be a file path ending in '.gif', got {path!r}") from None
     if path.suffix.lower() != ".gif":
         raise ValueError(f"path must end in '.gif', got {str(path)!r}")
-    t = _times(t)
-    q = _samples("q", q, 3)
-    if len(q) != len(t):
-        raise ValueError(f"q has {len(q)} samples but t has {len(t)}: they must have the "
-                         "same length N")
+    t = validation.time_samples("t", t)
+    q = validation.series("q", q, 3, len(t))
+    trail = validation.check_flag("trail", trail)
     if target is not None:
-        target = _target(target)
+        target = validation.position_or_pose("target", target)
         limit = max(limit, _MARGIN * float(np.max(np.abs(target[:2]))))  # keep it in view
     times = frame_times(t, fps, max_frames)
     frames = np.column_stack([np.interp(times, t, q[:, i]) for i in range(3)])

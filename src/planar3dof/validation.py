@@ -5,6 +5,12 @@ Every public function checks its arguments with these helpers and raises a
 letting a wrong shape, NaN or inf travel into NumPy. Each helper returns the
 value in the form the caller computes with (a float, an int, an ndarray).
 
+Logged signals have their own helpers: :func:`time_samples` for the sample
+times, :func:`series` for values with one row per sample and
+:func:`constant_or_series` for a value that may also be constant. Their
+messages give the index of the first NaN or inf, which is where a failed
+simulation went wrong.
+
 The model's hot path (:mod:`planar3dof._arrays`) keeps its own float-tuple
 check for speed; :func:`joint_vector` builds on it.
 """
@@ -24,6 +30,7 @@ __all__ = [
     "check_arm",
     "check_callable",
     "check_flag",
+    "constant_or_series",
     "count",
     "finite_array",
     "finite_number",
@@ -32,9 +39,14 @@ __all__ = [
     "per_joint",
     "link",
     "non_negative",
+    "position_or_pose",
     "positive",
+    "series",
+    "strings",
     "symmetric_matrix",
+    "time_samples",
     "torque",
+    "unit_interval",
     "vector",
 ]
 
@@ -262,6 +274,169 @@ def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.nd
         raise ValueError(f"{name} must be symmetric, but |{name} - {name}^T| reaches "
                          f"{asymmetry:.3g}")
     return A if asymmetry == 0.0 else A - 0.5 * difference
+
+
+def unit_interval(name: str, value: object) -> float:
+    """``value`` as a float in [0, 1] (an opacity, a fraction); bools rejected."""
+    x = _real(name, value, "a number in [0, 1]", "")
+    if not 0.0 <= x <= 1.0:
+        raise ValueError(f"{name} must be in [0, 1], got {x}")
+    return x
+
+
+def strings(name: str, value: object, size: int) -> list[str]:
+    """``size`` entries as a list of str (legend labels, one per column); a bare str refused.
+
+    Each entry is converted with ``str``, so numbers are allowed; a single string
+    is refused instead of being split into its characters.
+    """
+    if isinstance(value, str):
+        raise ValueError(f"{name} must be a sequence of {size} strings, not one string, "
+                         f"got {value!r}")
+    try:
+        out = [str(s) for s in value]  # type: ignore[attr-defined]
+    except TypeError:
+        raise ValueError(f"{name} must be a sequence of {size} strings, got {value!r}") from None
+    if len(out) != size:
+        raise ValueError(f"{name} must have {size} entries (one per column), got {len(out)}: "
+                         f"{out!r}")
+    return out
+
+
+def position_or_pose(name: str, value: object) -> np.ndarray:
+    """A TCP position ``[x, y]`` in m, shape ``(2,)``, or pose ``[x, y, phi]`` (rad), ``(3,)``.
+
+    Returns a finite float copy; ``ValueError`` naming ``name`` for another
+    shape, a non-numeric value, NaN or inf.
+    """
+    try:
+        a = as_float(value, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a position [x, y] in m or a pose [x, y, phi] "
+                         f"(phi in rad), got {value!r}") from None
+    if a.shape not in ((2,), (3,)):
+        raise ValueError(f"{name} must have shape (2,) for a position [x, y] in m or (3,) for a "
+                         f"pose [x, y, phi] (phi in rad), got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    return a
+
+
+def time_samples(name: str, value: object, *, increasing: bool = False,
+                 minimum: int = 1) -> np.ndarray:
+    r"""Sample times in s: a finite 1-D float array (a copy) in time order.
+
+    With ``increasing=False`` the times must be non-decreasing,
+    :math:`t_{k+1} \ge t_k` (a log may repeat the time of a switch); with
+    ``increasing=True`` strictly increasing, :math:`t_{k+1} > t_k` (needed to
+    divide by the spacing).
+
+    Parameters
+    ----------
+    name : str
+        Argument name for the error message.
+    value : array_like, shape (N,)
+    increasing : bool, default False
+        Refuse repeated times.
+    minimum : int, default 1
+        Smallest allowed number of samples ``N``.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+    """
+    try:
+        a = as_float(value, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of real numbers (times in s), "
+                         f"got {value!r}") from None
+    if a.ndim != 1 or a.size < minimum:
+        what = ("a non-empty 1-D array of times in s" if minimum <= 1
+                else f"a 1-D array of at least {minimum} times in s")
+        raise ValueError(f"{name} must be {what}, got shape {a.shape}")
+    _finite_samples(name, a, "")
+    step = np.diff(a)
+    bad = np.flatnonzero(step <= 0.0 if increasing else step < 0.0)
+    if bad.size:
+        k = int(bad[0])
+        order = "strictly increasing (no time repeated)" if increasing else \
+            "non-decreasing (sample times in order)"
+        raise ValueError(f"{name} must be {order}, but {name}[{k + 1}] = {float(a[k + 1])!r} "
+                         f"follows {name}[{k}] = {float(a[k])!r}")
+    return a
+
+
+def series(name: str, value: object, width: int | tuple[int, ...] | None,
+           n: int | None = None, *, times: str = "t") -> np.ndarray:
+    """Samples over time, one row per sample: a finite float array (a copy) of shape ``(N, k)``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name for the error message.
+    value : array_like, shape (N, k), or (N,) for one column
+        A 1-D value is one column (returned as ``(N, 1)``) when ``width`` is
+        ``1`` or ``None``.
+    width : int, tuple of int or None
+        The allowed number(s) of columns ``k``; ``None`` allows any ``k >= 1``.
+    n : int, optional
+        The required number of samples ``N`` (the length of the sample times).
+    times : str, default "t"
+        Name of the sample times, for the message when ``N != n``.
+
+    Returns
+    -------
+    values : ndarray, shape (N, k)
+    """
+    try:
+        a = as_float(value, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+    widths = None if width is None else (width,) if isinstance(width, int) else tuple(width)
+    if a.ndim == 1 and widths in (None, (1,)):
+        a = a[:, None]
+    if widths is None:
+        expected, fits = "(N,) or (N, k)", a.ndim == 2 and a.shape[1] >= 1
+    else:
+        expected = "(N,)" if widths == (1,) else " or ".join(f"(N, {w})" for w in widths)
+        fits = a.ndim == 2 and a.shape[1] in widths
+    if not fits:
+        raise ValueError(f"{name} must have shape {expected}, got shape {a.shape}")
+    _finite_samples(name, a, " (keep only the samples before a failure)")
+    if n is not None and len(a) != n:
+        raise ValueError(f"{name} has {len(a)} samples but {times} has {n}: they must have "
+                         "the same length N")
+    return a
+
+
+def constant_or_series(name: str, value: object, n: int, width: int) -> np.ndarray:
+    """A constant of shape ``(k,)`` or one row per sample ``(n, k)``, returned as ``(n, k)``.
+
+    For one column (``width == 1``) a scalar or shape ``(n,)`` is accepted too.
+    Returns a finite float array of shape ``(n, width)`` (a copy).
+    """
+    try:
+        a = as_float(value, copy=True)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+    if width == 1 and a.ndim == 0:
+        a = a.reshape(1)
+    if width == 1 and a.ndim == 1 and a.size == n:
+        a = a[:, None]
+    if a.shape == (width,):
+        a = np.repeat(a[None, :], n, axis=0)
+    if a.shape != (n, width):
+        raise ValueError(f"{name} must have shape ({width},) or ({n}, {width}) (a constant or "
+                         f"one row per sample), got shape {a.shape}")
+    _finite_samples(name, a, "")
+    return a
+
+
+def _finite_samples(name: str, a: np.ndarray, hint: str) -> None:
+    """``ValueError`` naming the index of the first NaN or inf of ``a``, if there is one."""
+    if not np.isfinite(a).all():
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise ValueError(f"{name} must be finite; found NaN or inf at index {bad}{hint}")
 
 
 def _real(name: str, value: object, what: str, unit: str) -> float:

@@ -21,11 +21,13 @@ Conventions, fixed here once for all figures:
 
 The helpers live in one module per kind of figure: :mod:`~planar3dof.plotting.timeseries`
 (signals over time), :mod:`~planar3dof.plotting.workspace` (the arm in the plane),
-:mod:`~planar3dof.plotting.figures` (a task's figure and saving it) and
+:mod:`~planar3dof.plotting.figures` (a task's figure, numbers for its titles, saving it),
+:mod:`~planar3dof.plotting.diagrams` (block diagrams of the library's loops) and
 :mod:`~planar3dof.plotting.style` (colours, labels and legends shared by all).
 """
 
-from .figures import save_figure, task_figure
+from .diagrams import draw_ik_loop
+from .figures import format_numbers, save_figure, task_figure
 from .style import (
                          ARM_COLOR,
                          CARTESIAN_COLORS,
@@ -35,15 +37,33 @@ from .style import (
                          TARGET_COLOR,
 )
 from .timeseries import (
+                         mark_intervals,
+                         mark_times,
+                         plot_cases,
                          plot_energy,
                          plot_errors,
                          plot_joint_angles,
                          plot_joint_velocities,
+                         plot_quaternion,
+                         plot_sweep,
                          plot_tcp_orientation,
                          plot_tcp_position,
                          plot_torques,
+                         zoom_inset,
 )
-from .workspace import ArmArtists, StroboscopicArtists, draw_arm, plot_stroboscopic, update_arm
+from .workspace import (
+    ArmArtists,
+    StroboscopicArtists,
+    draw_arm,
+    plot_compliance_ellipse,
+    plot_joint_map,
+    plot_push_paths,
+    plot_stroboscopic,
+    plot_targets,
+    plot_tcp_trace,
+    plot_workspace_boundary,
+    update_arm,
+)
 
 __all__ = [
     "JOINT_COLORS",
@@ -64,6 +84,20 @@ __all__ = [
     "plot_tcp_orientation",
     "plot_errors",
     "plot_energy",
+    "plot_cases",
+    "plot_quaternion",
+    "mark_times",
+    "mark_intervals",
+    "zoom_inset",
+    "plot_joint_map",
+    "plot_compliance_ellipse",
+    "plot_push_paths",
+    "plot_sweep",
+    "plot_workspace_boundary",
+    "plot_targets",
+    "plot_tcp_trace",
+    "draw_ik_loop",
+    "format_numbers",
     "task_figure",
     "save_figure",
 ]

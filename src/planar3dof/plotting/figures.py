@@ -1,4 +1,4 @@
-"""Figures of a task: the titled layout and saving it as a PNG."""
+"""Figures of a task: the titled layout, numbers for its titles, and saving it as a PNG."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .style import (
-    _DPI,
-)
+from ..validation import count
 
-__all__ = ["task_figure", "save_figure"]
+__all__ = ["task_figure", "save_figure", "format_numbers"]
+
+_DPI = 120  # of the saved PNGs
 
 
 def task_figure(
@@ -59,9 +59,7 @@ def task_figure(
         raise ValueError(f"task must be a positive task number, got {task}")
     if not isinstance(title, str):
         raise ValueError(f"title must be a string, got {title!r}")
-    for name, value in (("nrows", nrows), ("ncols", ncols)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    nrows, ncols = count("nrows", nrows), count("ncols", ncols)
     if figsize is None:
         figsize = (min(6.4 * ncols, 12.8), 2.6 * nrows + 0.6)
     else:
@@ -116,3 +114,60 @@ def save_figure(fig: Figure, out_dir, name: str) -> Path:
     fig.savefig(path, dpi=_DPI, format="png")
     plt.close(fig)
     return path
+
+
+def format_numbers(values, fmt: str = ".3g", *, scale: float = 1.0, unit: str = "",
+                   inf: str | None = None) -> str:
+    """Numbers for a title or a note, joined by commas: ``"54.0 %, 5.5 %, 0.0 %"``.
+
+    Each value is multiplied by ``scale``, written with ``format(value, fmt)``
+    and followed by the unit, if one is given.
+
+    Parameters
+    ----------
+    values : float or array_like, shape (k,)
+        The numbers (NaN and inf allowed, see ``inf``).
+    fmt : str, default ".3g"
+        A format specification such as ``".1f"`` or ``".3g"``.
+    scale : float, default 1
+        Factor applied first: 100 for a fraction in percent, 1e3 for m in mm.
+    unit : str, default ""
+        Written after each number, e.g. ``"%"`` or ``"s"``.
+    inf : str, optional
+        Text for a value that is not finite, in place of number and unit, e.g.
+        ``"> 3 s"`` for a settling time beyond the record; by default such a
+        value is formatted like the others (``inf s``).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> format_numbers([0.54, 0.055, 0.0], ".1f", scale=100, unit="%")
+    '54.0 %, 5.5 %, 0.0 %'
+    >>> format_numbers([1.2, float("inf")], ".2f", unit="s", inf="> 3 s")
+    '1.20 s, > 3 s'
+    """
+    try:
+        a = np.atleast_1d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"values must be a number or a 1-D array of numbers, got {values!r}") \
+            from None
+    if a.ndim != 1:
+        raise ValueError(f"values must be a number or a 1-D array of numbers, got shape {a.shape}")
+    if not isinstance(fmt, str):
+        raise ValueError(f"fmt must be a format specification such as '.3g', got {fmt!r}")
+    try:
+        format(1.0, fmt)
+    except ValueError:
+        raise ValueError(f"fmt must be a format specification for numbers such as '.3g', "
+                         f"got {fmt!r}") from None
+    scale = float(scale)
+    if not np.isfinite(scale):
+        raise ValueError(f"scale must be finite, got {scale}")
+    if not isinstance(unit, str) or (inf is not None and not isinstance(inf, str)):
+        raise ValueError(f"unit and inf must be strings, got {unit!r} and {inf!r}")
+    suffix = f" {unit}" if unit else ""
+    return ", ".join(inf if inf is not None and not np.isfinite(v)
+                     else f"{format(scale * v, fmt)}{suffix}" for v in a)

@@ -10,6 +10,15 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
+from ..validation import (
+    check_flag,
+    constant_or_series,
+    series,
+    strings,
+    time_samples,
+    unit_interval,
+    vector,
+)
 from .style import (
     _TIME_LABEL,
     CARTESIAN_COLORS,
@@ -19,13 +28,7 @@ from .style import (
     _decorate,
     _indexed,
     _indexed_xy,
-    _is_numeric,
-    _labels,
     _legend,
-    _match,
-    _reference,
-    _samples,
-    _times,
 )
 
 __all__ = [
@@ -36,6 +39,12 @@ __all__ = [
     "plot_tcp_orientation",
     "plot_errors",
     "plot_energy",
+    "plot_cases",
+    "mark_times",
+    "plot_quaternion",
+    "mark_intervals",
+    "zoom_inset",
+    "plot_sweep",
 ]
 
 
@@ -123,7 +132,7 @@ def plot_torques(
     -------
     list of Line2D
     """
-    labels = _indexed(r"\tau") if labels is None else _labels(labels, 3)
+    labels = _indexed(r"\tau") if labels is None else strings("labels", labels, 3)
     return _plot_series(ax, t, tau, name="tau", labels=labels, colors=JOINT_COLORS,
                         ylabel="joint torque [N m]", reference=reference,
                         reference_label=reference_label, width=3)
@@ -164,12 +173,12 @@ def plot_tcp_position(
         With ``orientation=True`` the twin axes is ``lines[2].axes``.
     """
     _check_axes(ax)
-    t = _times(t)
-    x = _samples("x", x, (2, 3))
-    _match("x", x, t)
-    if orientation and x.shape[1] != 3:
+    t = time_samples("t", t)
+    x = series("x", x, (2, 3), len(t))
+    if check_flag("orientation", orientation) and x.shape[1] != 3:
         raise ValueError(f"orientation=True needs x of shape (N, 3) with phi, got {x.shape}")
-    ref = None if reference is None else _reference(reference, len(t), x.shape[1])
+    ref = None if reference is None else constant_or_series("reference", reference, len(t),
+                                                             x.shape[1])
     position = _draw(ax, t, x[:, :2], _indexed_xy(), CARTESIAN_COLORS[:2],
                      None if ref is None else ref[:, :2], reference_label)
     _decorate(ax, "TCP position [m]")
@@ -267,9 +276,8 @@ def plot_errors(
     """
     if not isinstance(unit, str) or not unit.strip():
         raise ValueError(f"unit must be a non-empty string such as 'm' or 'deg', got {unit!r}")
-    values_array = np.asarray(values, dtype=float) if _is_numeric(values) else None
-    k = 1 if values_array is None or values_array.ndim < 2 else values_array.shape[1]
-    labels = _labels([labels] if isinstance(labels, str) else labels, k)
+    k = series("values", values, None).shape[1]
+    labels = strings("labels", [labels] if isinstance(labels, str) else labels, k)
     if colors is None:
         colors = JOINT_COLORS if k <= 3 else [f"C{i % 10}" for i in range(k)]
     elif len(colors) != k:
@@ -300,16 +308,13 @@ def plot_energy(ax: Axes, t, kinetic, potential, total=None) -> list[Line2D]:
     list of Line2D
         Kinetic, potential, total.
     """
-    t = _times(t)
-    kinetic = _samples("kinetic", kinetic, 1)
-    potential = _samples("potential", potential, 1)
-    _match("kinetic", kinetic, t)
-    _match("potential", potential, t)
+    t = time_samples("t", t)
+    kinetic = series("kinetic", kinetic, 1, len(t))
+    potential = series("potential", potential, 1, len(t))
     if total is None:
         total = kinetic + potential
     else:
-        total = _samples("total", total, 1)
-        _match("total", total, t)
+        total = series("total", total, 1, len(t))
     values = np.hstack([kinetic, potential, total])
     return _plot_series(ax, t, values, name="energy", colors=ENERGY_COLORS, width=3,
                         labels=["kinetic $T$", "potential $U$", "total $T + U$"],
@@ -328,10 +333,10 @@ def _plot_series(ax, t, values, *, name, labels, colors, ylabel, width, scale=No
                  xlabel=_TIME_LABEL) -> list[Line2D]:
     """Validate, convert, draw and decorate one family of time series."""
     _check_axes(ax)
-    t = _times(t)
-    values = _samples(name, values, width)
-    _match(name, values, t)
-    ref = None if reference is None else _reference(reference, len(t), width)
+    t = time_samples("t", t)
+    values = series(name, values, width, len(t))
+    ref = None if reference is None else constant_or_series("reference", reference, len(t),
+                                                             width)
     if scale is not None:
         values = scale(values)
         ref = None if ref is None else scale(ref)
@@ -352,3 +357,388 @@ def _draw(ax, t, values, labels, colors, ref, reference_label="desired") -> _Dra
                               label="_nolegend_")[0] for i in range(values.shape[1])]
         proxy = [Line2D([], [], color="0.35", lw=1.3, ls="--", label=str(reference_label))]
     return _Drawn(lines, references, proxy)
+
+
+def plot_cases(
+    ax: Axes,
+    t,
+    cases,
+    *,
+    unit: str,
+    quantity: str,
+    xlabel: str = _TIME_LABEL,
+    colors=None,
+    styles=None,
+    log: bool | str = False,
+    floor: float | None = None,
+    ylim: tuple[float, float] | None = None,
+    title: str | None = None,
+    legend: str | None = "outside",
+) -> list[Line2D]:
+    """Plot one quantity for several named cases (runs, variants, methods) in one axes.
+
+    One line per case, labelled with its name; the y label reads
+    ``"<quantity> [<unit>]"``. Values are plotted as given (convert angles or
+    scale to mm yourself).
+
+    Parameters
+    ----------
+    ax : Axes
+    t : array_like, shape (N,)
+        Time in s, or any other non-decreasing abscissa (then pass ``xlabel``).
+    cases : mapping of str to array_like, shape (N,)
+        Case name -> values at ``t``, drawn in the mapping's order. NaN values are
+        left out (a gap in the line, e.g. where a formula failed); inf is refused.
+    unit : str
+        Unit of the values, e.g. ``"mm"``, ``"m$^2$"``, ``"-"``.
+    quantity : str
+        What is plotted, for the y label.
+    xlabel : str, default "time [s]"
+    colors : mapping of str to colour, or sequence of colours, optional
+        By case name or one per case; Matplotlib's cycle ``C0, C1, ...`` by default.
+    styles : mapping of str to dict or str, optional
+        Extra Line2D keywords by case name, e.g. ``{"linearised": {"ls": "--", "lw": 1.0}}``,
+        or just a line style such as ``"--"`` (default: solid, width 1.6).
+    log : bool or {"x", "y", "xy"}, default False
+        Logarithmic axes: True or "y" for the y axis, "x" for x, "xy" for both.
+    floor : float, optional
+        Values below it are drawn at ``floor`` (e.g. zeros, or errors below the
+        integration accuracy, on a log axis). Must be positive.
+    ylim : (float, float), optional
+        Limits of the y axis.
+    title : str, optional
+        Axes title (font size 10).
+    legend : str or None, default "outside"
+        "outside" puts the legend to the right of the axes, a Matplotlib
+        location such as ``"upper left"`` inside it, None draws none. It lists
+        every labelled artist of the axes, so markers or lines drawn before
+        (e.g. a threshold) appear in it too.
+
+    Returns
+    -------
+    list of Line2D
+        One per case, in order.
+
+    Examples
+    --------
+    The deviation of two runs from their target, in mm on a log scale::
+
+        plot_cases(ax, t, {"off": e_off * 1e3, "on": e_on * 1e3}, unit="mm",
+                   quantity="TCP deviation", log=True, floor=1e-6)
+    """
+    _check_axes(ax)
+    if not isinstance(unit, str) or not unit.strip():
+        raise ValueError(f"unit must be a non-empty string such as 'm' or 'deg', got {unit!r}")
+    t = time_samples("t", t)
+    if not hasattr(cases, "items") or len(cases) == 0:
+        raise ValueError(f"cases must be a non-empty mapping name -> values, got {cases!r}")
+    names = [str(name) for name in cases]
+    values = [_case_values(f"cases[{name!r}]", v, len(t)) for name, v in zip(names,
+                                                                            cases.values())]
+    if colors is None:
+        colors = [f"C{i % 10}" for i in range(len(names))]
+    elif hasattr(colors, "items"):
+        missing = [name for name in cases if name not in colors]
+        if missing:
+            raise ValueError(f"colors has no entry for the case(s) {missing}")
+        colors = [colors[name] for name in cases]
+    elif len(colors) != len(names):
+        raise ValueError(f"colors must have {len(names)} entries (one per case), "
+                         f"got {len(colors)}")
+    styles = {} if styles is None else styles
+    if not hasattr(styles, "items"):
+        raise ValueError(f"styles must be a mapping name -> dict of line keywords, got {styles!r}")
+    if log not in (False, True, "x", "y", "xy"):
+        raise ValueError(f"log must be False, True, 'x', 'y' or 'xy', got {log!r}")
+    if floor is not None:
+        floor = float(floor)
+        if not floor > 0.0:
+            raise ValueError(f"floor must be positive, got {floor}")
+        values = [np.maximum(v, floor) for v in values]
+    lines = []
+    for name, key, v, color in zip(names, cases, values, colors):
+        style = styles.get(key, {})
+        style = {"lw": 1.6, **({"ls": style} if isinstance(style, str) else style)}
+        lines.append(ax.plot(t, v, color=color, label=name, **style)[0])
+    if log in (True, "y", "xy"):
+        ax.set_yscale("log")
+    if log in ("x", "xy"):
+        ax.set_xscale("log")
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    _decorate(ax, f"{quantity} [{unit}]", xlabel)
+    if title is not None:
+        ax.set_title(title, fontsize=10)
+    if legend == "outside":
+        _legend(ax, None, outside=True)
+    elif legend is not None:
+        ax.legend(loc=legend, fontsize=9)
+    return lines
+
+
+def _case_values(name: str, value, n: int) -> np.ndarray:
+    """One case of :func:`plot_cases` as a float array (n,); NaN allowed (gaps), inf not."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+    series(name, np.where(np.isnan(a), 0.0, a), 1, n)  # shape, length and no inf
+    return a.reshape(-1)
+
+
+def plot_quaternion(
+    ax: Axes,
+    t,
+    q,
+    *,
+    components: Sequence[int] = (0, 1, 2, 3),
+    xlabel: str = _TIME_LABEL,
+    title: str | None = None,
+    legend: str | None = "lower left",
+) -> list[Line2D]:
+    r"""Plot the components of unit quaternions :math:`[\eta, \epsilon_1, \epsilon_2, \epsilon_3]`.
+
+    Over time, or over any other abscissa (an angle of a sweep). :math:`\eta`
+    is drawn black and bold, :math:`\epsilon_1, \epsilon_2, \epsilon_3` in
+    :data:`CARTESIAN_COLORS`, dashed, dotted and solid, so that components lying
+    on top of each other (for a turn about z, :math:`\epsilon_1 = \epsilon_2 = 0`)
+    stay apart in the legend and in print.
+
+    Parameters
+    ----------
+    ax : Axes
+    t : array_like, shape (N,)
+        Time in s, or another non-decreasing abscissa (then pass ``xlabel``).
+    q : array_like, shape (N, 4)
+        Quaternions, scalar first (dimensionless).
+    components : sequence of int, default (0, 1, 2, 3)
+        Which components to draw (0 is :math:`\eta`, 3 is :math:`\epsilon_3`).
+    xlabel : str, default "time [s]"
+    title : str, optional
+        Axes title (font size 10).
+    legend : str or None, default "lower left"
+        As in :func:`plot_cases`.
+
+    Returns
+    -------
+    list of Line2D
+        One per drawn component.
+    """
+    t = time_samples("t", t)
+    q = series("q", q, 4, len(t))
+    picked = [int(i) for i in components]
+    if not picked or any(i not in (0, 1, 2, 3) for i in picked) or len(set(picked)) < len(picked):
+        raise ValueError(f"components must be distinct indices out of 0, 1, 2, 3, got "
+                         f"{components!r}")
+    labels = [r"$\eta$", r"$\epsilon_1$", r"$\epsilon_2$", r"$\epsilon_3$"]
+    colors = ["k", *CARTESIAN_COLORS]
+    styles = [{"lw": 2.0}, {"ls": "--", "lw": 1.4}, {"ls": ":", "lw": 1.4}, {"lw": 2.0}]
+    return plot_cases(ax, t, {labels[i]: q[:, i] for i in picked}, unit="-",
+                      quantity="quaternion", xlabel=xlabel, colors=[colors[i] for i in picked],
+                      styles={labels[i]: styles[i] for i in picked}, title=title, legend=legend)
+
+
+def mark_times(axes, times, *, color="0.6", ls: str = ":", lw: float = 0.9) -> list[Line2D]:
+    """Mark event times (or any x positions) with thin vertical lines on one or several axes.
+
+    For the start and end of a move, a switch, an impact, a threshold crossing;
+    the lines are drawn behind the data.
+
+    Parameters
+    ----------
+    axes : Axes or iterable of Axes
+        For example ``axes[:, 0]`` of a :func:`task_figure`.
+    times : float or array_like, shape (k,)
+        The x positions, in the unit of the x axis (s for time series).
+    color, ls, lw
+        Line colour, style and width.
+
+    Returns
+    -------
+    list of Line2D
+        ``k`` lines per axes.
+    """
+    axes = [axes] if isinstance(axes, Axes) else list(np.ravel(np.asarray(axes, dtype=object)))
+    if not axes:
+        raise ValueError("axes must be an Axes or a non-empty collection of Axes")
+    for ax in axes:
+        _check_axes(ax)
+    times = series("times", np.atleast_1d(times), 1)[:, 0]
+    return [ax.axvline(x, color=color, ls=ls, lw=lw, zorder=0) for ax in axes for x in times]
+
+
+def mark_intervals(axes, intervals, *, labels=None, color="0.85", alpha: float = 0.5) -> list:
+    """Shade intervals of the x axis (a push, a contact, a hold) on one or several axes.
+
+    The shading is drawn behind the data; the optional labels are written
+    centred over each interval, just below the top of each axes.
+
+    Parameters
+    ----------
+    axes : Axes or iterable of Axes
+        For example ``axes[:, 0]`` of a :func:`task_figure`.
+    intervals : array_like, shape (k, 2)
+        Start and end of each interval in the unit of the x axis (s for time
+        series), start before end.
+    labels : k str, optional
+        One label per interval.
+    color : colour, default light grey
+    alpha : float in [0, 1], default 0.5
+        Opacity of the shading.
+
+    Returns
+    -------
+    list of Polygon
+        ``k`` shadings per axes, axes by axes.
+
+    Examples
+    --------
+    Two pushes of 1 s, with their names::
+
+        mark_intervals(ax, [[0.5, 1.5], [2.5, 3.5]], labels=["along x", "along y"])
+    """
+    axes = [axes] if isinstance(axes, Axes) else list(np.ravel(np.asarray(axes, dtype=object)))
+    if not axes:
+        raise ValueError("axes must be an Axes or a non-empty collection of Axes")
+    for ax in axes:
+        _check_axes(ax)
+    spans = series("intervals", intervals, 2)
+    if np.any(spans[:, 1] <= spans[:, 0]):
+        raise ValueError(f"intervals must have each start before its end, got {spans.tolist()}")
+    if labels is not None:
+        labels = strings("labels", labels, len(spans))
+    alpha = unit_interval("alpha", alpha)
+    shaded = []
+    for ax in axes:
+        for k, (a, b) in enumerate(spans):
+            shaded.append(ax.axvspan(a, b, color=color, alpha=alpha, lw=0, zorder=0))
+            if labels is not None:
+                ax.text(0.5 * (a + b), 0.96, labels[k], transform=ax.get_xaxis_transform(),
+                        ha="center", va="top", fontsize=9)
+    return shaded
+
+
+def zoom_inset(ax: Axes, lines, bounds=(0.56, 0.2, 0.41, 0.5), *, xlim=None, ylim=None,
+               title: str = "zoom") -> Axes:
+    """A magnified copy of some lines of ``ax`` in an inset axes.
+
+    Each line is drawn again in the inset with its data, colour, style and
+    width; horizontal and vertical lines (``axhline``, ``axvline``) stay lines
+    across the whole inset. Unless ``xlim`` and ``ylim`` are given, the inset's
+    limits fit the copied lines, so a small detail next to a large one gets
+    the whole inset.
+
+    Parameters
+    ----------
+    ax : Axes
+    lines : iterable of Line2D
+        Lines drawn in ``ax``, e.g. those returned by :func:`plot_errors`.
+    bounds : (float, float, float, float), default (0.56, 0.2, 0.41, 0.5)
+        Left, bottom, width and height of the inset in fractions of ``ax``.
+    xlim, ylim : (float, float), optional
+        Limits of the inset, in data units.
+    title : str, default "zoom"
+        Title of the inset (give the unit, e.g. ``"zoom [deg]"``).
+
+    Returns
+    -------
+    Axes
+        The inset.
+    """
+    _check_axes(ax)
+    lines = list(lines)
+    if not lines or not all(isinstance(line, Line2D) and line.axes is ax for line in lines):
+        raise ValueError("lines must be one or more Line2D drawn in ax")
+    bounds = vector("bounds", bounds, 4, "axes fractions (left, bottom, width, height)")
+    if np.any(bounds[2:] <= 0.0):
+        raise ValueError(f"bounds must have a positive width and height, got {bounds.tolist()}")
+    inset = ax.inset_axes(bounds)
+    for line in lines:
+        style = dict(color=line.get_color(), lw=line.get_linewidth(), ls=line.get_linestyle())
+        x, y = line.get_data()
+        if line.get_transform() == ax.get_yaxis_transform():  # axhline: x in axes fractions
+            inset.axhline(y[0], **style)
+        elif line.get_transform() == ax.get_xaxis_transform():  # axvline
+            inset.axvline(x[0], **style)
+        else:
+            inset.plot(x, y, **style)
+    if xlim is not None:
+        inset.set_xlim(*vector("xlim", xlim, 2))
+    if ylim is not None:
+        inset.set_ylim(*vector("ylim", ylim, 2))
+    inset.set_title(str(title), fontsize=9)
+    inset.tick_params(labelsize=9)
+    inset.grid(True, alpha=0.35)
+    return inset
+
+
+#: Line styles of the reference marks of :func:`plot_sweep`, in order.
+_MARK_STYLES = ("-", ":", "-.", (0, (5, 2, 1, 2, 1, 2)), "--")
+
+
+def plot_sweep(ax: Axes, values, counts, ok, *, cap: float, xlabel: str, ylabel: str,
+               marks=None, ok_label: str = "converged", failed_label: str | None = None,
+               log: bool = True) -> list[Line2D]:
+    """The outcome of a parameter sweep: a count per swept value, with the failures marked.
+
+    For example the iterations an iterative solver needs, over its gain. The
+    runs that succeeded are dots joined by a line; those that failed are
+    crosses drawn at ``cap``, the limit they ran into. Reference values of
+    the parameter (bounds, an optimum) are vertical black lines in distinct
+    styles, each listed in the legend with its value.
+
+    Parameters
+    ----------
+    ax : Axes
+    values : array_like, shape (n,)
+        The swept parameter, in the unit of ``xlabel``.
+    counts : array_like, shape (n,)
+        The count of each run (only those of successful runs are drawn).
+    ok : array_like of bool, shape (n,)
+        Which runs succeeded.
+    cap : float
+        Where the failed runs are drawn (e.g. the iteration limit).
+    xlabel, ylabel : str
+        Axis labels, "quantity [unit]".
+    marks : mapping of str to float, optional
+        Label -> parameter value of each reference line (at most 5).
+    ok_label : str, default "converged"
+    failed_label : str, optional
+        Legend entry of the crosses; ``"failed (drawn at <cap>)"`` by default.
+    log : bool, default True
+        Logarithmic y axis.
+
+    Returns
+    -------
+    list of Line2D
+        The line of successful runs, the crosses, then the reference lines.
+    """
+    _check_axes(ax)
+    values = series("values", values, 1)[:, 0]
+    counts = series("counts", counts, 1, len(values), times="values")[:, 0]
+    ok = np.asarray(ok)
+    if ok.dtype != bool or ok.shape != values.shape:
+        raise ValueError(f"ok must be an array of bool of shape {values.shape}, got dtype "
+                         f"{ok.dtype} and shape {ok.shape}")
+    cap = float(series("cap", [cap], 1)[0, 0])
+    marks = {} if marks is None else marks
+    if not hasattr(marks, "items") or len(marks) > len(_MARK_STYLES):
+        raise ValueError(f"marks must be a mapping label -> value with at most "
+                         f"{len(_MARK_STYLES)} entries, got {marks!r}")
+    check_flag("log", log)
+    failed_label = f"failed (drawn at {cap:g})" if failed_label is None else str(failed_label)
+    lines = [ax.plot(values[ok], counts[ok], "o-", color=JOINT_COLORS[0], ms=4,
+                     label=str(ok_label))[0],
+             ax.plot(values[~ok], np.full(int((~ok).sum()), cap), "x",
+                     color=CARTESIAN_COLORS[0], ms=7, mew=1.8, label=failed_label)[0]]
+    for (label, value), style in zip(marks.items(), _MARK_STYLES):
+        value = float(series(f"marks[{label!r}]", [value], 1)[0, 0])
+        lines.append(ax.axvline(value, color="black", ls=style, lw=1.2,
+                                label=f"{label} ({value:.3g})"))
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    _legend(ax, lines, outside=True)
+    return lines
