@@ -1,4 +1,4 @@
-"""Tests of planar3dof.control.base: composition, switching, switch times and resets."""
+"""Tests of planar3dof.control.base: composition, switching, switch times, declared blocks."""
 
 import math
 
@@ -11,7 +11,6 @@ from planar3dof.control import (
     JointPD,
     Switched,
     gravity_compensation,
-    reset,
     switch_times,
     zero_torque,
 )
@@ -26,14 +25,11 @@ def state(t=0.0):
     return RobotState(Arm(), Q, DQ, t)
 
 
-class Memory:
-    """A controller with memory that counts its resets."""
+class Declaring:
+    """A controller that declares a block of its own (as the IK controller does)."""
 
-    def __init__(self):
-        self.resets = []
-
-    def reset(self, t0=None, state=None, period=None):
-        self.resets.append((t0, period))
+    def __init__(self, name, block):
+        self.blocks = {name: block}
 
     def __call__(self, t, state):
         return np.ones(3)
@@ -90,13 +86,16 @@ def test_switch_times_are_found_through_nested_wrappers():
     assert switch_times(ControllerSum(pd=moving)) == (0.0, 1.0, 4.0)  # start, end, jump
 
 
-def test_reset_reaches_every_part_with_memory():
-    a, b = Memory(), Memory()
-    c = ControllerSum(a=a, g=gravity_compensation, b=Switched(b, off_at=math.inf))
-    c.reset(0.5, state(0.5), 0.001)
-    reset(c)  # no arguments: also fine
-    reset(zero_torque, 0.0, state(), None)  # no memory: nothing to do
-    assert a.resets == b.resets == [(0.5, 0.001), (None, None)]
+def test_declared_blocks_reach_the_top_through_every_wrapper():
+    a, b = object(), object()
+    c = ControllerSum(a=Declaring("x", a), g=gravity_compensation,
+                      b=Switched(Declaring("y", b), off_at=math.inf))
+    assert c.blocks == {"x": a, "y": b}
+    assert ControllerSum(g=gravity_compensation).blocks == {}
+    same = Declaring("x", a)
+    assert ControllerSum(p=same, q=same).blocks == {"x": a}  # one block, declared twice
+    with pytest.raises(ValueError, match="declares a block 'x'"):
+        ControllerSum(p=Declaring("x", a), q=Declaring("x", b)).blocks  # noqa: B018
 
 
 def test_joint_pd_regulates_to_a_constant_and_tracks_a_trajectory():

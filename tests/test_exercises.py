@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from checkouts import make_checkout, task_script
 from planar3dof.course.exercises import (
     RECORD_NAME,
     digest,
@@ -26,7 +27,6 @@ from planar3dof.course.exercises import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 
 def raised_messages(text: str) -> list[str]:
@@ -181,10 +181,17 @@ def test_a_block_that_breaks_the_syntax_is_rejected():
         make_exercise(source, 2)
 
 
-@pytest.mark.parametrize("number", [0, 26, "5"])
+@pytest.mark.parametrize("number", [0, -1, "5", 5.0, True])
 def test_bad_task_number_is_rejected(number):
-    with pytest.raises(ValueError, match="task"):
+    with pytest.raises(ValueError, match="task_number must be a positive integer"):
         make_exercise("x = 1\n", number)
+
+
+def test_any_task_number_names_its_blanks():
+    """No list of tasks: the number a script's header gives is the one its messages name."""
+    source = "def f():\n    # BEGIN SOLUTION the answer\n    x = 1\n    # END SOLUTION\n"
+    assert raised_messages(make_exercise(source, 26)) == ["Task 26: the answer"]
+    assert raised_messages(make_exercise(source, 131)) == ["Task 131: the answer"]
 
 
 words = st.text("abcxyz0123456789'\"\\:().,-", min_size=0, max_size=14).map(lambda w: "w" + w)
@@ -237,11 +244,7 @@ def test_random_scripts_give_valid_exercises_with_the_expected_messages(segments
 
 
 def checkout_with_fixture(folder: Path) -> Path:
-    (folder / "solutions").mkdir(parents=True)
-    (folder / "pyproject.toml").write_text('[project]\nname = "planar3dof"\n')
-    shutil.copy(FIXTURES / "task_gravity_sweep.py",
-                folder / "solutions" / "task01_gravity_sweep.py")
-    return folder
+    return make_checkout(folder, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
 
 
 def test_make_exercises_is_deterministic_removes_stale_files_and_keeps_others(tmp_path):
@@ -306,10 +309,13 @@ def test_a_students_edits_are_never_overwritten_or_deleted(tmp_path):
 
 def test_make_exercises_rejects_bad_names_and_bad_markers_before_writing(tmp_path):
     root = checkout_with_fixture(tmp_path)
-    (root / "solutions" / "task02_broken.py").write_text("# END SOLUTION\n")
-    with pytest.raises(ValueError, match=r"task02_broken.py: line 1: END SOLUTION"):
+    (root / "solutions" / "task02_broken.py").write_text(task_script(2, body="# END SOLUTION\n"))
+    with pytest.raises(ValueError, match=r"task02_broken.py: line 5: END SOLUTION"):
         make_exercises(root / "solutions", root / "exercises")
     assert not (root / "exercises").exists()
+    (root / "solutions" / "task02_broken.py").write_text("# no header\n")
+    with pytest.raises(ValueError, match=r"task02_broken.py: no module docstring"):
+        make_exercises(root / "solutions", root / "exercises")
     (root / "solutions" / "task02_broken.py").unlink()
     (root / "solutions" / "taskhelpers.py").write_text("x = 1\n")
     with pytest.raises(ValueError, match="taskNN_<name>.py"):

@@ -17,18 +17,33 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from checkouts import make_checkout
+from planar3dof.course.checkout import task_file_number
 from planar3dof.course.exercises import generated_exercises, solution_blocks
-from planar3dof.course.grading import CHECKS, FunctionCheck, TaskChecks, block_hints, compare
+from planar3dof.course.grading import (
+    CHECKS,
+    UNREGISTERED,
+    FunctionCheck,
+    TaskChecks,
+    block_hints,
+    checks_for,
+    compare,
+    find_submissions,
+    is_registered,
+    tasks_with_blanks,
+)
 from planar3dof.course.grading.checks import (
     _Mismatch,
     loop_numbers,
     run_function_check,
     run_loop_check,
 )
-from planar3dof.course.tasks import TASKS, load_task, solution_path
+from planar3dof.course.runner import load_task
+from planar3dof.course.tasks import find_tasks, solution_path
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "solutions"
+TASKS = find_tasks(ROOT)
 
 
 # ---------------------------------------------------------------- compare
@@ -95,6 +110,28 @@ def test_every_function_with_a_blank_is_checked(task):
             f"the block at line {block.begin} is not inside a checked function")
 
 
+def test_a_task_without_registered_checks_is_graded_by_its_loop_alone(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py",
+                                    "task04_failing.py": "task_failing.py",
+                                    "task26_reach.py": "task_new.py"})
+    assert tasks_with_blanks(root) == [1, 26]  # task 4 has nothing to fill in
+    assert is_registered(5) and not is_registered(26)
+    assert checks_for(5) is CHECKS[5]
+    assert checks_for(26) is UNREGISTERED
+    assert UNREGISTERED.functions == () and UNREGISTERED.loop
+    for bad in (0, -1, "26", True):
+        with pytest.raises(ValueError, match="positive integer"):
+            checks_for(bad)
+    exercises = tmp_path / "exercises"
+    exercises.mkdir()
+    for name in ("task01_gravity_sweep.py", "task04_failing.py", "task26_reach.py"):
+        shutil.copy(root / "solutions" / name, exercises / name)
+    found = find_submissions([exercises], root)
+    assert [(s.task, s.path.name) for s in found] == [(1, "task01_gravity_sweep.py"),
+                                                        (26, "task26_reach.py")]
+    assert [s.task for s in find_submissions([exercises], root, [26, 4])] == [26]
+
+
 def test_block_hints_name_the_lab_problem():
     hints = block_hints((SOLUTIONS / "task05_joint_pd.py").read_text(encoding="utf-8"))
     assert hints["pd_controller"].startswith("Problem 2.2.1: ")
@@ -106,7 +143,7 @@ def test_block_hints_name_the_lab_problem():
 
 @pytest.fixture(scope="module")
 def references():
-    return {t.number: load_task(solution_path(t.number, ROOT)) for t in TASKS}
+    return {t.number: t.load() for t in TASKS}
 
 
 @pytest.fixture(scope="module")
@@ -115,7 +152,7 @@ def exercises(tmp_path_factory):
     modules = {}
     for name, text in generated_exercises(SOLUTIONS).items():
         (folder / name).write_text(text, encoding="utf-8")
-        modules[int(name[4:6])] = load_task(folder / name)
+        modules[task_file_number(name)] = load_task(folder / name)
     return modules
 
 
@@ -243,6 +280,31 @@ def test_the_loop_check_reports_a_changed_number(tmp_path):
     assert bad.status == "fail" and "b[1] is 2" in bad.detail
     missing = run_loop_check(spec, module, {"c": 1.0}, tmp_path, task=5)
     assert missing.status == "fail" and "'c'" in missing.detail
+
+
+def test_each_call_gets_the_same_case_afresh():
+    """The student's function cannot change the reference's inputs, nor the other way round;
+    inputs need not be copyable (a generator here)."""
+    seen = []
+
+    def inputs(rng):
+        values = rng.normal(size=3)
+        return [float(v) for v in values], (v for v in values)  # a list and a generator
+
+    def theirs(values, stream):
+        seen.append((list(values), list(stream)))
+        values.clear()  # change the inputs: the other call must not see it
+        return 1.0
+
+    mine = lambda values, stream: seen.append((list(values), list(stream))) or 1.0  # noqa: E731
+    student, reference = type("S", (), {"f": staticmethod(mine)}), \
+        type("R", (), {"f": staticmethod(theirs)})
+    result = run_function_check(FunctionCheck("f", inputs, cases=3), student, reference, task=1)
+    assert result.status == "pass", result.detail
+    assert len(seen) == 6
+    for (ref_values, ref_stream), (my_values, my_stream) in zip(seen[::2], seen[1::2]):
+        assert ref_values == my_values == ref_stream == my_stream and len(my_values) == 3
+    assert seen[0] != seen[2]  # each case is a new draw
 
 
 def test_a_function_check_reports_errors_and_exits_of_the_students_code(references):

@@ -1,4 +1,4 @@
-"""Tests of the task registry and the script machinery (planar3dof.course.tasks)."""
+"""Tests of the checkout, the task registry and the script runner (planar3dof.course)."""
 
 from __future__ import annotations
 
@@ -11,51 +11,126 @@ from pathlib import Path
 
 import pytest
 
-from planar3dof.course import tasks
-from planar3dof.course.tasks import (
-    TASKS,
+from checkouts import FIXTURES, make_checkout, task_script
+from planar3dof.course import checkout
+from planar3dof.course.checkout import (
+    QUICK_FIGURES,
     checkout_root,
-    figures_of,
     find_root,
-    get_task,
-    load_task,
     output_dir,
-    run_script,
+    task_file_number,
+)
+from planar3dof.course.runner import figures_of, load_task, run_script
+from planar3dof.course.tasks import (
+    TaskScriptError,
+    find_tasks,
+    get_task,
+    read_header,
     solution_path,
+    tasks_in,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
-# Lab sections by task range, written out independently of the registry's table.
+# The lab's sections by task range, written out independently of the scripts' headers.
 SECTION_RANGES = {"3.1": (1, 3), "3.2": (4, 9), "3.3": (10, 12), "3.4": (13, 14),
                   "3.5": (15, 17), "3.6": (18, 21), "3.7": (22, 25)}
 
 
-def make_checkout(folder: Path, scripts: dict[str, str] | None = None) -> Path:
-    """A minimal checkout: pyproject naming planar3dof, solutions/ with the given fixtures."""
-    (folder / "solutions").mkdir(parents=True)
-    (folder / "pyproject.toml").write_text('[project]\nname = "planar3dof"\n')
-    for name, fixture in (scripts or {}).items():
-        shutil.copy(FIXTURES / fixture, folder / "solutions" / name)
-    return folder
-
-
-def test_registry_lists_the_25_tasks_in_order_with_their_sections():
-    assert [t.number for t in TASKS] == list(range(1, 26))
+def test_the_registry_of_this_checkout_holds_the_lab_tasks_with_their_sections():
+    tasks = find_tasks(ROOT)
+    assert [t.number for t in tasks] == list(range(1, 26))
     for section, (first, last) in SECTION_RANGES.items():
-        assert [t.number for t in TASKS if t.section == section] == list(range(first, last + 1))
-    titles = [t.title for t in TASKS]
-    assert len(set(titles)) == 25 and all(t.strip() == t and t for t in titles)
-    assert TASKS[1].title == "Free motion from the start pose"
-    assert TASKS[24].title == "Observer behaviour for several gains"
-    assert get_task(7) is TASKS[6] and get_task(7).prefix == "task07"
+        assert [t.number for t in tasks if t.section == section] == list(range(first, last + 1))
+    titles = [t.title for t in tasks]
+    assert len(set(titles)) == len(tasks) and all(t.strip() == t and t for t in titles)
+    assert tasks[1].title == "Free motion from the start pose"
+    assert tasks[24].title == "Observer behaviour for several gains"
+    assert get_task(7, ROOT) == tasks[6] and get_task(7, ROOT).prefix == "task07"
+    assert all(t.path == ROOT / "solutions" / t.path.name for t in tasks)
+    assert tasks[4].load().main.__name__ == "main"
 
 
 @pytest.mark.parametrize("bad", [0, 26, -1, "3", 2.0, True, None])
-def test_get_task_rejects_non_task_numbers(bad):
+def test_get_task_rejects_numbers_without_a_task(bad):
     with pytest.raises(ValueError, match="task"):
-        get_task(bad)
+        get_task(bad, ROOT)
+
+
+def test_a_task_is_its_script_and_its_header(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py",
+                                    "task26_reach.py": "task_new.py"})
+    solutions = root / "solutions"
+    (solutions / "task100_extra.py").write_text(task_script(100, "Task one hundred", "4.2"))
+    (solutions / "notes.txt").write_text("not a script")
+    (solutions / "helpers.py").write_text("x = 1\n")  # not task*.py: not the registry's
+    tasks = find_tasks(root)
+    assert [(t.number, t.section) for t in tasks] == [(1, "3.1"), (26, "3.1"), (100, "4.2")]
+    assert tasks[1].title == "Reach of the stretched arm" and tasks[1].prefix == "task26"
+    assert tasks[2].title == "Task one hundred" and tasks[2].prefix == "task100"
+    assert get_task(26, root).path == solutions / "task26_reach.py"
+    with pytest.raises(ValueError, match=r"there is no task 2: .* \(the tasks there: 1, 26, 100\)"):
+        get_task(2, root)
+    # the registry follows the folder: a script added later is found at once
+    (solutions / "task27_later.py").write_text(task_script(27, "Added later"))
+    assert [t.number for t in find_tasks(root)] == [1, 26, 27, 100]
+    assert find_tasks(root) is find_tasks(root)  # read once while nothing changes
+
+
+def test_only_the_header_line_is_read_not_the_code(tmp_path):
+    script = tmp_path / "task05_broken.py"
+    script.write_text("# a comment first\n" + task_script(5, "Broken code", "3.2",
+                                                         "def main(:\n"))
+    task = read_header(script)
+    assert (task.number, task.title, task.section) == (5, "Broken code", "3.2")
+
+
+@pytest.mark.parametrize(("name", "text", "words"), [
+    ("task5_short.py", task_script(5), ["taskNN_<name>.py"]),
+    ("task005_long.py", task_script(5), ["taskNN_<name>.py"]),
+    ("task00_zero.py", task_script(0), ["taskNN_<name>.py"]),
+    ("task-1_x.py", task_script(1), ["taskNN_<name>.py"]),
+    ("task05_x.py", "x = 1\n", ["task05_x.py", "no module docstring", "'Task 5 - <title>"]),
+    ("task05_x.py", '"""Joint PD regulation."""\n', ["task05_x.py", "does not parse",
+                                                     "'Joint PD regulation.'"]),
+    ("task05_x.py", '"""Task 5: Joint PD (lab 3.2)."""\n', ["does not parse"]),
+    ("task05_x.py", '"""Task 5 - Joint PD (lab 3.2)"""\n', ["does not parse"]),
+    ("task05_x.py", '"""Task 5 - Joint PD (section 3.2)."""\n', ["does not parse"]),
+    ("task05_x.py", '"""Task 5 -  (lab 3.2)."""\n', ["does not parse"]),
+    ("task05_x.py", task_script(6), ["file name says task 5", "header says 'Task 6'"]),
+    ("task05_x.py", '"""Task 5 - never closed (lab 3.2).\n', ["no module docstring"]),
+])
+def test_a_header_that_does_not_parse_is_reported_with_the_file_name(tmp_path, name, text,
+                                                                     words):
+    script = tmp_path / name
+    script.write_text(text)
+    with pytest.raises(TaskScriptError) as info:
+        read_header(script)
+    for word in words:
+        assert word in str(info.value), str(info.value)
+    (tmp_path / "solutions").mkdir()
+    shutil.move(script, tmp_path / "solutions" / name)
+    with pytest.raises(TaskScriptError, match=name.replace(".", r"\.")):
+        tasks_in(tmp_path / "solutions")
+
+
+def test_two_scripts_of_one_task_are_an_error_naming_both(tmp_path):
+    root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
+    (root / "solutions" / "task01_other.py").write_text(task_script(1, "Another one"))
+    with pytest.raises(TaskScriptError) as info:
+        find_tasks(root)
+    assert "task 1 has two scripts" in str(info.value)
+    assert "task01_gravity_sweep.py" in str(info.value) and "task01_other.py" in str(info.value)
+
+
+@pytest.mark.parametrize(("name", "number"), [
+    ("task01_x.py", 1), ("task26_new_task.py", 26), ("task100_x.py", 100), ("task05_a1_b.py", 5),
+    ("task5_x.py", None), ("task005_x.py", None), ("task00_x.py", None), ("task05.py", None),
+    ("task05_x.txt", None), ("task05_.py", None), ("xtask05_x.py", None), ("task05_x-y.py", None),
+])
+def test_task_file_numbers_follow_the_naming_rule(name, number):
+    assert task_file_number(name) == number
+    assert task_file_number(Path("some") / "folder" / name) == number
 
 
 def test_find_root_searches_upwards_from_start(tmp_path):
@@ -73,7 +148,7 @@ def test_find_root_defaults_to_the_working_directory(tmp_path, monkeypatch):
 
 
 def test_find_root_falls_back_to_the_package_location(tmp_path):
-    if ROOT not in Path(tasks.__file__).resolve().parents:
+    if ROOT not in Path(checkout.__file__).resolve().parents:
         pytest.skip("planar3dof is not installed in editable mode from this checkout")
     assert find_root(tmp_path) == ROOT  # tmp_path itself is outside any checkout
 
@@ -82,7 +157,8 @@ def test_find_root_ignores_other_projects_and_says_what_to_do(tmp_path, monkeypa
     other = tmp_path / "other"
     (other / "solutions").mkdir(parents=True)
     (other / "pyproject.toml").write_text('[project]\nname = "not-planar3dof"\n')
-    monkeypatch.setattr(tasks, "__file__", str(tmp_path / "site" / "planar3dof" / "tasks.py"))
+    monkeypatch.setattr(checkout, "__file__",
+                        str(tmp_path / "site" / "planar3dof" / "course" / "checkout.py"))
     with pytest.raises(FileNotFoundError, match="--root"):
         find_root(other / "solutions")
 
@@ -97,13 +173,14 @@ def test_checkout_root_checks_an_explicit_root(tmp_path):
 def test_solution_path_finds_the_script_of_a_task(tmp_path):
     root = make_checkout(tmp_path, {"task01_gravity_sweep.py": "task_gravity_sweep.py"})
     (root / "solutions" / "task10_notes.txt").write_text("not a script")
-    assert solution_path(1, root) == root / "solutions" / "task01_gravity_sweep.py"
+    assert solution_path(1, root) == (root / "solutions" / "task01_gravity_sweep.py").resolve()
     assert solution_path(10, root) is None
-    assert solution_path(2, root) is None
-    with pytest.raises(ValueError):
-        solution_path(26, root)
+    assert solution_path(26, root) is None
+    for bad in (0, -3, "1", 1.0, True):
+        with pytest.raises(ValueError, match="positive integer"):
+            solution_path(bad, root)
     shutil.copy(FIXTURES / "task_failing.py", root / "solutions" / "task01_other.py")
-    with pytest.raises(ValueError, match="several scripts"):
+    with pytest.raises(TaskScriptError, match="task01_other.py"):  # its header says Task 4
         solution_path(1, root)
 
 
@@ -328,7 +405,7 @@ def test_a_quick_run_of_a_solution_script_leaves_the_reference_figures_alone(tmp
 def test_the_quick_figure_folder_of_the_checkout_is_git_ignored():
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
-    probe = (tasks.QUICK_FIGURES / "task01_x.png").as_posix()
+    probe = (QUICK_FIGURES / "task01_x.png").as_posix()
     out = subprocess.run(["git", "check-ignore", "-q", "--no-index", probe], cwd=ROOT)
     assert out.returncode == 0, f"{probe} is not git-ignored"
 
@@ -371,13 +448,17 @@ def test_repository_task_scripts_follow_the_conventions(folder):
     scripts = sorted((ROOT / folder).glob("task*.py"))
     if not scripts:
         pytest.skip(f"{folder}/ has no task scripts yet")
+    headers = {t.path.name: t for t in tasks_in(ROOT / folder)}  # every header parses
+    assert sorted(headers) == [s.name for s in scripts]
+    if folder == "exercises":  # an exercise keeps the header of its solution
+        solutions = {t.path.name: t for t in find_tasks(ROOT)}
+        for name, task in headers.items():
+            if name in solutions:
+                assert (task.number, task.title, task.section) == (
+                    solutions[name].number, solutions[name].title, solutions[name].section)
     for script in scripts:
-        number = int(script.name[4:6])
-        assert script.name.startswith(f"{get_task(number).prefix}_"), script.name
         text = script.read_text(encoding="utf-8")
         tree = ast.parse(text)
-        title_line = (ast.get_docstring(tree) or "").splitlines()[0]
-        assert get_task(number).title.lower() in title_line.lower(), script.name
         tail = [line for line in text.splitlines() if line.strip()][-3:]
         assert tail == SCRIPT_BOTTOM.splitlines(), f"{script.name} must end with run_script(main)"
         (main,) = [node for node in tree.body
@@ -388,7 +469,7 @@ def test_repository_task_scripts_follow_the_conventions(folder):
 
 
 def test_numbers_table_shows_names_values_and_units():
-    from planar3dof.course.tasks import number_paths, numbers_table
+    from planar3dof.course.numbers import number_paths, numbers_table
 
     result = {
         "Kp": [181.3456, 45.9, 5.3],

@@ -1,7 +1,8 @@
 """Fixtures for the reference task scripts: imported once, run headless in quick mode once.
 
-* ``taskN`` (N = 1 ... 25): the solution script of task N as a module (imported
-  once per session; tests call its functions);
+* ``taskN`` for every task of the checkout (its scripts' headers, read when
+  this file is imported): the solution script of task N as a module
+  (imported once per session; tests call its functions);
 * ``run_task(N)``: the numbers of task N's quick run, computed once per session
   into a temporary folder, after checking that every figure it lists was
   written there under the task's name. Each call returns a deep copy, so a
@@ -16,15 +17,16 @@ import pytest
 
 matplotlib.use("Agg")
 
-from planar3dof.course.tasks import TASKS, load_task, solution_path  # noqa: E402
+from planar3dof.course.tasks import find_tasks, get_task  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[2]  # the checkout, however planar3dof is installed
+TASKS = find_tasks(ROOT)
 _modules: dict = {}
 
 
 def _script(number: int):
     if number not in _modules:
-        _modules[number] = load_task(solution_path(number, ROOT))
+        _modules[number] = get_task(number, ROOT).load()
     return _modules[number]
 
 

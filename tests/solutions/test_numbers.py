@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
-from planar3dof.course.tasks import TASKS, number_paths, numbers_table
+from planar3dof.course.numbers import number_paths, numbers_table
+from planar3dof.course.tasks import find_tasks
 from planar3dof.course.units import TASK_UNITS, UNITS, units_of
+
+TASKS = find_tasks(Path(__file__).resolve().parents[2])
 
 #: Units a script may use: SI and derived units as text, degrees at the edges, "" for a pure
 #: number, a count, a flag or a text.

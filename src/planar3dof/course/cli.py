@@ -2,18 +2,22 @@
 
 ::
 
-    planar3dof list                        the 25 tasks and which have a script
+    planar3dof list                        the tasks, read from the headers of solutions/
     planar3dof run 2 5 7 [--quick]         run task scripts, figures to <root>/figures
-    planar3dof run all [--jobs 2]          every implemented task, in parallel
+    planar3dof run all [--jobs 2]          every task, in parallel
     planar3dof make-exercises              regenerate exercises/ from solutions/
     planar3dof check [PATH ...]            grade exercise files against the solutions
     planar3dof demo                        the model at the start pose of Task 2
 
 ``--root DIR`` names the project checkout (default: found from the working
-directory, see :func:`planar3dof.course.tasks.find_root`). Without a command the
-model printout of ``demo`` is shown. Exit status: 0 on success, 1 if a task
-or the generation failed, 2 for a usage error (unknown or unimplemented task,
-no checkout).
+directory, see :func:`planar3dof.course.checkout.find_root`). The tasks are
+the scripts ``solutions/taskNN_<name>.py`` (:mod:`planar3dof.course.tasks`).
+A full run (without ``--quick``) also records the numbers each task returned
+in ``numbers.json`` next to the figures (``<root>/figures/numbers.json``, or
+in the ``--out`` folder), see :func:`planar3dof.course.numbers.record_numbers`.
+Without a command the model printout of ``demo`` is shown. Exit status: 0 on
+success, 1 if a task or the generation failed, 2 for a usage error (unknown
+task, a script with a bad header, no checkout).
 """
 
 from __future__ import annotations
@@ -31,18 +35,10 @@ from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 
-from .tasks import (
-    QUICK_FIGURES,
-    TASKS,
-    _display_path,
-    _use_agg,
-    checkout_root,
-    figures_of,
-    get_task,
-    load_task,
-    numbers_table,
-    solution_path,
-)
+from .checkout import QUICK_FIGURES, checkout_root, display_path
+from .numbers import NUMBERS_FILE, numbers_table, record_numbers, result_numbers
+from .runner import figures_of, load_task, use_agg
+from .tasks import TaskScriptError, find_tasks, get_task
 
 __all__ = ["main", "build_parser", "TaskOutcome", "run_task"]
 
@@ -72,7 +68,10 @@ class TaskOutcome:
     details : str
         The traceback of the failure (empty if ``ok``).
     numbers : str
-        The returned numbers as a table (:func:`planar3dof.course.tasks.numbers_table`).
+        The returned numbers as a table (:func:`planar3dof.course.numbers.numbers_table`).
+    values : dict
+        The returned numbers as JSON data, figures left out
+        (:func:`planar3dof.course.numbers.result_numbers`; empty if not ``ok``).
     """
 
     number: int
@@ -82,6 +81,7 @@ class TaskOutcome:
     error: str = ""
     details: str = ""
     numbers: str = ""
+    values: dict = field(default_factory=dict)
 
 
 def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) -> TaskOutcome:
@@ -96,7 +96,8 @@ def run_task(number: int, script: str | Path, out_dir: str | Path, quick: bool) 
         result = module.main(out_dir=out_dir, quick=quick)
         figures = [str(p) for p in figures_of(result, Path(script).name)]
         numbers = numbers_table(result, task=number)
-        return TaskOutcome(number, True, time.perf_counter() - start, figures, numbers=numbers)
+        return TaskOutcome(number, True, time.perf_counter() - start, figures, numbers=numbers,
+                           values=result_numbers(result))
     except (Exception, SystemExit) as exc:
         return TaskOutcome(number, False, time.perf_counter() - start,
                            error=_one_line(exc), details=traceback.format_exc())
@@ -120,16 +121,20 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--root", metavar="DIR", default=argparse.SUPPRESS, help=root_help)
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    commands.add_parser("list", parents=[common], help="list the tasks and which are implemented",
-                        description="List the 25 lab tasks and whether a solution script exists.")
+    commands.add_parser("list", parents=[common], help="list the tasks",
+                        description="List the tasks: the scripts solutions/taskNN_<name>.py, "
+                                    "with the title and lab section of their headers.")
 
     run = commands.add_parser(
         "run", parents=[common], help="run task scripts and save their figures",
-        description="Run the solution scripts of the given tasks (or 'all' implemented ones); "
-                    "independent tasks run in parallel worker processes.")
-    run.add_argument("tasks", nargs="+", metavar="N", help="task numbers 1..25, or 'all'")
+        description="Run the solution scripts of the given tasks (or of 'all'); independent "
+                    "tasks run in parallel worker processes. A full run (without --quick) also "
+                    f"records the numbers each task returned in {NUMBERS_FILE} in the folder of "
+                    "the figures.")
+    run.add_argument("tasks", nargs="+", metavar="N",
+                     help="task numbers (see 'planar3dof list'), or 'all'")
     run.add_argument("--out", metavar="DIR", default=None,
-                     help="folder for the figures (default: <root>/figures)")
+                     help="folder for the figures and numbers.json (default: <root>/figures)")
     run.add_argument("--quick", action="store_true", help="short runs (fewer cases, shorter "
                      "simulations)")
     run.add_argument("--jobs", "-j", metavar="J", type=_positive_int, default=2,
@@ -193,7 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             print(f"\nCommands: list, run, make-exercises, check, demo (see '{_PROG} --help').")
         return 0
-    except (_UsageError, FileNotFoundError) as exc:
+    except (_UsageError, FileNotFoundError, TaskScriptError) as exc:
         _error(str(exc))
         return 2
     except KeyboardInterrupt:
@@ -206,52 +211,50 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    try:
-        root = checkout_root(args.root)
-    except FileNotFoundError as exc:
-        root = None
-        note = str(exc)
-    statuses = {}
-    for task in TASKS:
-        if root is None:
-            statuses[task.number] = "unknown"
-        else:
-            statuses[task.number] = ("implemented" if solution_path(task.number, root)
-                                     else "not implemented")
-    width = max(len(task.title) for task in TASKS)
-    print(f"{'task':>4}  {'title':<{width}}  section  status")
-    for task in TASKS:
+    root = checkout_root(args.root)
+    tasks = find_tasks(root)
+    if not tasks:
+        print(f"no tasks yet: {display_path(root / 'solutions')} has no taskNN_<name>.py script")
+        return 0
+    width = max(len(task.title) for task in tasks)
+    print(f"{'task':>4}  {'title':<{width}}  section  script")
+    for task in tasks:
         print(f"{task.number:>4}  {task.title:<{width}}  {task.section:<7}  "
-              f"{statuses[task.number]}")
-    if root is None:
-        _error(f"cannot tell which tasks are implemented: {note}")
+              f"{display_path(task.path)}")
     return 0
 
 
 def _run(args: argparse.Namespace) -> int:
     root = checkout_root(args.root)
     numbers = _task_numbers(args.tasks, root)
-    scripts = {n: solution_path(n, root) for n in numbers}
+    scripts = {n: get_task(n, root).path for n in numbers}
     if args.out:
         out_dir = Path(args.out).expanduser().resolve()
     elif args.quick:  # a short run never replaces the reference figures
         out_dir = root / QUICK_FIGURES
-        print(f"--quick: short runs, figures go to {_display_path(out_dir)}/ (only a full run "
+        print(f"--quick: short runs, figures go to {display_path(out_dir)}/ (only a full run "
               f"writes the reference figures in figures/)")
     else:
         out_dir = root / "figures"
     if out_dir.exists() and not out_dir.is_dir():
         raise _UsageError(f"--out {args.out} exists and is not a folder")
-    _use_agg()  # before any task script imports pyplot
+    use_agg()  # before any task script imports pyplot
     total = time.perf_counter()
     outcomes = []
+    record = None
     for outcome in _outcomes(numbers, scripts, out_dir, args.quick, args.jobs):
         print(_progress_line(outcome), flush=True)
         if outcome.numbers and not args.brief:
             print(outcome.numbers, flush=True)
         if not outcome.ok and args.verbose and outcome.details:
             print(outcome.details.rstrip(), flush=True)
+        if outcome.ok and not args.quick:  # after each task: an interrupted run keeps its part
+            record = record_numbers(out_dir, {outcome.number: outcome.values})
         outcomes.append(outcome)
+    if record is not None:
+        recorded = sum(o.ok for o in outcomes)
+        print(f"recorded the numbers of {recorded} task{'s' if recorded != 1 else ''} in "
+              f"{display_path(record)}")
     failed = [o.number for o in outcomes if not o.ok]
     seconds = time.perf_counter() - total
     if failed:
@@ -266,12 +269,12 @@ def _run(args: argparse.Namespace) -> int:
 
 def _task_numbers(tokens: Sequence[str], root: Path) -> list[int]:
     """Sorted, distinct task numbers from the command line; every one has a script."""
-    implemented = [t.number for t in TASKS if solution_path(t.number, root)]
     if [t.lower() for t in tokens] == ["all"]:
-        if not implemented:
-            raise _UsageError(f"no task is implemented yet: {root / 'solutions'} has no "
-                              f"taskNN_*.py script")
-        return implemented
+        tasks = find_tasks(root)
+        if not tasks:
+            raise _UsageError(f"no tasks yet: {root / 'solutions'} has no taskNN_<name>.py "
+                              f"script")
+        return [t.number for t in tasks]
     numbers = set()
     for token in tokens:
         if token.lower() == "all":
@@ -279,20 +282,20 @@ def _task_numbers(tokens: Sequence[str], root: Path) -> list[int]:
         try:
             number = int(token)
         except ValueError:
-            raise _UsageError(f"'{token}' is not a task number (1 to {len(TASKS)}) "
-                              f"or 'all'") from None
-        try:
-            get_task(number)
-        except ValueError as exc:
-            raise _UsageError(str(exc)) from None
-        numbers.add(number)
-    missing = sorted(numbers - set(implemented))
-    if missing:
-        which = ", ".join(str(n) for n in missing)
-        files = ", ".join(f"task{n:02d}_*.py" for n in missing)
-        raise _UsageError(f"task{'s' if len(missing) > 1 else ''} {which} not implemented yet "
-                          f"(no {files} in {root / 'solutions'}); see '{_PROG} list'")
+            raise _UsageError(f"'{token}' is not a task number or 'all' "
+                              f"(see '{_PROG} list')") from None
+        numbers.add(_known_task(number, root))
     return sorted(numbers)
+
+
+def _known_task(number: int, root: Path) -> int:
+    """``number`` if the checkout has that task, else a usage error naming the tasks it has."""
+    try:
+        return get_task(number, root).number
+    except TaskScriptError:
+        raise
+    except ValueError as exc:
+        raise _UsageError(f"{exc}; see '{_PROG} list'") from None
 
 
 def _outcomes(numbers: list[int], scripts: dict, out_dir: Path, quick: bool, jobs: int):
@@ -303,7 +306,7 @@ def _outcomes(numbers: list[int], scripts: dict, out_dir: Path, quick: bool, job
         return
     workers = min(jobs, len(numbers))
     executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                   initializer=_use_agg)
+                                   initializer=use_agg)
     try:
         futures: list[tuple[int, Future]] = [
             (n, executor.submit(run_task, n, str(scripts[n]), str(out_dir), quick))
@@ -325,7 +328,7 @@ def _progress_line(outcome: TaskOutcome) -> str:
         return head + outcome.error
     if not outcome.figures:
         return head + "(no figures)"
-    return head + ", ".join(_display_path(Path(p)) for p in outcome.figures)
+    return head + ", ".join(display_path(Path(p)) for p in outcome.figures)
 
 
 def _make_exercises(args: argparse.Namespace) -> int:
@@ -335,23 +338,25 @@ def _make_exercises(args: argparse.Namespace) -> int:
     solutions, exercises = root / "solutions", root / "exercises"
     try:
         update = make_exercises(solutions, exercises, force=args.force)
-    except ValueError as exc:
+    except TaskScriptError:  # the registry's rules: reported like a usage error
+        raise
+    except ValueError as exc:  # a marker error: the generation failed
         _error(str(exc))
         return 1
     for path in update.written:
         count = len(solution_blocks((solutions / path.name).read_text(encoding="utf-8")))
-        print(f"wrote {_display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
+        print(f"wrote {display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
     for path, backup in update.replaced:
-        print(f"replaced {_display_path(path)}; your version is kept as {_display_path(backup)}")
+        print(f"replaced {display_path(path)}; your version is kept as {display_path(backup)}")
     for path in update.removed:
-        print(f"removed {_display_path(path)} (its solution is gone, and it was not edited)")
+        print(f"removed {display_path(path)} (its solution is gone, and it was not edited)")
     for path in update.kept + update.kept_stale:
-        print(f"kept {_display_path(path)}: you edited it, so it was left alone "
+        print(f"kept {display_path(path)}: you edited it, so it was left alone "
               f"(--force replaces it and keeps a copy)")
     if update.unchanged and not (update.written or update.replaced or update.kept):
         print(f"{len(update.unchanged)} exercises already up to date")
     if not update.exercises:
-        print(f"no task scripts in {_display_path(solutions)} yet: no exercises to write")
+        print(f"no task scripts in {display_path(solutions)} yet: no exercises to write")
     return 0
 
 
@@ -387,22 +392,36 @@ def _error(message: str) -> None:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from .grading import DEFAULT_TIMEOUT, find_submissions, grade, report, summary
+    from .grading import (
+        DEFAULT_TIMEOUT,
+        find_submissions,
+        grade,
+        is_registered,
+        report,
+        summary,
+        tasks_with_blanks,
+    )
 
     root = checkout_root(args.root)
     paths = args.paths or [root / "exercises"]
-    tasks = _task_filter(args.tasks)
+    tasks = _task_filter(args.tasks, root)
     try:
         submissions = find_submissions(paths, root, tasks)
+    except TaskScriptError:
+        raise
     except ValueError as exc:
         raise _UsageError(str(exc)) from None
     if not submissions:
-        from .grading import CHECKS
-
-        without = [str(t) for t in (tasks or []) if t not in CHECKS]
+        gradable = tasks_with_blanks(root)
+        without = [str(t) for t in (tasks or []) if t not in gradable]
         why = (f"task {', '.join(without)} has no blanks" if without
                else "no task file matches --task")
         raise _UsageError(f"nothing to check: {why}")
+    for number in sorted({s.task for s in submissions if not is_registered(s.task)}):
+        module = f"section_{get_task(number, root).section.replace('.', '_')}.py"
+        print(f"no checks registered for task {number}: its functions are not checked one by "
+              f"one, only its closed loop (the quick run of main) against the reference's; "
+              f"register checks in planar3dof/course/grading/{module}")
     by_student = any(s.student for s in submissions)
     count = len(submissions)
     print(f"checking {count} task file{'s' if count != 1 else ''} "
@@ -424,12 +443,16 @@ def _check(args: argparse.Namespace) -> int:
         target = Path(args.json).expanduser()
         target.write_text(json.dumps(summary(results, seed=args.seed), indent=1) + "\n",
                           encoding="utf-8")
-        print(f"wrote {_display_path(target)}")
+        print(f"wrote {display_path(target)}")
     return 0 if results and all(r.passed for r in results) else 1
 
 
-def _task_filter(tokens: Sequence[str] | None) -> list[int] | None:
-    """Task numbers from ``--task`` values such as ``5``, ``1-4`` or ``5,7``."""
+def _task_filter(tokens: Sequence[str] | None, root: Path) -> list[int] | None:
+    """Task numbers from ``--task`` values such as ``5``, ``1-4`` or ``5,7``.
+
+    The numbers given (a range's two ends) must be tasks of the checkout
+    ``root``; a range stands for the tasks between them that it has.
+    """
     if not tokens:
         return None
     numbers: set[int] = set()
@@ -442,13 +465,15 @@ def _task_filter(tokens: Sequence[str] | None) -> list[int] | None:
                               f"or a list (5,7)") from None
         for number in (low, high):
             try:
-                get_task(number)
+                get_task(number, root)
+            except TaskScriptError:
+                raise
             except ValueError as exc:
                 raise _UsageError(f"--task {token}: {exc}") from None
         if low > high:
             raise _UsageError(f"--task {token}: a range goes from the lower number up, e.g. "
                               f"{high}-{low}")
-        numbers.update(range(low, high + 1))
+        numbers.update(t.number for t in find_tasks(root) if low <= t.number <= high)
     return sorted(numbers)
 
 

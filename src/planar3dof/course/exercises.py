@@ -47,7 +47,7 @@ import tokenize
 from dataclasses import dataclass
 from pathlib import Path
 
-from .tasks import get_task
+from .tasks import tasks_in
 
 __all__ = ["SolutionBlock", "solution_blocks", "text_solutions", "make_exercise", "make_exercises",
            "ExerciseUpdate", "generated_exercises", "read_record", "digest", "RECORD_NAME"]
@@ -58,7 +58,6 @@ _HINT = re.compile(r"^#\s*HINT:")
 _TEXT_BEGIN = re.compile(r"^\s*BEGIN SOLUTION\s*$")
 _TEXT_END = re.compile(r"^\s*END SOLUTION\s*$")
 _REFERENCE = re.compile(r"^\(\s*(?P<ref>(?:Problems?|Tasks?)\b[^)]*?)\s*\)(?P<desc>.*)$")
-_SCRIPT_NAME = re.compile(r"^task(?P<number>\d\d)_.+\.py$")
 _LINE_LENGTH = 100
 
 # Lint codes that removing solution code can raise in an exercise: an import used only
@@ -204,7 +203,7 @@ def make_exercise(source_text: str, task_number: int, *, source_name: str | None
     source_text : str
         Python source of the reference script.
     task_number : int
-        The task, 1 ... 25, named in the messages.
+        The task (a positive integer), named in the messages.
     source_name : str, optional
         The script's file name, e.g. ``"task05_joint_pd.py"``, named in the header.
 
@@ -220,7 +219,8 @@ def make_exercise(source_text: str, task_number: int, *, source_name: str | None
         For a bad ``task_number``, the marker errors of :func:`solution_blocks`
         (with line numbers), or if the exercise would not be valid Python.
     """
-    get_task(task_number)
+    if isinstance(task_number, bool) or not isinstance(task_number, int) or task_number < 1:
+        raise ValueError(f"task_number must be a positive integer, got {task_number!r}")
     blocks = solution_blocks(source_text)
     lines = source_text.splitlines()
     header_at = _docstring_end(source_text, lines)
@@ -287,31 +287,30 @@ class ExerciseUpdate:
 
 
 def generated_exercises(solutions_dir: str | Path) -> dict[str, str]:
-    """The student version of every ``task*.py`` in ``solutions_dir``, by file name, in memory.
+    """The student version of every task script in ``solutions_dir``, by file name, in memory.
+
+    The scripts are those of the task registry
+    (:func:`planar3dof.course.tasks.tasks_in`): every ``task*.py`` must be
+    named ``taskNN_<name>.py`` and begin with its header line.
 
     Raises
     ------
     FileNotFoundError
         If ``solutions_dir`` is not a folder.
     ValueError
-        Naming the file, for a script name other than ``taskNN_<name>.py`` or
-        any error of :func:`make_exercise`.
+        Naming the file, for a bad script name or header, two scripts of one
+        task, or any error of :func:`make_exercise`.
     """
     solutions_dir = Path(solutions_dir)
     if not solutions_dir.is_dir():
         raise FileNotFoundError(f"solutions_dir {solutions_dir} is not a folder")
     generated: dict[str, str] = {}
-    for path in sorted(solutions_dir.glob("task*.py")):
-        match = _SCRIPT_NAME.match(path.name)
-        if match is None:
-            raise ValueError(f"{path}: task scripts must be named taskNN_<name>.py, "
-                             f"NN = 01 ... 25")
+    for task in tasks_in(solutions_dir):
         try:
-            generated[path.name] = make_exercise(
-                path.read_text(encoding="utf-8"), int(match.group("number")),
-                source_name=path.name)
+            generated[task.path.name] = make_exercise(
+                task.path.read_text(encoding="utf-8"), task.number, source_name=task.path.name)
         except ValueError as exc:
-            raise ValueError(f"{path}: {exc}") from None
+            raise ValueError(f"{task.path}: {exc}") from None
     return generated
 
 

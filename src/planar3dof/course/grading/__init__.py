@@ -19,10 +19,24 @@ script ``solutions/taskNN_<name>.py`` and runs the task's checks
 A file that raises, hangs, exits, floods the terminal, returns the wrong
 shape or is missing gets its own clear result, and the grader goes on with
 the next. The student's file is only read, never written.
+
+Only tasks whose reference script has blanks are graded. A new task that
+has blanks but no entry in :data:`CHECKS` yet is graded with
+:data:`UNREGISTERED`: the loop check alone, with the default tolerances of
+:class:`TaskChecks`, and ``planar3dof check`` says so in one line ("no checks
+registered for task N"). Its functions are checked one by one once the task
+registers :class:`FunctionCheck` entries in the module of its lab section.
 """
 
 from .checks import STATUSES, CheckResult, FunctionCheck, TaskChecks, compare
-from .registry import CHECKS, block_hints, checks_for
+from .registry import (
+    CHECKS,
+    UNREGISTERED,
+    block_hints,
+    checks_for,
+    is_registered,
+    tasks_with_blanks,
+)
 from .runner import (
            DEFAULT_TIMEOUT,
            OUTPUT_LIMIT,
@@ -33,6 +47,7 @@ from .runner import (
            summary,
 )
 
-__all__ = ["CHECKS", "STATUSES", "CheckResult", "FunctionCheck", "TaskChecks", "Submission",
-           "DEFAULT_TIMEOUT", "OUTPUT_LIMIT", "block_hints", "checks_for", "compare",
-           "find_submissions", "grade", "report", "summary"]
+__all__ = ["CHECKS", "UNREGISTERED", "STATUSES", "CheckResult", "FunctionCheck", "TaskChecks",
+           "Submission", "DEFAULT_TIMEOUT", "OUTPUT_LIMIT", "block_hints", "checks_for",
+           "is_registered", "tasks_with_blanks", "compare", "find_submissions", "grade",
+           "report", "summary"]

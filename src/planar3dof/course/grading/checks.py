@@ -15,7 +15,6 @@ here never catch what the student's code does to the process (a hang, an
 
 from __future__ import annotations
 
-import copy
 import sys
 import traceback
 import zlib
@@ -26,7 +25,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ..tasks import _LABELS, _is_records, _walk_numbers
+from ..numbers import LABELS, is_records, walk_numbers
 
 __all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "LOOP_LABEL", "compare",
            "run_function_check", "run_loop_check", "loop_numbers"]
@@ -48,7 +47,9 @@ class FunctionCheck:
         Name of a top-level function of the task script.
     inputs : callable ``inputs(rng) -> tuple``
         One random case: the positional arguments, drawn from the seeded
-        ``numpy.random.Generator``. Each case is deep-copied for each call.
+        ``numpy.random.Generator``. Each case is drawn twice from the same
+        generator state, once for each call, so that neither function can
+        change the other's inputs (and the inputs need not be copyable).
     call : callable ``call(function, *args) -> output``, optional
         How to call it, e.g. build a controller and evaluate it at a state;
         default ``function(*args)``.
@@ -299,10 +300,9 @@ def run_function_check(check: FunctionCheck, student: ModuleType, reference: Mod
     rng = np.random.default_rng([seed, task, _stable_hash(check.label)])
     worst = 0.0
     for case in range(check.cases):
-        args = check.inputs(rng)
-        expected = _call(check, theirs, copy.deepcopy(args))
+        expected = _call(check, theirs, _draw(check, rng, again=True))
         try:
-            got = _call(check, mine, copy.deepcopy(args))
+            got = _call(check, mine, _draw(check, rng))
         except NotImplementedError:
             return CheckResult(task, label, "not implemented",
                                detail="the blank still raises NotImplementedError", hint=where)
@@ -321,6 +321,16 @@ def run_function_check(check: FunctionCheck, student: ModuleType, reference: Mod
                                detail=f"case {case + 1} of {check.cases}: {exc.args[0]}",
                                hint=hint)
     return CheckResult(task, label, "pass", worst)
+
+
+def _draw(check: FunctionCheck, rng: np.random.Generator, *, again: bool = False) -> tuple:
+    """One case of ``check.inputs``; with ``again`` the generator is set back, so that the
+    next draw gives the same case afresh."""
+    state = rng.bit_generator.state
+    args = check.inputs(rng)
+    if again:
+        rng.bit_generator.state = state
+    return args
 
 
 def _call(check: FunctionCheck, function, args: tuple):
@@ -355,22 +365,22 @@ def _error_line(exc: BaseException, where: ModuleType | str | Path | None = None
 def loop_numbers(result: Mapping) -> dict[str, object]:
     """The comparable entries of a ``main`` result, by dotted path.
 
-    The rows of :func:`planar3dof.course.tasks.numbers_table`, with each element of
+    The rows of :func:`planar3dof.course.numbers.numbers_table`, with each element of
     a sub-table under its own name (``"cases.soft.overshoot"``, or
     ``"cases.0.overshoot"`` for unnamed elements); numbers, arrays, flags and
     strings are kept as they are.
     """
     numbers: dict[str, object] = {}
-    for path, value in _walk_numbers(result):
-        if not (isinstance(value, list) and _is_records(value)):
+    for path, value in walk_numbers(result):
+        if not (isinstance(value, list) and is_records(value)):
             numbers[path] = value
             continue
-        labels = [next((str(r[k]) for k in _LABELS if k in r), str(i))
+        labels = [next((str(r[k]) for k in LABELS if k in r), str(i))
                   for i, r in enumerate(value)]
         if len(set(labels)) < len(labels):  # names repeat: count instead
             labels = [str(i) for i in range(len(value))]
         for label, record in zip(labels, value):
-            fields = {k: v for k, v in record.items() if k not in _LABELS}
+            fields = {k: v for k, v in record.items() if k not in LABELS}
             numbers.update({f"{path}.{label}.{key}": item
                             for key, item in loop_numbers(fields).items()})
     return numbers

@@ -1,11 +1,19 @@
-"""The checks of every task, and the lab reference of each function's blank."""
+"""The checks of every task, and the lab reference of each function's blank.
+
+The lab's tasks register their checks in :data:`CHECKS`, one module per lab
+section (``section_3_1`` ... ``section_3_7``, each with a dict ``CHECKS``
+merged here). A task with blanks that registered nothing (a task just added
+to ``solutions/``) is graded with :data:`UNREGISTERED`: its quick run of
+``main`` against the reference's, and no function checks.
+"""
 
 from __future__ import annotations
 
 import ast
+from pathlib import Path
 
 from ..exercises import solution_blocks
-from ..tasks import get_task
+from ..tasks import find_tasks
 from . import (
     section_3_1,
     section_3_2,
@@ -17,27 +25,59 @@ from . import (
 )
 from .checks import TaskChecks
 
-__all__ = ["CHECKS", "checks_for", "block_hints"]
+__all__ = ["CHECKS", "UNREGISTERED", "checks_for", "is_registered", "tasks_with_blanks",
+           "block_hints"]
 
-#: The checks of each task, by task number (every task with a solution block has an entry).
+#: The checks of each task, by task number (each of the lab's tasks with a solution block has
+#: an entry; a test fails otherwise).
 CHECKS: dict[int, TaskChecks] = {}
 for _section in (section_3_1, section_3_2, section_3_3, section_3_4, section_3_5, section_3_6,
                  section_3_7):
     CHECKS.update(_section.CHECKS)
 
 
+#: The checks of a task that registered none: the loop check alone, with default tolerances.
+UNREGISTERED = TaskChecks(functions=())
+
+
 def checks_for(task: int) -> TaskChecks:
-    """The checks of ``task``.
+    """The checks of ``task``: its entry in :data:`CHECKS`, else :data:`UNREGISTERED`.
 
     Raises
     ------
     ValueError
-        If ``task`` is not a task number, or the grader has no checks for it.
+        If ``task`` is not a positive integer.
     """
-    get_task(task)
-    if task not in CHECKS:
-        raise ValueError(f"the grader has no checks for task {task} yet")
-    return CHECKS[task]
+    if isinstance(task, bool) or not isinstance(task, int) or task < 1:
+        raise ValueError(f"task must be a positive integer, got {task!r}")
+    return CHECKS.get(task, UNREGISTERED)
+
+
+def is_registered(task: int) -> bool:
+    """Whether the grader has checks registered for ``task`` in :data:`CHECKS`."""
+    return task in CHECKS
+
+
+def tasks_with_blanks(root: str | Path) -> list[int]:
+    """The tasks of the checkout ``root`` whose reference script has solution blocks.
+
+    These are the tasks ``planar3dof check`` grades: a task without blanks has
+    nothing for a student to fill in.
+
+    Raises
+    ------
+    ValueError
+        For a bad script name, header or marker, naming the file.
+    """
+    numbers = []
+    for task in find_tasks(root):
+        try:
+            blocks = solution_blocks(task.path.read_text(encoding="utf-8"))
+        except ValueError as exc:
+            raise ValueError(f"{task.path}: {exc}") from None
+        if blocks:
+            numbers.append(task.number)
+    return numbers
 
 
 def block_hints(source_text: str) -> dict[str, str]:

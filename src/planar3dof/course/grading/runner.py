@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -27,9 +26,10 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..tasks import TASKS, _display_path, solution_path
+from ..checkout import display_path, task_file_number
+from ..tasks import solution_path
 from .checks import LOOP_LABEL, CheckResult
-from .registry import CHECKS, checks_for
+from .registry import checks_for, tasks_with_blanks
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
            "OUTPUT_LIMIT", "DEFAULT_TIMEOUT"]
@@ -38,7 +38,6 @@ __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
 DEFAULT_TIMEOUT = 120.0
 #: Bytes a file may print to stdout and stderr before its process is stopped.
 OUTPUT_LIMIT = 1_000_000
-_TASK_FILE = re.compile(r"^task(?P<number>\d\d)_\w*\.py$")
 
 
 @dataclass(frozen=True)
@@ -66,9 +65,9 @@ class Submission:
 def _task_files(folder: Path) -> dict[int, list[Path]]:
     files: dict[int, list[Path]] = {}
     for path in sorted(folder.glob("task*.py")):
-        match = _TASK_FILE.match(path.name)
-        if match and 1 <= int(match["number"]) <= len(TASKS):
-            files.setdefault(int(match["number"]), []).append(path)
+        number = task_file_number(path.name)
+        if number is not None:
+            files.setdefault(number, []).append(path)
     return files
 
 
@@ -77,7 +76,7 @@ def _submission_folder(folder: Path) -> Path:
     holds them (a submission unpacked as ``alice/exercises/task05_...py``)."""
     if _task_files(folder):
         return folder
-    below = {p.parent for p in folder.rglob("task*.py") if _TASK_FILE.match(p.name)}
+    below = {p.parent for p in folder.rglob("task*.py") if task_file_number(p.name)}
     return below.pop() if len(below) == 1 else folder
 
 
@@ -94,7 +93,7 @@ def _folder_submissions(folder: Path, student: str, tasks: Sequence[int],
             found = same or found
         if not found:
             rows.append(Submission(student, number, None,
-                                   f"no task{number:02d}_*.py in {_display_path(folder)}"))
+                                   f"no task{number:02d}_*.py in {display_path(folder)}"))
         elif len(found) > 1:
             names = ", ".join(p.name for p in found)
             rows.append(Submission(student, number, None,
@@ -108,10 +107,11 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
                      tasks: Sequence[int] | None = None) -> list[Submission]:
     """The files to grade, for the paths given to ``planar3dof check``.
 
-    Each path is a task file ``taskNN_<name>.py`` (graded for its task), a
-    folder of task files (e.g. ``exercises/``: graded for every task that has
-    blanks, or for those of ``tasks``; a task without a file is reported
-    missing), or a
+    Only tasks whose reference script in ``root`` has blanks are graded
+    (:func:`~planar3dof.course.grading.registry.tasks_with_blanks`), all of
+    them or those of ``tasks``. Each path is a task file ``taskNN_<name>.py``
+    (graded for its task), a folder of task files (e.g. ``exercises/``: graded
+    for every such task; a task without a file is reported missing), or a
     folder of student folders (each subfolder is one student; its task files
     may also sit in the one folder below it that has any). With several
     paths, each file's or folder's name stands for the student, so that their
@@ -122,10 +122,11 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
     FileNotFoundError
         If a path does not exist.
     ValueError
-        If a file is not a task script, or a folder holds neither task files
-        nor folders.
+        If a file is not a task script, a folder holds neither task files
+        nor folders, or a reference script has a bad header or marker.
     """
-    wanted = sorted(CHECKS) if tasks is None else sorted(set(tasks) & set(CHECKS))
+    gradable = tasks_with_blanks(root)
+    wanted = gradable if tasks is None else sorted(set(tasks) & set(gradable))
     rows: list[Submission] = []
     several = len(paths) > 1  # then name each file's folder, so that rows stay apart
     for given in paths:
@@ -133,11 +134,10 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
         if not path.exists():
             raise FileNotFoundError(f"PATH {given} does not exist")
         if path.is_file():
-            match = _TASK_FILE.match(path.name)
-            if match is None:
+            number = task_file_number(path.name)
+            if number is None:
                 raise ValueError(f"PATH {given} is not a task script: expected a file named "
                                  f"taskNN_<name>.py or a folder")
-            number = int(match["number"])
             if number in wanted:
                 student = path.resolve().parent.name if several else ""
                 rows.append(Submission(student, number, path.resolve()))
@@ -160,7 +160,9 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
 
 
 @dataclass
-class _Run:
+class _WorkerRun:
+    """What one worker process reported, and how it ended."""
+
     events: list[dict] = field(default_factory=list)
     returncode: int | None = None
     timed_out: bool = False
@@ -176,13 +178,13 @@ def _worker_env() -> dict[str, str]:
     return env
 
 
-def _run_worker(job: dict, timeout: float, scratch: Path) -> _Run:
+def _run_worker(job: dict, timeout: float, scratch: Path) -> _WorkerRun:
     """Run one worker process; stop it on timeout or when it prints more than OUTPUT_LIMIT."""
     job_file = scratch / "job.json"
     events_file = scratch / "events.jsonl"
     job = {**job, "events": str(events_file), "scratch": str(scratch)}
     job_file.write_text(json.dumps(job), encoding="utf-8")
-    run = _Run()
+    run = _WorkerRun()
     start = time.perf_counter()
     process = subprocess.Popen(
         [sys.executable, "-m", "planar3dof.course.grading.worker", str(job_file)],
@@ -241,7 +243,7 @@ def _reference_key(script: Path) -> str:
     import numpy
     import scipy
 
-    package = Path(__file__).resolve().parent.parent
+    package = Path(__file__).resolve().parents[2]  # all of planar3dof, the library included
     digest = hashlib.sha256(script.read_bytes())
     for source in sorted(package.rglob("*.py")):
         digest.update(source.read_bytes())
@@ -283,10 +285,10 @@ def _labels(task: int) -> list[str]:
     return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
 
 
-def _results_of(submission: Submission, run: _Run, timeout: float) -> list[CheckResult]:
+def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list[CheckResult]:
     """One result per check of the task, whatever the worker managed to report."""
     task, student = submission.task, submission.student
-    file = _display_path(submission.path) if submission.path else ""
+    file = display_path(submission.path) if submission.path else ""
     reported: dict[str, CheckResult] = {}
     running = None
     for event in run.events:
@@ -347,7 +349,7 @@ def _grade_one(submission: Submission, reference: tuple[Path | None, str], root:
                 for label in _labels(task)]
     expected, problem = reference
     if expected is None:
-        file = _display_path(submission.path)
+        file = display_path(submission.path)
         return [CheckResult(task, label, "error", None, f"cannot grade: {problem}",
                             "a problem of the grader's installation, not of the student",
                             student, file) for label in _labels(task)]

@@ -24,23 +24,9 @@ import sys
 import time
 from pathlib import Path
 
+from ..numbers import jsonable
+
 __all__ = ["main"]
-
-
-def _jsonable(value):
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 class _Events:
@@ -48,7 +34,7 @@ class _Events:
         self._file = open(path, "a", encoding="utf-8")  # noqa: SIM115 (kept open on purpose)
 
     def send(self, event: str, **fields) -> None:
-        self._file.write(json.dumps({"event": event, **_jsonable(fields)}) + "\n")
+        self._file.write(json.dumps({"event": event, **jsonable(fields)}) + "\n")
         self._file.flush()
 
 
@@ -60,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from ..tasks import load_task
+    from ..runner import load_task
     from .checks import LOOP_LABEL, run_function_check, run_loop_check
     from .registry import block_hints, checks_for
 
