@@ -73,7 +73,7 @@ END SOLUTION
 import numpy as np
 from scipy.optimize import brentq
 
-from planar3dof import Arm, ArmParams, RobotState, simulate
+from planar3dof import Arm, ArmParams, RobotState, plotting, simulate
 from planar3dof.control import (
     ControllerSum,
     NullspaceDamping,
@@ -81,13 +81,6 @@ from planar3dof.control import (
     gravity_compensation,
 )
 from planar3dof.course import output_dir
-from planar3dof.plotting import (
-    plot_errors,
-    plot_stroboscopic,
-    plot_torques,
-    save_figure,
-    task_figure,
-)
 
 K_S = 200.0  # J/m^4 (m is in m^2), gain of the avoidance potential
 M0 = 0.2  # m^2, the avoidance acts below this manipulability
@@ -100,6 +93,8 @@ D_N = 2.0  # N m s/rad, nullspace damping (Task 15)
 FRICTION = (0.0, 0.0, 0.0)  # N m s/rad
 T_FINAL = 2.5  # s
 GRID_STEP_DEG = 5.0  # resolution of the manipulability maps
+CASES = {"avoidance off": None, "dynamically consistent": "dynamically_consistent",
+         "Moore-Penrose": "moore_penrose"}  # figure 3: name -> projector (full run only: MP)
 
 
 # %% The potential, the manipulability with its gradient, and the avoidance torque
@@ -149,15 +144,6 @@ def avoidance_torque(state, k_s: float, m0: float, projector: str) -> np.ndarray
     return tau
 
 
-def singularity_avoidance(k_s: float, m0: float, projector: str):
-    """The avoidance as a controller ``(t, state) -> tau``."""
-
-    def controller(t, state):
-        return avoidance_torque(state, k_s, m0, projector)
-
-    return controller
-
-
 def avoidance_in_the_loop(x_d, projector: str | None) -> ControllerSum:
     """The controller of figure 3: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
 
@@ -167,56 +153,51 @@ def avoidance_in_the_loop(x_d, projector: str | None) -> ControllerSum:
     """
     # BEGIN SOLUTION (Problem 2.5.7) the avoidance in the loop, with the controller of Task 15
     # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d),
-    # HINT: NullspaceDamping(D_n, projector), gravity_compensation, and your
-    # HINT: singularity_avoidance(...) as "avoidance" (figure 3 reads tau_parts["avoidance"])
+    # HINT: NullspaceDamping(D_n, projector), gravity_compensation, and, as "avoidance" (figure
+    # HINT: 3 reads tau_parts["avoidance"]), a controller (t, state) -> your torque above
     parts = {"impedance": TranslationalImpedance(K_T, D_T, x_d),
              "nullspace_damping": NullspaceDamping(D_N, "dynamically_consistent"),
              "gravity": gravity_compensation}
     if projector is not None:
-        parts["avoidance"] = singularity_avoidance(K_S, M0, projector)
+        parts["avoidance"] = lambda t, state: avoidance_torque(state, K_S, M0, projector)
     # END SOLUTION
     return ControllerSum(**parts)
 
 
-# %% Evaluation along a line of configurations
+# %% Simulation and figures
 def line_configurations(alpha: np.ndarray) -> np.ndarray:
     """Joint angles [q1, alpha, alpha] in rad, shape (N, 3), for alpha in rad."""
     return np.column_stack([np.full_like(alpha, np.deg2rad(LINE_Q1_DEG)), alpha, alpha])
 
 
-# %% Simulation and figures
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
+    m_of = lambda q: manipulability_and_gradient(arm, q)[0]  # noqa: E731, m^2
+    # figure 1: the two manipulability maps over (q2, q3), q1 = 0
     step = np.deg2rad(2 * GRID_STEP_DEG if quick else GRID_STEP_DEG)
-
-    # figure 1: the two manipulability maps
     angles = np.linspace(-np.pi, np.pi, int(round(2 * np.pi / step)) + 1)
-    q2, q3 = np.meshgrid(angles, angles, indexing="ij")
-    grid = np.stack([np.zeros_like(q2), q2, q3], axis=-1)
-    m_map = np.array([[manipulability_and_gradient(arm, q)[0] for q in row] for row in grid])
+    grid = np.stack([np.zeros((len(angles),) * 2), *np.meshgrid(angles, angles, indexing="ij")],
+                    axis=-1)
+    m_map = np.array([[m_of(q) for q in row] for row in grid])
     m_pose = np.abs(np.linalg.det(arm.jacobian(grid)))  # lab eq. (14): |det J|, 3x3
 
     # figure 2: along the line towards the stretched arm
     alpha = np.deg2rad(np.linspace(*LINE_ALPHA_DEG, 50 if quick else 99))
     line = line_configurations(alpha)
-    m_line, grad_line = map(np.array, zip(*(manipulability_and_gradient(arm, q) for q in line)))
+    m_line = np.array([m_of(q) for q in line])
     V_line = np.array([avoidance_potential(m, K_S, M0) for m in m_line])
     states = [RobotState(arm, q, np.zeros(3)) for q in line]
-    tau0_line = np.array([avoidance_torque(s, K_S, M0, "none") for s in states])
-    tau_line = np.array([avoidance_torque(s, K_S, M0, PROJECTOR) for s in states])
+    tau0_line, tau_line = (np.array([avoidance_torque(s, K_S, M0, p) for s in states])
+                           for p in ("none", PROJECTOR))
     # dV/dalpha from the torque (tau0 = -dV/dq, dq/dalpha = [0, 1, 1]) and by differences
-    dV_torque = -(tau0_line[:, 1] + tau0_line[:, 2])
-    dV_differences = np.gradient(V_line, alpha)
+    dV_torque, dV_differences = -(tau0_line[:, 1] + tau0_line[:, 2]), np.gradient(V_line, alpha)
     # where the line crosses m = M0, and V and the torque just either side of it
-    alpha_0 = brentq(lambda a: manipulability_and_gradient(
-        arm, line_configurations(np.array([a]))[0])[0] - M0, alpha[0], alpha[-1], xtol=1e-14)
-    sides = [RobotState(arm, line_configurations(np.array([alpha_0 + d]))[0], np.zeros(3))
-             for d in (-1e-9, 1e-9)]
-    V_sides = [avoidance_potential(manipulability_and_gradient(arm, s.q)[0], K_S, M0)
-               for s in sides]
+    alpha_0 = brentq(lambda a: m_of(line_configurations(np.array([a]))[0]) - M0, alpha[0],
+                     alpha[-1], xtol=1e-14)
+    sides = [RobotState(arm, q, np.zeros(3)) for q in line_configurations(alpha_0 + np.array(
+        [-1e-9, 1e-9]))]
+    V_sides = [avoidance_potential(m_of(s.q), K_S, M0) for s in sides]
     tau_sides = [avoidance_torque(s, K_S, M0, PROJECTOR) for s in sides]
 
     # figure 3: the avoidance in the loop, the TCP held on its target
@@ -224,33 +205,18 @@ def main(out_dir=None, quick=False) -> dict:
     x_d = arm.forward_kinematics(q0)[:2]
     t_final = 1.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int(100 * t_final) + 1)
-    cases = {"avoidance off": None, "dynamically consistent": "dynamically_consistent",
-             "Moore-Penrose": "moore_penrose"}
-    if quick:
-        del cases["Moore-Penrose"]
-    runs = {}
-    for name, projector in cases.items():
-        r = simulate(arm, avoidance_in_the_loop(x_d, projector), q0, None, t_final, t_eval=t,
-                     rtol=1e-8, atol=1e-10)
-        if not r.success:
-            raise RuntimeError(f"{name}: {r.message}")
-        runs[name] = r
-    m_runs = {name: np.array([manipulability_and_gradient(arm, q)[0] for q in r.q])
-              for name, r in runs.items()}
+    runs = {name: simulate(arm, avoidance_in_the_loop(x_d, projector), q0, None, t_final,
+                           t_eval=t, rtol=1e-8, atol=1e-10)
+            for name, projector in list(CASES.items())[:2 if quick else 3]}
+    for name in (name for name, r in runs.items() if not r.success):
+        raise RuntimeError(f"{name}: {runs[name].message}")
+    m_runs = {name: np.array([m_of(q) for q in r.q]) for name, r in runs.items()}
     deviation = {name: np.linalg.norm(r.x[:, :2] - x_d, axis=1) for name, r in runs.items()}
 
-    figures = [
-        _figure_maps(out, grid, m_map, m_pose, line, {n: r.q for n, r in runs.items()}),
-        _figure_line(out, alpha, m_line, V_line, tau0_line, tau_line, dV_torque,
-                     dV_differences, alpha_0),
-        _figure_loop(out, arm, runs, m_runs, deviation, x_d, t),
-    ]
-    per_run = {name: {
-        "final_manipulability_over_m0": float(m_runs[name][-1] / M0),  # m(t_final) / M0
-        "max_tcp_deviation": float(deviation[name].max()),  # m
-        "max_avoidance_torque": float(np.abs(r.tau_parts["avoidance"]).max())
-        if "avoidance" in r.tau_parts else 0.0,  # N m
-    } for name, r in runs.items()}
+    figures = [_figure_maps(out, grid, m_map, m_pose, line, runs),
+               _figure_line(out, alpha, m_line, V_line, tau0_line, tau_line, dV_torque,
+                            dV_differences, alpha_0),
+               _figure_loop(out, arm, runs, m_runs, deviation, x_d, t)]
     return {
         # -dV/dalpha from the torque against differences of V, relative to its largest value
         "dV_dalpha_relative_error": float(np.abs(dV_torque - dV_differences)[1:-1].max()
@@ -265,92 +231,88 @@ def main(out_dir=None, quick=False) -> dict:
         "min_manipulability_map": float(m_map.min()),  # m^2 (the grid holds the four zeros)
         "max_manipulability_map": float(m_map.max()),  # m^2
         "start_manipulability": float(m_runs["avoidance off"][0]),  # m^2
-        "runs": per_run,  # figure 3, one entry per run
+        "runs": {name: {  # figure 3, one entry per run
+            "final_manipulability_over_m0": float(m_runs[name][-1] / M0),  # m(t_final) / M0
+            "max_tcp_deviation": float(deviation[name].max()),  # m
+            "max_avoidance_torque": float(np.abs(r.tau_parts.get("avoidance", 0.0 * r.tau)).max()),
+        } for name, r in runs.items()},  # N m
         "figures": figures,
     }
 
 
-def _figure_maps(out, grid, m_map, m_pose, line, paths):
-    fig, axes = task_figure(16, "Manipulability over the elbow and wrist angles", ncols=2,
-                            figsize=(12.0, 5.6), sharex=False)
-    q2, q3 = np.rad2deg(grid[..., 1]), np.rad2deg(grid[..., 2])
+def _figure_maps(out, grid, m_map, m_pose, line, runs):
+    fig, axes = plotting.task_figure(16, "Manipulability over the elbow and wrist angles",
+                                     ncols=2, figsize=(12.0, 5.6), sharex=False)
     levels = np.arange(0.0, max(m_map.max(), m_pose.max()) + 0.05, 0.05)
-    titles = (r"position task: $m = \sqrt{\det(J_t J_t^T)}$ (used here)",
-              r"pose task, lab eq. (14): $m = |\det J| = l_1 l_2 |\sin q_2|$")
-    for ax, values, title in zip(axes, (m_map, m_pose), titles):
-        filled = ax.contourf(q2, q3, values, levels=levels, cmap="viridis")
-        ax.set(xlabel=r"$q_2$ [deg]", ylabel=r"$q_3$ [deg]", aspect="equal",
-               xlim=(-180, 180), ylim=(-180, 180))
-        ax.set_xticks(range(-180, 181, 90))
-        ax.set_yticks(range(-180, 181, 90))
-        ax.set_title(title, fontsize=10)
-    axes[0].contour(q2, q3, m_map, levels=[M0], colors="white", linewidths=2.2)
-    ax = axes[0]
-    ax.plot(np.rad2deg(line[:, 1]), np.rad2deg(line[:, 2]), color="#D55E00", lw=2.5,
-            label="line of figure 2")
-    for (name, q), color in zip(paths.items(), ("0.85", "#E69F00", "#CC79A7")):
-        ax.plot(np.rad2deg(q[:, 1]), np.rad2deg(q[:, 2]), color=color, lw=2.0,
-                label=f"run of figure 3: {name}")
-        ax.plot(np.rad2deg(q[0, 1]), np.rad2deg(q[0, 2]), "o", color=color, ms=5)
-    ax.plot([], [], color="white", lw=2.2, label=f"$m = m_0$ = {M0:g} m$^2$")
-    ax.legend(fontsize=9, loc="lower left", facecolor="0.85")
+    for ax, values, title in zip(axes, (m_map, m_pose), (
+            r"position task: $m = \sqrt{\det(J_t J_t^T)}$ (used here)",
+            r"pose task, lab eq. (14): $m = |\det J| = l_1 l_2 |\sin q_2|$")):
+        filled = plotting.plot_joint_map(ax, grid[..., 1], grid[..., 2], values, levels=levels,
+                                         title=title)
+    axes[0].contour(*np.rad2deg(grid[..., 1:]).transpose(2, 0, 1), m_map, levels=[M0],
+                    colors="white", linewidths=2.2)
+    paths = {"line of figure 2": line, **{f"run of figure 3: {n}": r.q for n, r in runs.items()}}
+    for (name, q), color in zip(paths.items(), ("#D55E00", "0.85", "#E69F00", "#CC79A7")):
+        axes[0].plot(*np.rad2deg(q[:, 1:]).T, color=color, lw=2.5 if "line" in name else 2.0,
+                     label=name)
+        axes[0].plot(*np.rad2deg(q[0, 1:]), "o", color=color, ms=0 if "line" in name else 5)
+    axes[0].plot([], [], color="white", lw=2.2, label=f"$m = m_0$ = {M0:g} m$^2$")
+    axes[0].legend(fontsize=9, loc="lower left", facecolor="0.85")
     fig.colorbar(filled, ax=axes, label=r"manipulability $m$ [m$^2$]", shrink=0.9,
                  ticks=levels[::2])
-    return save_figure(fig, out, "task16_manipulability_map.png")
+    return plotting.save_figure(fig, out, "task16_manipulability_map.png")
 
 
 def _figure_line(out, alpha, m_line, V_line, tau0_line, tau_line, dV_torque, dV_differences,
                  alpha_0):
-    fig, axes = task_figure(16, rf"Potential and torque along $q = [{LINE_Q1_DEG:g}°, "
-                            r"\alpha, \alpha]$ towards the stretched arm", nrows=3,
-                            figsize=(8.6, 8.6))
-    a = np.rad2deg(alpha)
-    plot_errors(axes[0], a, m_line, labels="m (position task)", unit="m$^2$",
-                quantity="manipulability", xlabel=r"$\alpha$ [deg]")
-    axes[0].axhline(M0, color="0.3", lw=1.0, ls="--", label=f"$m_0$ = {M0:g} m$^2$")
-    axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    axes[0].set_title("the arm stretches towards the left", fontsize=10)
-    plot_errors(axes[1], a, V_line, labels="V", unit="J", quantity="potential $V$",
-                xlabel=r"$\alpha$ [deg]")
+    fig, axes = plotting.task_figure(16, rf"Potential and torque along $q = [{LINE_Q1_DEG:g}°, "
+                                     r"\alpha, \alpha]$ towards the stretched arm", nrows=3,
+                                     figsize=(8.6, 8.6))
+    a, on_alpha = np.rad2deg(alpha), {"xlabel": r"$\alpha$ [deg]"}
+    plotting.plot_cases(axes[0], a, {"m (position task)": m_line, f"$m_0$ = {M0:g} m$^2$":
+                                     np.full_like(m_line, M0)}, unit="m$^2$",
+                        quantity="manipulability", colors=["#0072B2", "0.3"],
+                        styles={f"$m_0$ = {M0:g} m$^2$": {"ls": "--", "lw": 1.0}},
+                        title="the arm stretches towards the left", **on_alpha)
+    plotting.plot_cases(axes[1], a, {"V": V_line}, unit="J", quantity="potential $V$",
+                        colors=["#0072B2"], legend=None, title=r"$V$ is zero for $m \geq m_0$ "
+                        r"and starts with zero slope; right: the torque is $-\nabla V$", **on_alpha)
     twin = axes[1].twinx()
     twin.plot(a, -dV_torque, color="#D55E00", lw=1.4, label=r"$\tau_{0,2} + \tau_{0,3}$")
     twin.plot(a[::3], -dV_differences[::3], "o", color="#D55E00", ms=3.5,
               label=r"$-dV/d\alpha$ by differences")
     twin.set_ylabel(r"$-dV/d\alpha$ [J/rad]", color="#D55E00")
-    handles = axes[1].get_lines()[:1] + twin.get_lines()
-    axes[1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.12, 1.0),
-                   borderaxespad=0.0)
-    axes[1].set_title(r"$V$ is zero for $m \geq m_0$ and starts with zero slope; right: "
-                      r"the torque is $-\nabla V$", fontsize=10)
-    plot_torques(axes[2], a, tau0_line, reference=tau_line,
-                 labels=[rf"$\tau_{{0,{i}}} = -\partial V/\partial q_{i}$" for i in (1, 2, 3)],
-                 reference_label="projected (dyn. consistent)")
+    axes[1].legend(handles=axes[1].get_lines()[:1] + twin.get_lines(), loc="upper left",
+                   bbox_to_anchor=(1.12, 1.0), borderaxespad=0.0)
+    plotting.plot_torques(axes[2], a, tau0_line, reference=tau_line,
+                          labels=[rf"$\tau_{{0,{i}}} = -\partial V/\partial q_{i}$"
+                                  for i in (1, 2, 3)],
+                          reference_label="projected (dyn. consistent)")
     axes[2].set_xlabel(r"$\alpha$ [deg]")
     axes[2].set_title("torque: solid before, dashed after the projection into the nullspace",
                       fontsize=10)
-    for ax in axes:
-        ax.axvline(np.rad2deg(alpha_0), color="0.3", lw=1.0, ls=":")
-    return save_figure(fig, out, "task16_potential_torque.png")
+    plotting.mark_times(axes, np.rad2deg(alpha_0), color="0.3", lw=1.0)
+    return plotting.save_figure(fig, out, "task16_potential_torque.png")
 
 
 def _figure_loop(out, arm, runs, m_runs, deviation, x_d, t):
-    fig, axes = task_figure(16, "The avoidance torque in the loop, the TCP held on target",
-                            nrows=2, ncols=2, figsize=(12.0, 7.8), sharex=False)
-    names = list(runs)
-    colors = ["0.45", "#0072B2", "#D55E00"][: len(names)]
-    plot_errors(axes[0, 0], t, np.column_stack([m_runs[n] for n in names]), labels=names,
-                colors=colors, unit="m$^2$", quantity="manipulability $m$")
-    axes[0, 0].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[0, 0].set_title(f"dashed: $m_0$ = {M0:g} m$^2$", fontsize=10)
-    on = [n for n in names if n != "avoidance off"]
-    plot_errors(axes[0, 1], t, np.column_stack([deviation[n] * 1e3 for n in on]), labels=on,
-                colors=colors[1:], unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0, 1].set_title("TCP deviation from the target", fontsize=10)
-    plot_stroboscopic(axes[1, 0], arm, runs["dynamically consistent"].q, n=8, t=t, target=x_d)
+    fig, axes = plotting.task_figure(16, "The avoidance torque in the loop, the TCP held on "
+                                     "target", nrows=2, ncols=2, figsize=(12.0, 7.8),
+                                     sharex=False)
+    colors, m0 = ["0.45", "#0072B2", "#D55E00"][:len(runs)], f"$m_0$ = {M0:g} m$^2$"
+    plotting.plot_cases(axes[0, 0], t, {**m_runs, m0: np.full_like(t, M0)}, unit="m$^2$",
+                        quantity="manipulability $m$", colors=[*colors, "0.3"],
+                        styles={m0: {"ls": "--", "lw": 1.0}})
+    plotting.plot_cases(axes[0, 1], t, {n: d * 1e3 for n, d in deviation.items()
+                                        if n != "avoidance off"}, unit="mm",
+                        quantity=r"$|x_t - x_d|$", colors=colors[1:],
+                        title="TCP deviation from the target")
+    plotting.plot_stroboscopic(axes[1, 0], arm, runs["dynamically consistent"].q, n=8, t=t,
+                               target=x_d)
     axes[1, 0].set_title("dynamically consistent: the arm unfolds, the TCP stays", fontsize=10)
-    plot_torques(axes[1, 1], t, runs["dynamically consistent"].tau_parts["avoidance"])
+    plotting.plot_torques(axes[1, 1], t, runs["dynamically consistent"].tau_parts["avoidance"])
     axes[1, 1].set_title("avoidance torque (dynamically consistent)", fontsize=10)
-    return save_figure(fig, out, "task16_avoidance_in_the_loop.png")
+    return plotting.save_figure(fig, out, "task16_avoidance_in_the_loop.png")
 
 
 if __name__ == "__main__":

@@ -89,7 +89,7 @@ from planar3dof.control import (
     gravity_compensation,
 )
 from planar3dof.course import output_dir
-from planar3dof.plotting import plot_errors, plot_stroboscopic, save_figure, task_figure
+from planar3dof.plotting import mark_times, plot_cases, plot_stroboscopic, save_figure, task_figure
 from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import minimum_jerk, sequence
 
@@ -147,64 +147,48 @@ def run(arm, x_d, q0, t_final, avoidance, rate=100.0, rtol=1e-8):
 def summary(arm, r, x_d, phases=None) -> dict:
     """Numbers of one run; ``phases`` maps a name to a time interval for the Cartesian error."""
     m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
-    error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)
-    out = {
-        "success": bool(r.success),
-        "message": r.message,
-        "t_end": float(r.t[-1]),  # s
-        "min_manipulability": float(m.min()),  # m^2
-        "min_over_m0": float(m.min() / M0),
+    error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)  # m
+    numbers = {
+        "success": bool(r.success), "message": r.message, "t_end": float(r.t[-1]),  # s
+        "min_manipulability": float(m.min()), "min_over_m0": float(m.min() / M0),  # m^2, -
         "final_manipulability": float(m[-1]),  # m^2
-        "max_error": float(error.max()),  # m
-        "final_error": float(error[-1]),  # m
+        "max_error": float(error.max()), "final_error": float(error[-1]),  # m
         "final_q_deg": np.rad2deg(r.q[-1]).round(2).tolist(),
-        "max_avoidance_torque": float(np.abs(r.tau_parts["avoidance"]).max())
-        if "avoidance" in r.tau_parts else 0.0,  # N m
-    }
+        "max_avoidance_torque": float(np.abs(r.tau_parts.get("avoidance", 0.0 * r.tau)).max()),
+    }  # N m
     for name, (a, b) in (phases or {}).items():
-        inside = (r.t >= a) & (r.t <= b)
-        out[f"max_error_{name}"] = float(error[inside].max())  # m
-    return out, m, error
+        numbers[f"max_error_{name}"] = float(error[(r.t >= a) & (r.t <= b)].max())  # m
+    return {"run": r, "numbers": numbers, "m": m, "error": error}
 
 
 # %% Simulation and figures
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
     x0 = arm.forward_kinematics(q0)[:2]
+    # scenario 1: into the shoulder and out, logged at 200 Hz (the dips of m are sharp)
     x_in = R_IN * x0 / np.linalg.norm(x0)
     t_out = T_IN + MOVE + HOLD
     x_d = sequence(minimum_jerk(x0, x_in, T_IN, MOVE), minimum_jerk(x_in, x0, t_out, MOVE))
-    t_final = t_out + MOVE + HOLD
-    phases = {"in": (0.0, t_out), "out": (t_out, t_final)}
-
-    fold = {}
-    for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR)):
-        # logged at 200 Hz: the dips of m are sharp
-        r = run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick else 200.0,
-                rtol=1e-7 if quick else 1e-8)
-        fold[name] = (r, *summary(arm, r, x_d, phases))
-
-    # scenario 2: to the workspace boundary
+    t_final, rtol = t_out + MOVE + HOLD, 1e-7 if quick else 1e-8
+    fold = {name: summary(arm, run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick
+                                   else 200.0, rtol=rtol), x_d,
+                          {"in": (0.0, t_out), "out": (t_out, t_final)})
+            for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR))}
+    # scenario 2: to the workspace boundary (the projected avoidance in the full run only)
     x_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE)
-    cases = {"avoidance off": None, "avoidance on": PROJECTOR, "avoidance on, unprojected": "none"}
-    if quick:
-        del cases["avoidance on"]
     t_b = 2.0 if quick else T_BOUNDARY
-    arrived = (T_IN + MOVE, t_b)
-    boundary = {}
-    for name, avoidance in cases.items():
-        r = run(arm, x_b, q0, t_b, avoidance, rtol=1e-7 if quick else 1e-8)
-        boundary[name] = (r, *summary(arm, r, x_b, {"after_arrival": arrived}))
+    cases = {"avoidance off": None, "avoidance on": PROJECTOR, "avoidance on, unprojected": "none"}
+    boundary = {name: summary(arm, run(arm, x_b, q0, t_b, avoidance, rtol=rtol), x_b,
+                              {"after_arrival": (T_IN + MOVE, t_b)})
+                for name, avoidance in cases.items() if not (quick and name == "avoidance on")}
 
     figures = [_figure_fold(out, arm, fold, x_in, t_out), _figure_boundary(out, boundary)]
-    off, on = fold["avoidance off"][1], fold["avoidance on"][1]
+    off, on = fold["avoidance off"]["numbers"], fold["avoidance on"]["numbers"]
     return {
-        "fold": {name: numbers for name, (_, numbers, _, _) in fold.items()},
-        "boundary": {name: numbers for name, (_, numbers, _, _) in boundary.items()},
+        "fold": {name: c["numbers"] for name, c in fold.items()},
+        "boundary": {name: c["numbers"] for name, c in boundary.items()},
         "min_manipulability_off": off["min_manipulability"],  # m^2
         "min_manipulability_on": on["min_manipulability"],  # m^2
         "min_manipulability_squared_off": off["min_manipulability"] ** 2,  # m^4 = det(J J^T)
@@ -217,55 +201,40 @@ def main(out_dir=None, quick=False) -> dict:
     }
 
 
+def _error_and_manipulability(axes, runs, t, log_error, note=""):
+    """The Cartesian error (mm) and the manipulability of every run, over ``t``."""
+    colors, n = [COLORS[name] for name in runs], len(t)
+    plot_cases(axes[0], t, {name: c["error"][:n] * 1e3 for name, c in runs.items()}, unit="mm",
+               quantity=r"$|x_t - x_d|$", colors=colors, log=log_error,
+               ylim=(1e-2, None) if log_error else None, title="Cartesian error"
+               f"{' (log scale)' if log_error else ''}; dotted: start and end of the move(s)")
+    plot_cases(axes[1], t, {**{name: c["m"][:n] for name, c in runs.items()},
+                            f"$m_0$ = {M0:g} m$^2$": np.full(n, M0)}, unit="m$^2$",
+               quantity="manipulability $m$", colors=[*colors, "0.3"], log=True,
+               styles={f"$m_0$ = {M0:g} m$^2$": {"ls": "--", "lw": 1.0}},
+               title=f"manipulability (log scale){note}")
+
+
 def _figure_fold(out, arm, fold, x_in, t_out):
     fig, axes = task_figure(17, f"Target into the shoulder ({R_IN:g} m from the base) and out "
                             "again", nrows=2, ncols=2, figsize=(12.4, 8.4), sharex=False)
-    names = list(fold)
-    colors = [COLORS[n] for n in names]
-    t = fold[names[0]][0].t
-    plot_errors(axes[0, 0], t, np.column_stack([fold[n][3] * 1e3 for n in names]),
-                labels=names, colors=colors, unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0, 0].set_title("Cartesian error; dotted: start and end of the two moves",
-                         fontsize=10)
-    plot_errors(axes[1, 0], t, np.column_stack([fold[n][2] for n in names]), labels=names,
-                colors=colors, unit="m$^2$", quantity=r"manipulability $m$")
-    axes[1, 0].set_yscale("log")
-    axes[1, 0].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[1, 0].set_title(f"manipulability (log scale); dashed: $m_0$ = {M0:g} m$^2$",
-                         fontsize=10)
-    for ax in axes[:, 0]:
-        for edge in (T_IN, T_IN + MOVE, t_out, t_out + MOVE):
-            ax.axvline(edge, color="0.75", lw=0.8, ls=":", zorder=0)
-    for ax, name in zip(axes[:, 1], names):
-        r = fold[name][0]
-        shown = r.t <= t_out
-        plot_stroboscopic(ax, arm, r.q[shown], n=7, t=r.t[shown], target=x_in)
-        m_min = fold[name][1]["min_manipulability"]
-        ax.set_title(f"{name}: the move in (min m = {m_min:.3f} m$^2$)", fontsize=10)
+    _error_and_manipulability(axes[:, 0], fold, fold["avoidance off"]["run"].t, log_error=False)
+    mark_times(axes[:, 0], [T_IN, T_IN + MOVE, t_out, t_out + MOVE], color="0.75", lw=0.8)
+    for ax, (name, c) in zip(axes[:, 1], fold.items()):
+        shown = c["run"].t <= t_out
+        plot_stroboscopic(ax, arm, c["run"].q[shown], n=7, t=c["run"].t[shown], target=x_in)
+        ax.set_title(f"{name}: the move in (min m = {c['numbers']['min_manipulability']:.3f} "
+                     "m$^2$)", fontsize=10)
     return save_figure(fig, out, "task17_shoulder.png")
 
 
 def _figure_boundary(out, boundary):
     fig, axes = task_figure(17, f"Target on the workspace boundary, {BOUNDARY_TARGET} m",
                             nrows=2, figsize=(9.0, 6.6))
-    names = list(boundary)
-    t = min((boundary[n][0].t for n in names), key=len)
-    colors = [COLORS[n] for n in names]
-    plot_errors(axes[0], t, np.column_stack([boundary[n][3][:len(t)] * 1e3 for n in names]),
-                labels=names, colors=colors, unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0].set_yscale("log")
-    axes[0].set_ylim(bottom=1e-2)
-    axes[0].set_title("Cartesian error (log scale); dotted: start and end of the move",
-                      fontsize=10)
-    plot_errors(axes[1], t, np.column_stack([boundary[n][2][:len(t)] for n in names]),
-                labels=names, colors=colors, unit="m$^2$", quantity="manipulability $m$")
-    axes[1].set_yscale("log")
-    axes[1].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[1].set_title(f"manipulability (log scale); dashed: $m_0$ = {M0:g} m$^2$; "
-                      "the projected avoidance cannot keep the arm bent", fontsize=10)
-    for ax in axes:
-        for edge in (T_IN, T_IN + MOVE):
-            ax.axvline(edge, color="0.75", lw=0.8, ls=":", zorder=0)
+    t = min((c["run"].t for c in boundary.values()), key=len)
+    _error_and_manipulability(axes, boundary, t, log_error=True,
+                              note="; the projected avoidance cannot keep the arm bent")
+    mark_times(axes, [T_IN, T_IN + MOVE], color="0.75", lw=0.8)
     return save_figure(fig, out, "task17_boundary.png")
 
 

@@ -77,8 +77,7 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, ik, simulate
-from planar3dof.analysis import linearize, modes, overshoot, settling_time
+from planar3dof import Arm, ArmParams, RobotState, analysis, ik, plotting, simulate
 from planar3dof.control import (
     CartesianImpedance,
     ControllerSum,
@@ -88,13 +87,7 @@ from planar3dof.control import (
 )
 from planar3dof.course import output_dir
 from planar3dof.errors import SingularityError
-from planar3dof.plotting import (
-    CARTESIAN_COLORS,
-    plot_errors,
-    plot_tcp_position,
-    save_figure,
-    task_figure,
-)
+from planar3dof.orientation import rotation_z
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m
@@ -191,6 +184,14 @@ class DesignedImpedance:
 
 
 # %% Simulation and figures
+DESIGNS = {"factorization": cartesian_damping, "double_diagonalization": double_diagonalization,
+           "unit_mass": unit_mass_rule}
+
+
+def closed_loop(x_d, zeta: float, design: str) -> ControllerSum:
+    """The designed impedance (``design``: a key of DESIGNS) plus gravity compensation."""
+    return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, DESIGNS[design]),
+                         gravity=gravity_compensation)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -198,119 +199,83 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams(friction=FRICTION))
     q_i = np.deg2rad(Q_I_DEG)
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
-    # the joint angles of x_d on the start's elbow branch, next to q_i
-    q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)
+    q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)  # on the start's elbow branch
     t_final = 2.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
-    designs = {"factorization": cartesian_damping, "double_diagonalization": double_diagonalization}
+    runs = {m: simulate(arm, closed_loop(x_d, ZETA, m), q_i, t_final=t_final, t_eval=t,
+                        rtol=1e-9, atol=1e-11) for m in ("factorization", "double_diagonalization")}
+    for method in (m for m, r in runs.items() if not r.success):  # the arm should not get there
+        raise RuntimeError(f"{method}: {runs[method].message} -- check the signs and symmetry of D")
+    fact, ddiag = runs.values()
 
-    def closed_loop(zeta, method):
-        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, designs[method]),
-                             gravity=gravity_compensation)
-
-    def measured_damping(controller):
-        """Damping factors the closed loop really has, per mode, slowest first.
-
-        The nonlinear loop (model + controller) is linearised at rest at q_d by
-        central differences; each mode's damping factor comes from a pair of
-        eigenvalues of that Jacobian.
-        """
-        return modes(linearize(arm, controller, q_d))
-
-    runs = {}
-    for method in designs:
-        r = simulate(arm, closed_loop(ZETA, method), q_i, t_final=t_final, t_eval=t,
-                     rtol=1e-9, atol=1e-11)
-        if not r.success:
-            raise RuntimeError(f"{method}: {r.message} -- with the designed damping the arm "
-                               "should not get there: check the signs and the symmetry of D")
-        runs[method] = r
-    fact, ddiag = runs["factorization"], runs["double_diagonalization"]
-
-    # Lambda at q_d: pose task (square J) and position task (2x3 J)
-    at_goal = RobotState(arm, q_d, np.zeros(3))
-    J, M = at_goal.J, at_goal.M
-    Lam = cartesian_inertia(J, M)
-    Lam_t = cartesian_inertia(J[:2], M)
-    J_t_pinv = np.linalg.pinv(J[:2])
-    pinv_formula = J_t_pinv.T @ M @ J_t_pinv
-
-    # the damping matrices along the factorization run (base and TCP coordinates)
-    impedance = DesignedImpedance(K_T, K_R, x_d, ZETA)
+    # Lambda at q_d: of the pose (square J) and of the position (2x3 J), and pinv(J)^T M pinv(J)
+    J, M = arm.jacobian(q_d), arm.mass_matrix(q_d)
+    Lam, Lam_t = cartesian_inertia(J, M), cartesian_inertia(J[:2], M)
+    pinv_formula = np.linalg.pinv(J[:2]).T @ M @ np.linalg.pinv(J[:2])
+    # D(q) along the factorization run, in base and TCP coordinates, and the exact design's
     states = [RobotState(arm, q, dq) for q, dq in zip(fact.q, fact.dq)]
-    D_t = np.array([impedance.damping(s) for s in states])
-    P = np.array([_turn(phi) for phi in fact.x[:, 2]])
-    D_tcp = np.swapaxes(P, 1, 2) @ D_t @ P
+    designed = DesignedImpedance(K_T, K_R, x_d, ZETA)
     exact = DesignedImpedance(K_T, K_R, x_d, ZETA, double_diagonalization)
-    D_exact = np.array([exact.damping(s) for s in states])  # the same states
-    entries = [(0, 0), (1, 1), (0, 1)], [(2, 2), (0, 2), (1, 2)]
-
+    D_t, D_exact = (np.array([c.damping(s) for s in states]) for c in (designed, exact))
+    P = rotation_z(fact.x[:, 2])  # turns [x, y, phi] quantities from TCP to base coordinates
+    D_tcp = np.swapaxes(P, 1, 2) @ D_t @ P
+    # damping factors of the loop linearised at rest at q_d, per mode (slowest first)
     sweep = ZETA_SWEEP[::3] if quick else ZETA_SWEEP
-    variants = {**designs, "unit_mass": unit_mass_rule}
-
-    def loop(zeta, variant):
-        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, variants[variant]),
-                             gravity=gravity_compensation)
-
-    measured = {v: np.array([measured_damping(loop(z, v)).damping for z in sweep])
-                for v in variants}
-    at_zeta = {v: measured_damping(loop(ZETA, v)) for v in variants}
+    at_zeta = {d: analysis.modes(analysis.linearize(arm, closed_loop(x_d, ZETA, d), q_d))
+               for d in DESIGNS}
+    measured = {d: np.array([analysis.modes(analysis.linearize(arm, closed_loop(x_d, z, d), q_d))
+                             .damping for z in sweep]) for d in DESIGNS}
+    overshoot = {m: analysis.overshoot(r.t, r.x, x_d) for m, r in runs.items()}
 
     # figure 1: the motion and D(q) along it
-    fig, axes = task_figure(20, rf"Cartesian damping designed from $\Lambda(q)$ for "
-                            rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
-    lines = plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x, orientation=True,
-                              reference_label="double diagonalization")
-    for ax, value, color in zip((axes[0], axes[0], lines[2].axes), (*x_d[:2], np.rad2deg(x_d[2])),
-                                CARTESIAN_COLORS):
+    fig, axes = plotting.task_figure(20, r"Cartesian damping designed from $\Lambda(q)$ for "
+                                     rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
+    lines = plotting.plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x,
+                                       orientation=True, reference_label="double diagonalization")
+    for ax, value, color in zip((axes[0], axes[0], lines[2].axes),
+                                (*x_d[:2], np.rad2deg(x_d[2])), plotting.CARTESIAN_COLORS):
         ax.axhline(value, color=color, lw=0.8, ls=":")
     axes[0].get_legend().set_loc("center right")
-    os_fact, os_ddiag = overshoot(fact.t, fact.x, x_d), overshoot(ddiag.t, ddiag.x, x_d)
-    axes[0].set_title(f"TCP pose; solid: factorization, overshoot {_percent(os_fact)} % "
-                      f"(x, y, $\\varphi$)\ndashed: double diagonalization, {_percent(os_ddiag)}"
-                      " %;  dotted: desired pose", fontsize=9.5)
+    os_fact, os_ddiag = (plotting.format_numbers(o, ".1f", scale=100) for o in overshoot.values())
+    axes[0].set_title(f"TCP pose; solid: factorization, overshoot {os_fact} % (x, y, $\\varphi$)\n"
+                      f"dashed: double diagonalization, {os_ddiag} %;  dotted: desired pose",
+                      fontsize=9.5)
     names = "x", "y", r"\varphi"
-    for ax, block, unit in zip(axes[1:], entries, ("N s/m", "N s/rad, N m s/rad")):
-        labels = [f"$D_{{{names[i]}{names[j]}}}$" for i, j in block]
-        plot_errors(ax, fact.t, np.column_stack([D_t[:, i, j] for i, j in block]),
-                    labels=labels, unit=unit, quantity="damping",
-                    reference=np.column_stack([D_tcp[:, i, j] for i, j in block]),
-                    reference_label="in TCP coordinates")
+    blocks = {"N s/m": ((0, 1, 0), (0, 1, 1)), "N s/rad, N m s/rad": ((2, 0, 1), (2, 2, 2))}
+    for ax, (unit, (rows, cols)) in zip(axes[1:], blocks.items()):  # entries D[rows, cols]
+        plotting.plot_errors(ax, fact.t, D_t[:, rows, cols], unit=unit, quantity="damping",
+                             labels=[f"$D_{{{names[i]}{names[j]}}}$" for i, j in zip(rows, cols)],
+                             reference=D_tcp[:, rows, cols], reference_label="in TCP coordinates")
         ax.axhline(0.0, color="0.5", lw=0.6)
     axes[1].set_title(r"translational entries of $D(q)$, redesigned from $\Lambda(q)$ at every "
                       "call; solid: base frame", fontsize=9.5)
     axes[2].set_title(r"rotational and coupling entries ($D_{\varphi\varphi}$ in N m s/rad, "
                       "the couplings in N s/rad)", fontsize=9.5)
-    figures = [save_figure(fig, out, "task20_cartesian_damping.png")]
+    figures = [plotting.save_figure(fig, out, "task20_cartesian_damping.png")]
 
     # figure 2: designed against measured damping factors
-    fig, axes = task_figure(20, "Damping factors of the closed loop linearised at the desired "
-                            "pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
-    labels = ["slow mode", "middle mode", "fast mode"]
-    plot_errors(axes[0], sweep, measured["factorization"], labels=labels, unit="-",
-                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$",
-                reference=measured["double_diagonalization"],
-                reference_label="double diagonalization")
-    axes[0].set_title("solid: factorization, dashed: double diag.\n"
-                      "grey: measured = designed", fontsize=10)
-    relative = {v: (measured[v] - sweep[:, None]) / sweep[:, None] * 100.0 for v in designs}
-    plot_errors(axes[1], sweep, relative["factorization"], labels=labels, unit="%",
-                quantity=r"$(\zeta_i - \zeta)/\zeta$", xlabel=r"designed $\zeta$",
-                reference=relative["double_diagonalization"],
-                reference_label="double diagonalization")
-    axes[1].set_title("relative deviation from the design\n(slow and fast mode on one line)",
-                      fontsize=10)
-    plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
-                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$")
-    axes[2].set_title(r"$D = 2\zeta\sqrt{K}$, i.e. as if $\Lambda = I$" + "\n(1 kg, 1 kg m$^2$)",
-                      fontsize=10)
+    fig, axes = plotting.task_figure(20, "Damping factors of the closed loop linearised at the "
+                                     "desired pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
+    labels, designed = ["slow mode", "middle mode", "fast mode"], r"designed $\zeta$"
+    relative = {d: (measured[d] - sweep[:, None]) / sweep[:, None] * 100.0 for d in DESIGNS}
+    for ax, values, unit, quantity in zip(axes, (measured, relative), ("-", "%"), (
+            r"measured $\zeta_i$", r"$(\zeta_i - \zeta)/\zeta$")):
+        plotting.plot_errors(ax, sweep, values["factorization"], labels=labels, unit=unit,
+                             quantity=quantity, xlabel=designed, reference_label="double "
+                             "diagonalization", reference=values["double_diagonalization"])
+    plotting.plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
+                         quantity=r"measured $\zeta_i$", xlabel=designed)
+    for ax, title in zip(axes, (
+            "solid: factorization, dashed: double diag.\ngrey: measured = designed",
+            "relative deviation from the design\n(slow and fast mode on one line)",
+            r"$D = 2\zeta\sqrt{K}$, i.e. as if $\Lambda = I$" + "\n(1 kg, 1 kg m$^2$)")):
+        ax.set_title(title, fontsize=10)
     for ax in axes[[0, 2]]:
-        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)
-    handles = axes[0].get_legend().legend_handles  # the modes and the dashed proxy
+        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)  # measured = designed
     for ax in axes[1:]:
-        ax.get_legend().remove()  # the same entries as on the left
-    axes[0].legend(handles=handles, loc="upper left", fontsize=9)
-    figures.append(save_figure(fig, out, "task20_damping_ratios.png"))
+        ax.get_legend().remove()  # the modes and the dashed proxy: as on the left
+    axes[0].legend(handles=axes[0].get_legend().legend_handles, loc="upper left", fontsize=9)
+    figures.append(plotting.save_figure(fig, out, "task20_damping_ratios.png"))
 
     diagonal = np.diagonal(D_t, axis1=1, axis2=2)
     return {
@@ -320,32 +285,17 @@ def main(out_dir=None, quick=False) -> dict:
         "pinv_formula_position": pinv_formula.tolist(),  # kg, pinv(J_t)^T M pinv(J_t), not Lambda
         "pinv_formula_excess": np.linalg.eigvalsh(pinv_formula - Lam_t).tolist(),  # kg
         "mode_frequency": at_zeta["factorization"].frequency.tolist(),  # rad/s, at ZETA
-        "damping_ratio_factorization": at_zeta["factorization"].damping.tolist(),  # per mode
-        "damping_ratio_double_diagonalization": at_zeta["double_diagonalization"].damping.tolist(),
-        "damping_ratio_unit_mass": at_zeta["unit_mass"].damping.tolist(),  # D = 2 zeta sqrt(K)
+        **{f"damping_ratio_{d}": at_zeta[d].damping.tolist() for d in DESIGNS},  # per mode
         "sweep_zeta": sweep.tolist(),
-        "sweep_factorization": measured["factorization"].tolist(),  # per zeta, per mode
-        "sweep_double_diagonalization": measured["double_diagonalization"].tolist(),
-        "sweep_unit_mass": measured["unit_mass"].tolist(),
-        "overshoot_factorization": os_fact.tolist(),  # fraction of the step, x, y, phi
-        "overshoot_double_diagonalization": os_ddiag.tolist(),
-        "settling_time_factorization": settling_time(fact.t, fact.x, x_d).tolist(),  # s
+        **{f"sweep_{d}": measured[d].tolist() for d in DESIGNS},  # per zeta, per mode
+        **{f"overshoot_{m}": o.tolist() for m, o in overshoot.items()},  # fraction: x, y, phi
+        "settling_time_factorization": analysis.settling_time(fact.t, fact.x, x_d).tolist(),  # s
         "final_error": float(np.abs(x_d - fact.x[-1]).max()),  # m or rad
         "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
         "min_damping_eigenvalue": float(np.linalg.eigvalsh(D_t).min()),  # along the run
         "designs_max_difference": float(np.abs(D_exact - D_t).max()),  # same states, SI units
         "figures": figures,
     }
-
-
-def _turn(phi: float) -> np.ndarray:
-    """R_z(phi): turns [x, y, phi] quantities from TCP to base coordinates."""
-    c, s = np.cos(phi), np.sin(phi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _percent(values) -> str:
-    return ", ".join(f"{100 * v:.1f}" for v in values)
 
 
 if __name__ == "__main__":

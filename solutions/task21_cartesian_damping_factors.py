@@ -65,14 +65,7 @@ coordinate x, y, phi or per mode, slowest first):
 import numpy as np
 import scipy.linalg
 
-from planar3dof import Arm, ArmParams, RobotState, ik, simulate
-from planar3dof.analysis import (
-    linearize,
-    modes,
-    overshoot,
-    second_order_overshoot,
-    settling_time,
-)
+from planar3dof import Arm, ArmParams, RobotState, analysis, ik, plotting, simulate
 from planar3dof.control import (
     CartesianImpedance,
     ControllerSum,
@@ -81,7 +74,6 @@ from planar3dof.control import (
 )
 from planar3dof.course import output_dir
 from planar3dof.orientation import rotation_z
-from planar3dof.plotting import CARTESIAN_COLORS, plot_errors, save_figure, task_figure
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m (as in Task 20)
@@ -156,97 +148,87 @@ def main(out_dir=None, quick=False) -> dict:
     def run(zeta, q0, scale, duration=t_final):
         r = simulate(arm, impedance_controller(x_d, zeta, METHOD), q0, t_final=duration,
                      t_eval=t[t <= duration], rtol=1e-7, atol=1e-9 * scale)
-        if not r.success:
-            raise RuntimeError(f"zeta = {zeta}: {r.message} -- with the designed damping the "
-                               "arm should not get there: check the signs and frames of D")
+        if not r.success:  # with the designed damping the arm should not get there
+            raise RuntimeError(f"zeta = {zeta}: {r.message} -- check the signs and frames of D")
         return r
 
-    q_small = start_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d)
-    q_mode = start_on_branch(arm, x_d + a * v, q_d)
+    # the large step, the same step scaled down (linear), and a release along the slowest mode
     large = [run(zeta, q_i, 1.0) for zeta in ZETAS]
-    small = [run(zeta, q_small, SMALL_STEP) for zeta in ZETAS]
-    t_mode = min(t_final, MODE_DURATION)
-    mode_runs = [run(zeta, q_mode, a, t_mode) for zeta in ZETAS]
-    z = [(r.x - x_d) @ (Lam @ v) / a for r in mode_runs]  # modal coordinate, 1 at the start
-
-    large_os = [overshoot(r.t, r.x, x_d) for r in large]
-    large_ts = [settling_time(r.t, r.x, x_d) for r in large]
-    small_os = [overshoot(r.t, r.x, x_d) for r in small]
-    mode_os = [overshoot(mode_runs[0].t, zi, 0.0) for zi in z]
-    textbook = [second_order_overshoot(zeta) for zeta in ZETAS]
-    loop = [modes(linearize(arm, impedance_controller(x_d, zeta, METHOD), q_d)) for zeta in ZETAS]
-    loop_zeta = [m.damping for m in loop]  # per mode, slowest first
+    small = [run(zeta, start_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP)
+             for zeta in ZETAS]
+    mode_runs = [run(zeta, start_on_branch(arm, x_d + a * v, q_d), a,
+                     min(t_final, MODE_DURATION)) for zeta in ZETAS]
+    z = np.column_stack([(r.x - x_d) @ (Lam @ v) / a for r in mode_runs])  # modal coordinate
+    large_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in large])  # per zeta, x y phi
+    large_ts = np.array([analysis.settling_time(r.t, r.x, x_d) for r in large])
+    small_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in small])
+    mode_os = [float(analysis.overshoot(mode_runs[0].t, zi, 0.0)) for zi in z.T]
+    loop = [analysis.modes(analysis.linearize(arm, impedance_controller(x_d, zeta, METHOD), q_d))
+            for zeta in ZETAS]
+    slow_zeta = [m.damping[0] for m in loop]  # the damping the loop has in the slowest mode
 
     # figure 1: the large step, one panel per TCP coordinate
-    fig, axes = task_figure(21, "TCP pose for three damping factors (full Cartesian impedance)",
-                            nrows=3, figsize=(8.6, 8.6))
+    fig, axes = plotting.task_figure(21, "TCP pose for three damping factors (full Cartesian "
+                                     "impedance)", nrows=3, figsize=(8.6, 8.6))
     labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
-    names = ("x", "y", r"\varphi")
-    for k, ax in enumerate(axes):
-        scale, unit = (np.rad2deg, "deg") if k == 2 else ((lambda y: y), "m")
-        plot_errors(ax, t, scale(np.column_stack([r.x[:, k] for r in large])), labels=labels,
-                    unit=unit, quantity=f"TCP ${names[k]}$", colors=ZETA_COLORS)
-        ax.axhline(scale(x_d[k]), color="0.3", lw=1.0, ls="--", label="desired")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        ax.set_title(f"${names[k]}$: overshoot "
-                     + ", ".join(f"{100 * os[k]:.0f} %" for os in large_os)
-                     + "; settling (2 %) " + ", ".join(_seconds(ts[k], t_final)
-                                                       for ts in large_ts), fontsize=10)
-    figures = [save_figure(fig, out, "task21_cartesian_damping_factors.png")]
+    for k, (ax, name) in enumerate(zip(axes, ("x", "y", r"\varphi"))):
+        scale, unit = (np.rad2deg, "deg") if k == 2 else (np.asarray, "m")
+        os_k = plotting.format_numbers(large_os[:, k], ".0f", scale=100, unit="%")
+        ts_k = plotting.format_numbers(large_ts[:, k], ".2f", unit="s", inf=f"> {t_final:g} s")
+        plotting.plot_cases(ax, t, {**dict(zip(labels, scale([r.x[:, k] for r in large]))),
+                                    "desired": np.full_like(t, scale(x_d[k]))},
+                            unit=unit, quantity=f"TCP ${name}$", colors=[*ZETA_COLORS, "0.3"],
+                            styles={"desired": {"ls": "--", "lw": 1.0}},
+                            title=f"${name}$: overshoot {os_k}; settling (2 %) {ts_k}")
+    figures = [plotting.save_figure(fig, out, "task21_cartesian_damping_factors.png")]
 
     # figure 2: overshoot against the textbook, and one mode on its own
-    fig, axes = task_figure(21, "Overshoot per TCP coordinate and the textbook oscillator",
-                            ncols=2, figsize=(12.0, 4.8), sharex=False)
+    fig, axes = plotting.task_figure(21, "Overshoot per TCP coordinate and the textbook "
+                                     "oscillator", ncols=2, figsize=(12.0, 4.8), sharex=False)
     grid = np.linspace(0.0, 1.2, 121)
-    axes[0].plot(grid, 100 * second_order_overshoot(grid), color="k", lw=1.4,
+    axes[0].plot(grid, 100 * analysis.second_order_overshoot(grid), color="k", lw=1.4,
                  label=r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$")
-    for k, color in enumerate(CARTESIAN_COLORS):
-        axes[0].plot(ZETAS, [100 * os[k] for os in large_os], "o", color=color, ms=8,
-                     label=f"${names[k]}$, large step")
-        axes[0].plot(ZETAS, [100 * os[k] for os in small_os], "o", mfc="none", mew=1.6, ms=12,
-                     color=color, label=f"${names[k]}$, {100 * SMALL_STEP:g} % step")
-    axes[0].plot(ZETAS, [100 * o for o in mode_os], "kx", ms=9, mew=2,
-                 label="slowest mode alone")
-    axes[0].set_xlabel(r"designed $\zeta$")
-    axes[0].set_ylabel("overshoot [% of the step]")
+    for k, (color, name) in enumerate(zip(plotting.CARTESIAN_COLORS, ("x", "y", r"\varphi"))):
+        axes[0].plot(ZETAS, 100 * large_os[:, k], "o", color=color, ms=8,
+                     label=f"${name}$, large step")
+        axes[0].plot(ZETAS, 100 * small_os[:, k], "o", mfc="none", mew=1.6, ms=12, color=color,
+                     label=f"${name}$, {100 * SMALL_STEP:g} % step")
+    axes[0].plot(ZETAS, 100 * np.array(mode_os), "kx", ms=9, mew=2, label="slowest mode alone")
+    axes[0].set(xlabel=r"designed $\zeta$", ylabel="overshoot [% of the step]")
     axes[0].grid(True, alpha=0.35)
     axes[0].legend(fontsize=9, loc="upper right", ncols=2)
     axes[0].set_title("each coordinate sees a mix of the three modes", fontsize=10)
-    plot_errors(axes[1], mode_runs[0].t, np.column_stack(z), labels=labels, unit="-",
-                quantity="modal deflection $z / z_0$", colors=ZETA_COLORS)
-    for m, color in zip(loop_zeta, ZETA_COLORS):
-        axes[1].axhline(-second_order_overshoot(m[0]), color=color, lw=0.9, ls=":")
+    plotting.plot_errors(axes[1], mode_runs[0].t, z, labels=labels, unit="-",
+                         quantity="modal deflection $z / z_0$", colors=ZETA_COLORS)
+    for zeta_1, color in zip(slow_zeta, ZETA_COLORS):
+        axes[1].axhline(-analysis.second_order_overshoot(zeta_1), color=color, lw=0.9, ls=":")
     axes[1].axhline(0.0, color="0.3", lw=0.8)
     axes[1].set_title(rf"release along the slowest mode ($\omega$ = {np.sqrt(omega2[0]):.2f}"
                       " rad/s); dotted: textbook\nundershoot for the mode's own damping "
-                      + ", ".join(f"{m[0]:.3f}" for m in loop_zeta), fontsize=10)
-    figures.append(save_figure(fig, out, "task21_overshoot.png"))
+                      + plotting.format_numbers(slow_zeta, ".3f"), fontsize=10)
+    figures.append(plotting.save_figure(fig, out, "task21_overshoot.png"))
 
+    # lists per zeta, then per TCP coordinate (x, y, phi) or per mode (slowest first)
     return {
-        "zetas": list(ZETAS),
-        "method": METHOD,
+        "zetas": list(ZETAS), "method": METHOD,
         "success": all(bool(r.success) for r in large + small + mode_runs),  # all 9 runs
         "final_error": [float(np.abs(r.x[-1] - x_d).max()) for r in large],  # m or rad
-        "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],  # deg
-        "overshoot": [os.tolist() for os in large_os],  # fraction of the step, per zeta: x, y, phi
-        "settling_time": [ts.tolist() for ts in large_ts],  # s, 2 % band, per zeta: x, y, phi
-        "overshoot_small_step": [os.tolist() for os in small_os],  # per zeta: x, y, phi
-        "textbook_overshoot": textbook,  # exp(-pi zeta / sqrt(1 - zeta^2)), per zeta
-        "loop_zeta": [m.tolist() for m in loop_zeta],  # per zeta, per mode (slowest first)
-        "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s, per zeta, per mode
+        "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],
+        "overshoot": large_os.tolist(),  # fraction of the step
+        "settling_time": large_ts.tolist(),  # s, 2 % band
+        "overshoot_small_step": small_os.tolist(),
+        "textbook_overshoot": [analysis.second_order_overshoot(zeta) for zeta in ZETAS],
+        "loop_zeta": [m.damping.tolist() for m in loop],
+        "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s
         "mode_frequency": float(np.sqrt(omega2[0])),  # rad/s, slowest undamped mode
         "mode_shape": v.tolist(),  # [m, m, rad] per unit of the modal coordinate
         "slow_mode_share": slow_share.tolist(),  # fraction of the step of x, y, phi
-        "mode_overshoot": [float(o) for o in mode_os],  # per zeta, release along the mode
-        "textbook_overshoot_loop_zeta": [second_order_overshoot(m[0]) for m in loop_zeta],
-        "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],  # N m, per joint
-        # (at t = 0 for every zeta: the springs alone, nothing moves yet)
+        "mode_overshoot": mode_os,  # release along the slowest mode
+        "textbook_overshoot_loop_zeta": [analysis.second_order_overshoot(z1) for z1 in slow_zeta],
+        # N m, per joint: at t = 0 for every zeta (the springs alone, nothing moves yet)
+        "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],
         "figures": figures,
     }
-
-
-def _seconds(value: float, t_final: float) -> str:
-    return f"{value:.2f} s" if np.isfinite(value) else f"> {t_final:g} s"
 
 
 if __name__ == "__main__":

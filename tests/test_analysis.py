@@ -551,3 +551,390 @@ def test_modes_report_a_mode_without_stiffness_as_zero_frequency():
     assert modes(A).frequency[0] != 0.0 or np.isnan(modes(A).frequency).any()
     with pytest.raises(ValueError, match="zero_tol"):
         modes(A, zero_tol=-1.0)
+
+
+# -- self-motion, what a torque does at the TCP, modes along a direction, quaternion checks
+
+
+def test_self_motion_direction_and_speed_against_an_svd_kernel():
+    """n spans the kernel of J_t (as the last right singular vector), and v = n^T dq."""
+    from planar3dof.analysis import self_motion_direction, self_motion_speed
+    from strategies import random_arm
+
+    rng = np.random.default_rng(1501)
+    arm = random_arm(rng)
+    q = rng.uniform(-np.pi, np.pi, (20, 3))
+    q[:, 1] = rng.choice([-1.0, 1.0], 20) * rng.uniform(0.4, 2.6, 20)  # elbow well bent
+    dq = rng.normal(size=(20, 3))
+    J = arm.jacobian(q)[:, :2]
+    n = self_motion_direction(J)
+    kernel = np.array([np.linalg.svd(Ji)[2][-1] for Ji in J])
+    np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", n, kernel)), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", J, n), 0.0, atol=1e-13)
+    np.testing.assert_allclose(self_motion_direction(J[3]), n[3])
+    speed = self_motion_speed(arm, q, dq)
+    np.testing.assert_allclose(np.abs(speed), np.abs(np.einsum("ij,ij->i", kernel, dq)),
+                               atol=1e-12)
+    # a velocity along n moves no TCP: J (v n) = 0, and its speed is v
+    np.testing.assert_allclose(self_motion_speed(arm, q, 0.7 * n), 0.7, rtol=1e-12)
+    with pytest.raises(ValueError, match="rank"):
+        self_motion_direction(np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]))
+    with pytest.raises(ValueError, match="^J must have shape"):
+        self_motion_direction(np.ones((3, 3)))
+    with pytest.raises(ValueError, match="^q and dq"):
+        self_motion_speed(arm, q, dq[:5])
+
+
+def test_tcp_disturbance_against_the_projectors():
+    """The dynamically consistent projection gives no TCP acceleration, Moore-Penrose no force."""
+    from planar3dof.analysis import tcp_disturbance
+    from strategies import random_arm
+
+    rng = np.random.default_rng(1502)
+    arm = random_arm(rng)
+    q = np.column_stack([rng.uniform(-3, 3, 6), rng.uniform(0.5, 2.5, 6), rng.uniform(-3, 3, 6)])
+    tau = rng.normal(size=(6, 3))
+    acceleration, force = tcp_disturbance(arm, q, tau)
+    for k in range(6):
+        J, M = arm.jacobian(q[k])[:2], arm.mass_matrix(q[k])
+        assert acceleration[k] == pytest.approx(np.linalg.norm(J @ np.linalg.inv(M) @ tau[k]))
+        # the force F with J^T F closest to tau, by least squares (not by a pseudo-inverse)
+        F = np.linalg.lstsq(J.T, tau[k], rcond=None)[0]
+        assert force[k] == pytest.approx(np.linalg.norm(F))
+        Minv = np.linalg.inv(M)
+        N_dyn = np.eye(3) - J.T @ np.linalg.inv(J @ Minv @ J.T) @ J @ Minv
+        N_mp = np.eye(3) - J.T @ np.linalg.inv(J @ J.T) @ J
+        a_dyn, _ = tcp_disturbance(arm, q[k:k + 1], (N_dyn @ tau[k])[None])
+        _, f_mp = tcp_disturbance(arm, q[k:k + 1], (N_mp @ tau[k])[None])
+        assert a_dyn[0] < 1e-12 and f_mp[0] < 1e-12
+    with pytest.raises(ValueError, match="^tau must have shape"):
+        tcp_disturbance(arm, q, tau[0])
+
+
+def test_decay_time_of_an_exponential():
+    from planar3dof.analysis import decay_time
+
+    rate = -3.7
+    t = np.linspace(0.0, 2.0, 20001)
+    y = -0.8 * np.exp(rate * t)
+    assert decay_time(t, y, 0.05) == pytest.approx(math.log(0.05) / rate, abs=2e-4)
+    assert decay_time(t, np.ones_like(t), 0.05) is None
+    for bad in (0.0, 1.0, -0.1):
+        with pytest.raises(ValueError, match="^fraction"):
+            decay_time(t, y, bad)
+    with pytest.raises(ValueError, match=r"^y\[0\]"):
+        decay_time(t, np.zeros_like(t), 0.5)
+    with pytest.raises(ValueError, match="same length"):
+        decay_time(t, y[:-1], 0.5)
+
+
+def test_eigenvalue_along_and_eigenvalue_shift_on_known_oscillators():
+    """Diagonal oscillators: each mode moves one coordinate; a free coordinate has s = 0 too."""
+    from planar3dof.analysis import eigenvalue_along, eigenvalue_shift
+
+    rng = np.random.default_rng(1503)
+    m, d, k = rng.uniform(0.5, 2.0, 3), rng.uniform(0.5, 3.0, 3), rng.uniform(5.0, 50.0, 3)
+    k[2], d[2] = 0.0, 1.3  # the third coordinate: damped, no stiffness (s = 0 and -d/m)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))  # rotate the coordinates
+    M, D, K = (Q @ np.diag(v) @ Q.T for v in (m, d, k))
+    A = state_matrix(M, D, K)
+    assert eigenvalue_along(A, Q[:, 2]) == pytest.approx(-d[2] / m[2], rel=1e-9)
+    for i in (0, 1):  # an oscillating mode: the real part of its pair, -d / (2 m)
+        assert eigenvalue_along(A, Q[:, i]) == pytest.approx(-d[i] / (2 * m[i]), rel=1e-9)
+    assert eigenvalue_shift(A, A) == pytest.approx(0.0, abs=1e-12)
+    d2 = d.copy()
+    d2[2] = 2.6  # only the free mode changes: the others are where they were
+    A2 = state_matrix(M, Q @ np.diag(d2) @ Q.T, K)
+    assert eigenvalue_shift(A2, A) == pytest.approx(1.0, rel=1e-9)  # -1.3/m -> -2.6/m
+    d3 = d.copy()
+    d3[0] *= 1.1
+    s_old = np.roots([m[0], d[0], k[0]])
+    s_new = np.roots([m[0], d3[0], k[0]])
+    expected = max(np.min(np.abs(s_new - s)) / abs(s) for s in s_old)
+    A3 = state_matrix(M, Q @ np.diag(d3) @ Q.T, K)
+    assert eigenvalue_shift(A3, A) == pytest.approx(expected, rel=1e-6)
+    with pytest.raises(ValueError, match="^direction"):
+        eigenvalue_along(A, [1.0, 0.0])
+    with pytest.raises(ValueError, match="same shape"):
+        eigenvalue_shift(A, A[:4, :4])
+
+
+def test_quaternion_errors_against_scipy():
+    """A correct conversion has errors at rounding level; a wrong one is caught; half turns."""
+    from scipy.spatial.transform import Rotation
+
+    from planar3dof.analysis import quaternion_errors
+
+    def scipy_convert(R):
+        x, y, z, w = Rotation.from_matrix(R).as_quat()
+        q = np.array([w, x, y, z])
+        return -q if w < 0 else q
+
+    rng = np.random.default_rng(1504)
+    axes = rng.normal(size=(50, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = rng.uniform(-np.pi, np.pi, 50)
+    errors, q = quaternion_errors(scipy_convert, axes, angles)
+    assert errors.max() < 1e-14 and q.shape == (50, 4) and (q[:, 0] >= 0).all()
+    wrong, _ = quaternion_errors(lambda R: scipy_convert(R.T), axes, angles)  # the inverse
+    assert wrong.max() > 0.1
+    # at a half turn either sign is right, if asked for
+    half = [2.0 * np.outer(a, a) - np.eye(3) for a in axes[:5]]
+    flipped = lambda R: -scipy_convert(R)  # noqa: E731
+    e_one, _ = quaternion_errors(flipped, axes[:5], np.full(5, np.pi), matrices=half)
+    e_either, _ = quaternion_errors(flipped, axes[:5], np.full(5, np.pi), matrices=half,
+                                    either_sign=True)
+    assert e_either.max() < 1e-14  # with one sign: 0 or 2 (|2 q|), as SciPy's sign falls
+    assert np.all((e_one < 1e-14) | (np.abs(e_one - 2.0) < 1e-14))
+    with pytest.raises(ValueError, match="unit vectors"):
+        quaternion_errors(scipy_convert, 2 * axes, angles)
+    with pytest.raises(ValueError, match="shape"):
+        quaternion_errors(lambda R: np.zeros(3), axes, angles)
+
+
+# -- holds of a target, a TCP step against its straight line ----------------------------
+
+
+def _hold_result(arm, t, q):
+    """A SimulationResult-like record of a given joint motion (x, dx from the kinematics)."""
+    from types import SimpleNamespace
+
+    dq = np.gradient(q, t, axis=0)
+    x = arm.forward_kinematics(q)
+    dx = np.einsum("nij,nj->ni", arm.jacobian(q), dq)
+    return SimpleNamespace(t=t, q=q, dq=dq, x=x, dx=dx)
+
+
+def test_hold_window_selects_the_hold_and_its_late_part_on_an_irregular_grid():
+    from planar3dof.analysis import hold_window
+
+    rng = np.random.default_rng(1301)
+    t = np.sort(rng.uniform(0.0, 5.0, 400))
+    inside, late = hold_window(t, 1.3, 3.7, late_fraction=0.25)
+    expected = [1.3 <= s < 3.7 for s in t]
+    assert inside.tolist() == expected
+    t_last = max(s for s, keep in zip(t, expected) if keep)
+    assert late.tolist() == [keep and s >= 1.3 + 0.25 * (t_last - 1.3)
+                             for s, keep in zip(t, expected)]
+    inside, late = hold_window(t, 2.0)  # to the end: the second half of [2, t[-1]]
+    assert inside.sum() == (t >= 2.0).sum() and late.sum() == (t >= (2.0 + t[-1]) / 2).sum()
+    for args, match in (((t, 2.0, 1.0), "^t_end"), ((t, 6.0, 7.0), "no sample"),
+                        ((t, 1.0, float("nan")), "^t_end"), ((t[::-1], 1.0), "^t must"),
+                        ((t, 1.0, 2.0, 1.5), "^late_fraction")):
+        with pytest.raises(ValueError, match=match):
+            hold_window(*args)
+
+
+def test_hold_summary_against_known_signals_and_finite_differences():
+    """An exponential arrival with a self-motion on top: each number by its own route."""
+    from planar3dof.analysis import hold_summary
+    from strategies import random_arm
+
+    rng = np.random.default_rng(1302)
+    arm = random_arm(rng)
+    t = np.linspace(0.0, 4.0, 4001)
+    t_a, t_b, rate = 0.8, 3.4, 3.7  # the hold, and the decay rate of the error in 1/s
+    q_goal = np.array([0.4, 1.3, -0.9])
+    # joint motion: exponential arrival at q_goal (from q_goal + offset) plus a slow swing
+    offset = np.array([0.3, -0.2, 0.25])
+    decay = np.exp(-rate * np.clip(t - t_a, 0.0, None))[:, None]
+    swing = 0.05 * np.sin(2.1 * t)[:, None] * np.array([1.0, -0.6, 0.4])
+    q = q_goal + decay * offset + swing
+    target = arm.forward_kinematics(q_goal + swing[np.searchsorted(t, t_b) - 1])[:2]
+    r = _hold_result(arm, t, q)
+    h = hold_summary(arm, r, target, t_a, t_b, band=0.05)
+    hold = (t >= t_a) & (t < t_b)
+    error = np.linalg.norm(r.x[hold, :2] - target, axis=1)
+    assert h["final_error"] == pytest.approx(error[-1], abs=1e-15)
+    # the settling time by brute force: the first time after which the error stays in the band
+    outside = np.flatnonzero(error > 0.05 * error[0])
+    assert t[hold][outside[-1]] - t_a <= h["settling_time"] <= t[hold][outside[-1] + 1] - t_a
+    late = hold & (t >= (t_a + t[hold][-1]) / 2)
+    e_late = np.linalg.norm(r.x[late, :2] - target, axis=1)
+    assert h["late_max_error"] == pytest.approx(e_late.max())
+    assert h["late_mean_error"] == pytest.approx(e_late.mean())
+    assert h["late_joint_travel"] == pytest.approx(max(np.ptp(q[late, i]) for i in range(3)))
+    assert h["late_phi_travel"] == pytest.approx(np.ptp(q[late].sum(axis=1)))
+    assert h["late_tcp_speed"] == pytest.approx(np.linalg.norm(r.dx[late, :2], axis=1).mean())
+    last = np.flatnonzero(hold)[-1]
+    np.testing.assert_allclose(h["final_q"], q[last])
+    np.testing.assert_allclose(h["final_dq"], r.dq[last])
+    np.testing.assert_allclose(h["final_tcp"], r.x[last, :2])
+    # nullspace speed: the kernel of J_t from an SVD; manipulability from a differenced J_t
+
+    def position(qk):
+        return arm.forward_kinematics(qk)[:2]
+
+    def jacobian(qk, step=1e-6):
+        return np.column_stack([(position(qk + step * e) - position(qk - step * e)) / (2 * step)
+                                for e in np.eye(3)])
+
+    kernel = np.array([np.linalg.svd(jacobian(qk))[2][-1] for qk in q[late]])
+    assert h["late_nullspace_speed"] == pytest.approx(
+        np.abs(np.einsum("ij,ij->i", kernel, r.dq[late])).mean(), rel=1e-6)
+    m = [np.sqrt(np.linalg.det(jacobian(qk) @ jacobian(qk).T)) for qk in q[hold][::50]]
+    assert h["final_manipulability"] == pytest.approx(
+        np.sqrt(np.linalg.det(jacobian(q[last]) @ jacobian(q[last]).T)), rel=1e-6)
+    assert h["min_manipulability"] <= min(m) * (1 + 1e-6)
+    assert h["min_manipulability"] == pytest.approx(min(m), rel=0.02)  # coarser grid above
+    # a hold that starts on target has nothing to settle; bad input is named
+    assert hold_summary(arm, r, r.x[0, :2], 0.0, 0.5)["settling_time"] == 0.0
+    with pytest.raises(ValueError, match="^target"):
+        hold_summary(arm, r, [1.0, 2.0, 3.0], t_a, t_b)
+    with pytest.raises(ValueError, match="^result must"):
+        hold_summary(arm, {"t": t}, target, t_a, t_b)
+    with pytest.raises(ValueError, match="^arm"):
+        hold_summary("arm", r, target, t_a, t_b)
+
+
+def test_line_coordinates_recover_progress_and_offset():
+    from planar3dof.analysis import line_coordinates
+
+    rng = np.random.default_rng(1401)
+    start, end = rng.normal(size=2), rng.normal(size=2) + 2.0
+    p, c = rng.uniform(-0.5, 1.5, 50), rng.normal(scale=0.2, size=50)
+    step = end - start
+    left = np.array([-step[1], step[0]]) / np.linalg.norm(step)  # 90 deg counter-clockwise
+    x = start + p[:, None] * step + c[:, None] * left
+    progress, across = line_coordinates(x, start, end)
+    np.testing.assert_allclose(progress, p, atol=1e-12)
+    np.testing.assert_allclose(across, c, atol=1e-12)
+    assert line_coordinates(end, start, end)[0] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="^start and end must differ"):
+        line_coordinates(x, start, start)
+    with pytest.raises(ValueError, match="^x must"):
+        line_coordinates(np.ones((4, 3)), start, end)
+
+
+def test_step_summary_of_a_known_second_order_path():
+    """A path along the step with the textbook under-damped progress and a bump across it."""
+    from types import SimpleNamespace
+
+    from planar3dof.analysis import step_summary
+
+    rng = np.random.default_rng(1402)
+    zeta, omega = 0.35, 7.0
+    t = np.linspace(0.0, 4.0, 8001)
+    wd = omega * np.sqrt(1 - zeta**2)
+    s = 1 - np.exp(-zeta * omega * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                         * np.sin(wd * t))
+    bump = 0.013 * t * np.exp(-3.0 * t)  # m, largest at t = 1/3
+    start, target = np.array([0.61, 0.68]), np.array([0.61, 0.68]) + rng.uniform(0.1, 0.2, 2)
+    step = target - start
+    left = np.array([-step[1], step[0]]) / np.linalg.norm(step)
+    xy = start + s[:, None] * step + bump[:, None] * left
+    result = SimpleNamespace(t=t, x=np.column_stack([xy, np.zeros_like(t)]))
+    summary = step_summary(result, start, target)
+    assert summary["overshoot"] == pytest.approx(second_order_overshoot(zeta), rel=1e-4)
+    assert summary["max_path_deviation"] == pytest.approx(0.013 / (3.0 * np.e), rel=1e-6)
+    # per coordinate: the same progress plus the bump's share of each coordinate
+    for i in range(2):
+        beyond = ((xy[:, i] - target[i]) * np.sign(step[i])).max() / abs(step[i])
+        assert summary["overshoot_xy"][i] == pytest.approx(max(beyond, 0.0))
+    error = np.linalg.norm(xy - target, axis=1)
+    outside = np.flatnonzero(error > 0.02 * error[0])
+    assert t[outside[-1]] <= summary["settling_time"] <= t[outside[-1] + 1]
+    assert summary["final_error"] == pytest.approx(error[-1])
+    assert len(summary["settling_time_xy"]) == 2
+    with pytest.raises(ValueError, match="^result must"):
+        step_summary(object(), start, target)
+
+
+# -------------------------------------------- paths, IK branches, residuals and thresholds
+
+
+def test_distance_to_polyline_is_the_distance_to_the_nearest_sampled_point_of_the_path():
+    from planar3dof.analysis import distance_to_polyline
+
+    rng = np.random.default_rng(12)
+    vertices = rng.uniform(-1.0, 1.0, (4, 2)) * [1.3, 0.7]
+    points = rng.uniform(-1.5, 1.5, (40, 2))
+    s = np.linspace(0.0, 1.0, 20001)[:, None]  # dense points along each segment
+    dense = np.vstack([a + s * (b - a) for a, b in zip(vertices[:-1], vertices[1:])])
+    brute = np.linalg.norm(points[:, None, :] - dense[None, :, :], axis=2).min(axis=1)
+    d = distance_to_polyline(points, vertices)
+    assert d.shape == (40,) and (d <= brute + 1e-12).all()
+    np.testing.assert_allclose(d, brute, atol=2e-4)  # the sampling spacing bounds the gap
+    # the vertices are on the path; a point beside the middle of a segment is at its offset
+    np.testing.assert_allclose(distance_to_polyline(vertices, vertices), 0.0, atol=1e-15)
+    a, b = vertices[0], vertices[1]
+    normal = np.array([-(b - a)[1], (b - a)[0]]) / np.linalg.norm(b - a)
+    beside = (a + b) / 2 + 0.01 * normal
+    assert distance_to_polyline([beside], [a, b])[0] == pytest.approx(0.01)
+    # a repeated vertex (a segment of length zero) is a point
+    assert distance_to_polyline([[3.0, 4.0]], [[0.0, 0.0], [0.0, 0.0]])[0] == pytest.approx(5.0)
+    with pytest.raises(ValueError, match="^vertices"):
+        distance_to_polyline(points, vertices[:1])
+    with pytest.raises(ValueError, match="^points"):
+        distance_to_polyline(np.zeros((3, 3)), vertices)
+
+
+def test_branch_changes_counts_switches_of_the_elbow_configuration():
+    from itertools import groupby
+
+    from planar3dof import ik
+    from planar3dof.analysis import branch_changes
+
+    rng = np.random.default_rng(3)
+    q2 = rng.choice([-1.0, 1.0], 300) * rng.uniform(0.1, 3.0, 300)
+    q2 += 2.0 * np.pi * rng.integers(-2, 3, 300)  # whole turns change no branch
+    q2[rng.choice(300, 20, replace=False)] = rng.choice([0.0, np.pi, -np.pi], 20)  # stretched
+    q = np.column_stack([rng.normal(size=300), q2, rng.normal(size=300)])
+    labels = [ik.elbow_configuration(row) for row in q]
+    on_a_branch = [label for label in labels if label in ("elbow up", "elbow down")]
+    expected = len([key for key, _ in groupby(on_a_branch)]) - 1
+    assert branch_changes(q) == expected > 50
+    assert branch_changes(np.tile([0.1, -0.5, 0.2], (5, 1))) == 0
+    with pytest.raises(ValueError, match="^q"):
+        branch_changes(np.zeros((4, 2)))
+
+
+def test_samples_above_counts_the_samples_that_the_isolation_rule_flags():
+    from planar3dof.analysis import samples_above
+    from planar3dof.collision import isolate
+
+    rng = np.random.default_rng(8)
+    r = rng.normal(0.0, [0.5, 1.3, 0.2], (500, 3))
+    threshold = np.array([0.9, 2.1, 0.45])
+    expected = sum(isolate(row, threshold) is not None for row in r)
+    assert samples_above(r, threshold) == expected > 0
+    assert samples_above(r, 1.0) == sum(isolate(row, 1.0) is not None for row in r)
+    assert samples_above(r, 100.0) == 0
+    with pytest.raises(ValueError, match="^threshold"):
+        samples_above(r, [1.0, -1.0, 1.0])
+    with pytest.raises(ValueError, match="^r"):
+        samples_above(r[:, :2], 1.0)
+
+
+def test_detection_delay_finds_the_first_crossing_of_an_event_and_refuses_an_unarmed_start():
+    from planar3dof.analysis import detection_delay
+
+    rng = np.random.default_rng(4)
+    t = np.arange(1000) * 1e-3
+    threshold = np.array([1.0, 0.6, 0.3])
+    r = rng.normal(0.0, 0.05, (1000, 3))
+    r[401:450, 1] += 0.8  # event 1 from 0.4 s: joint 2 crosses one sample later
+    r[700:, 2] += np.linspace(0.0, 1.0, 300)  # event 2 from 0.7 s: a ramp on joint 3
+
+    def brute(start, stop=math.inf):
+        window = [k for k in range(len(t)) if start - 1e-9 <= t[k] < stop]
+        above = [bool((np.abs(r[k]) > threshold).any()) for k in window]
+        if not window or above[0] or not any(above):
+            return None
+        return t[window[above.index(True)]] - start
+
+    assert detection_delay(t, r, threshold, 0.4) == pytest.approx(0.001) == brute(0.4)
+    ramp = detection_delay(t, r, threshold, 0.7)
+    assert ramp == pytest.approx(brute(0.7)) and 0.05 < ramp < 0.12  # 0.3 of the ramp's 1.0
+    assert detection_delay(t, r, threshold, 0.7, stop=0.75) is None  # missed before stop
+    assert detection_delay(t, r, threshold, 0.42) is None  # still above: not re-armed
+    assert detection_delay(t, r, threshold, 0.39) == pytest.approx(0.011)
+    # a start a rounding error after a sample time counts that sample (below, so armed)
+    assert detection_delay(t, r, threshold, t[400] + 1e-12) == pytest.approx(0.001)
+    assert detection_delay(t, r, threshold, 5.0) is None  # after the record
+    for start in (0.1, 0.35, 0.55, 0.69):
+        assert detection_delay(t, r, threshold, start) == pytest.approx(brute(start)), start
+    with pytest.raises(ValueError, match="^stop"):
+        detection_delay(t, r, threshold, 0.5, stop=0.5)
+    with pytest.raises(ValueError, match="^r"):
+        detection_delay(t, r[:-1], threshold, 0.5)

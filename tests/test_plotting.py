@@ -536,3 +536,414 @@ def test_save_figure_refuses_bad_names(tmp_path, name):
 def test_save_figure_rejects_a_non_figure(tmp_path):
     with pytest.raises(ValueError, match="^fig must be a matplotlib Figure"):
         save_figure(axes(), tmp_path, "a.png")
+
+
+# ---------------------------------------------------------------------------- intervals, zoom
+
+
+def test_mark_intervals_shades_each_interval_on_every_axes_and_labels_it():
+    from planar3dof.plotting import mark_intervals
+
+    fig, axs = task_figure(19, "pushes", nrows=2)
+    spans = np.array([[0.3, 1.1], [1.7, 2.05], [2.4, 3.9]])
+    shaded = mark_intervals(axs, spans, labels=["a", "b", "c"])
+    assert len(shaded) == 6
+    for patch, ax, (a, b) in zip(shaded, np.repeat(axs, 3), np.vstack([spans, spans])):
+        # the corners in data units, whatever kind of patch axvspan makes
+        corners = patch.get_transform().transform(patch.get_path().vertices)
+        x = ax.transData.inverted().transform(corners)[:, 0]
+        assert x.min() == pytest.approx(a) and x.max() == pytest.approx(b)
+    for ax in axs:
+        texts = {text.get_text(): text.get_position()[0] for text in ax.texts}
+        assert texts == pytest.approx({"a": 0.7, "b": 1.875, "c": 3.15})
+    assert not axs[0].get_legend_handles_labels()[0]  # no legend entries
+
+
+@pytest.mark.parametrize(
+    ("intervals", "kwargs", "name"),
+    [([[1.0, 0.5]], {}, "intervals"), ([1.0, 2.0, 3.0], {}, "intervals"),
+     ([[0.0, 1.0]], {"labels": ["a", "b"]}, "labels"), ([[0.0, 1.0]], {"alpha": 2}, "alpha")],
+)
+def test_mark_intervals_rejects_bad_input(intervals, kwargs, name):
+    from planar3dof.plotting import mark_intervals
+
+    with pytest.raises(ValueError, match=rf"^{name}\b"):
+        mark_intervals(axes(), intervals, **kwargs)
+
+
+def test_zoom_inset_copies_the_chosen_lines_and_fits_them():
+    from planar3dof.plotting import zoom_inset
+
+    ax = axes()
+    t = np.linspace(0.0, 2.0, 201)
+    small = -10.0 * (1.0 - np.exp(-3.0 * t))
+    (line,) = ax.plot(t, small, color="#CC79A7", lw=2.0, ls="-.")
+    far = ax.axhline(350.0, color="k", ls="--")  # left out of the zoom
+    level = ax.axhline(-10.0, color="0.3", lw=1.2, ls=":")
+    inset = zoom_inset(ax, [line, level], title="zoom [deg]")
+    assert inset in ax.child_axes and inset.get_title() == "zoom [deg]"
+    copy, flat = inset.get_lines()
+    np.testing.assert_array_equal(copy.get_xydata(), line.get_xydata())
+    assert (copy.get_color(), copy.get_linewidth(), copy.get_linestyle()) == \
+        ("#CC79A7", 2.0, "-.")
+    assert flat.get_ydata()[0] == -10.0 and flat.get_linestyle() == ":"
+    assert tuple(flat.get_xdata()) == (0.0, 1.0)  # still across the whole inset
+    low, high = inset.get_ylim()
+    assert low < -10.0 and 0.0 < high < 5.0  # fits the copied lines, not the 350 of `far`
+    assert far.get_ydata()[0] > high
+    limited = zoom_inset(ax, [line], (0.1, 0.1, 0.3, 0.3), xlim=(0.5, 1.0), ylim=(-9.0, -7.0))
+    assert limited.get_xlim() == (0.5, 1.0) and limited.get_ylim() == (-9.0, -7.0)
+
+
+def test_zoom_inset_rejects_lines_of_another_axes_and_bad_bounds():
+    from planar3dof.plotting import zoom_inset
+
+    ax, other = axes(), axes()
+    (mine,) = ax.plot([0, 1], [0, 1])
+    (theirs,) = other.plot([0, 1], [1, 0])
+    with pytest.raises(ValueError, match="^lines"):
+        zoom_inset(ax, [theirs])
+    with pytest.raises(ValueError, match="^lines"):
+        zoom_inset(ax, [])
+    with pytest.raises(ValueError, match="^bounds"):
+        zoom_inset(ax, [mine], (0.1, 0.1, 0.0, 0.3))
+
+
+# ---------------------------------------------------------------------------- compliance, pushes
+
+
+def test_compliance_ellipse_holds_the_deflections_of_all_forces_of_one_size():
+    from planar3dof.plotting import plot_compliance_ellipse
+
+    rng = np.random.default_rng(19)
+    A = rng.normal(size=(2, 2))
+    K = A @ A.T + np.diag([300.0, 80.0])  # a full, anisotropic stiffness in N/m
+    C = np.linalg.inv(K)
+    pose, f = np.array([0.83, -0.41, 2.2]), 7.5
+    ax = axes()
+    ellipse = plot_compliance_ellipse(ax, pose, C, f, axis_labels=("x", "y"), label="all",
+                                      center_label="held")
+    d = ellipse.get_xydata() - pose[:2]
+    # back in the turned frame, d = R(phi) C F: F = K R^T d must have the size f everywhere
+    R = np.array([[math.cos(pose[2]), -math.sin(pose[2])], [math.sin(pose[2]), math.cos(pose[2])]])
+    np.testing.assert_allclose(np.linalg.norm(d @ R @ K.T, axis=1), f, rtol=1e-12)
+    # the frame's axes through the held point, and the window 1.4 times the largest deflection
+    x_axis, y_axis = ax.get_lines()[:2]
+    for line, u in zip((x_axis, y_axis), R.T):
+        ends = line.get_xydata() - pose[:2]
+        assert abs(ends[1] @ np.array([-u[1], u[0]])) < 1e-12 and ends[1] @ u > 0
+    span = 0.5 * np.ptp(ax.get_xlim())
+    assert span == pytest.approx(1.4 * np.linalg.norm(d, axis=1).max(), rel=1e-3)
+    assert np.mean(ax.get_ylim()) == pytest.approx(pose[1])
+    assert [h.get_label() for h in ax.get_legend_handles_labels()[0]] == ["x", "y", "all", "held"]
+    ax = axes()
+    plot_compliance_ellipse(ax, pose, C, f, span=0.2)  # no frame axes, no cross
+    assert len(ax.get_lines()) == 1 and 0.5 * np.ptp(ax.get_xlim()) == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "name"),
+    [(([0.0, 0.0], np.eye(2), 1.0), {}, "pose"), (([0, 0, 0], np.eye(3), 1.0), {}, "compliance"),
+     (([0, 0, 0], np.eye(2), -1.0), {}, "force"), (([0, 0, 0], np.eye(2), 1.0), {"span": 0},
+                                                   "span"),
+     (([0, 0, 0], np.eye(2), 1.0), {"axis_labels": ["x"]}, "axis_labels")],
+)
+def test_compliance_ellipse_rejects_bad_input(args, kwargs, name):
+    from planar3dof.plotting import plot_compliance_ellipse
+
+    with pytest.raises(ValueError, match=rf"^{name}\b"):
+        plot_compliance_ellipse(axes(), *args, **kwargs)
+
+
+def test_push_paths_end_on_the_rest_point_of_each_push_with_its_force_arrow():
+    from planar3dof.disturbances import Pulse, Pulses
+    from planar3dof.plotting import plot_push_paths
+
+    t = np.linspace(0.0, 3.0, 301)
+    x = np.column_stack([np.cos(2.0 * t), np.sin(3.0 * t), t])  # any path; phi is ignored
+    forces = [[3.0, 4.0], [-1.0, 0.2]]
+    pushes = Pulses(Pulse(0.5, 0.8, forces[0]), Pulse(1.7, 0.65, forces[1]))
+    ax = axes()
+    ax.set_xlim(-2.0, 2.0)
+    dots = plot_push_paths(ax, t, x, pushes, labels=["first", "second"], colors=["r", "b"])
+    paths = ax.get_lines()[0::2]
+    np.testing.assert_array_equal(paths[0].get_xydata(), x[(t >= 0.5) & (t < 1.7), :2])
+    np.testing.assert_array_equal(paths[1].get_xydata(), x[t >= 1.7, :2])
+    for dot, stop, force, arrow in zip(dots, (1.3, 2.35), forces, ax.texts):
+        k = np.flatnonzero(t < stop)[-1]
+        np.testing.assert_array_equal(dot.get_xydata()[0], x[k, :2])
+        # the arrow ends on the dot and points along the force, 30 % of the x axis long
+        tail = np.asarray(arrow.xyann) if hasattr(arrow, "xyann") else np.asarray(arrow.xytext)
+        head = np.asarray(arrow.xy)
+        np.testing.assert_allclose(head, x[k, :2])
+        np.testing.assert_allclose(head - tail, 1.2 * np.asarray(force) / np.hypot(*force))
+    assert [d.get_label() for d in dots] == ["first", "second"]
+    assert [d.get_color() for d in dots] == ["r", "b"]
+
+
+def test_push_paths_reject_bad_input():
+    from planar3dof.disturbances import Pulse
+    from planar3dof.plotting import plot_push_paths
+
+    t, x = np.linspace(0, 1, 11), np.zeros((11, 2))
+    with pytest.raises(ValueError, match="^pushes"):
+        plot_push_paths(axes(), t, x, [[1.0, 0.0]])
+    with pytest.raises(ValueError, match="^labels"):
+        plot_push_paths(axes(), t, x, [Pulse(0.1, 0.2, [1.0, 0.0])], labels=["a", "b"])
+    with pytest.raises(ValueError, match="^x"):
+        plot_push_paths(axes(), t, x[:5], [Pulse(0.1, 0.2, [1.0, 0.0])])
+
+
+# -- cases in one axes, event marks, joint-space maps, quaternions ----------------------
+
+
+def test_plot_cases_draws_one_labelled_line_per_case_with_floor_and_log():
+    from planar3dof.plotting import plot_cases
+
+    ax = axes()
+    t = np.linspace(0.0, 1.0, 11)
+    cases = {"off": np.exp(-t), "on": np.where(t > 0.5, 0.0, 1.0 - t)}
+    lines = plot_cases(ax, t, cases, unit="mm", quantity="deviation", log=True, floor=1e-3,
+                       colors={"off": "0.4", "on": "#0072B2"}, styles={"on": "--"},
+                       ylim=(1e-3, 2.0), title="two runs")
+    assert [line.get_label() for line in lines] == ["off", "on"]
+    np.testing.assert_allclose(lines[0].get_ydata(), np.exp(-t))
+    np.testing.assert_allclose(lines[1].get_ydata(), np.maximum(cases["on"], 1e-3))
+    assert lines[1].get_linestyle() == "--" and to_hex(lines[0].get_color()) == "#666666"
+    assert ax.get_yscale() == "log" and ax.get_xscale() == "linear"
+    assert ax.get_ylabel() == "deviation [mm]" and ax.get_xlabel() == "time [s]"
+    assert ax.get_title() == "two runs" and ax.get_ylim() == pytest.approx((1e-3, 2.0))
+    assert [text.get_text() for text in ax.get_legend().get_texts()] == ["off", "on"]
+    # NaN leaves a gap; inf, a wrong length or a missing colour are refused
+    gap = plot_cases(axes(), t, {"a": np.where(t > 0.5, np.nan, t)}, unit="-", quantity="q")
+    assert np.isnan(gap[0].get_ydata()[-1])
+    for bad, match in (({"a": np.full(11, np.inf)}, "finite"), ({"a": t[:5]}, "samples"),
+                       ({}, "non-empty")):
+        with pytest.raises(ValueError, match=match):
+            plot_cases(axes(), t, bad, unit="-", quantity="q")
+    with pytest.raises(ValueError, match="^colors has no entry"):
+        plot_cases(axes(), t, cases, unit="-", quantity="q", colors={"off": "k"})
+    with pytest.raises(ValueError, match="^log"):
+        plot_cases(axes(), t, cases, unit="-", quantity="q", log="z")
+    with pytest.raises(ValueError, match="^unit"):
+        plot_cases(axes(), t, cases, unit="", quantity="q")
+
+
+def test_mark_times_draws_vertical_lines_on_every_axes():
+    from planar3dof.plotting import mark_times
+
+    fig, grid = task_figure(17, "x", nrows=2, ncols=2)
+    lines = mark_times(grid[:, 0], [0.2, 1.4, 1.9])
+    assert len(lines) == 6
+    for ax in grid[:, 0]:
+        xs = sorted(line.get_xdata()[0] for line in ax.get_lines())
+        assert xs == pytest.approx([0.2, 1.4, 1.9])
+    assert not grid[0, 1].get_lines()
+    assert len(mark_times(grid[0, 1], 0.5)) == 1
+    with pytest.raises(ValueError, match="Axes"):
+        mark_times([], [1.0])
+    with pytest.raises(ValueError, match="^times"):
+        mark_times(grid[0, 0], ["a"])
+
+
+def test_plot_joint_map_in_degrees_with_levels():
+    from planar3dof.plotting import plot_joint_map
+
+    ax = axes()
+    angles = np.linspace(-np.pi, np.pi, 13)
+    q2, q3 = np.meshgrid(angles, angles, indexing="ij")
+    values = np.abs(np.sin(q2)) + 0.1 * np.cos(q3)
+    levels = np.linspace(-0.1, 1.1, 7)
+    filled = plot_joint_map(ax, q2, q3, values, levels=levels, title="map")
+    np.testing.assert_allclose(filled.levels, levels)
+    assert ax.get_xlim() == pytest.approx((-180.0, 180.0))
+    assert ax.get_xlabel() == "$q_2$ [deg]" and ax.get_ylabel() == "$q_3$ [deg]"
+    ticks = [x for x in ax.get_xticks() if -180.0 <= x <= 180.0]  # those in view
+    assert ticks == pytest.approx([-180.0, -90.0, 0.0, 90.0, 180.0])
+    with pytest.raises(ValueError, match="same shape"):
+        plot_joint_map(axes(), q2, q3, values[:, :5], levels=levels)
+    with pytest.raises(ValueError, match="^levels"):
+        plot_joint_map(axes(), q2, q3, values, levels=[1.0, 0.5])
+
+
+def test_plot_quaternion_components_and_labels():
+    from planar3dof.plotting import plot_quaternion
+
+    ax = axes()
+    t = np.linspace(0.0, 1.0, 21)
+    theta = 3.0 * t
+    q = np.column_stack([np.cos(theta / 2), 0 * t, 0 * t, np.sin(theta / 2)])
+    lines = plot_quaternion(ax, t, q)
+    assert [line.get_label() for line in lines] == [r"$\eta$", r"$\epsilon_1$",
+                                                    r"$\epsilon_2$", r"$\epsilon_3$"]
+    np.testing.assert_allclose(lines[3].get_ydata(), np.sin(theta / 2))
+    assert lines[1].get_linestyle() != lines[2].get_linestyle()  # apart where they overlap
+    assert to_hex(lines[3].get_color()) == to_hex(CARTESIAN_COLORS[2])
+    two = plot_quaternion(axes(), t, q, components=(0, 3))
+    assert [line.get_label() for line in two] == [r"$\eta$", r"$\epsilon_3$"]
+    with pytest.raises(ValueError, match="^components"):
+        plot_quaternion(axes(), t, q, components=(0, 4))
+    with pytest.raises(ValueError, match="^q must have shape"):
+        plot_quaternion(axes(), t, q[:, :3])
+
+
+# -- numbers for titles, the workspace, configurations, a TCP trace, sweeps, the IK loop --
+
+
+def test_format_numbers_scales_formats_and_replaces_non_finite_values():
+    from planar3dof.plotting import format_numbers
+
+    values = [0.5412, 0.0551, 0.0]
+    assert format_numbers(values, ".1f", scale=100, unit="%") == "54.1 %, 5.5 %, 0.0 %"
+    assert format_numbers(2.5e-4, ".2f", scale=1e3) == "0.25"
+    assert format_numbers([1.234, math.inf], ".2f", unit="s", inf="> 3 s") == "1.23 s, > 3 s"
+    assert format_numbers([math.nan]) == "nan"
+    assert format_numbers(np.array([1.0, 22.0, 333.0])) == ", ".join(
+        f"{v:.3g}" for v in (1.0, 22.0, 333.0))
+    for args, kwargs, match in ((([1.0],), {"fmt": "q"}, "^fmt"), ((["a"],), {}, "^values"),
+                                (([[1.0]],), {}, "^values"), (([1.0],), {"unit": 3}, "^unit")):
+        with pytest.raises(ValueError, match=match):
+            format_numbers(*args, **kwargs)
+
+
+def test_workspace_boundary_is_the_circle_of_the_reach():
+    from planar3dof.plotting import plot_workspace_boundary
+
+    arm = random_arm(1303)
+    ax = axes()
+    line = plot_workspace_boundary(ax, arm, scale=1e3)
+    radius = np.hypot(line.get_xdata(), line.get_ydata())
+    np.testing.assert_allclose(radius, 1e3 * sum(arm.params.l), rtol=1e-12)
+    assert line.get_label() == "workspace boundary" and line.get_linestyle() == "--"
+    with pytest.raises(ValueError, match="^scale"):
+        plot_workspace_boundary(axes(), arm, scale=0.0)
+    with pytest.raises(ValueError, match="^arm"):
+        plot_workspace_boundary(axes(), "arm")
+
+
+def test_plot_targets_marks_and_numbers_each_target():
+    from planar3dof.plotting import TARGET_COLOR, plot_targets
+
+    ax = axes()
+    targets = np.array([[0.9, -0.6, 0.3], [1.0, 0.4, 0.1], [0.3, 1.0, -2.0]])
+    markers = plot_targets(ax, targets, label="targets 1-3", scale=1e3)
+    np.testing.assert_allclose(markers.get_xdata(), 1e3 * targets[:, 0])
+    np.testing.assert_allclose(markers.get_ydata(), 1e3 * targets[:, 1])
+    assert markers.get_marker() == "X"
+    assert to_hex(markers.get_markerfacecolor()) == to_hex(TARGET_COLOR)
+    assert [text.get_text() for text in ax.texts] == ["1", "2", "3"]
+    np.testing.assert_allclose([text.xy for text in ax.texts], 1e3 * targets[:, :2])
+    lone = axes()
+    plot_targets(lone, [0.2, 0.1], numbered=False)
+    assert not lone.texts and len(lone.get_lines()) == 1
+    with pytest.raises(ValueError, match="^targets"):
+        plot_targets(axes(), [[0.1, 0.2, 0.3, 0.4]])
+    with pytest.raises(ValueError, match="^targets"):
+        plot_targets(axes(), [[0.1, np.nan]])
+
+
+def test_plot_tcp_trace_colours_by_time_and_holds_path_and_target_in_a_square_window():
+    from planar3dof.plotting import plot_tcp_trace
+
+    rng = np.random.default_rng(1304)
+    fig, ax = task_figure(13, "trace")
+    t = np.linspace(4.3, 6.3, 201)
+    target = np.array([0.0, 1.5])
+    x = target + np.column_stack([0.008 * np.sin(3 * t), -0.02 + 0.019 * np.cos(2 * t)])
+    x = np.column_stack([x, rng.normal(size=len(t))])  # an orientation column, ignored
+    arm = random_arm(1305)
+    dots = plot_tcp_trace(ax, t, x, target=target, arm=arm, title="zoom")
+    np.testing.assert_allclose(dots.get_offsets(), 1e3 * x[:, :2])
+    np.testing.assert_allclose(dots.get_array(), t)
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x1 - x0 == pytest.approx(y1 - y0)  # square, so equal aspect fills the box
+    points = np.vstack([1e3 * x[:, :2], 1e3 * target])
+    assert (points[:, 0] > x0).all() and (points[:, 0] < x1).all()
+    assert (points[:, 1] > y0).all() and (points[:, 1] < y1).all()
+    assert ax.get_xlabel() == "x [mm]" and ax.get_ylabel() == "y [mm]"
+    assert ax.get_title() == "zoom"
+    assert len(fig.axes) == 2 and fig.axes[1].get_ylabel() == "time [s]"  # the colour bar
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert labels == ["TCP (colour: time)", "workspace boundary", "target"]
+    with pytest.raises(ValueError, match="^x has"):
+        plot_tcp_trace(axes(), t, x[:-1])
+    with pytest.raises(ValueError, match="^unit"):
+        plot_tcp_trace(axes(), t, x, unit="")
+
+
+def test_plot_configurations_draws_each_arm_by_its_own_kinematics():
+    from planar3dof.plotting import ARM_COLOR, plot_configurations
+
+    arm = random_arm(1306)
+    l = np.asarray(arm.params.l)
+    rng = np.random.default_rng(1306)
+    q = rng.uniform(-np.pi, np.pi, (4, 3))
+    ax = axes()
+    drawn = plot_configurations(ax, arm, q, labels=["start", "ends", None, "last"],
+                                colors=[None, None, None, "#D55E00"], targets=[[0.4, 0.2]],
+                                boundary=True, title="holds")
+    assert len(drawn) == 4
+    for artists, qk in zip(drawn, q):
+        angles = np.cumsum(qk)  # absolute link angles, summed by hand
+        joints = np.vstack([[0.0, 0.0], np.cumsum(l[:, None] * np.column_stack(
+            [np.cos(angles), np.sin(angles)]), axis=0)])
+        np.testing.assert_allclose(np.column_stack(artists.links.get_data()), joints,
+                                   atol=1e-12)
+        assert artists.frame is None
+    np.testing.assert_allclose([a.links.get_alpha() for a in drawn], [0.3, 0.5, 0.7, 0.9])
+    assert to_hex(drawn[0].links.get_color()) == to_hex(ARM_COLOR)
+    assert to_hex(drawn[-1].links.get_color()) == "#d55e00"
+    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert legend == ["workspace boundary", "start", "ends", "last", "targets"]
+    assert [text.get_text() for text in ax.texts if text.get_text() == "1"] == ["1"]
+    assert ax.get_title() == "holds"
+    with pytest.raises(ValueError, match="^labels must have 4"):
+        plot_configurations(axes(), arm, q, labels=["a"])
+    with pytest.raises(ValueError, match="^alphas"):
+        plot_configurations(axes(), arm, q, alphas=[0.2, 0.4, 0.6, 1.5])
+    with pytest.raises(ValueError, match="^q must"):
+        plot_configurations(axes(), arm, q[:, :2])
+
+
+def test_plot_sweep_draws_converged_runs_failures_at_the_cap_and_labelled_marks():
+    from planar3dof.plotting import plot_sweep
+
+    ax = axes()
+    gains = np.array([0.2, 0.25, 0.3, 0.35, 0.5])
+    counts = np.array([1300, 1050, 870, 740, 3000])
+    ok = np.array([True, True, True, True, False])
+    lines = plot_sweep(ax, gains, counts, ok, cap=3000, xlabel="gain K [-]",
+                       ylabel="iterations [-]", marks={"bound": 0.463, "safe": 0.154},
+                       failed_label="not converged")
+    np.testing.assert_allclose(lines[0].get_xdata(), gains[ok])
+    np.testing.assert_allclose(lines[0].get_ydata(), counts[ok])
+    np.testing.assert_allclose(lines[1].get_xdata(), [0.5])
+    np.testing.assert_allclose(lines[1].get_ydata(), [3000])
+    assert [line.get_xdata()[0] for line in lines[2:]] == [0.463, 0.154]
+    assert len({line.get_linestyle() for line in lines[2:]}) == 2
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert labels == ["converged", "not converged", "bound (0.463)", "safe (0.154)"]
+    assert ax.get_yscale() == "log" and ax.get_xlabel() == "gain K [-]"
+    with pytest.raises(ValueError, match="^ok must"):
+        plot_sweep(axes(), gains, counts, ok[:3], cap=1.0, xlabel="K", ylabel="n")
+    with pytest.raises(ValueError, match="^counts has"):
+        plot_sweep(axes(), gains, counts[:3], ok, cap=1.0, xlabel="K", ylabel="n")
+    with pytest.raises(ValueError, match="^marks"):
+        plot_sweep(axes(), gains, counts, ok, cap=1.0, xlabel="K", ylabel="n",
+                   marks={str(k): 0.1 * k for k in range(6)})
+
+
+def test_draw_ik_loop_shows_the_step_block_in_a_closed_loop():
+    from planar3dof.plotting import draw_ik_loop
+
+    ax = axes()
+    draw_ik_loop(ax, r"$J^{-1}(q_k)$", title="Newton")
+    texts = [text.get_text() for text in ax.texts]
+    for block in (r"$J^{-1}(q_k)$", r"$K$", r"$z^{-1}$", r"$f(q)$", r"$x_d$", r"$f(q_k)$"):
+        assert block in texts
+    assert texts.count(r"$\Sigma$") == 2 and "\N{MINUS SIGN}" in texts  # e = x_d - f(q)
+    assert ax.get_title() == "Newton" and not ax.axison
+    with pytest.raises(ValueError, match="^step_block"):
+        draw_ik_loop(axes(), "")
+    with pytest.raises(ValueError, match="^ax"):
+        draw_ik_loop("ax", "J")

@@ -11,7 +11,14 @@ The tools that the task scripts and the tests share to judge a controller:
   of such a state matrix, one entry per mode (a :class:`Modes` result);
 * :func:`overshoot`, :func:`settling_time`, :func:`rise_time` and
   :func:`step_info` on a recorded step response, and the textbook reference
-  :func:`second_order_overshoot`.
+  :func:`second_order_overshoot`;
+* :func:`hold_window` and :func:`hold_summary` for the holds of a target
+  between its jumps, :func:`step_summary` for a step of the TCP position and
+  :func:`line_coordinates` for a TCP path against the straight line of its step;
+* :func:`distance_to_polyline` (a TCP path against the moves between
+  waypoints) and :func:`branch_changes` (elbow switches of an IK solution);
+* :func:`samples_above` and :func:`detection_delay` for an observer's
+  residual against detection thresholds (false alarms, delay of an event).
 
 The damping *design* (how to choose :math:`D`) is in
 :mod:`planar3dof.control.damping`; this module only measures.
@@ -24,8 +31,12 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
+from .angles import wrap_angle
 from .state import RobotState
+from .taskspace import POSITION
+from .taskspace import manipulability as _manipulability
 from .validation import (
     check_arm,
     check_callable,
@@ -35,13 +46,23 @@ from .validation import (
     gain_matrix,
     joint_vector,
     non_negative,
+    per_joint,
     positive,
+    series,
     symmetric_matrix,
+    time_samples,
     torque,
+    unit_interval,
+    vector,
 )
 
 __all__ = ["linearize", "state_matrix", "modes", "Modes", "overshoot", "settling_time",
-           "rise_time", "step_info", "StepInfo", "second_order_overshoot"]
+           "rise_time", "step_info", "StepInfo", "second_order_overshoot",
+           "self_motion_direction", "self_motion_speed", "tcp_disturbance", "decay_time",
+           "eigenvalue_along", "eigenvalue_shift", "quaternion_errors",
+           "hold_window", "hold_summary", "step_summary",
+           "line_coordinates", "distance_to_polyline", "branch_changes", "samples_above",
+           "detection_delay"]
 
 # Relative step of the central differences: eps^(1/3) balances the truncation
 # error (~ h^2) against the rounding error (~ eps / h), as scipy's 3-point rule.
@@ -512,6 +533,536 @@ def second_order_overshoot(zeta) -> float | np.ndarray:
     return float(result) if result.ndim == 0 else result
 
 
+# -- self-motion, what a torque does at the TCP, modes along a direction ----------------
+
+
+def self_motion_direction(J) -> np.ndarray:
+    r"""Unit vector(s) spanning the kernel of a 2x3 translational Jacobian: :math:`J_t n = 0`.
+
+    .. math:: n = \frac{j_1 \times j_2}{\lVert j_1 \times j_2 \rVert}
+
+    with :math:`j_1, j_2` the two rows of :math:`J_t`: the cross product is
+    orthogonal to both rows. Its sign follows the rows, so ``n`` changes
+    continuously along a motion that keeps away from rank loss. A joint
+    velocity along ``n`` moves the joints and leaves the TCP position where it
+    is (the self-motion).
+
+    Parameters
+    ----------
+    J : array_like, shape (2, 3) or (N, 2, 3)
+        Translational Jacobian(s) in m/rad (``arm.jacobian(q)[..., :2, :]``).
+
+    Returns
+    -------
+    n : ndarray, shape (3,) or (N, 3)
+        Dimensionless unit vector(s).
+
+    Raises
+    ------
+    ValueError
+        For another shape, NaN or inf, or a Jacobian of rank below 2 (parallel
+        rows: the kernel is not one direction).
+    """
+    J = finite_array("J", J, what="an array of real numbers")
+    if J.ndim not in (2, 3) or J.shape[-2:] != (2, 3):
+        raise ValueError(f"J must have shape (2, 3) or (N, 2, 3), got shape {J.shape}")
+    n = np.cross(J[..., 0, :], J[..., 1, :])
+    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    if (length == 0.0).any():
+        raise ValueError("J has rank below 2 (its rows are parallel): no single self-motion "
+                         "direction")
+    return n / length
+
+
+def self_motion_speed(arm, q, dq) -> np.ndarray:
+    r"""Joint speed along the self-motion direction, :math:`v = n(q)^T \dot q`, per sample.
+
+    ``n(q)`` is :func:`self_motion_direction` of the translational Jacobian at
+    each sample, so ``v`` is the part of the joint velocity that moves the arm
+    without moving its TCP.
+
+    Parameters
+    ----------
+    arm : Arm
+    q : array_like, shape (N, 3)
+        Joint angles in rad.
+    dq : array_like, shape (N, 3)
+        Joint velocities in rad/s.
+
+    Returns
+    -------
+    v : ndarray, shape (N,)
+        In rad/s.
+    """
+    arm = check_arm(arm)
+    q, dq = _joint_samples("q", q), _joint_samples("dq", dq)
+    if q.shape != dq.shape:
+        raise ValueError(f"q and dq must have the same shape (N, 3), got {q.shape} and "
+                         f"{dq.shape}")
+    n = self_motion_direction(arm.jacobian(q)[:, :2])
+    return np.einsum("ij,ij->i", n, dq)
+
+
+def tcp_disturbance(arm, q, tau) -> tuple[np.ndarray, np.ndarray]:
+    r"""What a joint torque does to the TCP position, per sample: acceleration and static force.
+
+    .. math::
+        a = \lVert J_t M^{-1} \tau \rVert, \qquad F = \lVert (J_t^+)^T \tau \rVert
+
+    :math:`a` is the TCP acceleration the torque causes on its own (from
+    rest); :math:`F` the static TCP force it corresponds to (:math:`J_t^+` the
+    Moore-Penrose inverse). A torque projected with the dynamically consistent
+    nullspace projector has :math:`a = 0`, one projected with the
+    Moore-Penrose projector :math:`F = 0`.
+
+    Parameters
+    ----------
+    arm : Arm
+    q : array_like, shape (N, 3)
+        Joint angles in rad.
+    tau : array_like, shape (N, 3)
+        Joint torques in N m (e.g. ``result.tau_parts["nullspace"]``).
+
+    Returns
+    -------
+    acceleration : ndarray, shape (N,)
+        :math:`a` in m/s^2.
+    force : ndarray, shape (N,)
+        :math:`F` in N.
+    """
+    arm = check_arm(arm)
+    q, tau = _joint_samples("q", q), _joint_samples("tau", tau)
+    if q.shape != tau.shape:
+        raise ValueError(f"q and tau must have the same shape (N, 3), got {q.shape} and "
+                         f"{tau.shape}")
+    J = arm.jacobian(q)[:, :2]
+    ddq = np.linalg.solve(arm.mass_matrix(q), tau[..., None])[..., 0]
+    acceleration = np.einsum("nij,nj->ni", J, ddq)
+    force = np.einsum("nji,nj->ni", np.linalg.pinv(J), tau)
+    return np.linalg.norm(acceleration, axis=1), np.linalg.norm(force, axis=1)
+
+
+def decay_time(t, y, fraction: float) -> float | None:
+    r"""First sample time at which :math:`|y|` falls below ``fraction`` of :math:`|y_0|`.
+
+    .. math:: t_d = \min\{t_k : |y_k| < \text{fraction}\cdot|y_0|\}
+
+    For an exponential decay :math:`y_0 e^{\lambda t}` (:math:`\lambda < 0`)
+    this is :math:`\ln(\text{fraction})/\lambda`, to the sample spacing.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times in s, in order.
+    y : array_like, shape (N,)
+        The decaying signal (any unit), :math:`y_0 \ne 0`.
+    fraction : float
+        In (0, 1), e.g. 0.05 for the time to 5 %.
+
+    Returns
+    -------
+    float or None
+        :math:`t_d` in s, or None if :math:`|y|` never falls below the level.
+    """
+    t = finite_array("t", t, what="an array of real numbers")
+    y = finite_array("y", y, what="an array of real numbers")
+    if t.ndim != 1 or y.shape != t.shape:
+        raise ValueError(f"t and y must be 1-D of the same length, got shapes {t.shape} and "
+                         f"{y.shape}")
+    if (np.diff(t) < 0.0).any():
+        raise ValueError("t must be non-decreasing (sample times in order)")
+    fraction = positive("fraction", fraction)
+    if fraction >= 1.0:
+        raise ValueError(f"fraction must be below 1, got {fraction}")
+    if y[0] == 0.0:
+        raise ValueError("y[0] must not be zero: the level is a fraction of |y[0]|")
+    below = np.flatnonzero(np.abs(y) < fraction * abs(y[0]))
+    return float(t[below[0]]) if below.size else None
+
+
+def eigenvalue_along(A, direction, zero_tol: float = 1e-6) -> float:
+    r"""Real part of the eigenvalue of ``A`` whose mode moves the coordinates along ``direction``.
+
+    ``A`` is a state matrix for :math:`[x, \dot x]` (from :func:`linearize`):
+    each eigenvector is :math:`[v, s v]`. The eigenvalue returned is the one
+    whose shape :math:`v` is most parallel to ``direction`` (largest
+    :math:`|d^T v| / \lVert v \rVert`), among the eigenvalues with
+    :math:`|s| > ` ``zero_tol`` :math:`\max|s|`: an undamped, unstiff
+    direction such as the self-motion also has an eigenvalue at 0 (the free
+    position along it), which is left out.
+
+    Parameters
+    ----------
+    A : array_like, shape (2n, 2n)
+        State matrix.
+    direction : array_like, shape (n,)
+        Unit vector of the mode shape looked for (e.g. :func:`self_motion_direction`).
+    zero_tol : float, default 1e-6
+        Relative size below which an eigenvalue counts as zero.
+
+    Returns
+    -------
+    float
+        The real part of that eigenvalue, in 1/s for a loop in s.
+    """
+    A = _state_matrix_argument(A)
+    n = A.shape[0] // 2
+    direction = vector("direction", direction, n)
+    zero_tol = non_negative("zero_tol", zero_tol)
+    w, V = np.linalg.eig(A)
+    shape = V[:n] / np.linalg.norm(V[:n], axis=0)
+    alignment = np.abs(direction @ shape)
+    alignment[np.abs(w) < zero_tol * np.abs(w).max()] = -1.0
+    return float(w[np.argmax(alignment)].real)
+
+
+def eigenvalue_shift(A, A_ref, zero_tol: float = 1e-6) -> float:
+    r"""How far the eigenvalues of ``A_ref`` moved in ``A``, relative: the largest of them.
+
+    .. math:: \max_{s \in \sigma(A_{ref}),\ s \ne 0}\ \min_{w \in \sigma(A)} \frac{|w - s|}{|s|}
+
+    Zero means every (non-zero) eigenvalue of the reference loop is still one
+    of ``A``: a term added to a controller left those modes alone.
+
+    Parameters
+    ----------
+    A, A_ref : array_like, shape (m, m)
+        Square state matrices of the same size (e.g. from :func:`linearize`).
+    zero_tol : float, default 1e-6
+        Eigenvalues of ``A_ref`` with :math:`|s| \le` ``zero_tol`` :math:`\max|s|`
+        are left out (they have no relative distance).
+
+    Returns
+    -------
+    float
+        Dimensionless.
+    """
+    A, A_ref = _square("A", A), _square("A_ref", A_ref)
+    if A.shape != A_ref.shape:
+        raise ValueError(f"A and A_ref must have the same shape, got {A.shape} and "
+                         f"{A_ref.shape}")
+    zero_tol = non_negative("zero_tol", zero_tol)
+    w, w_ref = np.linalg.eigvals(A), np.linalg.eigvals(A_ref)
+    w_ref = w_ref[np.abs(w_ref) > zero_tol * np.abs(w_ref).max()]
+    if w_ref.size == 0:
+        raise ValueError("A_ref has no eigenvalue above zero_tol: nothing to compare")
+    return float(max(np.min(np.abs(w - s)) / abs(s) for s in w_ref))
+
+
+def quaternion_errors(convert, axes, angles, *, matrices=None,
+                      either_sign: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    r"""How far a rotation-matrix-to-quaternion conversion is from the axis-angle formula.
+
+    For each unit axis :math:`a` and angle :math:`\theta` the exact unit
+    quaternion (scalar first, with :math:`\eta \ge 0`) is
+
+    .. math:: q = \pm[\cos(\theta/2),\ \sin(\theta/2)\, a],
+
+    and the error of ``convert`` is :math:`\lVert \text{convert}(R) - q\rVert`,
+    with :math:`R` the rotation by :math:`\theta` about :math:`a` (from SciPy's
+    rotation vector :math:`\theta a`, unless ``matrices`` are given). At a half
+    turn :math:`\eta = 0` and both signs of :math:`q` are valid: pass
+    ``either_sign=True`` to take the smaller of the two errors.
+
+    Parameters
+    ----------
+    convert : callable ``R (3, 3) -> q (4,)``
+        The conversion to check.
+    axes : array_like, shape (N, 3)
+        Unit rotation axes (dimensionless).
+    angles : array_like, shape (N,)
+        Rotation angles in rad.
+    matrices : array_like, shape (N, 3, 3), optional
+        The rotation matrices to convert (e.g. built exactly for a half turn);
+        by default from ``scipy.spatial.transform.Rotation.from_rotvec``.
+    either_sign : bool, default False
+        Compare with :math:`q` and :math:`-q` and keep the smaller error.
+
+    Returns
+    -------
+    errors : ndarray, shape (N,)
+        Dimensionless; NaN or inf where ``convert`` returned NaN or inf.
+    quaternions : ndarray, shape (N, 4)
+        What ``convert`` returned.
+    """
+    check_callable("convert", convert, "R -> q")
+    axes = finite_array("axes", axes, last=3, what="unit rotation axes")
+    angles = finite_array("angles", angles, what="angles in rad")
+    if axes.ndim != 2 or angles.shape != (len(axes),):
+        raise ValueError(f"axes must have shape (N, 3) and angles (N,), got {axes.shape} and "
+                         f"{angles.shape}")
+    if not np.allclose(np.linalg.norm(axes, axis=1), 1.0, rtol=0.0, atol=1e-12):
+        raise ValueError("axes must be unit vectors")
+    if matrices is None:
+        matrices = [Rotation.from_rotvec(angle * a).as_matrix() for a, angle in zip(axes, angles)]
+    matrices = finite_array("matrices", matrices, what="rotation matrices")
+    if matrices.shape != (len(axes), 3, 3):
+        raise ValueError(f"matrices must have shape ({len(axes)}, 3, 3), got {matrices.shape}")
+    check_flag("either_sign", either_sign)
+    quaternions, errors = [], []
+    for a, angle, R in zip(axes, angles, matrices):
+        exact = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * a])
+        exact = -exact if exact[0] < 0.0 else exact
+        q = np.asarray(convert(R), dtype=float)
+        if q.shape != (4,):
+            raise ValueError(f"convert must return a quaternion of shape (4,), got {q.shape}")
+        quaternions.append(q)
+        errors.append(min(np.linalg.norm(q - sign * exact)
+                          for sign in ((1.0, -1.0) if either_sign else (1.0,))))
+    return np.array(errors), np.array(quaternions)
+
+
+def _joint_samples(name: str, value) -> np.ndarray:
+    a = finite_array(name, value, what="an array of real numbers")
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3), one row per sample, got shape "
+                         f"{a.shape}")
+    return a
+
+
+def _square(name: str, value) -> np.ndarray:
+    a = finite_array(name, value, what="an array of real numbers")
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.size == 0:
+        raise ValueError(f"{name} must be a square matrix, got shape {a.shape}")
+    return a
+
+
+def _state_matrix_argument(A) -> np.ndarray:
+    A = _square("A", A)
+    if A.shape[0] % 2:
+        raise ValueError(f"A must be of even size 2n (the state [x, dx]), got shape {A.shape}")
+    return A
+
+
+# -- holds of a target, motion in the plane ---------------------------------------------
+
+
+def hold_window(t, t_start: float, t_end: float = math.inf,
+                late_fraction: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    r"""The samples of one hold of a target, and those of its late part.
+
+    A hold is the time interval :math:`[t_a, t_b)` during which the controller
+    holds one target (from one jump of the target to the next). Its late part
+    is what remains after the transient, the samples with
+
+    .. math:: t \ge (1 - f)\, t_a + f\, t_{\text{last}},
+
+    with :math:`f` = ``late_fraction`` and :math:`t_{\text{last}}` the last
+    sample of the hold (``late_fraction=0.5``: its second half).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Non-decreasing sample times in s.
+    t_start : float
+        :math:`t_a` in s, the time of the jump to the target.
+    t_end : float, default inf
+        :math:`t_b` in s, the next jump (``inf``: the hold lasts to the end).
+    late_fraction : float in [0, 1], default 0.5
+
+    Returns
+    -------
+    inside, late : ndarray of bool, shape (N,)
+        Masks over all samples: those of the hold, and those of its late part
+        (a subset of ``inside``).
+
+    Raises
+    ------
+    ValueError
+        If ``t_end <= t_start`` or no sample lies in the hold.
+    """
+    t = time_samples("t", t)
+    t_start = finite_number("t_start", t_start, "s")
+    end = float(t_end) if isinstance(t_end, (int, float, np.number)) else math.nan
+    if isinstance(t_end, bool) or not end > t_start:  # NaN fails too
+        raise ValueError(f"t_end must be a time in s after t_start = {t_start}, or inf; "
+                         f"got {t_end!r}")
+    t_end = end
+    late_fraction = unit_interval("late_fraction", late_fraction)
+    inside = (t >= t_start) & (t < t_end)
+    if not inside.any():
+        raise ValueError(f"no sample of t lies in the hold [{t_start}, {t_end}) s "
+                         f"(t runs from {t[0]} to {t[-1]} s)")
+    t_last = t[inside][-1]
+    late = inside & (t >= (1.0 - late_fraction) * t_start + late_fraction * t_last)
+    return inside, late
+
+
+def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *,
+                 band: float = 0.01, late_fraction: float = 0.5) -> dict:
+    r"""Numbers of one hold of a TCP target: the arrival, and the motion that is left after it.
+
+    With the TCP position error :math:`e(t) = |x(t) - x_d|` over the hold
+    :math:`[t_a, t_b)` and its late part (see :func:`hold_window`):
+
+    * ``final_error``: :math:`e` at the last sample of the hold, in m;
+    * ``settling_time``: :func:`settling_time` of :math:`e` towards 0, counted
+      from :math:`t_a`, with the band a fraction ``band`` of :math:`e(t_a)`, in s
+      (``inf`` if it is still outside at the end of the hold; 0 if :math:`e(t_a) = 0`);
+    * ``late_max_error``, ``late_mean_error``: the largest and mean :math:`e`
+      in the late part, in m;
+    * ``late_joint_travel``: the largest range :math:`\max_i(\max q_i - \min q_i)`
+      of a joint in the late part, in rad;
+    * ``late_phi_travel``: the range of :math:`\varphi = q_1 + q_2 + q_3` in
+      the late part, in rad;
+    * ``late_nullspace_speed``: the mean of :math:`|n^T \dot q|` in the late
+      part, in rad/s: the joint motion that leaves the TCP position where it is
+      (:func:`self_motion_speed`);
+    * ``late_tcp_speed``: the mean TCP speed :math:`|\dot x|` in the late part,
+      in m/s;
+    * ``final_q`` (rad), ``final_dq`` (rad/s), ``final_tcp`` (m): the joint
+      angles, joint velocities and TCP position at the last sample of the hold;
+    * ``final_manipulability``, ``min_manipulability``: the translational
+      manipulability :math:`\sqrt{\det(J_t J_t^T)}` at the last sample and its
+      smallest value over the hold, in m^2 (zero at a singularity).
+
+    Parameters
+    ----------
+    arm : Arm
+        The simulated arm (for the Jacobian).
+    result : SimulationResult
+        A run; its ``t`` (N,), ``q``, ``dq`` (N, 3) and the TCP position in
+        the first two columns of ``x`` and ``dx`` (N, 3) are used.
+    target : array_like, shape (2,)
+        The TCP position :math:`x_d` held, in m.
+    t_start, t_end : float
+        The hold :math:`[t_a, t_b)` in s; ``t_end=inf`` for a hold to the end.
+    band : float in (0, 1), default 0.01
+        Settling band as a fraction of the error at the start of the hold.
+    late_fraction : float in [0, 1], default 0.5
+        Where the late part begins (see :func:`hold_window`).
+
+    Returns
+    -------
+    dict
+        The entries above, as floats and lists (ready for JSON).
+    """
+    arm = check_arm(arm)
+    for name in ("t", "q", "dq", "x", "dx"):
+        if not hasattr(result, name):
+            raise ValueError(f"result must be a SimulationResult (with t, q, dq, x, dx), "
+                             f"got {type(result).__name__} without {name!r}")
+    target = vector("target", target, 2, "TCP coordinates in m")
+    inside, late = hold_window(result.t, t_start, t_end, late_fraction)
+    t = np.asarray(result.t, dtype=float)
+    q, dq = _joint_samples("result.q", result.q), _joint_samples("result.dq", result.dq)
+    x, dx = np.asarray(result.x, dtype=float)[:, :2], np.asarray(result.dx, dtype=float)[:, :2]
+    error = np.linalg.norm(x - target, axis=1)
+    last = int(np.flatnonzero(inside)[-1])
+    hold = error[inside]
+    if hold[0] == 0.0:
+        settled = 0.0  # on target from the start: nothing to settle
+    elif inside.sum() < 2:
+        settled = math.inf
+    else:
+        settled = float(settling_time(t[inside] - t_start, hold, 0.0, band=band))
+    manipulability = _manipulability(arm, q[inside], POSITION)  # closed form, eq. (14)
+    return {
+        "final_error": float(error[last]),
+        "settling_time": settled,
+        "late_max_error": float(error[late].max()),
+        "late_mean_error": float(error[late].mean()),
+        "late_joint_travel": float(np.ptp(q[late], axis=0).max()),
+        "late_phi_travel": float(np.ptp(q[late].sum(axis=1))),
+        "late_nullspace_speed": float(np.abs(self_motion_speed(arm, q[late], dq[late])).mean()),
+        "late_tcp_speed": float(np.linalg.norm(dx[late], axis=1).mean()),
+        "final_q": q[last].tolist(),
+        "final_dq": dq[last].tolist(),
+        "final_tcp": x[last].tolist(),
+        "final_manipulability": float(manipulability[-1]),
+        "min_manipulability": float(manipulability.min()),
+    }
+
+
+def step_summary(result, start, target, *, band: float = 0.02) -> dict:
+    r"""Numbers of a step response of the TCP position, from ``start`` towards ``target``.
+
+    With the TCP position :math:`x(t)` (the first two columns of ``result.x``),
+    its error :math:`e(t) = |x(t) - x_d|`, and the progress :math:`p` along and
+    the distance :math:`c` from the straight line from ``start`` to ``target``
+    (:func:`line_coordinates`):
+
+    * ``overshoot``: :func:`overshoot` of :math:`p` beyond 1, a fraction of the step;
+    * ``overshoot_xy``: :func:`overshoot` of each coordinate, a fraction of its own step;
+    * ``settling_time``: :func:`settling_time` of :math:`e` towards 0 with the band
+      a fraction ``band`` of :math:`e(0)`, in s;
+    * ``settling_time_xy``: :func:`settling_time` of each coordinate, in s;
+    * ``final_error``: :math:`e` at the last sample, in m;
+    * ``max_path_deviation``: :math:`\max |c|`, in m: how far the TCP leaves
+      the straight line of the step.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run from rest at ``start``; its ``t`` (N,) and ``x`` (N, 3) are used.
+    start, target : array_like, shape (2,)
+        Where the step starts and where it goes, in m (distinct in both coordinates,
+        for the per-coordinate measures).
+    band : float in (0, 1), default 0.02
+        Settling band as a fraction of the step.
+
+    Returns
+    -------
+    dict
+        The entries above, floats or lists of two (x, y).
+    """
+    for name in ("t", "x"):
+        if not hasattr(result, name):
+            raise ValueError(f"result must be a SimulationResult (with t and x), got "
+                             f"{type(result).__name__} without {name!r}")
+    target = vector("target", target, 2, "TCP coordinates in m")
+    t, x = result.t, np.asarray(result.x, dtype=float)[:, :2]
+    progress, across = line_coordinates(x, start, target)
+    error = np.linalg.norm(x - target, axis=1)
+    return {
+        "overshoot": overshoot(t, progress, 1.0),
+        "overshoot_xy": overshoot(t, x, target).tolist(),
+        "settling_time": settling_time(t, error, 0.0, band=band),
+        "settling_time_xy": settling_time(t, x, target, band=band).tolist(),
+        "final_error": float(error[-1]),
+        "max_path_deviation": float(np.abs(across).max()),
+    }
+
+
+def line_coordinates(x, start, end) -> tuple[np.ndarray, np.ndarray]:
+    r"""Points in the coordinates of the straight line from ``start`` to ``end``.
+
+    With the step :math:`s = x_e - x_s` and its unit vector :math:`u = s/|s|`,
+
+    .. math::
+        p = \frac{(x - x_s)^T u}{|s|}, \qquad
+        c = (x - x_s)^T \begin{bmatrix} -u_2 \\ u_1 \end{bmatrix} :
+
+    :math:`p` is the progress along the line (0 at the start, 1 at the end, above
+    1 beyond it) and :math:`c` the signed distance from it (positive to the left
+    of the direction of travel). ``overshoot(t, p, 1.0)`` is then the overshoot
+    of a step along its direction and ``abs(c).max()`` the largest deviation
+    from the straight path.
+
+    Parameters
+    ----------
+    x : array_like, shape (N, 2) or (2,)
+        Points in the plane, in m.
+    start, end : array_like, shape (2,)
+        The ends of the line, in m (distinct).
+
+    Returns
+    -------
+    progress : ndarray, shape (N,) or ()
+        Fraction of the way.
+    across : ndarray, shape (N,) or ()
+        Distance from the line in m.
+    """
+    x = finite_array("x", x, last=2)
+    start, end = vector("start", start, 2), vector("end", end, 2)
+    step = end - start
+    size = float(np.linalg.norm(step))
+    if size == 0.0:
+        raise ValueError(f"start and end must differ to define a line, both are {start.tolist()}")
+    u = step / size
+    return (x - start) @ u / size, (x - start) @ np.array([-u[1], u[0]])
+
+
 # -- private helpers --------------------------------------------------------------------
 
 
@@ -577,3 +1128,152 @@ def _first_reach(t: np.ndarray, progress: np.ndarray, level: float) -> float:
         return float(t[0])
     p0, p1 = progress[k - 1], progress[k]
     return float(t[k - 1] + (t[k] - t[k - 1]) * (level - p0) / (p1 - p0))
+
+
+# -- paths, IK branches, residuals against thresholds -----------------------------------
+
+
+def distance_to_polyline(points, vertices) -> np.ndarray:
+    r"""Distance of each point from a polyline, the path of straight segments through vertices.
+
+    .. math::
+        d_k = \min_j \min_{s \in [0, 1]} \lVert p_k - v_j - s\,(v_{j+1} - v_j) \rVert
+
+    The inner minimum is reached at the foot of the perpendicular from
+    :math:`p_k` onto segment :math:`j`, clipped to the segment's ends. For the
+    TCP path of a run against the straight moves between waypoints, ``d.max()``
+    is the largest deviation from the path.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Points in the plane in m (e.g. ``result.x[:, :2]``).
+    vertices : array_like, shape (k, 2), k >= 2
+        The corners of the polyline in order, in m. Two equal consecutive
+        vertices (a segment of length zero) count as a point.
+
+    Returns
+    -------
+    d : ndarray, shape (N,)
+        In m.
+    """
+    points = series("points", points, 2)
+    vertices = series("vertices", vertices, 2)
+    if len(vertices) < 2:
+        raise ValueError(f"vertices must hold at least 2 corners (shape (k, 2), k >= 2), got "
+                         f"shape {vertices.shape}")
+    best = np.full(len(points), np.inf)
+    for a, b in zip(vertices[:-1], vertices[1:]):
+        d = b - a
+        length2 = float(d @ d)
+        s = np.zeros(len(points)) if length2 == 0.0 else np.clip((points - a) @ d / length2,
+                                                                   0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * d), axis=1))
+    return best
+
+
+def branch_changes(q) -> int:
+    r"""How often a joint path switches between elbow up and elbow down.
+
+    The branch of a sample is the sign of :math:`\sin q_2`: elbow up for
+    :math:`q_2 \in (-\pi, 0)` (modulo :math:`2\pi`), elbow down for
+    :math:`q_2 \in (0, \pi)`, as :func:`planar3dof.ik.elbow_configuration`
+    names it. Samples with the elbow stretched or folded (:math:`q_2` within
+    1e-9 rad of 0 or :math:`\pm\pi`) belong to neither and are skipped, so
+    passing through the stretched arm counts as one change.
+
+    Parameters
+    ----------
+    q : array_like, shape (N, 3)
+        Joint angles in rad, one row per sample (e.g. the :math:`q_d` of an IK log).
+
+    Returns
+    -------
+    int
+        The number of sign changes of :math:`\sin q_2` between consecutive
+        samples that are on a branch.
+    """
+    q = series("q", q, 3)
+    q2 = wrap_angle(q[:, 1])
+    on_branch = (np.abs(q2) > _BRANCH_TOL) & (np.pi - np.abs(q2) > _BRANCH_TOL)
+    sign = np.sign(q2[on_branch])
+    return int(np.count_nonzero(sign[1:] != sign[:-1]))
+
+
+#: Within this many rad of 0 or pi the elbow is stretched or folded (as ik.elbow_configuration).
+_BRANCH_TOL = 1e-9
+
+
+def samples_above(r, threshold) -> int:
+    r"""Number of samples at which some residual exceeds its threshold, :math:`|r_i| > \bar r_i`.
+
+    Over a collision-free stretch of a run these are the false alarms a
+    detector with that threshold raises (each sample counts once, however many
+    joints cross).
+
+    Parameters
+    ----------
+    r : array_like, shape (N, 3)
+        Residuals in N m, one row per sample (``result.signals[...]``).
+    threshold : float or array_like, shape (3,)
+        Positive thresholds :math:`\bar r` in N m (a number for all joints).
+
+    Returns
+    -------
+    int
+    """
+    r = series("r", r, 3)
+    level = per_joint("threshold", threshold, "a positive threshold in N m")
+    return int(np.count_nonzero((np.abs(r) > level).any(axis=1)))
+
+
+#: Sample times within this many s below an event's start count as at the start
+#: (a time computed as k T may come out a rounding error early).
+_TIME_TOL = 1e-9
+
+
+def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> float | None:
+    r"""Delay in s from an event's start to the first sample above the threshold.
+
+    .. math:: \Delta = t_k - t_s, \qquad
+        k = \min\{k : t_s \le t_k < t_{stop},\ \exists i:\ |r_{k,i}| > \bar r_i\}
+
+    The search starts at the first sample at or after ``start``
+    (:math:`t_s`, to 1 ns) and ends before ``stop`` (for one event of
+    several: the start of the next). It returns ``None`` if no sample in that
+    window is above the threshold (the event is missed), and also if the first
+    sample is already above it: a detector that has not fallen back below its
+    threshold since the previous event cannot tell this one apart.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times in s, non-decreasing.
+    r : array_like, shape (N, 3)
+        Residuals in N m.
+    threshold : float or array_like, shape (3,)
+        Positive thresholds in N m.
+    start : float
+        :math:`t_s`, the start of the event in s.
+    stop : float, default inf
+        End of the search in s, after ``start``.
+
+    Returns
+    -------
+    float or None
+        :math:`\Delta` in s.
+    """
+    t = time_samples("t", t)
+    r = series("r", r, 3, len(t))
+    level = per_joint("threshold", threshold, "a positive threshold in N m")
+    start = finite_number("start", start, "s")
+    stop = float(stop) if isinstance(stop, (int, float, np.number)) else math.nan
+    if not stop > start:  # NaN fails too
+        raise ValueError(f"stop must be a time in s after start = {start}, or inf")
+    window = np.flatnonzero((t >= start - _TIME_TOL) & (t < stop))
+    if not window.size:
+        return None
+    above = (np.abs(r[window]) > level).any(axis=1)
+    if above[0] or not above.any():
+        return None
+    return float(t[window[int(np.argmax(above))]] - start)

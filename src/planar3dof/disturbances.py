@@ -16,7 +16,7 @@ import numpy as np
 from . import validation
 from .state import RobotState
 
-__all__ = ["Pulse", "JointTorque", "TcpForce", "LinkForce"]
+__all__ = ["Pulse", "Pulses", "JointTorque", "TcpForce", "LinkForce"]
 
 
 class Pulse:
@@ -47,6 +47,47 @@ class Pulse:
     def __repr__(self) -> str:
         return (f"Pulse(start={self.start}, duration={self.stop - self.start}, "
                 f"value={self.value.tolist()})")
+
+
+class Pulses:
+    r"""The sum of several pulses: one function of time with all their switching times.
+
+    .. math:: u(t) = \sum_i u_i(t)
+
+    For pushes one after the other (or overlapping), given to a disturbance
+    such as :class:`TcpForce` as one force; the simulation integrates up to
+    every start and end.
+
+    Parameters
+    ----------
+    *pulses : Pulse
+        At least one; their values must all have one shape.
+
+    Examples
+    --------
+    Two pushes on the TCP, 10 N along x for 1 s, then 5 N along y::
+
+        TcpForce(Pulses(Pulse(0.5, 1.0, [10.0, 0.0]), Pulse(2.0, 1.0, [0.0, 5.0])))
+    """
+
+    def __init__(self, *pulses: Pulse) -> None:
+        if not pulses or not all(isinstance(p, Pulse) for p in pulses):
+            raise ValueError(f"pulses must be one or more Pulse objects, got {pulses!r}")
+        shapes = {p.value.shape for p in pulses}
+        if len(shapes) > 1:
+            raise ValueError(f"pulses must all have values of one shape, got shapes {shapes}")
+        self.pulses = tuple(pulses)
+
+    @property
+    def switch_times(self) -> tuple[float, ...]:
+        """The starts and ends of all pulses, in time order."""
+        return tuple(sorted(t for pulse in self.pulses for t in pulse.switch_times))
+
+    def __call__(self, t: float) -> np.ndarray:
+        return sum(pulse(t) for pulse in self.pulses)
+
+    def __repr__(self) -> str:
+        return f"Pulses({', '.join(repr(p) for p in self.pulses)})"
 
 
 def _as_function(name: str, value, size: tuple[int, ...]) -> Callable[[float], np.ndarray]:

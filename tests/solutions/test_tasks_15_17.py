@@ -5,20 +5,12 @@ import numpy as np
 import pytest
 
 from planar3dof import Arm, ArmParams, RobotState
+from planar3dof.analysis import self_motion_direction
 from planar3dof.control import NullspaceDamping, SingularityAvoidance, TranslationalImpedance
 from planar3dof.taskspace import POSITION, manipulability, manipulability_gradient
+from strategies import random_arm, random_spd
 
 PROJECTORS = ("moore_penrose", "dynamically_consistent", "none")
-
-
-def random_arm(rng) -> Arm:
-    """An arm with unequal, randomised links, masses and inertias (gravity along -y)."""
-    l = rng.uniform(0.3, 0.8, 3)
-    m = rng.uniform(0.5, 4.0, 3)
-    lc = l * rng.uniform(0.2, 0.8, 3)
-    inertia = m * lc**2 + m * l**2 * rng.uniform(0.02, 0.2, 3)
-    return Arm(ArmParams(l=tuple(l), lc=tuple(lc), m=tuple(m), I=tuple(inertia),
-                         friction=(0.0, 0.0, 0.0)))
 
 
 def random_regular_state(rng, arm, min_m=0.05, max_m=np.inf) -> RobotState:
@@ -43,11 +35,6 @@ def central_differences(f, q, h=1e-5) -> np.ndarray:
     return np.array([(f(q + h * e) - f(q - h * e)) / (2 * h) for e in np.eye(3)])
 
 
-def random_spd(rng, scale=1.0) -> np.ndarray:
-    A = rng.normal(size=(3, 3))
-    return scale * (A @ A.T + 0.1 * np.eye(3))
-
-
 # ------------------------------------------------------------------------ Task 15
 
 
@@ -62,7 +49,7 @@ def test_task15_projectors_and_damping_equal_the_library(task15, seed):
     np.testing.assert_allclose(task15.nullspace_projector(J, M, "dynamically_consistent"),
                                state.position.N_dyn, atol=1e-11)
     np.testing.assert_array_equal(task15.nullspace_projector(J, M, "none"), np.eye(3))
-    D_n = random_spd(rng, rng.uniform(0.1, 3.0))
+    D_n = random_spd(rng, condition=80.0, scale=rng.uniform(0.01, 0.3))  # N m s/rad
     for kind in PROJECTORS:
         np.testing.assert_allclose(task15.nullspace_damping_torque(state, D_n, kind),
                                    NullspaceDamping(D_n, kind)(0.0, state), atol=1e-11)
@@ -78,7 +65,7 @@ def test_nullspace_torques_do_not_interfere_with_the_task(task15, seed):
     state = random_regular_state(rng, arm)
     J, M = arm.jacobian(state.q)[:2], arm.mass_matrix(state.q)
     J_pinv = np.linalg.pinv(J)  # SVD based, not the Gram-matrix formula of the blank
-    D_n = random_spd(rng)
+    D_n = random_spd(rng, condition=80.0, scale=0.1)
     scale = np.abs(D_n @ state.dq).max()
     for tau_n in (task15.nullspace_damping_torque(state, D_n, "moore_penrose"),
                   NullspaceDamping(D_n, "moore_penrose")(0.0, state)):
@@ -94,7 +81,7 @@ def test_nullspace_torques_do_not_interfere_with_the_task(task15, seed):
         np.testing.assert_allclose(N @ (J.T @ F), 0.0, atol=1e-12)
         np.testing.assert_allclose(N @ N, N, atol=1e-12)
     # the self-motion direction used by the script spans the kernel of J_t
-    n = task15.self_motion_direction(J)
+    n = self_motion_direction(J)
     np.testing.assert_allclose(J @ n, 0.0, atol=1e-14)
     assert np.linalg.norm(n) == pytest.approx(1.0)
 

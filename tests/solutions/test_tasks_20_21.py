@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from planar3dof import Arm, ArmParams, RobotState, ik
+from planar3dof import Arm, ArmParams, ik
 from planar3dof.analysis import linearize, modes, second_order_overshoot
 from planar3dof.control import (
     CartesianImpedance,
@@ -28,22 +28,10 @@ from planar3dof.control import (
 )
 from planar3dof.course.tasks import load_task, solution_path
 from planar3dof.orientation import rotation_z
-from strategies import random_arm, random_spd
+from strategies import random_arm, random_spd, random_state, regular_angles
 
 ROOT = Path(__file__).resolve().parents[2]
 METHODS = ("factorization", "double_diagonalization")
-
-
-def random_configuration(rng) -> np.ndarray:
-    """Joint angles with |q2| in [20, 160] deg: away from the singularities of the pose task."""
-    q = rng.uniform(-math.pi, math.pi, 3)
-    q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.35, math.pi - 0.35)
-    return q
-
-
-def random_state(seed: int) -> RobotState:
-    rng = np.random.default_rng(seed)
-    return RobotState(random_arm(seed), random_configuration(rng), rng.uniform(-2.0, 2.0, 3))
 
 
 def pencil_modes(Lam, D, K):
@@ -92,7 +80,7 @@ def loop_model(arm, q_d, module):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_task20_cartesian_inertia_is_the_library_lambda_and_the_least_kinetic_energy(task20, seed):
-    state = random_state(seed)
+    state = random_state(seed, random_arm(seed))  # |q2| in [20, 160] deg
     J, M = state.J, state.M
     # the square pose Jacobian: the library, and J^-T M J^-1
     Lam = task20.cartesian_inertia(J, M)
@@ -142,7 +130,7 @@ def test_task20_damping_design_is_the_library_factorization(task20):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_task20_damping_torque_is_the_library_damper_and_does_its_virtual_work(task20, seed):
-    state = random_state(seed)
+    state = random_state(seed, random_arm(seed))
     rng = np.random.default_rng(200 + seed)
     D_tcp = random_spd(rng, scale=5.0)
     x_d = state.x + rng.uniform(-0.1, 0.1, 3)
@@ -159,7 +147,7 @@ def test_task20_damping_torque_is_the_library_damper_and_does_its_virtual_work(t
 
 @pytest.mark.parametrize("seed", range(4))
 def test_task20_controller_is_the_library_cartesian_impedance_with_zeta(task20, seed):
-    state = random_state(seed)
+    state = random_state(seed, random_arm(seed))
     rng = np.random.default_rng(300 + seed)
     K_t, K_r, zeta = rng.uniform(50.0, 800.0, 2), rng.uniform(5.0, 100.0), rng.uniform(0.2, 1.2)
     x_d = state.x + rng.uniform(-0.2, 0.2, 3)
@@ -178,7 +166,7 @@ def test_library_cartesian_impedance_with_zeta_damps_every_mode_as_designed(seed
     # random unequal arm, pose (|q2| >= 20 deg), gains and zeta; the loop linearised at rest
     rng = np.random.default_rng(seed)
     arm = random_arm(seed)  # no friction
-    q = random_configuration(rng)
+    q = regular_angles(rng)
     K_t, K_r, zeta = rng.uniform(50.0, 1000.0, 2), rng.uniform(5.0, 200.0), rng.uniform(0.2, 1.0)
     x_d = arm.forward_kinematics(q)
     for method in METHODS:
@@ -245,7 +233,7 @@ def test_task20_measured_damping_factors_agree_with_the_pencil_of_the_design(run
 
 @pytest.mark.parametrize("seed", range(4))
 def test_task21_damping_torque_is_the_library_damper_designed_in_tcp_coordinates(task21, seed):
-    state = random_state(seed)
+    state = random_state(seed, random_arm(seed))
     rng = np.random.default_rng(400 + seed)
     K_t, K_r, zeta = rng.uniform(50.0, 800.0, 2), rng.uniform(5.0, 100.0), rng.uniform(0.2, 1.2)
     x_d = state.x + rng.uniform(-0.2, 0.2, 3)

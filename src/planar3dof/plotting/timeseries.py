@@ -13,6 +13,9 @@ from matplotlib.ticker import MaxNLocator
 from ..validation import (
     check_flag,
     constant_or_series,
+    finite_number,
+    per_joint,
+    positive,
     series,
     strings,
     time_samples,
@@ -45,6 +48,7 @@ __all__ = [
     "mark_intervals",
     "zoom_inset",
     "plot_sweep",
+    "plot_residuals",
 ]
 
 
@@ -742,3 +746,109 @@ def plot_sweep(ax: Axes, values, counts, ok, *, cap: float, xlabel: str, ylabel:
     ax.grid(True, which="both", alpha=0.3)
     _legend(ax, lines, outside=True)
     return lines
+
+
+def plot_residuals(ax: Axes, t, r, *, true=None, threshold=None, detection=None, contact=None,
+                   joints=(0, 1, 2), quantity: str = "residual $r$", title: str | None = None,
+                   legend: str | None = "outside", width: float = 1.4) -> list[Line2D]:
+    r"""Plot an observer's residuals per joint, with the true external torque and thresholds.
+
+    The residual :math:`r_i` (an estimate of the external joint torque
+    :math:`\tau_{ext,i}`) is drawn solid in the joint's colour, the true torque
+    (which only a simulation knows) dashed in the same colour, the detection
+    thresholds :math:`\pm\bar r_i` dotted in the same colour, the time of a
+    detection as a dash-dotted black vertical line and the time of a contact
+    shaded light red behind the curves. The y label reads ``"<quantity> [N m]"``.
+
+    Parameters
+    ----------
+    ax : Axes
+    t : array_like, shape (N,)
+        Time in s.
+    r : array_like, shape (N, 3)
+        Residuals in N m (e.g. ``result.signals["r"]``).
+    true : array_like, shape (N, 3), optional
+        The true external joint torque in N m (``result.tau_ext``).
+    threshold : float or array_like, shape (3,), optional
+        Positive detection thresholds :math:`\bar r` in N m.
+    detection : float, optional
+        Time of a detection in s.
+    contact : (float, float), optional
+        Start and end of a contact (or any event) in s, start before end.
+    joints : sequence of int, default (0, 1, 2)
+        The joints to draw, counted from 0 next to the base (e.g. ``[1]`` for a
+        panel of joint 2 alone).
+    quantity : str, default "residual $r$"
+        What is plotted, for the y label.
+    title : str, optional
+        Axes title (font size 10).
+    legend : str or None, default "outside"
+        "outside" puts the legend to the right of the axes, a Matplotlib
+        location such as ``"upper left"`` inside it, None draws none (e.g. for
+        one legend of the whole figure from the returned handles).
+    width : float, default 1.4
+        Line width of the residuals (thinner for noisy ones).
+
+    Returns
+    -------
+    list of Line2D
+        The legend's entries: the residual lines, one per drawn joint in the
+        order of ``joints``, then the entries of the true torque, the
+        thresholds and the detection, those that are drawn.
+
+    Examples
+    --------
+    A run with an observer and a detector (Task 23)::
+
+        plot_residuals(ax, result.t, result.signals["r"], true=result.tau_ext,
+                       threshold=[1.0, 1.0, 0.5], detection=detection_of(result).time)
+
+    Several panels with one legend below them::
+
+        for ax, name in zip(axes, names):
+            handles = plot_residuals(ax, t, result.signals[name], legend=None)
+        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles))
+    """
+    _check_axes(ax)
+    t = time_samples("t", t)
+    r = series("r", r, 3, len(t))
+    picked = list(joints) if isinstance(joints, Sequence) and not isinstance(joints, str) else []
+    if not picked or len(set(picked)) != len(picked) or not all(
+            isinstance(i, (int, np.integer)) and not isinstance(i, bool) and 0 <= i <= 2
+            for i in picked):
+        raise ValueError(f"joints must be distinct joint indices 0, 1 or 2, got {joints!r}")
+    true = None if true is None else series("true", true, 3, len(t))
+    level = None if threshold is None else per_joint("threshold", threshold,
+                                                     "a positive threshold in N m")
+    if detection is not None:
+        detection = finite_number("detection", detection, "s")
+    width = positive("width", width, "points")
+    if contact is not None:
+        contact = vector("contact", contact, 2, "times in s (start, end)")
+        if not contact[1] > contact[0]:
+            raise ValueError(f"contact must be (start, end) with start before end, got "
+                             f"{contact.tolist()}")
+        ax.axvspan(*contact, color="tab:red", alpha=0.07, lw=0, zorder=0)
+    lines, handles = [], []
+    for i in picked:
+        lines.append(ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=width, label=f"$r_{i + 1}$")[0])
+        if true is not None:
+            ax.plot(t, true[:, i], color=JOINT_COLORS[i], lw=1.2, ls="--", label="_nolegend_")
+        if level is not None:
+            for sign in (-1.0, 1.0):
+                ax.axhline(sign * level[i], color=JOINT_COLORS[i], lw=0.9, ls=":", zorder=0)
+    if true is not None:
+        handles.append(Line2D([], [], color="0.35", lw=1.2, ls="--",
+                              label=r"true $\tau_{ext}$"))
+    if level is not None:
+        handles.append(Line2D([], [], color="0.35", lw=0.9, ls=":", label=r"$\pm$ threshold"))
+    if detection is not None:
+        handles.append(ax.axvline(detection, color="k", lw=1.1, ls="-.", label="detection"))
+    _decorate(ax, f"{quantity} [N m]")
+    if title is not None:
+        ax.set_title(title, fontsize=10)
+    if legend == "outside":
+        _legend(ax, lines + handles, outside=True)
+    elif legend is not None:
+        ax.legend(handles=lines + handles, loc=legend, fontsize=9)
+    return lines + handles

@@ -19,6 +19,7 @@ from ..validation import (
     check_flag,
     count,
     finite_array,
+    non_negative,
     position_or_pose,
     positive,
     series,
@@ -420,13 +421,13 @@ def plot_targets(ax: Axes, targets, *, numbered: bool = True, label: str | None 
 def plot_tcp_trace(ax: Axes, t, x, *, target=None, target_label: str | None = "target",
                    arm=None, scale: float = 1e3, unit: str = "mm", colorbar: bool = True,
                    label: str | None = "TCP (colour: time)", title: str | None = None,
-                   legend: str | None = "lower left"):
+                   legend: str | None = "best", margin: float = 0.3):
     """The TCP path as dots coloured by time: where the TCP wanders, e.g. during one hold.
 
     Equal aspect ratio, axis labels ``"x [unit]"`` and ``"y [unit]"``, and a
     colour bar ``"time [s]"``. With a ``target`` the view is a square window
-    that holds the path and the target (marked with a cross), with a margin:
-    a zoom onto millimetres near a target.
+    that holds the path and the target (marked with a cross), with room for
+    the legend: a zoom onto millimetres near a target.
 
     Parameters
     ----------
@@ -450,8 +451,11 @@ def plot_tcp_trace(ax: Axes, t, x, *, target=None, target_label: str | None = "t
         Legend entry of the dots.
     title : str, optional
         Axes title (font size 10).
-    legend : str or None, default "lower left"
+    legend : str or None, default "best"
         Location of the legend inside the axes; None draws none.
+    margin : float, default 0.3
+        With a ``target``: the free space on each side of the path and the
+        target, as a fraction of their larger extent.
 
     Returns
     -------
@@ -465,6 +469,7 @@ def plot_tcp_trace(ax: Axes, t, x, *, target=None, target_label: str | None = "t
     if not isinstance(unit, str) or not unit.strip():
         raise ValueError(f"unit must be a non-empty string such as 'mm', got {unit!r}")
     check_flag("colorbar", colorbar)
+    margin = non_negative("margin", margin)
     dots = ax.scatter(points[:, 0], points[:, 1], c=t, s=4, cmap="viridis", zorder=3,
                       label=label)
     if arm is not None:
@@ -474,7 +479,8 @@ def plot_tcp_trace(ax: Axes, t, x, *, target=None, target_label: str | None = "t
         plot_targets(ax, center, numbered=False, label=target_label, scale=factor, size=13.0)
         low = np.minimum(points.min(axis=0), factor * center)
         high = np.maximum(points.max(axis=0), factor * center)
-        middle, half = (low + high) / 2, 0.65 * max(float(np.max(high - low)), 1e-9)
+        middle = (low + high) / 2
+        half = (0.5 + margin) * max(float(np.max(high - low)), 1e-9)
         ax.set_xlim(middle[0] - half, middle[0] + half)
         ax.set_ylim(middle[1] - half, middle[1] + half)
     ax.set_aspect("equal", adjustable="box")
@@ -528,8 +534,10 @@ def plot_configurations(ax: Axes, arm, q, *, labels=None, colors=None, alphas=No
     n = len(q)
     labels = [None] * n if labels is None else _per_arm("labels", labels, n)
     colors = [None] * n if colors is None else _per_arm("colors", colors, n)
-    alphas = np.linspace(0.3, 0.9, n) if n > 1 else [0.9]
-    alphas = alphas if alphas is None else alphas
+    if alphas is None:
+        alphas = np.linspace(0.3, 0.9, n) if n > 1 else [0.9]
+    else:
+        alphas = [unit_interval("alphas", a) for a in _per_arm("alphas", alphas, n)]
     check_flag("boundary", boundary)
     if boundary:
         plot_workspace_boundary(ax, arm)
@@ -667,7 +675,8 @@ def plot_push_paths(ax: Axes, t, x, pushes, *, labels=None, colors=None,
     Returns
     -------
     list of Line2D
-        The dots, one per push.
+        The dots, one per push (none for a push of zero force or one that ends
+        before the first sample).
     """
     _check_axes(ax)
     t = time_samples("t", t)
