@@ -947,3 +947,56 @@ def test_draw_ik_loop_shows_the_step_block_in_a_closed_loop():
         draw_ik_loop(axes(), "")
     with pytest.raises(ValueError, match="^ax"):
         draw_ik_loop("ax", "J")
+
+
+def test_plot_residuals_draws_each_joint_with_its_torque_thresholds_detection_and_contact():
+    from matplotlib.patches import Polygon, Rectangle
+
+    from planar3dof.plotting import plot_residuals
+
+    rng = np.random.default_rng(21)
+    t = np.linspace(0.0, 1.0, 101)
+    r, true = rng.normal(size=(101, 3)), rng.normal(size=(101, 3))
+    threshold = [0.7, 1.9, 0.25]
+    ax = axes()
+    handles = plot_residuals(ax, t, r, true=true, threshold=threshold, detection=0.43,
+                             contact=(0.4, 0.6), title="a contact")
+    assert [h.get_label() for h in handles] == ["$r_1$", "$r_2$", "$r_3$", r"true $\tau_{ext}$",
+                                                r"$\pm$ threshold", "detection"]
+    for i, line in enumerate(handles[:3]):
+        np.testing.assert_array_equal(line.get_ydata(), r[:, i])
+        assert to_hex(line.get_color()) == to_hex(JOINT_COLORS[i])
+    dashed = [line for line in ax.lines if line.get_linestyle() == "--"]
+    for i, line in enumerate(dashed):
+        np.testing.assert_array_equal(line.get_ydata(), true[:, i])
+    levels = sorted(line.get_ydata()[0] for line in ax.lines if line.get_linestyle() == ":")
+    np.testing.assert_allclose(levels, sorted([-x for x in threshold] + threshold))
+    assert [line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == "-."] == [0.43]
+    spans = [p for p in ax.patches if isinstance(p, (Polygon, Rectangle))]
+    assert len(spans) == 1
+    x = spans[0].get_xy()[:, 0] if isinstance(spans[0], Polygon) else [spans[0].get_x()]
+    assert min(x) == pytest.approx(0.4)
+    assert ax.get_ylabel() == "residual $r$ [N m]" and ax.get_xlabel() == "time [s]"
+    assert ax.get_title() == "a contact" and ax.get_legend() is not None
+    # one joint alone, without a legend; its handles are those of the residual only
+    ax = axes()
+    only = plot_residuals(ax, t, r, joints=[1], quantity="joint 2 torque", legend=None)
+    assert len(only) == 1 and len(ax.lines) == 1 and ax.get_legend() is None
+    np.testing.assert_array_equal(only[0].get_ydata(), r[:, 1])
+    assert ax.get_ylabel() == "joint 2 torque [N m]"
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    ({"joints": [3]}, "joints"), ({"joints": [0, 0]}, "joints"), ({"joints": []}, "joints"),
+    ({"threshold": [1.0, 0.0, 1.0]}, "threshold"), ({"detection": np.nan}, "detection"),
+    ({"contact": (0.5, 0.2)}, "contact"), ({"true": np.zeros((5, 3))}, "true"),
+    ({"width": 0.0}, "width"),
+])
+def test_plot_residuals_rejects_bad_input(kwargs, name):
+    from planar3dof.plotting import plot_residuals
+
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(ValueError, match=f"^{name}"):
+        plot_residuals(axes(), t, np.zeros((11, 3)), **kwargs)
+    with pytest.raises(ValueError, match="^r"):
+        plot_residuals(axes(), t, np.zeros((10, 3)))

@@ -4,30 +4,17 @@
 import numpy as np
 import pytest
 
-from planar3dof import Arm, ArmParams, RobotState, simulate
+from planar3dof import Arm, RobotState, simulate
 from planar3dof.analysis import modes, state_matrix
 from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
 from planar3dof.taskspace import POSITION, manipulability
+from strategies import random_arm, random_spd
 
 
-def random_arm(rng, friction=None) -> Arm:
-    """An arm with unequal, random links, masses, centres of mass and inertias."""
-    l = rng.uniform(0.3, 0.8, 3)
-    m = rng.uniform(0.5, 4.0, 3)
-    lc = l * rng.uniform(0.2, 0.8, 3)
-    inertia = m * lc**2 + m * l**2 * rng.uniform(0.02, 0.2, 3)
-    friction = rng.uniform(0.0, 0.3, 3) if friction is None else friction
-    return Arm(ArmParams(l=l, lc=lc, m=m, I=inertia, friction=friction))
-
-
-def random_spd(rng, scale, semi=False) -> np.ndarray:
-    """A full (not diagonal) symmetric positive (semi)definite 2x2 matrix."""
-    A = rng.normal(size=(2, 2))
-    S = A @ A.T * scale
-    if semi:  # rank one
-        v = rng.normal(size=2)
-        return scale * np.outer(v, v)
-    return S + 0.1 * scale * np.eye(2)
+def gains(rng, semi=False):
+    """Full (not diagonal) 2x2 K (30-900 N/m) and D (3-90 N s/m; rank one if ``semi``)."""
+    return (random_spd(rng, 2, condition=30.0, scale=30.0),
+            random_spd(rng, 2, condition=30.0, scale=3.0, rank=1 if semi else None))
 
 
 def position(arm, q) -> np.ndarray:
@@ -55,7 +42,7 @@ def test_impedance_blanks_equal_the_library_controller(task13, seed):
     arm = random_arm(rng)
     q, dq = rng.uniform(-np.pi, np.pi, 3), rng.normal(scale=2.0, size=3)
     x_d = rng.uniform(-0.8, 0.8, 2)
-    K, D = random_spd(rng, 300.0), random_spd(rng, 30.0, semi=seed % 2 == 1)
+    K, D = gains(rng, semi=seed % 2 == 1)
     state = RobotState(arm, q, dq)
     expected = TranslationalImpedance(K, D, x_d)(0.0, state)
     for name, law in blanks(task13).items():
@@ -83,7 +70,7 @@ def test_elastic_torque_is_minus_the_gradient_of_the_spring_energy(task13, seed)
     arm = random_arm(rng)
     q = rng.uniform(-np.pi, np.pi, 3)
     x_d = position(arm, q) + rng.normal(scale=0.2, size=2)
-    K, D = random_spd(rng, 300.0), random_spd(rng, 30.0)
+    K, D = gains(rng)
 
     def energy(q):
         e = position(arm, q) - x_d
@@ -105,7 +92,7 @@ def test_damping_part_takes_power_out_at_the_rate_of_the_damper(task13, seed):
     rng = np.random.default_rng(300 + seed)
     arm = random_arm(rng)
     q, dq = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
-    K, D = random_spd(rng, 300.0), random_spd(rng, 30.0)
+    K, D = gains(rng)
     h = 1e-6
     dx = (position(arm, q + h * dq) - position(arm, q - h * dq)) / (2 * h)  # TCP velocity
     for name, law in blanks(task13).items():
@@ -115,7 +102,7 @@ def test_damping_part_takes_power_out_at_the_rate_of_the_damper(task13, seed):
 
 def test_task13_closed_loop_is_passive_kinetic_plus_spring_energy_falls_by_the_damping(task13):
     """T + U_K falls exactly by the energy the Cartesian damper takes out (no friction)."""
-    arm = random_arm(np.random.default_rng(7), friction=(0.0, 0.0, 0.0))
+    arm = random_arm(7)  # no friction
     q0 = np.array([0.3, 1.1, -0.7])
     x_d = position(arm, q0) + np.array([0.12, -0.08])
     K, D = np.array([[500.0, 80.0], [80.0, 250.0]]), np.array([[30.0, -5.0], [-5.0, 15.0]])
@@ -200,7 +187,7 @@ def test_task14_uses_the_library_law_with_gravity(task14, seed):
     arm = random_arm(rng)
     state = RobotState(arm, rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3))
     x_d = rng.uniform(-0.8, 0.8, 2)
-    K, D = random_spd(rng, 300.0), random_spd(rng, 30.0)
+    K, D = gains(rng)
     controller = task14.make_controller(x_d, K, D)
     expected = TranslationalImpedance(K, D, x_d)(0.0, state) + arm.gravity(state.q)
     np.testing.assert_allclose(controller(0.0, state), expected, rtol=1e-12, atol=1e-12)
