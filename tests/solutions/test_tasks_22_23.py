@@ -3,22 +3,18 @@
 import numpy as np
 import pytest
 
-from planar3dof import Arm, ArmParams, simulate
+from planar3dof import Arm, simulate
 from planar3dof.collision import detect, isolate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse
 from planar3dof.observer import MomentumObserver
-
-
-def random_arm(rng):
-    return Arm(ArmParams(l=rng.uniform(0.3, 0.7, 3), m=rng.uniform(0.5, 4.0, 3),
-                         friction=rng.uniform(0.05, 0.3, 3)))
+from strategies import random_arm
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_task22_blank_observer_equals_library_sample_for_sample(task22, seed):
     rng = np.random.default_rng(seed)
-    arm = random_arm(rng)
+    arm = random_arm(rng, friction=rng.uniform(0.05, 0.3, 3))  # friction: the modes differ
     rate = 1000.0
     gain = rng.uniform(10.0, 900.0, 3)  # K_I T < 1
     q0 = rng.uniform(-1.5, 1.5, 3)
@@ -95,26 +91,40 @@ def test_task23_returned_numbers(run_task):
     assert rms["observer r"] < rms["eq. 18a (measurements)"] / 5
     assert rms["observer r"] < rms["eq. 18b (desired trajectory)"] / 5
     re = r["reactions"]
+    assert all(numbers["isolated_link"] == 2 for numbers in re.values())  # online, settled
     assert re["stop"]["final_speed"] < min(0.1, 0.1 * re["float"]["final_speed"])
     assert re["reflex"]["mean_tcp_velocity_along_force"] > re["float"][
         "mean_tcp_velocity_along_force"] > 0.0
 
 
-def test_task23_stop_reaction_matches_library(task23):
-    from planar3dof.collision import CollisionDetector
+def test_task23_reactions_wire_the_blanks_into_the_library_blocks(task23):
+    """The student's isolation and stop law inside CollisionDetector / CollisionReaction give
+    the run of the library's own rule and law; float and reflex switch in the detection sample."""
+    from planar3dof.collision import CollisionDetector, detection_of
     from planar3dof.control import CollisionReaction
     from planar3dof.disturbances import TcpForce
 
     arm = Arm()
-    mine, _ = task23.react(arm, "stop", 1.5)
-    obs = MomentumObserver(arm, task23.K_I)
-    det = CollisionDetector(obs, task23.THRESHOLD)
-    ctrl = CollisionReaction(task23.nominal(), det, "stop", Kp=200.0, Kd=30.0)
+    mine = task23.react(arm, "stop", 1.5)
+    blocks = {"r": MomentumObserver(arm, task23.K_I),
+              "detection": CollisionDetector(task23.THRESHOLD, settle=task23.ISOLATE_AFTER)}
+    # the library's stop law g + Kp (q_c - q) - Kd dq, with the script's gains
+    ctrl = CollisionReaction(task23.nominal(), "stop", Kp=task23.KP_STOP, Kd=task23.KD_STOP)
     lib = simulate(arm, ctrl, np.deg2rad(task23.Q_START_DEG), t_final=1.5, sample_rate=1000.0,
-                   tau_ext=TcpForce(Pulse(*task23.REACTION_CONTACT)),
-                   blocks={"r": obs, "d": det})
+                   tau_ext=TcpForce(Pulse(*task23.REACTION_CONTACT)), blocks=blocks)
     np.testing.assert_allclose(mine.q, lib.q, atol=1e-9)
-    # float: only gravity compensation after the detection
-    floated, detector = task23.react(arm, "float", 1.5)
-    after = floated.t > detector.time
-    np.testing.assert_allclose(floated.tau[after], arm.gravity(floated.q[after]), atol=1e-9)
+    hit = detection_of(mine)
+    assert hit == detection_of(lib)
+    assert task23.REACTION_CONTACT[0] < hit.time < task23.REACTION_CONTACT[0] + 0.01
+    assert hit.link == 2  # a TCP force loads every joint; the link settles within ISOLATE_AFTER
+    # after the detection the stop law holds the pose of the detection sample
+    k = hit.index
+    np.testing.assert_allclose(mine.signals["detection"][-1, 3:6], mine.q_measured[k], atol=0)
+    for strategy in ("float", "reflex"):
+        run = task23.react(arm, strategy, 1.5)
+        k = detection_of(run).index
+        expected = arm.gravity(run.q[k:])
+        if strategy == "reflex":
+            expected = expected + task23.K_R * run.signals["r"][k:]
+        np.testing.assert_allclose(run.tau[k:], expected, atol=1e-9, err_msg=strategy)
+        np.testing.assert_allclose(run.tau[:k], mine.tau[:k], atol=1e-9, err_msg=strategy)

@@ -139,8 +139,8 @@ def test_discrete_observer_stable_below_kt_2_and_refused_at_2():
     arm = Arm()
     state = RobotState(arm, np.zeros(3), np.zeros(3), 0.0)
     with pytest.raises(ValueError, match="unstable"):
-        MomentumObserver(arm, 2.0 / T).reset(0.0, state, T)
-    MomentumObserver(arm, 1.99 / T).reset(0.0, state, T)  # accepted
+        MomentumObserver(arm, 2.0 / T).start(0.0, state, T)
+    MomentumObserver(arm, 1.99 / T).start(0.0, state, T)  # accepted
     # just below K_I T = 2 a step is followed, alternating around it, and converges
     push = JointTorque(Pulse(0.01, 1.0, [0.0, 1.5, 0.0]))
     observer = MomentumObserver(arm, 1.9 / T)
