@@ -171,7 +171,7 @@ def observe(arm, contact, duration, t_final, noise_std=None):
     tau_ext = TcpForce(pulse) if link is None else LinkForce(link, distance, pulse)
     return simulate(arm, nominal(), np.deg2rad(Q_START_DEG), t_final=t_final,
                     sample_rate=SAMPLE_RATE, tau_ext=tau_ext, noise_std=noise_std, seed=23,
-                    blocks={"r": MomentumObserver(arm, K_I)})
+                    blocks={"r": MomentumObserver(arm, K_I)}).ensure_success()
 
 
 def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
@@ -185,7 +185,8 @@ def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
     blocks = {"r": MomentumObserver(arm, K_I),
               "detection": CollisionDetector(THRESHOLD, settle=ISOLATE_AFTER, isolate=isolate_link)}
     return simulate(arm, controller, np.deg2rad(Q_START_DEG), t_final=t_final,
-                    sample_rate=SAMPLE_RATE, tau_ext=TcpForce(Pulse(*contact_spec)), blocks=blocks)
+                    sample_rate=SAMPLE_RATE, tau_ext=TcpForce(Pulse(*contact_spec)),
+                    blocks=blocks).ensure_success()
 
 
 # %% Evaluation

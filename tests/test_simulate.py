@@ -599,3 +599,13 @@ def test_the_divergence_diagnosis_tells_a_steady_rise_from_growing_swings():
     assert "growing peaks" in _divergence_diagnosis(swings)
     assert _divergence_diagnosis(np.ones(60)) == ""  # no growth: nothing to say
     assert _divergence_diagnosis(np.array([0.0, 1.0, 2.0])) == ""  # too short to tell
+
+
+def test_ensure_success_passes_a_completed_run_and_raises_the_message_of_a_failed_one():
+    done = simulate(Arm(), gravity_compensation, Q_I, t_final=0.05)
+    assert done.ensure_success() is done
+    failed = simulate(Arm(), JointPD(2000.0, 200.0, [0, 0, 0]), Q_I, t_final=2.0,
+                      sample_rate=100.0)
+    with pytest.raises(RuntimeError, match="diverged at t = .* sample rate") as raised:
+        failed.ensure_success()
+    assert str(raised.value) == failed.message

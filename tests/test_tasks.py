@@ -524,6 +524,26 @@ def test_run_script_reports_the_scripts_own_runtime_error_in_one_line(tmp_path, 
         run_script(module.main, ["--out", str(tmp_path), "--quick"])
 
 
+def test_a_failed_simulation_from_ensure_success_is_one_line_at_the_scripts_call(tmp_path,
+                                                                              capsys):
+    script = tmp_path / "task05_joint_pd.py"
+    script.write_text(
+        "from planar3dof import Arm, simulate\n"
+        "from planar3dof.control import JointPD\n"
+        "def main(out_dir=None, quick=False):\n"
+        "    pd = JointPD(2000.0, 200.0, [0, 0, 0])\n"
+        "    r = simulate(Arm(), pd, [0.1, 0.2, 0.3], t_final=2.0, sample_rate=100.0)\n"
+        "    r.ensure_success()\n")
+    module = load_task(script)
+    with pytest.raises(SystemExit) as info:
+        run_script(module.main, ["--out", str(tmp_path)])
+    assert info.value.code == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    assert err.startswith("task05_joint_pd.py: the run failed (reported at ")
+    assert ":6): diverged at t = " in err and "sign error" in err
+
+
 def test_in_a_notebook_the_figures_show_inline_and_a_blank_ends_the_cell(tmp_path, monkeypatch,
                                                                          capsys):
     import types

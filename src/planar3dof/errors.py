@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SingularityError"]
+__all__ = ["SimulationFailed", "SingularityError"]
 
 
 class SingularityError(ValueError):
@@ -38,3 +38,15 @@ class SingularityError(ValueError):
             f"(manipulability {self.manipulability:.3g}); keep the arm away from its "
             "stretched and folded configurations (e.g. with singularity avoidance in the "
             "nullspace) or use a damped inverse there")
+
+
+class SimulationFailed(RuntimeError):
+    """A simulation did not complete: :meth:`planar3dof.SimulationResult.ensure_success` raises it.
+
+    Its message is the result's :attr:`~planar3dof.SimulationResult.message` (when, why, the
+    likely cause); ``status`` is the :class:`~planar3dof.SimStatus` code.
+    """
+
+    def __init__(self, message: str, status) -> None:
+        super().__init__(message)
+        self.status = status

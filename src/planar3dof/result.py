@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import SimulationFailed
+
 __all__ = ["SimStatus", "SimulationResult"]
 
 
@@ -98,6 +100,19 @@ class SimulationResult:
     def success(self) -> bool:
         """Whether the run reached ``t_final`` (``status is SimStatus.COMPLETED``)."""
         return self.status is SimStatus.COMPLETED
+
+    def ensure_success(self) -> SimulationResult:
+        """This result if the run completed; otherwise :class:`~planar3dof.errors.SimulationFailed`.
+
+        The exception (a ``RuntimeError``) carries :attr:`message` and :attr:`status`.
+
+        For scripts whose next steps need the whole run: the failure (a divergence,
+        a singularity) is then reported in one sentence with its likely cause, instead of
+        showing up later as arrays of an unexpected length.
+        """
+        if self.status is not SimStatus.COMPLETED:
+            raise SimulationFailed(self.message, self.status)
+        return self
 
     @property
     def energy(self) -> np.ndarray:

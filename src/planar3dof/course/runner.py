@@ -30,6 +30,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
 
+from ..errors import SimulationFailed
 from .checkout import QUICK_FIGURES, display_path, is_reference_script, task_file_number
 from .numbers import numbers_table
 
@@ -142,8 +143,9 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     implemented yet — fill in joint_gains() at exercises/task05_joint_pd.py:73
     (Problem 2.2.1): description``; any other message is printed as it is.
     A ``RuntimeError`` raised by the script itself (its report of a failed
-    simulation, e.g. ``raise RuntimeError(result.message)``) is printed the
-    same way, with the place that raised it. Any other error keeps its
+    simulation, e.g. ``raise RuntimeError(result.message)``), or the
+    :class:`~planar3dof.errors.SimulationFailed` of ``result.ensure_success()``,
+    is printed the same way, with the place in the script that raised it. Any other error keeps its
     traceback.
 
     Parameters
@@ -187,7 +189,8 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
         return _failed(lenient)
     except RuntimeError as exc:  # the script's own report of a failed run: no traceback
         frame = _innermost_frame_in(exc, script_file)
-        if frame is None or traceback.extract_tb(exc.__traceback__)[-1] != frame:
+        own = frame is not None and traceback.extract_tb(exc.__traceback__)[-1] == frame
+        if not (own or (frame is not None and isinstance(exc, SimulationFailed))):
             raise
         where = f"{display_path(Path(frame.filename))}:{frame.lineno}"
         _print_one_line(f"{script}: the run failed (reported at {where}): "
