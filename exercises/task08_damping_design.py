@@ -39,7 +39,7 @@ What the figures and numbers show:
   factorization is exact only if M and Kp commute (e.g. Kp proportional to
   M), which a diagonal Kp and the coupled M(q) of the arm do not. Over the
   designed zeta from 0.1 to 0.9 the modes come out up to about 5 % below
-  zeta (``sweep_factorization``, ``sweep_largest_shortfall``), and in the
+  zeta (``sweep_largest_shortfall``; per mode in ``sweep_factorization``), and in the
   configurations the arm passes through on its way the loop frozen there
   keeps between about 0.66 and 0.70 (``damping_ratio_along_run``, left
   panel of the second figure).
@@ -60,18 +60,11 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, simulate
+from planar3dof import Arm, ArmParams, plotting, simulate_cases
 from planar3dof.analysis import linearize, modes, overshoot, settling_time, state_matrix
-from planar3dof.control import (
-    ControllerSum,
-    DampedJointPD,
-    JointPD,
-    damping_matrix,
-    gravity_compensation,
-    symmetric_sqrt,
-)
+from planar3dof.control import ControllerSum, DampedJointPD, JointPD, gravity_compensation
+from planar3dof.control.damping import damping_matrix, symmetric_sqrt
 from planar3dof.course import output_dir
-from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
@@ -80,6 +73,7 @@ ZETA = 0.7  # desired damping factor
 FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
 ZETA_SWEEP = np.linspace(0.1, 0.9, 9)  # damping factors for the design-versus-measured plot
 T_FINAL = 4.0  # s
+METHODS = ("factorization", "double_diagonalization")  # this task's design, the exact one
 
 
 # %% The damping design
@@ -110,14 +104,17 @@ def damped_pd_controller(Kp: np.ndarray, zeta: float, q_d: np.ndarray):
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
-    q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
-    Kp = np.diag(KP_DIAG)
+    q_i, q_d, Kp = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG), np.diag(KP_DIAG)
     t_final = 2.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
+    def design(M, method):  # Kd of either design for the inertia M, at ZETA
+        return (factorization_damping(M, Kp, ZETA) if method == "factorization"
+                else damping_matrix(M, Kp, ZETA, method=method))
+
     def closed_loop(zeta, method):
         pd = (damped_pd_controller(Kp, zeta, q_d) if method == "factorization"
-              else DampedJointPD(Kp, zeta, q_d, method="double_diagonalization"))
+              else DampedJointPD(Kp, zeta, q_d, method=method))
         return ControllerSum(pd=pd, gravity=gravity_compensation)
 
     def measured_damping(zeta, method):
@@ -129,100 +126,68 @@ def main(out_dir=None, quick=False) -> dict:
         """
         return modes(linearize(arm, closed_loop(zeta, method), q_d)).damping
 
-    runs = {}
-    for method in ("factorization", "double_diagonalization"):
-        r = simulate(arm, closed_loop(ZETA, method), q_i, t_final=t_final, t_eval=t,
-                     rtol=1e-9, atol=1e-11)
-        if not r.success:
-            raise RuntimeError(f"{method}: {r.message}")
-        runs[method] = r
+    runs = simulate_cases(arm, {m: closed_loop(ZETA, m) for m in METHODS}, q_i, t_final=t_final,
+                          t_eval=t, rtol=1e-9, atol=1e-11)
     fact, ddiag = runs["factorization"], runs["double_diagonalization"]
-
-    # the damping matrices along the motion
-    M_t = arm.mass_matrix(fact.q)
-    Kd_t = np.array([factorization_damping(M, Kp, ZETA) for M in M_t])
-    Kd_ddiag = np.array([damping_matrix(M, Kp, ZETA, method="double_diagonalization")
-                         for M in arm.mass_matrix(ddiag.q)])
-    diagonal = np.diagonal(Kd_t, axis1=1, axis2=2)
-
+    # the damping matrices along each motion, and the modal damping of the loop frozen in the
+    # configurations of the run (quasi-stationary, eq. 8), every 4th sample
+    Kd = {m: np.array([design(M, m) for M in arm.mass_matrix(r.q)]) for m, r in runs.items()}
+    frozen = {m: np.array([modes(state_matrix(M, design(M, m), Kp)).damping
+                           for M in arm.mass_matrix(r.q[::4])]) for m, r in runs.items()}
+    along_run = [float(frozen["factorization"].min()), float(frozen["factorization"].max())]
+    diagonal = np.diagonal(Kd["factorization"], axis1=1, axis2=2)
     sweep = ZETA_SWEEP[::4] if quick else ZETA_SWEEP
-    measured = {method: np.array([measured_damping(z, method) for z in sweep]) for method in runs}
-    at_zeta = {method: measured_damping(ZETA, method) for method in runs}
-    shortfall = float(((sweep[:, None] - measured["factorization"]) / sweep[:, None]).max())
+    measured = {m: np.array([measured_damping(z, m) for z in sweep]) for m in METHODS}
+    deviation = {m: (measured[m] - sweep[:, None]) / sweep[:, None] for m in METHODS}
+    shortfall = float(-deviation["factorization"].min())
+    over = {m: overshoot(r.t, r.q, q_d) for m, r in runs.items()}
 
-    # the loop frozen in the configurations of the run (quasi-stationary, eq. 8): the damping
-    # factors of its modes for the two designs, every 4th sample
-    frozen = slice(None, None, 4)
-    frozen_t = fact.t[frozen]
-    frozen_damping = {
-        "factorization": np.array([modes(state_matrix(M, factorization_damping(M, Kp, ZETA),
-                                                      Kp)).damping for M in M_t[frozen]]),
-        "double_diagonalization": np.array([modes(state_matrix(
-            M, damping_matrix(M, Kp, ZETA, method="double_diagonalization"), Kp)).damping
-            for M in arm.mass_matrix(ddiag.q[frozen])]),
-    }
-    along_run = [float(frozen_damping["factorization"].min()),
-                 float(frozen_damping["factorization"].max())]
-
-    fig, axes = task_figure(8, rf"Damping designed for $\zeta$ = {ZETA:g} (square-root matrices)",
-                            nrows=2, figsize=(8.5, 6.6))
-    plot_joint_angles(axes[0], fact.t, fact.q, reference=ddiag.q,
-                      reference_label="double diagonalization")
-    for value in q_d:
-        axes[0].axhline(np.rad2deg(value), color="0.5", lw=0.8, ls=":")
-    os_fact, os_ddiag = overshoot(fact.t, fact.q, q_d), overshoot(ddiag.t, ddiag.q, q_d)
-    axes[0].set_title(f"solid: factorization, overshoot {_percent(os_fact)} % (joints 1, 2, 3)\n"
-                      f"dashed: double diagonalization, {_percent(os_ddiag)} %;  dotted: $q_d$",
-                      fontsize=9.5)
-    plot_errors(axes[1], fact.t, diagonal, labels=[f"$K_{{d,{i}{i}}}$" for i in (1, 2, 3)],
-                unit="N m s/rad", quantity="damping", reference=np.diagonal(Kd_ddiag, 0, 1, 2),
-                reference_label="double diagonalization")
+    fig, axes = plotting.task_figure(8, rf"Damping designed for $\zeta$ = {ZETA:g} (square-root "
+                                     "matrices)", nrows=2, figsize=(8.5, 6.6))
+    plotting.plot_joint_angles(axes[0], fact.t, fact.q, reference=ddiag.q,
+                               reference_label="double diagonalization")
+    axes[0].hlines(np.rad2deg(q_d), t[0], t[-1], color="0.5", lw=0.8, ls=":")
+    fact_os, ddiag_os = (plotting.format_numbers(over[m], ".1f", scale=100) for m in METHODS)
+    axes[0].set_title(f"solid: factorization, overshoot {fact_os} % (joints 1, 2, 3)\ndashed: "
+                      f"double diagonalization, {ddiag_os} %;  dotted: $q_d$", fontsize=9.5)
+    plotting.plot_errors(axes[1], fact.t, diagonal, labels=[f"$K_{{d,{i}{i}}}$" for i in (1, 2, 3)],
+                         unit="N m s/rad", quantity="damping", reference_label="double "
+                         "diagonalization", reference=np.diagonal(Kd[METHODS[1]], axis1=1, axis2=2))
     axes[1].set_yscale("log")
-    axes[1].set_title(r"diagonal of $K_d(q)$, redesigned from $M(q)$ at every controller call",
-                      fontsize=9.5)
-    figures = [save_figure(fig, out, "task08_damping_design.png")]
+    axes[1].set_title(r"diagonal of $K_d(q)$, redesigned from $M(q)$ at every call", fontsize=9.5)
+    figures = [plotting.save_figure(fig, out, "task08_damping_design.png")]
 
-    fig, axes = task_figure(8, r"Modal damping factors of the two designs for the desired $\zeta$",
-                            ncols=2, figsize=(12.0, 4.6), sharex=False)
+    fig, axes = plotting.task_figure(8, r"Modal damping factors of the two designs for the desired "
+                                     r"$\zeta$", ncols=2, figsize=(12.0, 4.6), sharex=False)
     labels = ["slow mode", "middle mode", "fast mode"]
-    plot_errors(axes[0], frozen_t, frozen_damping["factorization"], labels=labels, unit="-",
-                quantity=r"modal damping $\zeta_i$",
-                reference=frozen_damping["double_diagonalization"],
-                reference_label="double diagonalization")
+    plotting.plot_errors(axes[0], fact.t[::4], frozen["factorization"], labels=labels, unit="-",
+                         quantity=r"modal damping $\zeta_i$", reference=frozen[METHODS[1]],
+                         reference_label="double diagonalization")
     axes[0].set_title(rf"$\zeta$ = {ZETA:g}: the loop frozen in each configuration of the run"
-                      "\n(solid: factorization, "
-                      f"{along_run[0]:.3f} to {along_run[1]:.3f}; dashed: double diag.)",
-                      fontsize=10)
+                      f"\n(factorization: {along_run[0]:.3f} to {along_run[1]:.3f})", fontsize=10)
     axes[0].get_legend().remove()  # the same legend as on the right
-    plot_errors(axes[1], sweep, (measured["factorization"] - sweep[:, None]) / sweep[:, None]
-                * 100.0, labels=labels, unit="%", quantity=r"$(\zeta_i - \zeta)/\zeta$",
-                xlabel=r"designed $\zeta$",
-                reference=(measured["double_diagonalization"] - sweep[:, None])
-                / sweep[:, None] * 100.0, reference_label="double diagonalization")
+    plotting.plot_errors(axes[1], sweep, 100.0 * deviation["factorization"], labels=labels,
+                         unit="%", quantity=r"$(\zeta_i - \zeta)/\zeta$", xlabel=r"designed "
+                         r"$\zeta$", reference=100.0 * deviation[METHODS[1]],
+                         reference_label="double diagonalization")
     axes[1].set_title(r"at $q_d$, over the designed $\zeta$: deviation from the design"
                       f"\n(factorization: up to {100 * shortfall:.1f} % below)", fontsize=10)
-    figures.append(save_figure(fig, out, "task08_damping_ratios.png"))
+    figures.append(plotting.save_figure(fig, out, "task08_damping_ratios.png"))
 
-    return {
-        "damping_ratio_factorization": at_zeta["factorization"].tolist(),  # at ZETA, per mode
-        "damping_ratio_double_diagonalization": at_zeta["double_diagonalization"].tolist(),
+    return {  # per design: the damping factor of each mode at ZETA, slowest first
+        **{f"damping_ratio_{m}": measured_damping(ZETA, m).tolist() for m in METHODS},
         "damping_ratio_along_run": along_run,  # factorization, loop frozen on the run: min, max
         "sweep_zeta": sweep.tolist(),
         "sweep_factorization": measured["factorization"].tolist(),  # per sweep zeta, per mode
         "sweep_largest_shortfall": shortfall,  # fraction of zeta, factorization
-        "overshoot_factorization": os_fact.tolist(),  # fraction of the step, per joint
-        "overshoot_double_diagonalization": os_ddiag.tolist(),
-        "settling_time_factorization": settling_time(fact.t, fact.q, q_d).tolist(),  # s
-        "settling_time_double_diagonalization": settling_time(ddiag.t, ddiag.q, q_d).tolist(),
+        # per design and joint: overshoot as a fraction of the step, 2 % settling time in s
+        **{f"overshoot_{m}": over[m].tolist() for m in METHODS},
+        **{f"settling_time_{m}": settling_time(r.t, r.q, q_d).tolist() for m, r in runs.items()},
         "final_error": float(np.abs(q_d - fact.q[-1]).max()),  # rad
         "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
-        "min_damping_eigenvalue": float(np.linalg.eigvalsh(Kd_t).min()),  # N m s/rad
+        "min_damping_eigenvalue": float(np.linalg.eigvalsh(Kd["factorization"]).min()),
         "figures": figures,
     }
-
-
-def _percent(values) -> str:
-    return ", ".join(f"{100 * v:.1f}" for v in values)
 
 
 if __name__ == "__main__":

@@ -51,13 +51,12 @@ What the figures and numbers show:
 
 # %% Parameters a student may want to change
 import numpy as np
-import scipy.linalg
 
-from planar3dof import Arm, ArmParams, simulate
-from planar3dof.analysis import modes, overshoot, settling_time, state_matrix
+from planar3dof import Arm, ArmParams, simulate_cases
+from planar3dof.analysis import modes, normal_modes, overshoot, settling_time, state_matrix
 from planar3dof.control import ControllerSum, DampedJointPD, damping_matrix, gravity_compensation
 from planar3dof.course import output_dir
-from planar3dof.plotting import plot_errors, plot_joint_angles, save_figure, task_figure
+from planar3dof.plotting import format_numbers, plot_columns, plot_errors, save_figure, task_figure
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
 Q_D_DEG = [0.0, 30.0, -30.0]  # desired pose q_d (as in Task 5)
@@ -88,72 +87,62 @@ def textbook_release(t, omega: float, zeta: float) -> np.ndarray:
     return x
 
 
-# %% The slowest mode of the loop at q_d
-def slowest_mode(M: np.ndarray, Kp: np.ndarray) -> tuple[float, np.ndarray]:
-    """Natural frequency (rad/s) and shape v (M-normalised, v^T M v = 1) of the slowest mode.
-
-    From the generalised eigenproblem Kp v = omega^2 M v of the undamped loop.
-    """
-    lam, V = scipy.linalg.eigh(Kp, M)
-    return float(np.sqrt(lam[0])), V[:, 0]
-
-
 # %% Simulation and figures
 
 
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
-    q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
-    Kp = np.diag(KP_DIAG)
+    q_i, q_d, Kp = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG), np.diag(KP_DIAG)
     M_d = arm.mass_matrix(q_d)
-    omega, v = slowest_mode(M_d, Kp)
+    # the slowest mode of the undamped loop, Kp v = omega^2 M(q_d) v, with v^T M(q_d) v = 1
+    omegas, shapes = normal_modes(M_d, Kp)
+    omega, v = float(omegas[0]), shapes[:, 0]
     a = np.deg2rad(SMALL_STEP_DEG) / np.abs(v).max()  # modal amplitude of the small step
     t_final = 3.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
-    def run(zeta, q0):
-        controller = ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method=METHOD),
-                                   gravity=gravity_compensation)
-        # tolerances relative to the size of the deflection (0.02 rad for the small step)
-        atol = 1e-9 * float(np.abs(q0 - q_d).max())
-        r = simulate(arm, controller, q0, t_final=t_final, t_eval=t, rtol=1e-8, atol=atol)
-        if not r.success:
-            raise RuntimeError(f"zeta = {zeta}: {r.message}")
-        return r
+    controllers = {zeta: ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method=METHOD),
+                                       gravity=gravity_compensation) for zeta in ZETAS}
 
-    large = [run(zeta, q_i) for zeta in ZETAS]
-    small = [run(zeta, q_d + a * v) for zeta in ZETAS]
+    def run(q0):  # every zeta from q0, with tolerances relative to the size of the step
+        return list(simulate_cases(arm, controllers, q0, t_final=t_final, t_eval=t, rtol=1e-8,
+                                   atol=1e-9 * float(np.abs(q0 - q_d).max())).values())
+
+    large, small = run(q_i), run(q_d + a * v)  # the step of Tasks 5-8; one along the mode
     # modal coordinate z = v^T M (q - q_d) (the amount of the mode in the deflection), over a
     z = [(r.q - q_d) @ (M_d @ v) / a for r in small]
     textbook = [textbook_release(t, omega, zeta) for zeta in ZETAS]
-
-    measured_os = [overshoot(t, zi, 0.0) for zi in z]
-    predicted_os = [textbook_overshoot(zeta) for zeta in ZETAS]
     # the damping the linear loop M x'' + Kd x' + Kp x = 0 really has in its slowest mode
     # (below zeta for the factorization), from the eigenvalues of its first-order form
-    loop_zeta = []
-    for zeta in ZETAS:
-        Kd = damping_matrix(M_d, Kp, zeta, method=METHOD)
-        loop_zeta.append(float(modes(state_matrix(M_d, Kd, Kp)).damping[0]))  # slowest first
-    measured_ts = [settling_time(t, zi, 0.0) for zi in z]
-    predicted_ts = [settling_time(t, x, 0.0) for x in textbook]
-    large_os = [overshoot(r.t, r.q, q_d) for r in large]
-    large_ts = [settling_time(r.t, r.q, q_d) for r in large]
+    loop_zeta = [float(modes(state_matrix(M_d, damping_matrix(M_d, Kp, zeta, method=METHOD),
+                                          Kp)).damping[0]) for zeta in ZETAS]  # slowest first
+    large_os = np.array([overshoot(r.t, r.q, q_d) for r in large])  # per zeta, per joint
+    large_ts = np.array([settling_time(r.t, r.q, q_d) for r in large])
+    numbers = {
+        "zetas": list(ZETAS),
+        "mode_frequency": omega,  # rad/s, slowest mode at q_d
+        "overshoot": [float(overshoot(t, zi, 0.0)) for zi in z],  # fraction, small step
+        "predicted_overshoot": [textbook_overshoot(zeta) for zeta in ZETAS],  # textbook, zeta
+        "loop_zeta": loop_zeta,  # damping factor of the slowest mode of the linear loop
+        "predicted_overshoot_loop_zeta": [textbook_overshoot(zl) for zl in loop_zeta],
+        "settling_time": [float(settling_time(t, zi, 0.0)) for zi in z],  # s, 2 % band, small
+        "predicted_settling_time": [float(settling_time(t, x, 0.0)) for x in textbook],  # s
+        "textbook_deviation": [float(np.abs(zi - x).max()) for zi, x in zip(z, textbook)],
+        "large_step_overshoot": large_os.tolist(),  # fraction of the step, per zeta, per joint
+        "large_step_settling_time": large_ts.tolist(),  # s, per zeta, per joint
+    }
 
-    # figure 1: the step of Tasks 5-8, one panel per joint
+    # figure 1: the step of Tasks 5-8, one panel per joint, the goal dashed
     fig, axes = task_figure(9, "Joint responses for three damping factors", nrows=3,
                             figsize=(8.5, 8.4))
     labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
-    for j, ax in enumerate(axes):
-        plot_errors(ax, t, np.rad2deg(np.column_stack([r.q[:, j] for r in large])),
-                    labels=labels, unit="deg", quantity=f"$q_{j + 1}$", colors=ZETA_COLORS)
-        ax.axhline(np.rad2deg(q_d[j]), color="0.3", lw=1.0, ls="--", label="desired")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        ax.set_title(f"joint {j + 1}: overshoot "
-                     + ", ".join(f"{100 * os[j]:.0f} %" for os in large_os)
-                     + "; settling " + ", ".join(_seconds(ts[j], t_final) for ts in large_ts),
-                     fontsize=10)
+    titles = [f"joint {j + 1}: overshoot {format_numbers(os, '.0f', scale=100, unit='%')}; "
+              f"settling {format_numbers(ts, '.2f', unit='s', inf=f'> {t_final:g} s')}"
+              for j, (os, ts) in enumerate(zip(large_os.T, large_ts.T))]
+    plot_columns(axes, t, {label: np.rad2deg(r.q) for label, r in zip(labels, large)},
+                 target=np.rad2deg(q_d), quantities=["$q_1$", "$q_2$", "$q_3$"], unit="deg",
+                 colors=ZETA_COLORS, titles=titles)
     figures = [save_figure(fig, out, "task09_damping_factors.png")]
 
     # figure 2: a small step along the slowest mode against the textbook oscillator
@@ -162,41 +151,15 @@ def main(out_dir=None, quick=False) -> dict:
     plot_errors(axes[0], t, np.column_stack(z), labels=labels, unit="-",
                 quantity="modal deflection $z / z_0$", colors=ZETA_COLORS,
                 reference=np.column_stack(textbook), reference_label="textbook oscillator")
-    axes[0].axhline(0.0, color="0.3", lw=0.8)
-    axes[0].set_title("overshoot " + ", ".join(f"{100 * m:.1f} %" for m in measured_os)
-                      + ";  textbook " + ", ".join(f"{100 * p:.1f} %" for p in predicted_os)
-                      + f"\n(textbook with the loop's own modal damping {_numbers(loop_zeta)}: "
-                      + ", ".join(f"{100 * textbook_overshoot(zl):.1f} %" for zl in loop_zeta)
-                      + ")", fontsize=9.5)
-    first = int(np.argmin(ZETAS))
-    plot_joint_angles(axes[1], t, small[first].q - q_d)
-    axes[1].set_ylabel(r"$q - q_d$ [deg]")
-    axes[1].set_title(rf"the joints for $\zeta$ = {ZETAS[first]:g}: one shape, scaled by "
-                      "the mode's deflection", fontsize=9.5)
+    keys = ("overshoot", "predicted_overshoot", "predicted_overshoot_loop_zeta")
+    measured, book, own = (format_numbers(numbers[k], ".1f", scale=100, unit="%") for k in keys)
+    axes[0].set_title(f"overshoot {measured};  textbook {book}\n(textbook with the loop's own "
+                      f"modal damping {format_numbers(loop_zeta, '.3f')}: {own})", fontsize=9.5)
+    plot_errors(axes[1], t, np.rad2deg(small[0].q - q_d), labels=["$q_1$", "$q_2$", "$q_3$"],
+                unit="deg", quantity="$q - q_d$")
+    axes[1].set_title(rf"the joints for $\zeta$ = {ZETAS[0]:g}: all in one shape", fontsize=9.5)
     figures.append(save_figure(fig, out, "task09_single_mode.png"))
-
-    return {
-        "zetas": list(ZETAS),
-        "mode_frequency": omega,  # rad/s, slowest mode at q_d
-        "overshoot": [float(x) for x in measured_os],  # fraction, small single-mode step
-        "predicted_overshoot": predicted_os,  # textbook oscillator with zeta
-        "loop_zeta": loop_zeta,  # damping factor of the slowest mode of the linear loop
-        "predicted_overshoot_loop_zeta": [textbook_overshoot(zl) for zl in loop_zeta],
-        "settling_time": [float(x) for x in measured_ts],  # s, 2 % band, small step
-        "predicted_settling_time": [float(x) for x in predicted_ts],  # s, textbook curve
-        "textbook_deviation": [float(np.abs(zi - x).max()) for zi, x in zip(z, textbook)],
-        "large_step_overshoot": [os.tolist() for os in large_os],  # per zeta, per joint
-        "large_step_settling_time": [ts.tolist() for ts in large_ts],  # s, per zeta, per joint
-        "figures": figures,
-    }
-
-
-def _numbers(values) -> str:
-    return ", ".join(f"{v:.3f}" for v in values)
-
-
-def _seconds(value: float, t_final: float) -> str:
-    return f"{value:.2f} s" if np.isfinite(value) else f"> {t_final:g} s"
+    return numbers | {"figures": figures}
 
 
 if __name__ == "__main__":

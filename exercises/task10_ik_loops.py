@@ -26,7 +26,7 @@ What to take away from the figures and the printed numbers:
   mode (smallest sigma), but the fast mode starts to overshoot (flip sign at
   every step) above 1/sigma_max^2. Close to the bound 2/sigma_max^2 it hardly
   decays any more, and above the bound it grows: the loop never settles. The
-  best gain balances the two modes (``gradient_optimal_gain``, 0.454), just
+  best gain balances the two modes (``gradient_optimal_gain``, 0.453), just
   below the bound here; the sweep needs the fewest iterations at K = 0.45
   (``gradient_gain_of_fewest``). For Newton all modes shrink by |1 - K|,
   fastest at K = 1. The measured limits (``gradient_measured_limit`` 0.46,
@@ -53,12 +53,11 @@ What to take away from the figures and the printed numbers:
 # %% Parameters a student may want to change
 from dataclasses import dataclass
 
-import matplotlib.patches as mpatches
 import numpy as np
 
 from planar3dof import Arm, ik, wrap_angle
 from planar3dof.course import output_dir
-from planar3dof.plotting import save_figure, task_figure
+from planar3dof.plotting import draw_ik_loop, plot_sweep, save_figure, task_figure
 
 X_D = [0.93, 0.19]  # desired TCP position in m (the Task 11 target)
 PHI_D_DEG = 35.0  # desired TCP orientation
@@ -107,99 +106,14 @@ class LoopRun:
 def run_loop(arm, x_d, q0, update, gain, tol=TOL, max_iter=1000) -> LoopRun:
     """Iterate q_{k+1} = q_k + update(J(q_k), e_k, gain) until |e_k| <= tol or max_iter steps."""
     q = wrap_angle(np.asarray(q0, dtype=float))
-    errors = []
-    for k in range(max_iter + 1):
-        e = ik.pose_error(arm, x_d, q)  # x_d - f(q), orientation wrapped
-        errors.append(e)
-        if np.linalg.norm(e) <= tol:
-            return LoopRun(gain, q, np.array(errors), True)
-        if k == max_iter:
-            break
-        try:
-            q = wrap_angle(q + update(arm.jacobian(q), e, gain))
-        except np.linalg.LinAlgError:  # Newton at an exactly singular Jacobian
-            break
-    return LoopRun(gain, q, np.array(errors), False)
-
-
-def gain_grid(first, last, step) -> np.ndarray:
-    return np.round(np.arange(first, last + step / 2, step), 9)
-
-
-def measured_limit(runs) -> float:
-    """Largest gain of a sweep whose loop converged."""
-    return max(r.gain for r in runs if r.converged)
-
-
-# %% Block diagrams
-def _box(ax, x, y, text, width=1.0, height=0.6):
-    ax.add_patch(mpatches.FancyBboxPatch((x - width / 2, y - height / 2), width, height,
-                                         boxstyle="round,pad=0.02", fc="#F2F2F2", ec="black",
-                                         lw=1.3))
-    ax.text(x, y, text, ha="center", va="center", fontsize=12)
-
-
-def _junction(ax, x, y, signs, r=0.22):
-    """A summing junction; signs maps "left"/"bottom" to the sign of that input."""
-    ax.add_patch(mpatches.Circle((x, y), r, fc="white", ec="black", lw=1.3))
-    ax.text(x, y, r"$\Sigma$", ha="center", va="center", fontsize=10)
-    spots = {"left": (x - 1.6 * r, y + 0.9 * r), "bottom": (x + 0.9 * r, y - 1.6 * r)}
-    for side, sign in signs.items():
-        ax.text(*spots[side], sign, ha="center", va="center", fontsize=13, fontweight="bold")
-
-
-def _wire(ax, points, label=None, where=0, offset=(0.0, 0.17), arrow=True, dashed=False):
-    points = np.asarray(points, dtype=float)
-    ls = "--" if dashed else "-"
-    ax.plot(points[:-1, 0], points[:-1, 1], color="black", lw=1.2, ls=ls)
-    ax.annotate("", xy=points[-1], xytext=points[-2],
-                arrowprops=dict(arrowstyle="-|>" if arrow else "-", lw=1.2, color="black",
-                                ls=ls, shrinkA=0, shrinkB=0))
-    if label is not None:
-        mid = (points[where] + points[where + 1]) / 2 + offset
-        ax.text(*mid, label, ha="center", va="bottom", fontsize=11)
-
-
-def _dot(ax, x, y):
-    ax.plot(x, y, "o", color="black", ms=4.5)
-
-
-def draw_loop(ax, step_block: str, name: str, law: str, stable: str) -> None:
-    """The loop of Problem 2.3.6 with the joint step block ``step_block``."""
-    r = 0.22
-    y0, y_back, y_fk, x_fk = 0.0, -0.95, -1.75, 4.75
-    x_s1, x_k, x_j, x_s2, x_d, x_out = 1.3, 2.5, 3.9, 5.7, 6.95, 8.3
-    _junction(ax, x_s1, y0, {"left": "+", "bottom": "\N{MINUS SIGN}"})
-    _junction(ax, x_s2, y0, {"left": "+", "bottom": "+"})
-    _box(ax, x_k, y0, r"$K$", width=0.8)
-    _box(ax, x_j, y0, step_block, width=1.3)
-    _box(ax, x_d, y0, r"$z^{-1}$", width=0.9)
-    _box(ax, x_fk, y_fk, r"$f(q)$", width=1.3)
-    _wire(ax, [(0.0, y0), (x_s1 - r, y0)], r"$x_d$")
-    _wire(ax, [(x_s1 + r, y0), (x_k - 0.4, y0)], r"$e_k$")
-    _wire(ax, [(x_k + 0.4, y0), (x_j - 0.65, y0)])
-    _wire(ax, [(x_j + 0.65, y0), (x_s2 - r, y0)], r"$\Delta q_k$")
-    _wire(ax, [(x_s2 + r, y0), (x_d - 0.45, y0)], r"$q_{k+1}$")
-    _wire(ax, [(x_d + 0.45, y0), (x_out + 0.9, y0)], r"$q_k$", offset=(-0.35, 0.17))
-    # the delay feeds q_k back to the sum and to the Jacobian; q_0 is its initial state
-    _dot(ax, x_out - 0.6, y0)
-    _wire(ax, [(x_out - 0.6, y0), (x_out - 0.6, y_back), (x_s2, y_back), (x_s2, y0 - r)])
-    _dot(ax, x_s2, y_back)
-    _wire(ax, [(x_s2, y_back), (x_j, y_back), (x_j, y0 - 0.3)], dashed=True)
-    ax.text(x_j + 0.1, (y_back + y0 - 0.3) / 2, r"$J$ at $q_k$", fontsize=9, va="center",
-            ha="left", style="italic")
-    _wire(ax, [(x_d, 0.85), (x_d, 0.3)])
-    ax.text(x_d, 0.9, r"$q_0$ (initial guess)", ha="center", va="bottom", fontsize=10)
-    # the forward kinematics closes the loop
-    _dot(ax, x_out, y0)
-    _wire(ax, [(x_out, y0), (x_out, y_fk), (x_fk + 0.65, y_fk)])
-    _wire(ax, [(x_fk - 0.65, y_fk), (x_s1, y_fk), (x_s1, y0 - r)], r"$f(q_k)$", where=0)
-    ax.text(x_out + 0.95, y0, r"  $q$", ha="left", va="center", fontsize=12)
-    ax.set_title(f"{name}: {law}   (stable for {stable})", fontsize=11)
-    ax.set_xlim(-0.2, 9.6)
-    ax.set_ylim(-2.25, 1.35)
-    ax.set_aspect("equal")
-    ax.axis("off")
+    errors = [ik.pose_error(arm, x_d, q)]  # e_k = x_d - f(q_k), orientation wrapped
+    try:
+        while np.linalg.norm(errors[-1]) > tol and len(errors) <= max_iter:
+            q = wrap_angle(q + update(arm.jacobian(q), errors[-1], gain))
+            errors.append(ik.pose_error(arm, x_d, q))
+    except np.linalg.LinAlgError:  # Newton at an exactly singular Jacobian: no step
+        pass
+    return LoopRun(gain, q, np.array(errors), bool(np.linalg.norm(errors[-1]) <= tol))
 
 
 # %% Run and plot
@@ -210,84 +124,61 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm()
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     q0 = np.deg2rad(Q0_DEG)
-
-    # gain sweeps
-    g_first, g_last, g_step = (0.20, 0.50, 0.05) if quick else GRADIENT_GAINS
-    n_first, n_last, n_step = (0.25, 2.25, 0.25) if quick else NEWTON_GAINS
-    gradient_runs = [run_loop(arm, x_d, q0, transpose_update, K, max_iter=GRADIENT_MAX_ITER)
-                     for K in gain_grid(g_first, g_last, g_step)]
-    newton_runs = [run_loop(arm, x_d, q0, newton_update, K, max_iter=NEWTON_MAX_ITER)
-                   for K in gain_grid(n_first, n_last, n_step)]
-    best_g = max((r for r in gradient_runs if r.converged), key=lambda r: r.gain)
-    q_star = best_g.q  # the solution the gradient loop reaches near its limit
-    g_bound = ik.gradient_gain_limit(arm, q_star)
-    g_bound_start = ik.gradient_gain_limit(arm, q0)
-    g_optimal = ik.gradient_optimal_gain(arm, q_star)
-    g_safe = ik.gradient_safe_gain(arm)
-    n_bound = ik.newton_gain_limit()
+    gains = {"gradient": (0.20, 0.50, 0.05) if quick else GRADIENT_GAINS,
+             "newton": (0.25, 2.25, 0.25) if quick else NEWTON_GAINS}
+    caps = {"gradient": GRADIENT_MAX_ITER, "newton": NEWTON_MAX_ITER}
+    grid = {name: np.round(np.arange(first, last + step / 2, step), 9)  # last gain included
+            for name, (first, last, step) in gains.items()}
+    runs = {name: [run_loop(arm, x_d, q0, update, K, max_iter=caps[name]) for K in grid[name]]
+            for name, update in (("gradient", transpose_update), ("newton", newton_update))}
+    # the runs that converged, in the order of the (ascending) gains
+    converged = {name: [r for r in rs if r.converged] for name, rs in runs.items()}
+    fewest = {name: min(ok, key=lambda r: r.iterations) for name, ok in converged.items()}
+    # the solution the gradient loop reaches at its largest converging gain, the gains there
+    q_star = converged["gradient"][-1].q
+    marks = {"gradient": {"analytic bound at the solution": ik.gradient_gain_limit(arm, q_star),
+                          "bound evaluated at $q_0$": ik.gradient_gain_limit(arm, q0),
+                          "optimal gain at the solution": ik.gradient_optimal_gain(arm, q_star),
+                          "ik.gradient_safe_gain": ik.gradient_safe_gain(arm)},
+             "newton": {"analytic bound": ik.newton_gain_limit(), "K = 1: quadratic": 1.0}}
 
     # figure 1: the two loops
     fig, axes = task_figure(10, "The iterative inverse kinematics as a feedback loop",
                             nrows=2, figsize=(9.0, 7.6), sharex=False)
-    draw_loop(axes[0], r"$J^T(q_k)$", "gradient method",
-              r"$q_{k+1} = q_k + K\,J^T(q_k)\,(x_d - f(q_k))$",
-              r"$0 < K < 2/\sigma_{max}^2(J)$")
-    draw_loop(axes[1], r"$J^{-1}(q_k)$", "Newton's method",
-              r"$q_{k+1} = q_k + K\,J^{-1}(q_k)\,(x_d - f(q_k))$", r"$0 < K < 2$")
-    fig.text(0.5, 0.01, r"$z^{-1}$: unit delay (one iteration). A Simulink integrator "
-             r"with a fixed Euler step $h$ is the same loop with the gain $K h$.",
-             ha="center", fontsize=10)
+    draw_ik_loop(axes[0], r"$J^T(q_k)$", title=r"gradient method: $q_{k+1} = q_k + K\,J^T(q_k)"
+                 r"\,(x_d - f(q_k))$   (stable for $0 < K < 2/\sigma_{max}^2(J)$)")
+    draw_ik_loop(axes[1], r"$J^{-1}(q_k)$", title=r"Newton's method: $q_{k+1} = q_k + K\,"
+                 r"J^{-1}(q_k)\,(x_d - f(q_k))$   (stable for $0 < K < 2$)")
+    fig.text(0.5, 0.01, r"$z^{-1}$: unit delay (one iteration). A Simulink integrator with a fixed "
+             r"Euler step $h$ is the same loop with the gain $K h$.", ha="center", fontsize=10)
     figures = [save_figure(fig, out, "task10_loop_schemes.png")]
 
     # figure 2: iterations against gain
     fig, axes = task_figure(10, f"Gain sweep from $q_0$ = {Q0_DEG} deg: iterations "
                             f"to reach |e| $\\leq$ {TOL:g}", nrows=2, figsize=(8.6, 7.0),
                             sharex=False)
-    panels = (
-        (axes[0], gradient_runs, GRADIENT_MAX_ITER, "gradient method ($J^T$)",
-         [(g_bound, "-", "analytic bound at the solution"),
-          (g_bound_start, ":", "bound evaluated at $q_0$"),
-          (g_optimal, "-.", "optimal gain at the solution"),
-          (g_safe, (0, (5, 2, 1, 2, 1, 2)), "ik.gradient_safe_gain")]),
-        (axes[1], newton_runs, NEWTON_MAX_ITER, "Newton's method ($J^{-1}$)",
-         [(n_bound, "-", "analytic bound"), (1.0, "-.", "K = 1: quadratic")]),
-    )
-    for ax, runs, max_iter, name, marks in panels:
-        ok = [r for r in runs if r.converged]
-        bad = [r for r in runs if not r.converged]
-        ax.plot([r.gain for r in ok], [r.iterations for r in ok], "o-", color="#0072B2",
-                ms=4, label="converged")
-        ax.plot([r.gain for r in bad], [max_iter] * len(bad), "x", color="#D55E00", ms=7,
-                mew=1.8, label=f"not converged in {max_iter} iterations")
-        for value, style, label in marks:
-            ax.axvline(value, color="black", ls=style, lw=1.2,
-                       label=f"{label} ({value:.3g})")
-        limit = measured_limit(runs)
-        ax.set_title(f"{name}: largest converging gain of the sweep {limit:.3g}", fontsize=10)
-        ax.set_yscale("log")
-        ax.set_xlabel("gain K [-]")
-        ax.set_ylabel("iterations [-]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8.5)
+    for ax, (name, rs) in zip(axes, runs.items()):
+        plot_sweep(ax, [r.gain for r in rs], [r.iterations for r in rs], [r.converged for r in rs],
+                   cap=caps[name], marks=marks[name], xlabel="gain K [-]", ylabel="iterations [-]",
+                   failed_label=f"not converged in {caps[name]} iterations")
+        method = "gradient method ($J^T$)" if name == "gradient" else "Newton's method ($J^{-1}$)"
+        ax.set_title(f"{method}: largest converging gain of the sweep "
+                     f"{converged[name][-1].gain:.3g}", fontsize=10)
     figures.append(save_figure(fig, out, "task10_gain_sweep.png"))
 
-    fewest_g = min((r for r in gradient_runs if r.converged), key=lambda r: r.iterations)
-    fewest_n = min((r for r in newton_runs if r.converged), key=lambda r: r.iterations)
+    # per method: the largest converging gain of the sweep, its step and the fastest run
+    numbers = {f"{name}_{key}": value for name, ok in converged.items() for key, value in {
+        "measured_limit": float(ok[-1].gain), "sweep_step": float(gains[name][2]),
+        "fewest_iterations": fewest[name].iterations, "gain_of_fewest": float(fewest[name].gain),
+    }.items()}
     return {
-        "gradient_measured_limit": float(measured_limit(gradient_runs)),
-        "gradient_analytic_bound": float(g_bound),
-        "gradient_sweep_step": float(g_step),
-        "gradient_bound_at_start": float(g_bound_start),
-        "gradient_optimal_gain": float(g_optimal),
-        "gradient_safe_gain": float(g_safe),
-        "gradient_fewest_iterations": fewest_g.iterations,
-        "gradient_gain_of_fewest": float(fewest_g.gain),
+        **numbers,
+        "gradient_analytic_bound": float(marks["gradient"]["analytic bound at the solution"]),
+        "gradient_bound_at_start": float(marks["gradient"]["bound evaluated at $q_0$"]),
+        "gradient_optimal_gain": float(marks["gradient"]["optimal gain at the solution"]),
+        "gradient_safe_gain": float(marks["gradient"]["ik.gradient_safe_gain"]),
         "gradient_solution_deg": np.rad2deg(q_star).tolist(),
-        "newton_measured_limit": float(measured_limit(newton_runs)),
-        "newton_analytic_bound": float(n_bound),
-        "newton_sweep_step": float(n_step),
-        "newton_fewest_iterations": fewest_n.iterations,
-        "newton_gain_of_fewest": float(fewest_n.gain),
+        "newton_analytic_bound": float(marks["newton"]["analytic bound"]),
         "figures": figures,
     }
 

@@ -47,14 +47,17 @@ import numpy as np
 
 from planar3dof import Arm, ik, wrap_angle
 from planar3dof.course import output_dir
-from planar3dof.plotting import draw_arm, save_figure, task_figure
+from planar3dof.plotting import (
+    plot_configurations,
+    plot_error_histories,
+    plot_targets,
+    save_figure,
+    task_figure,
+)
 
 X_D = [0.93, 0.19]  # desired TCP position in m
 PHI_D_DEG = 35.0  # desired TCP orientation
-GUESSES_DEG = {
-    "guess 1": [0.0, -15.0, 35.0],
-    "guess 2 (q2 = 0)": [10.0, 0.0, 45.0],
-}
+GUESSES_DEG = {"guess 1": [0.0, -15.0, 35.0], "guess 2 (q2 = 0)": [10.0, 0.0, 45.0]}  # deg
 NEWTON_GAIN = 1.0  # stable for 0 < K < 2, quadratic at 1
 GRADIENT_GAIN = 0.3  # below the bound 2 / sigma_max^2 at both solutions (0.41, 0.46; Task 10)
 TOL = 1e-10  # stop when |e| <= TOL
@@ -78,98 +81,58 @@ def which_solution(arm, x_d, q) -> str | None:
     raise NotImplementedError("Task 11: compare q with the closed-form solutions of x_d")
 
 
-# %% Figures
-def plot_histories(ax, runs, last) -> None:
-    """|e_k| over the iterations 0 ... last, one curve per guess and method."""
-    for (guess, method), result in runs.items():
-        norms = np.linalg.norm(result.errors, axis=1)[: last + 1]
-        style = "-" if guess == next(iter(GUESSES_DEG)) else "--"
-        lone = len(norms) == 1
-        label = f"{METHOD_NAMES[method]}, {guess}"
-        if not result.success:
-            label += f": stopped, {result.status.label}"
-        ax.plot(np.arange(len(norms)), norms, ls=style, color=METHOD_COLORS[method], lw=1.6,
-                marker="X" if lone else ("o" if method == "newton" else None),
-                ms=11 if lone else 4, label=label)
-    ax.set_yscale("log")
-    ax.set_xlabel("iteration k [-]")
-    ax.set_ylabel(r"$|e_k| = |x_d - f(q_k)|$ [m, rad]")
-    ax.axhline(TOL, color="0.4", lw=1.0, ls=":", label=f"tolerance {TOL:g}")
-    ax.grid(True, which="major", alpha=0.35)
-
-
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     guesses = {name: np.deg2rad(q) for name, q in GUESSES_DEG.items()}
-    runs = {}
-    for guess, q0 in guesses.items():
-        for method, result in solve(arm, x_d, q0).items():
-            runs[guess, method] = result
+    runs = {(guess, method): result for guess, q0 in guesses.items()
+            for method, result in solve(arm, x_d, q0).items()}
+    first, second = guesses
 
     fig, axes = task_figure(11, "Error per iteration for x_d = [0.93 m, 0.19 m, 35 deg]",
                             ncols=2, figsize=(12.0, 5.4), sharex=False)
-    plot_histories(axes[0], runs, ZOOM)
-    axes[0].set_xlim(-0.5, ZOOM + 0.5)
-    axes[0].set_title(f"first {ZOOM} iterations", fontsize=10)
-    plot_histories(axes[1], runs, MAX_ITER)
+    labels = {(guess, method): f"{METHOD_NAMES[method]}, {guess}" for guess, method in runs}
+    styles = {label: {"ls": "-" if guess == first else "--", "marker": "o" if method == "newton"
+                      else None, "ms": 4} for (guess, method), label in labels.items()}
+    for ax in axes:
+        plot_error_histories(ax, {labels[key]: r for key, r in runs.items()}, styles=styles,
+                             colors=[METHOD_COLORS[method] for _, method in runs], tol=TOL,
+                             quantity=r"$|e_k| = |x_d - f(q_k)|$", legend=None)
+    axes[0].set(xlim=(-0.5, ZOOM + 0.5), ylim=(3e-14, 3e3))
+    axes[0].set_title(f"first {ZOOM} iterations: at q2 = 0 only the gradient step exists",
+                      fontsize=10)
     axes[1].set_title("all iterations: Newton needs a few, the gradient method hundreds",
                       fontsize=10)
     axes[1].sharey(axes[0])
-    # each note sits next to what it names, with a short arrow that crosses neither the other
-    # arrow nor a curve: Newton from guess 2 above its single point (room made above the
-    # curves), the gradient from guess 2 below its curve, right of the Newton curve
-    axes[0].set_ylim(3e-14, 3e3)
-    second = list(guesses)[1]
-    singular = np.linalg.norm(runs[second, "newton"].errors[0])
-    k_note = 11
-    creeping = np.linalg.norm(runs[second, "gradient"].errors[k_note])
-    axes[0].annotate("Newton, guess 2: J is singular at q2 = 0, no step\nexists; the solver "
-                     "stops at iteration 0", xy=(0, singular), xytext=(0.25, 1.2e3),
-                     ha="left", va="top", fontsize=9,
-                     arrowprops=dict(arrowstyle="->", color="0.3", relpos=(0.0, 0.0),
-                                     shrinkB=6))
-    axes[0].annotate("gradient, guess 2 (dashed): $J^T e \\neq 0$,\nso the first step leaves "
-                     "q2 = 0;\nthen both gradient runs creep\ndown at a constant rate (right)",
-                     xy=(k_note, creeping), xytext=(8.2, 3e-2), ha="left", va="top",
-                     fontsize=9, arrowprops=dict(arrowstyle="->", color="0.3",
-                                                 relpos=(0.45, 1.0), shrinkB=2))
-    handles, labels = axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=9)
+    fig.legend(*axes[1].get_legend_handles_labels(), loc="outside lower center", ncols=3,
+               fontsize=9)
     figures = [save_figure(fig, out, "task11_error_per_iteration.png")]
 
     fig, axes = task_figure(11, "Initial guesses (faint) and the solutions found",
                             ncols=2, figsize=(11.0, 5.0), sharex=False)
     for ax, (guess, q0) in zip(axes, guesses.items()):
-        draw_arm(ax, arm, q0, frame=False, alpha=0.3, label=f"{guess}: {GUESSES_DEG[guess]} deg")
-        for method in ("newton", "gradient"):
-            result = runs[guess, method]
-            if result.success:
-                name = which_solution(arm, x_d, result.q)
-                draw_arm(ax, arm, result.q, color=METHOD_COLORS[method], frame=False,
-                         alpha=0.9, label=f"{METHOD_NAMES[method]}: {name}, "
-                         f"{np.rad2deg(result.q).round(1).tolist()} deg")
-            else:
-                ax.plot([], [], color=METHOD_COLORS[method], lw=4,
-                        label=f"{METHOD_NAMES[method]}: no solution (singular start)")
-        ax.plot(*x_d[:2], "X", ms=12, color="#CC79A7", mec="white", label="target $x_d$")
-        ax.set_title(guess, fontsize=10)
+        found = {m: runs[guess, m].q for m in METHOD_NAMES if runs[guess, m].success}
+        names = [f"{METHOD_NAMES[m]}: {which_solution(arm, x_d, q)}, "
+                 f"{np.rad2deg(q).round(1).tolist()} deg" for m, q in found.items()]
+        plot_configurations(ax, arm, [q0, *found.values()], alphas=[0.3] + [0.9] * len(found),
+                            labels=[f"{guess}: {GUESSES_DEG[guess]} deg", *names],
+                            colors=[None, *(METHOD_COLORS[m] for m in found)], legend=None,
+                            title=guess if len(found) == 2 else f"{guess}: no Newton step exists")
+        plot_targets(ax, x_d, numbered=False, label="target $x_d$", size=12)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8.5)
     figures.append(save_figure(fig, out, "task11_configurations.png"))
 
-    cases = {}  # one column per method and guess in the printed table
-    for (guess, method), result in runs.items():
-        cases[f"{method}, {guess}"] = {
-            "success": bool(result.success),
-            "status": result.status.label,  # how the run ended; result.reason says more
-            "iterations": result.iterations,
-            "final_error": float(np.linalg.norm(ik.pose_error(arm, x_d, result.q))),
-            "q_deg": np.rad2deg(result.q).tolist(),
-            "solution": which_solution(arm, x_d, result.q) if result.success else None,
-            "finite": bool(np.isfinite(result.q).all() and np.isfinite(result.errors).all()),
-        }
-    dls = ik.damped_least_squares(arm, x_d, guesses[list(guesses)[1]], tol=TOL)
+    cases = {f"{method}, {guess}": {  # one column per method and guess in the printed table
+        "success": bool(result.success),
+        "status": result.status.label,  # how the run ended; result.reason says more
+        "iterations": result.iterations,
+        "final_error": float(np.linalg.norm(ik.pose_error(arm, x_d, result.q))),
+        "q_deg": np.rad2deg(result.q).tolist(),
+        "solution": which_solution(arm, x_d, result.q) if result.success else None,
+        "finite": bool(np.isfinite(result.q).all() and np.isfinite(result.errors).all()),
+    } for (guess, method), result in runs.items()}
+    dls = ik.damped_least_squares(arm, x_d, guesses[second], tol=TOL)
     up, down = ik.solutions(arm, x_d)
     return {
         "cases": cases,

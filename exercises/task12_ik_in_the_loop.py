@@ -16,9 +16,10 @@ visits the waypoints below. Three cases:
 * "step": the same controller as the first case, but x_d jumps to the next
   waypoint at the instant the interpolated move would start.
 
-The IK block runs in sampled-data mode: it remembers the last good q_d, to
-hold it when the IK fails, and a controller with memory must be called once
-per sample.
+The IK block runs in sampled-data mode: when the IK fails it holds the last
+good q_d, a memory between samples that the simulation keeps for it (the
+block itself keeps none), and planar3dof.control.ik_log reads back what it did
+at every sample.
 
 What to take away from the figures:
 
@@ -27,8 +28,8 @@ What to take away from the figures:
   three iterations (``cases.ik_max_iterations``) and stays on the branch of
   the current configuration (elbow up, q2 < 0; ``cases.branch_changes`` 0).
   The TCP follows the straight path between the waypoints to within about
-  1.5 cm (``cases.max_path_deviation``), and the torques stay moderate (below
-  40 N m, ``cases.peak_torque``).
+  1.5 cm (``cases.minimum jerk.max_path_deviation``), and the torques stay
+  moderate (below 40 N m, ``cases.minimum jerk.peak_torque``).
 * Without the velocity reference the PD damps the very motion it is asked to
   make: the arm lags behind x_d by roughly Kd/Kp times the speed (about
   0.1 s here), more than ten centimetres at the fastest point (14 cm,
@@ -63,38 +64,20 @@ What to take away from the figures:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ik, simulate
-from planar3dof.control.ik_block import IKController
+from planar3dof import Arm, analysis, ik, plotting, simulate
+from planar3dof.control import IKController, ik_log
 from planar3dof.course import output_dir
-from planar3dof.plotting import (
-    TARGET_COLOR,
-    plot_errors,
-    plot_joint_angles,
-    plot_stroboscopic,
-    plot_tcp_position,
-    plot_torques,
-    save_figure,
-    task_figure,
-)
 from planar3dof.trajectory import minimum_jerk, sequence, step
 
 Q_I_DEG = [0.0, -15.0, 35.0]  # start at rest (guess 1 of Task 11); the first waypoint is f(q_i)
-WAYPOINTS = [  # then [x (m), y (m), phi (deg)]
-    [0.93, 0.19, 35.0],  # the target of Task 11
-    [0.30, 0.80, 110.0],
-]
-T_START = 0.25  # s, first move starts
-MOVE = 1.25  # s per move
-PAUSE = 0.5  # s at each waypoint
+WAYPOINTS = [[0.93, 0.19, 35.0], [0.30, 0.80, 110.0]]  # then [x (m), y (m), phi (deg)]; Task 11's
+T_START, MOVE, PAUSE = 0.25, 1.25, 0.5  # s: start of the first move, each move, pause at a waypoint
 KP = [400.0, 200.0, 40.0]  # N m/rad
 KD = [50.0, 20.0, 3.0]  # N m s/rad
 SAMPLE_RATE = 500.0  # Hz, rate of the IK block and the PD
 IK_MAX_ITER = 20  # Newton iterations per sample (a real-time budget)
-CASES = {  # name: (interpolate, velocity feedforward)
-    "minimum jerk": (True, True),
-    "minimum jerk, q_d only": (True, False),
-    "step": (False, True),
-}
+CASES = {"minimum jerk": (True, True), "minimum jerk, q_d only": (True, False),  # name:
+         "step": (False, True)}  # (interpolate, velocity feedforward)
 
 
 # %% The desired path and the controller
@@ -115,133 +98,90 @@ def make_controller(x_d, feedforward: bool) -> IKController:
 
 
 # %% Run and evaluate
-def distance_to_path(points, poses) -> np.ndarray:
-    """Distance (m) of each TCP position (N, 2) from the polyline through the waypoints."""
-    best = np.full(len(points), np.inf)
-    for a, b in zip(poses[:-1, :2], poses[1:, :2]):
-        d = b - a
-        s = np.clip((points - a) @ d / (d @ d), 0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(points - (a + s[:, None] * d), axis=1))
-    return best
-
-
-def branch_changes(q_d) -> int:
-    """How often q_d switches between elbow up (q2 < 0) and elbow down (q2 > 0)."""
-    sign = np.sign(np.sin(q_d[:, 1]))
-    sign = sign[sign != 0]
-    return int(np.count_nonzero(sign[1:] != sign[:-1]))
-
-
-def run_case(arm, poses, interpolate, feedforward, timing):
-    t_start, move, pause, rate = timing
+def run_case(arm, poses, t_start, move, pause, interpolate, feedforward):
+    """One case: the run, its IK log (q_d, iterations, failures per sample), x_d at the samples
+    and the TCP position error |p_d - p| in m."""
     x_d = desired_path(poses, t_start, move, pause, interpolate)
-    controller = make_controller(x_d, feedforward)
-    t_final = t_start + (len(poses) - 1) * (move + pause)
-    result = simulate(arm, controller, np.deg2rad(Q_I_DEG), t_final=t_final, sample_rate=rate)
-    if not np.allclose(controller.times, result.t):
-        raise RuntimeError("expected one IK evaluation per sample")
-    return result, controller, x_d(result.t)[0]
+    result = simulate(arm, make_controller(x_d, feedforward), np.deg2rad(Q_I_DEG),
+                      t_final=t_start + (len(poses) - 1) * (move + pause), sample_rate=SAMPLE_RATE)
+    x_ref = x_d(result.t)[0]
+    return result, ik_log(result), x_ref, np.linalg.norm(x_ref[:, :2] - result.x[:, :2], axis=1)
 
 
-def summary(result, controller, x_ref, poses) -> dict:
-    position_error = np.linalg.norm(x_ref[:, :2] - result.x[:, :2], axis=1)
-    orientation_error = np.rad2deg(np.abs(x_ref[:, 2] - result.x[:, 2]))
+def summary(result, log, x_ref, position_error, poses) -> dict:
+    peaks = np.abs(result.tau).max(axis=0)
+    path_deviation = analysis.distance_to_polyline(result.x[:, :2], poses[:, :2])  # m
     return {
         "success": bool(result.success),
-        "max_position_error": float(position_error.max()),
-        "final_position_error": float(position_error[-1]),
-        "max_orientation_error_deg": float(orientation_error.max()),
-        "max_path_deviation": float(distance_to_path(result.x[:, :2], poses).max()),
-        "peak_torque": float(np.abs(result.tau).max()),
-        "peak_torques": np.abs(result.tau).max(axis=0).round(3).tolist(),
-        "ik_failures": controller.failures,
-        "ik_failure_kinds": controller.failure_reasons,
-        "ik_max_iterations": max(r.iterations for r in controller.records),
-        "branch_changes": branch_changes(controller.q_d),
+        "max_position_error": float(position_error.max()),  # m
+        "final_position_error": float(position_error[-1]),  # m
+        "max_orientation_error_deg": float(np.rad2deg(np.abs(x_ref[:, 2] - result.x[:, 2]).max())),
+        "max_path_deviation": float(path_deviation.max()),  # m
+        "peak_torque": float(peaks.max()), "peak_torques": peaks.round(3).tolist(),  # N m
+        "ik_failures": log.failures, "ik_failure_kinds": log.failure_reasons,
+        "ik_max_iterations": int(log.iterations.max()),
+        "branch_changes": analysis.branch_changes(log.q_d),  # elbow up <-> elbow down in q_d
         "finite": bool(np.isfinite(result.q).all() and np.isfinite(result.tau).all()),
     }
 
 
-# %% Figures
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm()
-    q_i = np.deg2rad(Q_I_DEG)
+    out, arm, q_i = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_I_DEG)
     waypoints = [[x, y, np.deg2rad(phi)] for x, y, phi in WAYPOINTS]
     poses = np.array([arm.forward_kinematics(q_i), *(waypoints[:1] if quick else waypoints)])
-    timing = (0.05, 0.7, 0.25, SAMPLE_RATE) if quick else (T_START, MOVE, PAUSE, SAMPLE_RATE)
+    timing = (0.05, 0.7, 0.25) if quick else (T_START, MOVE, PAUSE)
     cases = {k: v for k, v in CASES.items() if not quick or k != "minimum jerk, q_d only"}
-    runs = {name: run_case(arm, poses, *flags, timing) for name, flags in cases.items()}
+    runs = {name: run_case(arm, poses, *timing, *flags) for name, flags in cases.items()}
     numbers = {name: summary(*run, poses) for name, run in runs.items()}
-    smooth, jump = runs["minimum jerk"], runs["step"]
+    figures = [_figure_tracking(out, runs, numbers, name) for name in ("minimum jerk", "step")]
+    figures.append(_figure_paths(out, arm, runs, poses, shots=6 if quick else 12))
+    return {"cases": numbers, "waypoints": poses.round(6).tolist(),
+            "elbow_of_start": ik.elbow_configuration(q_i), "figures": figures}
 
-    # figure 1: the interpolated case
-    r, c, x_ref = smooth
-    fig, axes = task_figure(12, "IK block in the loop: minimum-jerk path through the waypoints",
-                            nrows=3, figsize=(8.6, 8.4))
-    plot_joint_angles(axes[0], r.t, r.q, reference=c.q_d, reference_label="$q_d$ from the IK")
-    axes[0].set_title("joint angles; dashed: $q_d$ solved at every sample (elbow up throughout)",
-                      fontsize=10)
-    plot_tcp_position(axes[1], r.t, r.x, reference=x_ref, orientation=True,
-                      reference_label="$x_d(t)$")
+
+# %% Figures
+def _figure_tracking(out, runs, numbers, name):
+    """Joint angles against q_d, TCP pose against x_d, and the errors or the torques of a case."""
+    (r, log, x_ref, _), n, jump = runs[name], numbers[name], name == "step"
+    path = "x_d jumps to each waypoint (no interpolator)" if jump else "minimum-jerk path"
+    fig, axes = plotting.task_figure(12, f"IK block in the loop: {path}", 3, figsize=(8.6, 8.4))
+    lines = plotting.plot_joint_angles(axes[0], r.t, r.q, reference=log.q_d,
+                                       reference_label="$q_d$ from the IK")
+    axes[0].set_title(f"joint angles; dashed: $q_d$ solved at every sample (it switches between "
+                      f"elbow up and down {n['branch_changes']} times)", fontsize=10)
+    plotting.plot_tcp_position(axes[1], r.t, r.x, reference=x_ref, orientation=True,
+                               reference_label="$x_d(t)$")
     axes[1].get_legend().set_loc("center left")
-    axes[1].set_title("TCP pose; dashed: the interpolated $x_d(t)$", fontsize=10)
-    labels = {"minimum jerk": "PD on $q_d$ and $\\dot q_d$",
-              "minimum jerk, q_d only": "PD on $q_d$ only (lab)"}
-    shown = [name for name in labels if name in runs]
-    errors = np.column_stack([np.linalg.norm(runs[name][2][:, :2] - runs[name][0].x[:, :2],
-                                             axis=1) for name in shown])
-    plot_errors(axes[2], r.t, 1e3 * errors, unit="mm", quantity="TCP position error",
-                labels=[labels[name] for name in shown])
-    axes[2].set_title(r"$|p_d - p|$" + (": without the velocity reference the arm lags behind"
-                                         if len(shown) > 1 else ""), fontsize=10)
-    figures = [save_figure(fig, out, "task12_minimum_jerk.png")]
-
-    # figure 2: the step
-    r, c, x_ref = jump
-    fig, axes = task_figure(12, "IK block in the loop: x_d jumps to each waypoint (no "
-                            "interpolator)", nrows=3, figsize=(8.6, 8.4))
-    lines = plot_joint_angles(axes[0], r.t, r.q, reference=c.q_d,
-                              reference_label="$q_d$ from the IK")
+    axes[1].set_title(f"TCP pose; dashed: $x_d(t)$. The TCP ends "
+                      f"{1e3 * n['final_position_error']:.3g} mm from the last waypoint", size=10)
+    if not jump:
+        errors = {k: 1e3 * run[3] for k, run in runs.items() if k != "step"}
+        plotting.plot_cases(axes[2], r.t, errors, unit="mm", quantity="TCP position error",
+                            title=r"$|p_d - p|$; the PD on $q_d$ only, without the velocity "
+                            r"reference $\dot q_d$ (the lab's scheme), lags behind")
+        return plotting.save_figure(fig, out, "task12_minimum_jerk.png")
     for line in lines[3:]:  # the chattering q_d thin and behind the joint angles
         line.set(lw=0.5, alpha=0.6, zorder=1)
-    n = numbers["step"]
-    axes[0].set_title(f"joint angles (thick) stay near q2 = 0; $q_d$ (thin) switches between "
-                      f"elbow up and down {n['branch_changes']} times", fontsize=10)
-    plot_tcp_position(axes[1], r.t, r.x, reference=x_ref, orientation=True,
-                      reference_label="$x_d(t)$")
-    axes[1].set_title(f"TCP pose; dashed: $x_d(t)$. The TCP ends {n['final_position_error']:.2f}"
-                      f" m from the last waypoint", fontsize=10)
-    plot_torques(axes[2], r.t, r.tau)
+    plotting.plot_torques(axes[2], r.t, r.tau)
     axes[2].set_title(f"torques: peak {n['peak_torque']:.0f} N m (minimum jerk: "
-                      f"{numbers['minimum jerk']['peak_torque']:.0f} N m); "
-                      f"{n['ik_failures']} IK failures held", fontsize=10)
-    figures.append(save_figure(fig, out, "task12_step.png"))
+                      f"{numbers['minimum jerk']['peak_torque']:.0f} N m); {n['ik_failures']} "
+                      "IK failures held", fontsize=10)
+    return plotting.save_figure(fig, out, "task12_step.png")
 
-    # figure 3: the arm in the plane
-    shots = 6 if quick else 12
-    fig, axes = task_figure(12, f"The arm at {shots} instants: minimum jerk vs step", ncols=2,
-                            figsize=(11.0, 5.6), sharex=False)
-    for ax, (name, (r, _, _)) in zip(axes, (("minimum jerk", smooth), ("step", jump))):
-        plot_stroboscopic(ax, arm, r.q, n=shots, t=r.t, target=poses[-1])
-        ax.plot(poses[:, 0], poses[:, 1], "--", color=TARGET_COLOR, lw=1.2, zorder=7,
+
+def _figure_paths(out, arm, runs, poses, shots):
+    fig, axes = plotting.task_figure(12, f"The arm at {shots} instants: minimum jerk vs step",
+                                     ncols=2, figsize=(11.0, 5.6), sharex=False)
+    for ax, name in zip(axes, ("minimum jerk", "step")):
+        r = runs[name][0]
+        plotting.plot_stroboscopic(ax, arm, r.q, n=shots, t=r.t, target=poses[-1])
+        ax.plot(poses[:, 0], poses[:, 1], "--", color=plotting.TARGET_COLOR, lw=1.2, zorder=7,
                 label="straight path between the waypoints")
-        ax.plot(poses[:, 0], poses[:, 1], "o", color=TARGET_COLOR, mec="white", ms=7,
-                zorder=7, label="waypoints")
+        plotting.plot_targets(ax, poses, label="waypoints", size=8.0)
         ax.get_legend().remove()
         ax.set_title(name, fontsize=10)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=9)
-    figures.append(save_figure(fig, out, "task12_paths.png"))
-
-    return {
-        "cases": numbers,
-        "waypoints": poses.round(6).tolist(),
-        "elbow_of_start": ik.elbow_configuration(q_i),
-        "figures": figures,
-    }
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
+    return plotting.save_figure(fig, out, "task12_paths.png")
 
 
 if __name__ == "__main__":

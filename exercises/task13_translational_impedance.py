@@ -76,29 +76,13 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, simulate
-from planar3dof.analysis import settling_time
+from planar3dof import POSITION, Arm, ArmParams, RobotState, analysis, plotting, simulate, taskspace
 from planar3dof.control import ControllerSum, gravity_compensation
 from planar3dof.course import output_dir
-from planar3dof.plotting import (
-    CARTESIAN_COLORS,
-    TARGET_COLOR,
-    draw_arm,
-    plot_errors,
-    plot_joint_angles,
-    plot_tcp_position,
-    save_figure,
-    task_figure,
-)
-from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import sequence, step
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start at rest (the lab's q_i); x_d starts at f(q_i)
-TARGETS = [  # desired TCP positions [x, y] in m, one after the other
-    [0.9, -0.6],
-    [1.0, 0.4],
-    [0.3, 1.0],
-]
+TARGETS = [[0.9, -0.6], [1.0, 0.4], [0.3, 1.0]]  # m, desired TCP positions, one after the other
 SINGULAR_TARGET = [0.0, 1.5]  # m, the stretched arm pointing up (links of 0.5 m)
 K_DIAG = (400.0, 400.0)  # N/m, stiffness in x and y
 D_DIAG = (50.0, 50.0)  # N s/m, damping in x and y
@@ -143,217 +127,95 @@ def impedance_torque(state: RobotState, x_d: np.ndarray, K: np.ndarray,
     return tau
 
 
-def impedance_controller(x_d, K, D):
-    """``(t, state) -> tau``: :func:`impedance_torque` towards ``x_d(t)`` (a step sequence)."""
+def impedance_controller(x_d, K, D) -> ControllerSum:
+    """``(t, state) -> tau``: :func:`impedance_torque` towards ``x_d(t)`` (a step sequence), plus
+    gravity compensation (Task 4)."""
 
-    def controller(t, state):
+    def impedance(t, state):
         return impedance_torque(state, x_d(t)[0], K, D)
 
-    controller.switch_times = x_d.switch_times  # the simulation stops at the jumps
-    return controller
+    impedance.switch_times = x_d.switch_times  # the simulation stops at the jumps
+    return ControllerSum(impedance=impedance, gravity=gravity_compensation)
 
 
-# %% Evaluation
-def spring_energy(x, x_d, K) -> np.ndarray:
-    """Energy (N,) in J stored in the Cartesian spring, for positions (N, 2) and targets (N, 2)."""
-    e = x - x_d
-    return 0.5 * np.einsum("ni,ij,nj->n", e, K, e)
-
-
-def translational_jacobian(arm, q) -> np.ndarray:
-    """The 2x3 Jacobians (N, 2, 3) in m/rad of the TCP position at the joint angles q (N, 3)."""
-    return arm.jacobian(q)[:, :2, :]
-
-
-def nullspace_speed(J_t: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """Size (N,) in rad/s of the part of dq (N, 3) that does not move the TCP.
-
-    Two task coordinates and three joints leave one such direction of joint motion:
-    the unit vector n with J_t n = 0, here the normalised cross product of the two
-    rows of J_t (N, 2, 3). The speed is |n . dq|.
-    """
-    n = np.cross(J_t[:, 0], J_t[:, 1])
-    return np.abs(np.einsum("ni,ni->n", n, dq)) / np.linalg.norm(n, axis=1)
-
-
-def hold_summary(r, J_t, m, x_d, t_a, t_b) -> dict:
-    """Numbers of one hold [t_a, t_b) of the target x_d: error, settling, motion after it.
-
-    ``J_t`` (N, 2, 3) and the manipulability ``m`` (N,) belong to the samples of ``r``.
-    """
-    inside = (r.t >= t_a) & (r.t < t_b)
-    t, x, q, dq, J_t = r.t[inside], r.x[inside, :2], r.q[inside], r.dq[inside], J_t[inside]
-    m = m[inside]
-    error = np.linalg.norm(x - x_d, axis=1)
-    late = t >= 0.5 * (t_a + t[-1])  # second half of the hold
-    return {
-        "target": np.round(x_d, 6).tolist(),  # m
-        "final_error": float(error[-1]),  # m, |x - x_d| at the end of the hold
-        "settling_time": float(settling_time(t - t_a, error, 0.0, band=0.01)),  # s, 1 % band
-        "late_max_error": float(error[late].max()),  # m, in the second half of the hold
-        "late_mean_error": float(error[late].mean()),  # m, likewise
-        "late_joint_travel_deg": float(np.rad2deg(np.ptp(q[late], axis=0)).max()),  # deg
-        "late_phi_travel_deg": float(np.rad2deg(np.ptp(q[late].sum(axis=1)))),  # deg
-        "late_nullspace_speed": float(nullspace_speed(J_t[late], dq[late]).mean()),  # rad/s
-        "late_tcp_speed": float(np.linalg.norm(r.dx[inside][late, :2], axis=1).mean()),  # m/s
-        "final_q_deg": np.rad2deg(q[-1]).tolist(),  # deg
-        "final_dq_deg": np.rad2deg(dq[-1]).tolist(),  # deg/s
-        "final_tcp": x[-1].tolist(),  # m
-        "final_manipulability": float(m[-1]),  # m^2
-        "min_manipulability": float(m.min()),  # m^2
-    }
-
-
-# %% Simulation and figures
-
-
+# %% Simulation, numbers and figures
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
-    K, D = np.diag(K_DIAG), np.diag(D_DIAG)
-    q_i = np.deg2rad(Q_I_DEG)
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
+    K, D, q_i = np.diag(K_DIAG), np.diag(D_DIAG), np.deg2rad(Q_I_DEG)
     hold, hold_singular = (1.2, 2.5) if quick else (HOLD, HOLD_SINGULAR)
     targets = np.array([arm.forward_kinematics(q_i)[:2], *TARGETS, SINGULAR_TARGET])
     jumps = T_FIRST + hold * np.arange(len(targets) - 1)
     x_d = sequence(*(step(a, b, t) for a, b, t in zip(targets[:-1], targets[1:], jumps)))
     t_final = jumps[-1] + hold_singular
     t = np.linspace(0.0, t_final, int(round(200 * t_final)) + 1)
-    controller = ControllerSum(impedance=impedance_controller(x_d, K, D),
-                               gravity=gravity_compensation)
-    r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
-    if not r.success:
-        raise RuntimeError(r.message)
+    r = simulate(arm, impedance_controller(x_d, K, D), q_i, t_final=t_final, t_eval=t,
+                 rtol=1e-9, atol=1e-11)
+    r.ensure_success()
 
-    J_t = translational_jacobian(arm, r.q)
-    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)), m^2
-    ends = [*jumps[1:], np.inf]  # the last hold runs to the end
-    holds = [hold_summary(r, J_t, m, targets[k + 1], jumps[k], ends[k])
-             for k in range(len(jumps))]
+    # one record per hold (the last runs to the end); settling to 1 % of the step, angles in deg
+    holds = [{"target": x.tolist(), **analysis.hold_summary(arm, r, x, a, b, degrees=True)}
+             for x, a, b in zip(targets[1:], jumps, [*jumps[1:], np.inf])]
     regular, singular = holds[:-1], holds[-1]
+    m = taskspace.manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)), m^2
+    v_null = np.abs(analysis.self_motion_speed(arm, r.q, r.dq))  # rad/s: joints move, TCP not
     x_ref = x_d(r.t)[0]
-    error = np.linalg.norm(r.x[:, :2] - x_ref, axis=1)
-    energy = r.kinetic_energy + spring_energy(r.x[:, :2], x_ref, K)
-    v_null = nullspace_speed(J_t, r.dq)
-    last = r.t >= jumps[-1]
+    e = r.x[:, :2] - x_ref  # m, TCP position error
+    energy = r.kinetic_energy + 0.5 * np.einsum("ni,ij,nj->n", e, K, e)  # T + U_K in J
 
     # figure 1: TCP position, error, manipulability
-    fig, axes = task_figure(13, "Translational impedance: three regular targets, then [0, 1.5] m",
-                            nrows=3, figsize=(8.6, 8.4))
-    plot_tcp_position(axes[0], r.t, r.x[:, :2], reference=x_ref, reference_label="$x_d$")
-    axes[0].set_title(f"TCP position; K = diag{K_DIAG} N/m, D = diag{D_DIAG} N s/m",
-                      fontsize=10)
-    plot_errors(axes[1], r.t, error, unit="m", quantity="TCP error", labels=r"$|x - x_d|$",
-                colors=["k"])
-    axes[1].set_yscale("log")
-    axes[1].set_ylim(1e-5, 2.0)
-    finals = ", ".join(f"{1e3 * h['final_error']:.2f}" for h in regular)
-    late_errors = error[r.t >= 0.5 * (jumps[-1] + t_final)]
-    axes[1].set_title(f"at the end of holds 1-3: {finals} mm; second half of the last hold: "
-                      f"{1e3 * late_errors.min():.0f} to {1e3 * late_errors.max():.0f} mm",
-                      fontsize=10)
-    plot_errors(axes[2], r.t, m, labels=r"$\sqrt{\det(J_t J_t^T)}$", unit="m$^2$",
-                quantity="manipulability", colors=["k"])
-    axes[2].set_ylim(0.0, None)
-    axes[2].set_title("translational manipulability; at the end of holds 1-3: "
-                      + ", ".join(f"{h['final_manipulability']:.2f}" for h in regular)
-                      + f" m$^2$, lowest in the last hold: {singular['min_manipulability']:.3f}"
-                      " m$^2$", fontsize=10)
-    _mark_jumps(axes, jumps)
-    figures = [save_figure(fig, out, "task13_translational_impedance.png")]
+    fig, axes = plotting.task_figure(13, "Translational impedance: three regular targets, then "
+                                     "[0, 1.5] m", nrows=3, figsize=(8.6, 8.4))
+    plotting.plot_tcp_position(axes[0], r.t, r.x[:, :2], reference=x_ref, reference_label="$x_d$")
+    axes[0].set_title(f"TCP position; K = diag{K_DIAG} N/m, D = diag{D_DIAG} N s/m", fontsize=10)
+    plotting.plot_cases(axes[1], r.t, {r"$|x - x_d|$": np.linalg.norm(e, axis=1)}, unit="m",
+                        quantity="TCP error", colors=["k"], log=True, ylim=(1e-5, 2.0),
+                        title=f"late at [0, 1.5] m up to {1e3 * singular['late_max_error']:.0f} mm")
+    plotting.plot_cases(axes[2], r.t, {r"$\sqrt{\det(J_t J_t^T)}$": m}, unit="m$^2$",
+                        quantity="manipulability", colors=["k"], ylim=(0.0, None),
+                        title=f"down to {singular['min_manipulability']:.3f} m$^2$ at [0, 1.5] m")
+    plotting.mark_times(axes, jumps)
+    figures = [plotting.save_figure(fig, out, "task13_translational_impedance.png")]
 
-    # figure 2: the arm in the plane
-    fig, axes = task_figure(13, "The arm at the end of each hold; the TCP near [0, 1.5] m",
-                            ncols=2, figsize=(12.0, 5.8), sharex=False)
-    circle = np.linspace(0.0, 2.0 * np.pi, 721)
-    reach = sum(arm.params.l)
-    ax = axes[0]
-    ax.plot(reach * np.cos(circle), reach * np.sin(circle), "--", color="0.5", lw=1.0,
-            label="workspace boundary", zorder=1)
-    draw_arm(ax, arm, q_i, frame=False, alpha=0.3, label="start $q_i$")
-    for k, h in enumerate(holds):
-        final = k == len(holds) - 1
-        draw_arm(ax, arm, np.deg2rad(h["final_q_deg"]), frame=False, alpha=0.45 + 0.15 * k,
-                 color=CARTESIAN_COLORS[0] if final else None,
-                 label="end of the last hold" if final else (
-                     "end of holds 1-3" if k == 0 else None))
-    ax.plot(targets[1:, 0], targets[1:, 1], "X", color=TARGET_COLOR, mec="white", ms=11,
-            zorder=7, label="targets 1-4")
-    for k, (x, y) in enumerate(targets[1:], start=1):
-        ax.annotate(str(k), (x, y), textcoords="offset points", xytext=(8, -4), fontsize=10,
-                    color=TARGET_COLOR)
-    ax.set_title("end of each hold; errors " + ", ".join(
-        f"{1e3 * h['final_error']:.1f}" for h in holds) + " mm", fontsize=10)
-    ax.legend(loc="lower left", fontsize=9)
-    ax = axes[1]
-    settled = r.t >= jumps[-1] + 0.5
-    path = ax.scatter(1e3 * r.x[settled, 0], 1e3 * r.x[settled, 1], c=r.t[settled], s=4,
-                      cmap="viridis", zorder=3, label="TCP (colour: time)")
-    ax.plot(1e3 * reach * np.cos(circle), 1e3 * reach * np.sin(circle), "--", color="0.5",
-            lw=1.0, zorder=1, label="workspace boundary")
-    ax.plot(1e3 * targets[-1, 0], 1e3 * targets[-1, 1], "X", color=TARGET_COLOR, mec="white",
-            ms=13, zorder=7, label="target 4")
-    span = 1.15e3 * max(np.abs(r.x[settled, 0] - targets[-1, 0]).max(),
-                        np.abs(r.x[settled, 1] - targets[-1, 1]).max())
-    ax.set_xlim(1e3 * targets[-1, 0] - span, 1e3 * targets[-1, 0] + span)
-    ax.set_ylim(1e3 * targets[-1, 1] - 1.6 * span, 1e3 * targets[-1, 1] + 0.4 * span)
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("x [mm]")
-    ax.set_ylabel("y [mm]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower left", fontsize=9)
-    fig.colorbar(path, ax=ax, label="time [s]")
-    closest = 1e3 * np.linalg.norm(r.x[settled, :2] - targets[-1], axis=1).min()
-    ax.set_title(f"TCP from {jumps[-1] + 0.5:g} s on (zoom, mm); closest to target 4: "
-                 f"{closest:.1f} mm", fontsize=10)
-    figures.append(save_figure(fig, out, "task13_arm.png"))
+    # figure 2: the arm at the end of each hold, and the TCP near [0, 1.5] m
+    fig, axes = plotting.task_figure(13, "The arm at the end of each hold; the TCP near [0, 1.5] "
+                                     "m", ncols=2, figsize=(12.0, 5.8), sharex=False)
+    ends = np.deg2rad([h["final_q_deg"] for h in holds])
+    errors = plotting.format_numbers([h["final_error"] for h in holds], ".1f", scale=1e3)
+    labels = ["start $q_i$", "end of holds 1-3", *[None] * (len(ends) - 2), "end of the last hold"]
+    plotting.plot_configurations(axes[0], arm, [q_i, *ends], labels=labels, boundary=True,
+                                 colors=[*[None] * len(ends), plotting.CARTESIAN_COLORS[0]],
+                                 targets=targets[1:], target_label="targets 1-4",
+                                 title=f"end of each hold; errors {errors} mm")
+    zoom = r.t >= jumps[-1] + 0.5
+    plotting.plot_tcp_trace(axes[1], r.t[zoom], r.x[zoom], target=targets[-1], arm=arm,
+                            target_label="target 4", title=f"TCP from {jumps[-1] + 0.5:g} s on")
+    figures.append(plotting.save_figure(fig, out, "task13_arm.png"))
 
     # figure 3: the motion nobody controls
-    fig, axes = task_figure(13, "The motion the translational impedance leaves free", nrows=4,
-                            figsize=(8.6, 10.4))
-    plot_joint_angles(axes[0], r.t, r.q)
-    travel = max(h["late_joint_travel_deg"] for h in regular)
-    axes[0].set_title(f"joint angles; in the second half of holds 1-3 a joint travels up to "
-                      f"{travel:.0f} deg", fontsize=10)
-    plot_errors(axes[1], r.t, np.rad2deg(r.x[:, 2]), labels=r"$\varphi$", unit="deg",
-                quantity=r"TCP orientation $\varphi$", colors=[CARTESIAN_COLORS[2]])
-    axes[1].set_title(r"TCP orientation $\varphi$, which the controller leaves free", fontsize=10)
-    plot_errors(axes[2], r.t, np.column_stack([v_null, np.linalg.norm(r.dx[:, :2], axis=1)]),
-                unit="rad/s or m/s", quantity="speed",
-                labels=[r"nullspace part of $\dot q$ [rad/s]", r"TCP speed $|\dot x|$ [m/s]"],
-                colors=["k", CARTESIAN_COLORS[0]])
-    axes[2].set_yscale("log")
-    axes[2].set_ylim(1e-5, None)
-    axes[2].set_title(r"joint speed in the nullspace of $J_t$ (does not move the TCP), and the "
-                      "TCP speed", fontsize=10)
-    plot_errors(axes[3], r.t, energy, labels="$T + U_K$", unit="J",
-                quantity="energy", colors=["k"])
-    axes[3].set_yscale("log")
-    axes[3].set_title("kinetic + spring energy; taken out by the damper on the TCP velocity"
-                      + (" and by joint friction" if any(FRICTION) else " alone (no friction)"),
-                      fontsize=10)
-    _mark_jumps(axes, jumps)
-    figures.append(save_figure(fig, out, "task13_nullspace_motion.png"))
+    fig, axes = plotting.task_figure(13, "The motion the translational impedance leaves free",
+                                     nrows=4, figsize=(8.6, 10.4))
+    plotting.plot_joint_angles(axes[0], r.t, r.q)
+    axes[0].set_title("joint angles; late in holds 1-3 a joint travels up to "
+                      f"{max(h['late_joint_travel_deg'] for h in regular):.0f} deg", fontsize=10)
+    plotting.plot_tcp_orientation(axes[1], r.t, r.x[:, 2])  # nothing controls it
+    speeds = {r"$\dot q$ in the nullspace of $J_t$ [rad/s]": v_null,
+              r"TCP speed $|\dot x|$ [m/s]": np.linalg.norm(r.dx[:, :2], axis=1)}
+    plotting.plot_cases(axes[2], r.t, speeds, unit="rad/s or m/s", quantity="speed", log=True,
+                        colors=["k", plotting.CARTESIAN_COLORS[0]], ylim=(1e-5, None))
+    plotting.plot_cases(axes[3], r.t, {"$T + U_K$": energy}, unit="J", quantity="energy", log=True,
+                        colors=["k"], title="kinetic + spring energy, drained only by damping")
+    plotting.mark_times(axes, jumps)
+    figures.append(plotting.save_figure(fig, out, "task13_nullspace_motion.png"))
 
     return {
-        "success": bool(r.success),
-        "message": r.message,
-        "K": K.tolist(),  # N/m
-        "D": D.tolist(),  # N s/m
-        "jump_times": jumps.tolist(),  # s
-        "regular": regular,  # one dict per regular target (units in hold_summary)
-        "singular": singular,  # the hold at [0, 1.5] m
+        "success": bool(r.success), "message": r.message, "jump_times": jumps.tolist(),  # s
+        "K": K.tolist(), "D": D.tolist(),  # N/m, N s/m
+        "regular": regular, "singular": singular,  # per hold (units in analysis.hold_summary)
         "singular_final_nullspace_speed": float(v_null[-1]),  # rad/s
-        "energy_at_last_jump": float(energy[last][0]),  # J, T + U_K just after the jump
-        "energy_end": float(energy[-1]),  # J
-        "peak_torque": float(np.abs(r.tau).max()),  # N m
+        "energy_at_last_jump": float(energy[r.t >= jumps[-1]][0]),  # J, T + U_K just after it
+        "energy_end": float(energy[-1]), "peak_torque": float(np.abs(r.tau).max()),  # J, N m
         "figures": figures,
     }
-
-
-def _mark_jumps(axes, jumps) -> None:
-    for ax in axes:
-        for jump in jumps:
-            ax.axvline(jump, color="0.6", lw=0.7, ls=":", zorder=0)
 
 
 if __name__ == "__main__":

@@ -28,11 +28,12 @@ What the figures and numbers show, and why (numbers of the full run):
 * Without nullspace damping the self-motion goes on: with gravity compensated
   there is no potential along the self-motion, and the task damper only sees
   TCP velocities, so the kinetic energy stays in it (99.9 % after 2.5 s,
-  ``cases.kinetic_energy_ratio_end_start``). The speed v changes (from 1 to
-  about 0.7 rad/s, ``cases.self_motion_speed_end``) because the inertia felt
-  along n changes with the configuration; the joints swing by 50 to 100 deg
-  (``cases.joint_travel_deg``) while the TCP stays within 0.2 mm of the
-  target (``cases.max_tcp_deviation``; figure 1).
+  ``cases.kinetic_energy_ratio_end_start``). The speed v, 1 rad/s at the
+  start, changes to about 0.71 rad/s at the end (``cases.self_motion_speed_end``)
+  because the inertia felt along n changes with the configuration; the
+  joints swing by about 51, 103 and 60 deg (``cases.joint_travel_deg``)
+  while the TCP deviates from the target by about 0.18 mm at the most
+  (``cases.max_tcp_deviation``; figure 1).
 * With nullspace damping the self-motion decays exponentially, to 5 % in about
   0.39 s (``cases.decay_time``) and to about 1e-9 rad/s at the end. For the
   dynamically consistent projector the closed loop linearised at q0
@@ -79,35 +80,20 @@ What the figures and numbers show, and why (numbers of the full run):
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, simulate
-from planar3dof.analysis import linearize
-from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+from planar3dof import Arm, ArmParams, analysis, control, plotting, simulate_cases, trajectory
 from planar3dof.course import output_dir
-from planar3dof.plotting import (
-    plot_errors,
-    plot_joint_angles,
-    plot_stroboscopic,
-    save_figure,
-    task_figure,
-)
-from planar3dof.trajectory import minimum_jerk
 
 Q0_DEG = [20.0, 60.0, 45.0]  # start configuration; its TCP position is the target
 SELF_MOTION_SPEED = 1.0  # rad/s, initial joint speed along the self-motion direction n
-K_T = 1000.0  # N/m, translational stiffness (both axes)
-D_T = 60.0  # N s/m, translational damping (both axes)
+K_T, D_T = 1000.0, 60.0  # N/m, N s/m: translational stiffness and damping (both axes)
 D_N = 0.5  # N m s/rad, nullspace damping D_n = D_N * I
 FRICTION = (0.0, 0.0, 0.0)  # N m s/rad; the ArmParams default is 0.1 per joint
 T_FINAL = 2.5  # s, self-motion scenario
 TARGET_MOVE = [-0.3, -0.3]  # m, displacement of the target in the second scenario
 MOVE_START, MOVE_DURATION, T_MOVE = 0.2, 0.8, 2.0  # s, minimum-jerk move of the target
 DECAY_LEVEL = 0.05  # the decay time is when |v| first falls below this fraction of its start
-CASES = {  # name: projector of the nullspace damping (None: no nullspace damping)
-    "no nullspace damping": None,
-    "Moore-Penrose": "moore_penrose",
-    "dynamically consistent": "dynamically_consistent",
-    "unprojected": "none",
-}
+CASES = {"no nullspace damping": None, "Moore-Penrose": "moore_penrose",  # name: projector
+         "dynamically consistent": "dynamically_consistent", "unprojected": "none"}
 COLORS = {"no nullspace damping": "0.45", "Moore-Penrose": "#D55E00",
           "dynamically consistent": "#0072B2", "unprojected": "#009E73"}
 
@@ -149,89 +135,30 @@ def nullspace_damping_torque(state, D_n: np.ndarray, kind: str) -> np.ndarray:
 
 def nullspace_damping(D_n: np.ndarray, kind: str):
     """The nullspace damping as a controller ``(t, state) -> tau``."""
-
-    def controller(t, state):
-        return nullspace_damping_torque(state, D_n, kind)
-
-    return controller
+    return lambda t, state: nullspace_damping_torque(state, D_n, kind)
 
 
-# %% Helpers: self-motion direction and the controller of one case
-def self_motion_direction(J: np.ndarray) -> np.ndarray:
-    """Unit vector(s) n spanning the kernel of J_t, shape (..., 3), from J of shape (..., 2, 3).
-
-    n is the cross product of the two rows of J_t (orthogonal to both, so J_t n = 0),
-    normalised; its sign follows the rows, so it changes continuously with q.
-    """
-    n = np.cross(J[..., 0, :], J[..., 1, :])
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-
-def closed_loop(x_d, projector) -> ControllerSum:
+def closed_loop(x_d, projector) -> control.ControllerSum:
     """The controller of one case: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
 
     The translational impedance of Task 13 (K_T, D_T) and gravity compensation, plus the
     nullspace damping (D_N, ``projector``) as the part named "nullspace" unless
     ``projector`` is None.
     """
-    # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d)
-    # HINT: (your law of Task 13), gravity_compensation, and your nullspace_damping(...) as
-    # HINT: "nullspace" (the evaluation reads tau_parts["nullspace"])
+    # HINT: a control.ControllerSum of named parts: control.TranslationalImpedance(K, D, x_d)
+    # HINT: (your law of Task 13), control.gravity_compensation, and your nullspace_damping(...)
+    # HINT: as "nullspace" (the evaluation reads tau_parts["nullspace"])
     raise NotImplementedError(
         "Task 15 (Problem 2.5.3): the nullspace damping in the loop, next to the impedance"
     )
-    return ControllerSum(**parts)
-
-
-def run(arm, x_d, q0, dq0, t):
-    """Simulate every case; a dict name -> SimulationResult (all on the grid ``t``)."""
-    runs = {}
-    for name, projector in CASES.items():
-        r = simulate(arm, closed_loop(x_d, projector), q0, dq0, t[-1], t_eval=t,
-                     rtol=1e-8, atol=1e-10)
-        if not r.success:
-            raise RuntimeError(f"{name}: {r.message}")
-        runs[name] = r
-    return runs
-
-
-def disturbance(arm, r):
-    """What the nullspace torque tau_n of a run does to the TCP, per sample.
-
-    Returns |J_t M^-1 tau_n| in m/s^2 (the TCP acceleration caused by tau_n alone) and
-    |(J_t^+)^T tau_n| in N (the static TCP force that tau_n corresponds to).
-    """
-    tau_n = r.tau_parts.get("nullspace", np.zeros_like(r.tau))
-    J = arm.jacobian(r.q)[:, :2]
-    ddq = np.linalg.solve(arm.mass_matrix(r.q), tau_n[..., None])[..., 0]
-    acceleration = np.einsum("nij,nj->ni", J, ddq)
-    force = np.einsum("nji,nj->ni", np.linalg.pinv(J), tau_n)
-    return np.linalg.norm(acceleration, axis=1), np.linalg.norm(force, axis=1)
-
-
-def decay_time(t: np.ndarray, speed: np.ndarray, level: float):
-    """First time in s at which |speed| falls below level * |speed[0]| (None if never)."""
-    below = np.flatnonzero(np.abs(speed) < level * abs(speed[0]))
-    return float(t[below[0]]) if below.size else None
-
-
-def nullspace_eigenvalue(A: np.ndarray, n: np.ndarray) -> float:
-    """Eigenvalue (1/s) of A whose mode moves the joints along n (the zero one excluded)."""
-    w, V = np.linalg.eig(A)
-    shape = V[:3] / np.linalg.norm(V[:3], axis=0)
-    alignment = np.abs(n @ shape)
-    alignment[np.abs(w) < 1e-6 * np.abs(w).max()] = -1.0  # the free position along n
-    return float(w[np.argmax(alignment)].real)
-
-
-def task_eigenvalue_shift(A: np.ndarray, A_ref: np.ndarray) -> float:
-    """Largest relative distance of the non-zero eigenvalues of A_ref to the nearest of A."""
-    w, w_ref = np.linalg.eigvals(A), np.linalg.eigvals(A_ref)
-    w_ref = w_ref[np.abs(w_ref) > 1e-6 * np.abs(w_ref).max()]
-    return float(max(np.min(np.abs(w - s)) / abs(s) for s in w_ref))
+    return control.ControllerSum(**parts)
 
 
 # %% Simulation and figures
+def run(arm, x_d, q0, dq0, t):
+    """Simulate every case; a dict name -> SimulationResult (all on the grid ``t``)."""
+    return simulate_cases(arm, {name: closed_loop(x_d, projector) for name, projector in
+                                CASES.items()}, q0, dq0, t[-1], t_eval=t, rtol=1e-8, atol=1e-10)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -239,131 +166,85 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
     x0 = arm.forward_kinematics(q0)[:2]
-    n0 = self_motion_direction(arm.jacobian(q0)[:2])
-    t_final, t_move = (1.5, 1.2) if quick else (T_FINAL, T_MOVE)
+    n0 = analysis.self_motion_direction(arm.jacobian(q0)[:2])  # J_t n0 = 0, |n0| = 1
     rate = 100 if quick else 200  # Hz, logging
-    t = np.linspace(0.0, t_final, int(rate * t_final) + 1)
-
-    # scenario 1: pure self-motion at the start, the target fixed
+    t, t2 = (np.linspace(0.0, T, int(rate * T) + 1) for T in ((1.5, 1.2) if quick else
+                                                              (T_FINAL, T_MOVE)))
+    # scenario 1: pure self-motion at the start, the target fixed; scenario 2: from rest, the
+    # target moves (how far is each TCP path from that of the arm without nullspace damping?)
     runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t)
-    numbers = {}
-    for name, r in runs.items():
-        J = arm.jacobian(r.q)[:, :2]
-        speed = np.einsum("ij,ij->i", self_motion_direction(J), r.dq)  # rad/s
-        deviation = np.linalg.norm(r.x[:, :2] - x0, axis=1)  # m
-        acceleration, force = disturbance(arm, r)
-        numbers[name] = {
-            "speed": speed, "deviation": deviation, "acceleration": acceleration,
-            "max_tcp_deviation": float(deviation.max()),  # m
-            "final_tcp_deviation": float(deviation[-1]),  # m
-            "self_motion_speed_start": float(speed[0]),  # rad/s
+    x_d = trajectory.minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
+    moving = run(arm, x_d, q0, np.zeros(3), t2)
+    # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
+    A = {name: analysis.linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}
+    inertia_along_n = float(n0 @ arm.mass_matrix(q0) @ n0)  # kg m^2
+    cases, curves = {}, {}
+    for (name, r), m in zip(runs.items(), moving.values()):
+        speed = analysis.self_motion_speed(arm, r.q, r.dq)
+        # |J_t M^-1 tau_n| (m/s^2) and |(J_t^+)^T tau_n| (N): what tau_n does to the TCP
+        (acc, force), (_, moving_force) = (analysis.tcp_disturbance(
+            arm, s.q, s.tau_parts.get("nullspace", 0.0 * s.tau)) for s in (r, m))
+        curves[name] = {"speed": speed, "deviation": np.linalg.norm(r.x[:, :2] - x0, axis=1),
+                        "acceleration": acc, "path_difference": np.linalg.norm(
+                            m.x[:, :2] - moving["no nullspace damping"].x[:, :2], axis=1)}
+        rate_n = analysis.eigenvalue_along(A[name], n0) if CASES[name] else 0.0  # 1/s
+        cases[name] = {
+            "max_tcp_deviation": float(curves[name]["deviation"].max()),  # m
             "self_motion_speed_end": float(speed[-1]),  # rad/s
             "speed_ratio_end_start": float(abs(speed[-1] / speed[0])),
             "kinetic_energy_ratio_end_start": float(r.kinetic_energy[-1] / r.kinetic_energy[0]),
-            "decay_time": decay_time(t, speed, DECAY_LEVEL),  # s, None if not reached
-            "max_tcp_acceleration_from_tau_n": float(acceleration.max()),  # m/s^2
+            "decay_time": analysis.decay_time(t, speed, DECAY_LEVEL),  # s, None if not reached
+            "max_tcp_acceleration_from_tau_n": float(acc.max()),  # m/s^2
             "max_static_force_of_tau_n": float(force.max()),  # N
-            "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),  # deg per joint
+            "linearised_rate": rate_n, "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),
+            "task_eigenvalue_shift": analysis.eigenvalue_shift(A[name], A["no nullspace damping"]),
+            "moving_max_path_difference": float(curves[name]["path_difference"].max()),  # m
+            "moving_max_static_force_of_tau_n": float(moving_force.max()),  # N
         }
-
-    # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
-    A = {name: linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}
-    inertia_along_n = float(n0 @ arm.mass_matrix(q0) @ n0)  # kg m^2
-    for name in CASES:
-        c = numbers[name]
-        c["linearised_rate"] = (nullspace_eigenvalue(A[name], n0) if CASES[name] else 0.0)  # 1/s
-        c["task_eigenvalue_shift"] = task_eigenvalue_shift(A[name], A["no nullspace damping"])
-        if c["linearised_rate"] < 0.0:  # predicted time to DECAY_LEVEL of the linear mode
-            c["linearised_decay_time"] = float(np.log(DECAY_LEVEL) / c["linearised_rate"])
-
-    # scenario 2: from rest, the target moves; how far does each TCP path differ from the
-    # path of the arm without nullspace damping?
-    t2 = np.linspace(0.0, t_move, int(rate * t_move) + 1)
-    x_d = minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
-    moving = run(arm, x_d, q0, np.zeros(3), t2)
-    reference = moving["no nullspace damping"].x[:, :2]
-    for name, r in moving.items():
-        tracking = np.linalg.norm(r.x[:, :2] - x_d(t2)[0], axis=1)
-        J = arm.jacobian(r.q)[:, :2]
-        c = numbers[name]
-        c["moving_path_difference"] = np.linalg.norm(r.x[:, :2] - reference, axis=1)
-        c["moving_max_path_difference"] = float(c["moving_path_difference"].max())  # m
-        c["moving_max_tracking_error"] = float(tracking.max())  # m
-        c["moving_final_self_motion_speed"] = float(self_motion_direction(J[-1]) @ r.dq[-1])
-        acceleration, force = disturbance(arm, r)
-        c["moving_max_tcp_acceleration_from_tau_n"] = float(acceleration.max())  # m/s^2
-        c["moving_max_static_force_of_tau_n"] = float(force.max())  # N
-
-    figures = [_figure_self_motion(out, arm, runs, numbers, t, x0),
-               _figure_tcp(out, numbers, t, t2)]
-    plain = {name: {k: v for k, v in c.items() if not isinstance(v, np.ndarray)}
-             for name, c in numbers.items()}
-    return {
-        "cases": plain,
-        "inertia_along_n": inertia_along_n,  # kg m^2, n^T M(q0) n
-        "predicted_rate": -D_N / inertia_along_n,  # 1/s, -D_n / (n^T M n)
-        "target": x0.tolist(),  # m
-        "figures": figures,
-    }
+    return {"cases": cases, "inertia_along_n": inertia_along_n,  # kg m^2, n^T M(q0) n
+            "predicted_rate": -D_N / inertia_along_n,  # 1/s, -D_n / (n^T M n)
+            "figures": [_figure_self_motion(out, arm, runs, cases, curves, t, x0),
+                        _figure_tcp(out, curves, t, t2)]}
 
 
-def _figure_self_motion(out, arm, runs, numbers, t, x0):
-    fig, axes = task_figure(15, "Self-motion with the TCP held: without and with nullspace "
-                            "damping", nrows=2, ncols=2, figsize=(12.0, 8.6), sharex=False)
-    titles = {"no nullspace damping": "no nullspace damping: the self-motion goes on",
-              "dynamically consistent": "dynamically consistent nullspace damping: it stops"}
-    for ax, (name, title) in zip(axes[0], titles.items()):
-        plot_stroboscopic(ax, arm, runs[name].q, n=10, t=t, target=x0)
-        ax.set_title(title, fontsize=10)
-    ax = axes[1, 0]
-    for name, c in numbers.items():
-        ax.semilogy(t, np.maximum(np.abs(c["speed"]), 1e-16), color=COLORS[name], lw=1.6,
-                    label=name, ls=":" if name == "unprojected" else "-")
-    c = numbers["dynamically consistent"]
-    ax.semilogy(t, abs(c["self_motion_speed_start"]) * np.exp(c["linearised_rate"] * t),
-                color="k", lw=1.0, ls="--", label="linearised loop (dyn. consistent)")
-    ax.set_ylim(1e-6, 5.0)
-    ax.set(xlabel="time [s]", ylabel=r"self-motion speed $|n^T \dot q|$ [rad/s]")
-    ax.grid(True, alpha=0.35)
-    ax.legend(fontsize=9, loc="center right")
-    ax.set_title(f"decays with $D_n$ = {D_N:g} N m s/rad, persists without (log scale)",
-                 fontsize=10)
-    plot_joint_angles(axes[1, 1], t, runs["no nullspace damping"].q,
-                      reference=runs["dynamically consistent"].q,
-                      reference_label="dyn. consistent damping")
-    axes[1, 1].set_title("joint angles: solid without nullspace damping, dashed with it",
-                         fontsize=10)
-    return save_figure(fig, out, "task15_self_motion.png")
+def _figure_self_motion(out, arm, runs, cases, curves, t, x0):
+    fig, axes = plotting.task_figure(15, "Nullspace damping of the self-motion, the TCP held",
+                                     nrows=2, ncols=2, figsize=(12.0, 8.6), sharex=False)
+    for ax, name, end in zip(axes[0], ("no nullspace damping", "dynamically consistent"),
+                             ("goes on", "stops")):
+        plotting.plot_stroboscopic(ax, arm, runs[name].q, n=10, t=t, target=x0,
+                                   title=f"{name}: the self-motion {end}")
+    dc, linear = "dynamically consistent", "linearised loop (dyn. consistent)"
+    speeds = {name: np.abs(c["speed"]) for name, c in curves.items()}
+    speeds[linear] = abs(curves[dc]["speed"][0]) * np.exp(cases[dc]["linearised_rate"] * t)
+    plotting.plot_cases(axes[1, 0], t, speeds, unit="rad/s", colors=[*COLORS.values(), "k"],
+                        quantity=r"self-motion speed $|n^T \dot q|$", log=True, floor=1e-16,
+                        styles=[None, None, None, ":", {"ls": "--", "lw": 1.0}], ylim=(1e-6, 5.0),
+                        legend="center right", title=f"with $D_n$ = {D_N:g} N m s/rad")
+    plotting.plot_joint_angles(axes[1, 1], t, runs["no nullspace damping"].q,
+                               reference=runs["dynamically consistent"].q,
+                               reference_label="dyn. consistent damping")
+    axes[1, 1].set_title("joint angles: solid without nullspace damping", fontsize=10)
+    return plotting.save_figure(fig, out, "task15_self_motion.png")
 
 
-def _figure_tcp(out, numbers, t, t2):
-    fig, axes = task_figure(15, "How much the nullspace term disturbs the TCP", nrows=3,
-                            figsize=(9.0, 9.6), sharex=False)
-    names = list(CASES)
-    damped = [name for name in names if CASES[name] is not None]
-    colors = [COLORS[n] for n in damped]
-    floor = 1e-7  # mm: below this the deviation is integration noise (atol 1e-10)
-    plot_errors(axes[0], t, np.column_stack([np.maximum(numbers[n]["deviation"] * 1e3, floor)
-                                             for n in names]),
-                labels=names, colors=[COLORS[n] for n in names], unit="mm",
-                quantity=r"$|x_t - x_d|$")
-    axes[0].set_yscale("log")
-    axes[0].set_ylim(floor, 5.0)
-    axes[0].set_title("self-motion scenario: TCP deviation from the fixed target "
-                      f"(floor: integration accuracy, {floor:g} mm)", fontsize=10)
-    plot_errors(axes[1], t, np.column_stack([np.maximum(numbers[n]["acceleration"], 1e-18)
-                                             for n in damped]),
-                labels=damped, colors=colors, unit="m/s$^2$", quantity=r"$|J_t M^{-1} \tau_n|$")
-    axes[1].set_yscale("log")
-    axes[1].set_ylim(1e-18, 30.0)
-    axes[1].set_title(r"TCP acceleration caused by the nullspace torque $\tau_n$ alone "
-                      r"(dyn. consistent: rounding errors)", fontsize=10)
-    plot_errors(axes[2], t2, np.column_stack([numbers[n]["moving_path_difference"] * 1e3
-                                              for n in damped]),
-                labels=damped, colors=colors, unit="mm", quantity="TCP path difference")
-    axes[2].set_title(f"target moved by {TARGET_MOVE} m from rest: distance of the TCP from "
-                      "where it is without nullspace damping", fontsize=10)
-    return save_figure(fig, out, "task15_tcp_disturbance.png")
+def _figure_tcp(out, curves, t, t2):
+    fig, axes = plotting.task_figure(15, "How much the nullspace term disturbs the TCP", nrows=3,
+                                     figsize=(9.0, 9.6), sharex=False)
+    damped = [name for name in CASES if CASES[name] is not None]
+    plotting.plot_cases(axes[0], t, {n: c["deviation"] * 1e3 for n, c in curves.items()},
+                        unit="mm", quantity=r"$|x_t - x_d|$", colors=COLORS, log=True,
+                        floor=1e-7, ylim=(1e-7, 5.0), title="self-motion scenario: TCP "
+                        "deviation from the fixed target (floor: integration accuracy)")
+    plotting.plot_cases(axes[1], t, {n: curves[n]["acceleration"] for n in damped},
+                        unit="m/s$^2$", quantity=r"$|J_t M^{-1} \tau_n|$", colors=COLORS,
+                        log=True, floor=1e-18, ylim=(1e-18, 30.0), title="TCP acceleration "
+                        r"caused by $\tau_n$ alone (dyn. consistent: rounding errors)")
+    plotting.plot_cases(axes[2], t2, {n: curves[n]["path_difference"] * 1e3 for n in damped},
+                        unit="mm", quantity="TCP path difference", colors=COLORS,
+                        title=f"target moved by {TARGET_MOVE} m from rest: distance of the TCP "
+                        "from its path without nullspace damping")
+    return plotting.save_figure(fig, out, "task15_tcp_disturbance.png")
 
 
 if __name__ == "__main__":

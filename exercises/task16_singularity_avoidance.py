@@ -34,12 +34,12 @@ What the figures and numbers show, and why (numbers of the full run):
   the avoidance acts.
 * Figure 2, along a line of configurations that approaches the stretched arm
   (q = [30, alpha, alpha] deg, alpha -> 0): V and the torque are exactly zero
-  for m >= M0 (alpha above about 10.7 deg, ``alpha_at_m0_deg``;
+  for m >= M0 (alpha above the crossing, dotted, at about 10.7 deg, ``alpha_at_m0_deg``;
   ``max_potential_where_m_above_m0``, ``max_torque_where_m_above_m0``) and
   grow from zero as m falls below M0. Both are continuous at M0
   (``potential_jump_at_m0``, ``torque_jump_at_m0``), and V starts with zero
   slope. The torque is the negative gradient of V: -dV/dalpha by differences
-  agrees with tau_2 + tau_3 (to about 0.4 % of its largest value,
+  agrees with tau_2 + tau_3 (to about 0.3 % of its largest value,
   ``dV_dalpha_relative_error``, the error of the differences where V has its
   kink in curvature); a wrong gradient of m shows here. The projection shrinks
   the torque a lot near the stretched arm (from about 22 to about 3 N m here,
@@ -54,10 +54,10 @@ What the figures and numbers show, and why (numbers of the full run):
   self-motion unfolds the arm; m passes M0 after about half a second, the
   torque fades out there, and the arm coasts a little further, braked by the
   nullspace damping, to about 1.1 M0 (``runs.final_manipulability_over_m0``).
-  The TCP stays within about 0.4 mm of the target (``runs.max_tcp_deviation``).
-  With the Moore-Penrose projector (full run only) the motion is similar, but
-  the torque also accelerates the TCP (Task 15), which is pushed about 12 mm
-  off target on the way.
+  The TCP deviates from the target by about 0.4 mm at the most
+  (``runs.max_tcp_deviation``). With the Moore-Penrose projector (full run
+  only) the motion is similar, but the torque also accelerates the TCP
+  (Task 15), which is pushed about 12 mm off target on the way.
 """
 
 # Student version, generated from solutions/task16_singularity_avoidance.py
@@ -70,21 +70,8 @@ What the figures and numbers show, and why (numbers of the full run):
 import numpy as np
 from scipy.optimize import brentq
 
-from planar3dof import Arm, ArmParams, RobotState, simulate
-from planar3dof.control import (
-    ControllerSum,
-    NullspaceDamping,
-    TranslationalImpedance,
-    gravity_compensation,
-)
+from planar3dof import Arm, ArmParams, RobotState, control, plotting, simulate_cases
 from planar3dof.course import output_dir
-from planar3dof.plotting import (
-    plot_errors,
-    plot_stroboscopic,
-    plot_torques,
-    save_figure,
-    task_figure,
-)
 
 K_S = 200.0  # J/m^4 (m is in m^2), gain of the avoidance potential
 M0 = 0.2  # m^2, the avoidance acts below this manipulability
@@ -97,6 +84,8 @@ D_N = 2.0  # N m s/rad, nullspace damping (Task 15)
 FRICTION = (0.0, 0.0, 0.0)  # N m s/rad
 T_FINAL = 2.5  # s
 GRID_STEP_DEG = 5.0  # resolution of the manipulability maps
+CASES = {"avoidance off": None, "dynamically consistent": "dynamically_consistent",
+         "Moore-Penrose": "moore_penrose"}  # figure 3: name -> projector (full run only: MP)
 
 
 # %% The potential, the manipulability with its gradient, and the avoidance torque
@@ -127,204 +116,146 @@ def avoidance_torque(state, k_s: float, m0: float, projector: str) -> np.ndarray
     return tau
 
 
-def singularity_avoidance(k_s: float, m0: float, projector: str):
-    """The avoidance as a controller ``(t, state) -> tau``."""
-
-    def controller(t, state):
-        return avoidance_torque(state, k_s, m0, projector)
-
-    return controller
-
-
-def avoidance_in_the_loop(x_d, projector: str | None) -> ControllerSum:
+def avoidance_in_the_loop(x_d, projector: str | None) -> control.ControllerSum:
     """The controller of figure 3: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
 
     The translational impedance (K_T, D_T), the nullspace damping of Task 15 (D_N,
     dynamically consistent) and gravity compensation, plus the avoidance torque
     (K_S, M0, ``projector``) as the part named "avoidance" unless ``projector`` is None.
     """
-    # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d),
-    # HINT: NullspaceDamping(D_n, projector), gravity_compensation, and your
-    # HINT: singularity_avoidance(...) as "avoidance" (figure 3 reads tau_parts["avoidance"])
+    # HINT: a control.ControllerSum of named parts: control.TranslationalImpedance(K, D, x_d),
+    # HINT: control.NullspaceDamping(D_n, projector), control.gravity_compensation, and, as
+    # HINT: "avoidance" (figure 3 reads tau_parts["avoidance"]), a controller (t, state) -> your
+    # HINT: torque above
     raise NotImplementedError(
         "Task 16 (Problem 2.5.7): the avoidance in the loop, with the controller of Task 15"
     )
-    return ControllerSum(**parts)
-
-
-# %% Evaluation along a line of configurations
-def line_configurations(alpha: np.ndarray) -> np.ndarray:
-    """Joint angles [q1, alpha, alpha] in rad, shape (N, 3), for alpha in rad."""
-    return np.column_stack([np.full_like(alpha, np.deg2rad(LINE_Q1_DEG)), alpha, alpha])
+    return control.ControllerSum(**parts)
 
 
 # %% Simulation and figures
+def along_line(arm, alpha) -> dict:
+    """At q = [LINE_Q1_DEG, alpha, alpha] for alpha (N >= 2,) in rad: q (N, 3), m (N,) in m^2,
+    V (N,) in J, the avoidance torque (N, 3) in N m, unprojected ("tau0") and with PROJECTOR,
+    and dV/dalpha (N,) in J/rad, from the torque and by differences of V."""
+    q = np.column_stack([np.full_like(alpha, np.deg2rad(LINE_Q1_DEG)), alpha, alpha])
+    m = np.array([manipulability_and_gradient(arm, p)[0] for p in q])
+    V = np.array([avoidance_potential(v, K_S, M0) for v in m])
+    tau0, tau = (np.array([avoidance_torque(RobotState(arm, p, np.zeros(3)), K_S, M0, kind)
+                           for p in q]) for kind in ("none", PROJECTOR))
+    # dV/dalpha from the torque (tau0 = -dV/dq, dq/dalpha = [0, 1, 1]) and by differences
+    return {"q": q, "m": m, "V": V, "tau0": tau0, "tau": tau,
+            "dV_torque": -(tau0[:, 1] + tau0[:, 2]), "dV_differences": np.gradient(V, alpha)}
 
 
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
-    step = np.deg2rad(2 * GRID_STEP_DEG if quick else GRID_STEP_DEG)
-
-    # figure 1: the two manipulability maps
-    angles = np.linspace(-np.pi, np.pi, int(round(2 * np.pi / step)) + 1)
-    q2, q3 = np.meshgrid(angles, angles, indexing="ij")
-    grid = np.stack([np.zeros_like(q2), q2, q3], axis=-1)
-    m_map = np.array([[manipulability_and_gradient(arm, q)[0] for q in row] for row in grid])
+    # figure 1: the two manipulability maps over (q2, q3), q1 = 0
+    angles = np.linspace(-np.pi, np.pi, int(round(360.0 / GRID_STEP_DEG / (1 + quick))) + 1)
+    grid = np.stack(np.meshgrid(0.0, angles, angles, indexing="ij"), axis=-1)[0]  # (n, n, 3)
+    m_map = np.reshape([manipulability_and_gradient(arm, q)[0] for q in grid.reshape(-1, 3)],
+                       grid.shape[:2])
     m_pose = np.abs(np.linalg.det(arm.jacobian(grid)))  # lab eq. (14): |det J|, 3x3
 
     # figure 2: along the line towards the stretched arm
     alpha = np.deg2rad(np.linspace(*LINE_ALPHA_DEG, 50 if quick else 99))
-    line = line_configurations(alpha)
-    m_line, grad_line = map(np.array, zip(*(manipulability_and_gradient(arm, q) for q in line)))
-    V_line = np.array([avoidance_potential(m, K_S, M0) for m in m_line])
-    states = [RobotState(arm, q, np.zeros(3)) for q in line]
-    tau0_line = np.array([avoidance_torque(s, K_S, M0, "none") for s in states])
-    tau_line = np.array([avoidance_torque(s, K_S, M0, PROJECTOR) for s in states])
-    # dV/dalpha from the torque (tau0 = -dV/dq, dq/dalpha = [0, 1, 1]) and by differences
-    dV_torque = -(tau0_line[:, 1] + tau0_line[:, 2])
-    dV_differences = np.gradient(V_line, alpha)
+    line = along_line(arm, alpha)
     # where the line crosses m = M0, and V and the torque just either side of it
-    alpha_0 = brentq(lambda a: manipulability_and_gradient(
-        arm, line_configurations(np.array([a]))[0])[0] - M0, alpha[0], alpha[-1], xtol=1e-14)
-    sides = [RobotState(arm, line_configurations(np.array([alpha_0 + d]))[0], np.zeros(3))
-             for d in (-1e-9, 1e-9)]
-    V_sides = [avoidance_potential(manipulability_and_gradient(arm, s.q)[0], K_S, M0)
-               for s in sides]
-    tau_sides = [avoidance_torque(s, K_S, M0, PROJECTOR) for s in sides]
+    alpha_0 = brentq(lambda a: manipulability_and_gradient(arm, np.array(
+        [np.deg2rad(LINE_Q1_DEG), a, a]))[0] - M0, alpha[0], alpha[-1], xtol=1e-14)
+    sides = along_line(arm, alpha_0 + np.array([-1e-9, 1e-9]))
 
     # figure 3: the avoidance in the loop, the TCP held on its target
     q0 = np.deg2rad(Q0_DEG)
     x_d = arm.forward_kinematics(q0)[:2]
     t_final = 1.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int(100 * t_final) + 1)
-    cases = {"avoidance off": None, "dynamically consistent": "dynamically_consistent",
-             "Moore-Penrose": "moore_penrose"}
-    if quick:
-        del cases["Moore-Penrose"]
-    runs = {}
-    for name, projector in cases.items():
-        r = simulate(arm, avoidance_in_the_loop(x_d, projector), q0, None, t_final, t_eval=t,
-                     rtol=1e-8, atol=1e-10)
-        if not r.success:
-            raise RuntimeError(f"{name}: {r.message}")
-        runs[name] = r
-    m_runs = {name: np.array([manipulability_and_gradient(arm, q)[0] for q in r.q])
-              for name, r in runs.items()}
+    runs = simulate_cases(arm, {name: avoidance_in_the_loop(x_d, projector) for name, projector
+                                in list(CASES.items())[:2 if quick else 3]}, q0, None, t_final,
+                          t_eval=t, rtol=1e-8, atol=1e-10)
+    m_runs = {name: arm.manipulability(r.q, "position") for name, r in runs.items()}
     deviation = {name: np.linalg.norm(r.x[:, :2] - x_d, axis=1) for name, r in runs.items()}
 
-    figures = [
-        _figure_maps(out, grid, m_map, m_pose, line, {n: r.q for n, r in runs.items()}),
-        _figure_line(out, alpha, m_line, V_line, tau0_line, tau_line, dV_torque,
-                     dV_differences, alpha_0),
-        _figure_loop(out, arm, runs, m_runs, deviation, x_d, t),
-    ]
-    per_run = {name: {
-        "final_manipulability_over_m0": float(m_runs[name][-1] / M0),  # m(t_final) / M0
-        "max_tcp_deviation": float(deviation[name].max()),  # m
-        "max_avoidance_torque": float(np.abs(r.tau_parts["avoidance"]).max())
-        if "avoidance" in r.tau_parts else 0.0,  # N m
-    } for name, r in runs.items()}
+    paths = {"line of figure 2": line["q"], **{f"figure 3: {n}": r.q for n, r in runs.items()}}
+    figures = [_figure_maps(out, grid, m_map, m_pose, paths),
+               _figure_line(out, alpha, line, alpha_0),
+               _figure_loop(out, arm, runs, m_runs, deviation, x_d, t)]
+    above = line["m"] >= M0
     return {
         # -dV/dalpha from the torque against differences of V, relative to its largest value
-        "dV_dalpha_relative_error": float(np.abs(dV_torque - dV_differences)[1:-1].max()
-                                          / np.abs(dV_torque).max()),
-        "max_torque_where_m_above_m0": float(np.abs(tau_line[m_line >= M0]).max()),  # N m
-        "max_potential_where_m_above_m0": float(V_line[m_line >= M0].max()),  # J
+        "dV_dalpha_relative_error": float(np.abs(line["dV_torque"] - line["dV_differences"])[
+            1:-1].max() / np.abs(line["dV_torque"]).max()),
+        "max_torque_where_m_above_m0": float(np.abs(line["tau"][above]).max()),  # N m
+        "max_potential_where_m_above_m0": float(line["V"][above].max()),  # J
         "alpha_at_m0_deg": float(np.rad2deg(alpha_0)),  # deg
-        "potential_jump_at_m0": float(abs(V_sides[1] - V_sides[0])),  # J
-        "torque_jump_at_m0": float(np.abs(tau_sides[1] - tau_sides[0]).max()),  # N m
-        "max_unprojected_torque_on_line": float(np.abs(tau0_line).max()),  # N m
-        "max_projected_torque_on_line": float(np.abs(tau_line).max()),  # N m
-        "min_manipulability_map": float(m_map.min()),  # m^2 (the grid holds the four zeros)
-        "max_manipulability_map": float(m_map.max()),  # m^2
+        "potential_jump_at_m0": float(abs(sides["V"][1] - sides["V"][0])),  # J
+        "torque_jump_at_m0": float(np.abs(sides["tau"][1] - sides["tau"][0]).max()),  # N m
+        "max_unprojected_torque_on_line": float(np.abs(line["tau0"]).max()),  # N m
+        "max_projected_torque_on_line": float(np.abs(line["tau"]).max()),  # N m
+        # m^2, the grid holds the four zeros
+        "min_manipulability_map": float(m_map.min()), "max_manipulability_map": float(m_map.max()),
         "start_manipulability": float(m_runs["avoidance off"][0]),  # m^2
-        "runs": per_run,  # figure 3, one entry per run
+        "runs": {name: {  # figure 3, one entry per run
+            "final_manipulability_over_m0": float(m_runs[name][-1] / M0),  # m(t_final) / M0
+            "max_tcp_deviation": float(deviation[name].max()),  # m
+            "max_avoidance_torque": float(np.abs(r.tau_parts.get("avoidance", 0.0 * r.tau)).max()),
+        } for name, r in runs.items()},  # N m
         "figures": figures,
     }
 
 
-def _figure_maps(out, grid, m_map, m_pose, line, paths):
-    fig, axes = task_figure(16, "Manipulability over the elbow and wrist angles", ncols=2,
-                            figsize=(12.0, 5.6), sharex=False)
-    q2, q3 = np.rad2deg(grid[..., 1]), np.rad2deg(grid[..., 2])
+def _figure_maps(out, grid, m_map, m_pose, paths):
+    fig, axes = plotting.task_figure(16, "Manipulability over the elbow and wrist angles",
+                                     ncols=2, figsize=(12.0, 5.6), sharex=False)
     levels = np.arange(0.0, max(m_map.max(), m_pose.max()) + 0.05, 0.05)
-    titles = (r"position task: $m = \sqrt{\det(J_t J_t^T)}$ (used here)",
-              r"pose task, lab eq. (14): $m = |\det J| = l_1 l_2 |\sin q_2|$")
-    for ax, values, title in zip(axes, (m_map, m_pose), titles):
-        filled = ax.contourf(q2, q3, values, levels=levels, cmap="viridis")
-        ax.set(xlabel=r"$q_2$ [deg]", ylabel=r"$q_3$ [deg]", aspect="equal",
-               xlim=(-180, 180), ylim=(-180, 180))
-        ax.set_xticks(range(-180, 181, 90))
-        ax.set_yticks(range(-180, 181, 90))
-        ax.set_title(title, fontsize=10)
-    axes[0].contour(q2, q3, m_map, levels=[M0], colors="white", linewidths=2.2)
-    ax = axes[0]
-    ax.plot(np.rad2deg(line[:, 1]), np.rad2deg(line[:, 2]), color="#D55E00", lw=2.5,
-            label="line of figure 2")
-    for (name, q), color in zip(paths.items(), ("0.85", "#E69F00", "#CC79A7")):
-        ax.plot(np.rad2deg(q[:, 1]), np.rad2deg(q[:, 2]), color=color, lw=2.0,
-                label=f"run of figure 3: {name}")
-        ax.plot(np.rad2deg(q[0, 1]), np.rad2deg(q[0, 2]), "o", color=color, ms=5)
-    ax.plot([], [], color="white", lw=2.2, label=f"$m = m_0$ = {M0:g} m$^2$")
-    ax.legend(fontsize=9, loc="lower left", facecolor="0.85")
+    plotting.plot_joint_map(axes[0], grid[..., 1], grid[..., 2], m_map, levels=levels, level=M0,
+                            title=r"position task: $m = \sqrt{\det(J_t J_t^T)}$ (used here)",
+                            level_label=f"$m = m_0$ = {M0:g} m$^2$", paths=paths)
+    filled = plotting.plot_joint_map(axes[1], grid[..., 1], grid[..., 2], m_pose, levels=levels,
+                                     title=r"pose task, lab eq. (14): $m = |\det J| = l_1 l_2 "
+                                     r"|\sin q_2|$")
     fig.colorbar(filled, ax=axes, label=r"manipulability $m$ [m$^2$]", shrink=0.9,
                  ticks=levels[::2])
-    return save_figure(fig, out, "task16_manipulability_map.png")
+    return plotting.save_figure(fig, out, "task16_manipulability_map.png")
 
 
-def _figure_line(out, alpha, m_line, V_line, tau0_line, tau_line, dV_torque, dV_differences,
-                 alpha_0):
-    fig, axes = task_figure(16, rf"Potential and torque along $q = [{LINE_Q1_DEG:g}°, "
-                            r"\alpha, \alpha]$ towards the stretched arm", nrows=3,
-                            figsize=(8.6, 8.6))
-    a = np.rad2deg(alpha)
-    plot_errors(axes[0], a, m_line, labels="m (position task)", unit="m$^2$",
-                quantity="manipulability", xlabel=r"$\alpha$ [deg]")
-    axes[0].axhline(M0, color="0.3", lw=1.0, ls="--", label=f"$m_0$ = {M0:g} m$^2$")
-    axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    axes[0].set_title("the arm stretches towards the left", fontsize=10)
-    plot_errors(axes[1], a, V_line, labels="V", unit="J", quantity="potential $V$",
-                xlabel=r"$\alpha$ [deg]")
-    twin = axes[1].twinx()
-    twin.plot(a, -dV_torque, color="#D55E00", lw=1.4, label=r"$\tau_{0,2} + \tau_{0,3}$")
-    twin.plot(a[::3], -dV_differences[::3], "o", color="#D55E00", ms=3.5,
+def _figure_line(out, alpha, line, alpha_0):
+    fig, axes = plotting.task_figure(16, rf"Potential and torque along $q = [{LINE_Q1_DEG:g}°, "
+                                     r"\alpha, \alpha]$ towards the stretched arm", nrows=2,
+                                     figsize=(8.6, 6.4))
+    a, on_alpha = np.rad2deg(alpha), {"xlabel": r"$\alpha$ [deg]"}
+    plotting.plot_cases(axes[0], a, {"V": line["V"]}, unit="J", quantity="potential $V$",
+                        legend="upper center", title=r"$V = 0$ where $m \geq m_0$ (dotted), zero "
+                        r"slope there; right: the torque is $-\nabla V$", **on_alpha)
+    twin = axes[0].twinx()
+    twin.plot(a[::3], -line["dV_differences"][::3], "o", color="#D55E00", ms=3.5,
               label=r"$-dV/d\alpha$ by differences")
-    twin.set_ylabel(r"$-dV/d\alpha$ [J/rad]", color="#D55E00")
-    handles = axes[1].get_lines()[:1] + twin.get_lines()
-    axes[1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.12, 1.0),
-                   borderaxespad=0.0)
-    axes[1].set_title(r"$V$ is zero for $m \geq m_0$ and starts with zero slope; right: "
-                      r"the torque is $-\nabla V$", fontsize=10)
-    plot_torques(axes[2], a, tau0_line, reference=tau_line,
-                 labels=[rf"$\tau_{{0,{i}}} = -\partial V/\partial q_{i}$" for i in (1, 2, 3)],
-                 reference_label="projected (dyn. consistent)")
-    axes[2].set_xlabel(r"$\alpha$ [deg]")
-    axes[2].set_title("torque: solid before, dashed after the projection into the nullspace",
-                      fontsize=10)
-    for ax in axes:
-        ax.axvline(np.rad2deg(alpha_0), color="0.3", lw=1.0, ls=":")
-    return save_figure(fig, out, "task16_potential_torque.png")
+    plotting.plot_cases(twin, a, {r"$\tau_{0,2} + \tau_{0,3}$": -line["dV_torque"]},
+                        unit="J/rad", quantity=r"$-dV/d\alpha$", colors=["#D55E00"],
+                        legend="upper right", **on_alpha)
+    twin.grid(False)
+    plotting.plot_torques(axes[1], a, line["tau0"], reference=line["tau"],
+                          reference_label="projected (dyn. consistent)")
+    axes[1].set_xlabel(r"$\alpha$ [deg]")
+    axes[1].set_title(r"$\tau_0 = -\nabla V$, dashed: projected into the nullspace", fontsize=10)
+    plotting.mark_times(axes, np.rad2deg(alpha_0), color="0.3", lw=1.0)
+    return plotting.save_figure(fig, out, "task16_potential_torque.png")
 
 
 def _figure_loop(out, arm, runs, m_runs, deviation, x_d, t):
-    fig, axes = task_figure(16, "The avoidance torque in the loop, the TCP held on target",
-                            nrows=2, ncols=2, figsize=(12.0, 7.8), sharex=False)
-    names = list(runs)
-    colors = ["0.45", "#0072B2", "#D55E00"][: len(names)]
-    plot_errors(axes[0, 0], t, np.column_stack([m_runs[n] for n in names]), labels=names,
-                colors=colors, unit="m$^2$", quantity="manipulability $m$")
-    axes[0, 0].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[0, 0].set_title(f"dashed: $m_0$ = {M0:g} m$^2$", fontsize=10)
-    on = [n for n in names if n != "avoidance off"]
-    plot_errors(axes[0, 1], t, np.column_stack([deviation[n] * 1e3 for n in on]), labels=on,
-                colors=colors[1:], unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0, 1].set_title("TCP deviation from the target", fontsize=10)
-    plot_stroboscopic(axes[1, 0], arm, runs["dynamically consistent"].q, n=8, t=t, target=x_d)
-    axes[1, 0].set_title("dynamically consistent: the arm unfolds, the TCP stays", fontsize=10)
-    plot_torques(axes[1, 1], t, runs["dynamically consistent"].tau_parts["avoidance"])
+    fig, axes = plotting.task_figure(16, "The avoidance in the loop, the TCP held on target",
+                                     nrows=2, ncols=2, figsize=(12.0, 7.8), sharex=False)
+    colors = ["0.45", "#0072B2", "#D55E00"][:len(runs)]
+    plotting.plot_cases(axes[0, 0], t, m_runs, unit="m$^2$", quantity="manipulability $m$",
+                        colors=colors, levels={f"$m_0$ = {M0:g} m$^2$": M0})
+    plotting.plot_cases(axes[0, 1], t, {n: d * 1e3 for n, d in deviation.items()}, unit="mm",
+                        quantity=r"TCP deviation $|x_t - x_d|$", colors=colors)
+    plotting.plot_stroboscopic(axes[1, 0], arm, runs["dynamically consistent"].q, n=8, t=t,
+                               target=x_d, title="dynamically consistent: the arm unfolds")
+    plotting.plot_torques(axes[1, 1], t, runs["dynamically consistent"].tau_parts["avoidance"])
     axes[1, 1].set_title("avoidance torque (dynamically consistent)", fontsize=10)
-    return save_figure(fig, out, "task16_avoidance_in_the_loop.png")
+    return plotting.save_figure(fig, out, "task16_avoidance_in_the_loop.png")
 
 
 if __name__ == "__main__":

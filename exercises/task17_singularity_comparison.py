@@ -27,8 +27,9 @@ What the figures and numbers show, and why (numbers of the full run):
   cheapest for its inertia. The elbow closes to about 180 deg, the wrist
   straightens and the whole arm turns: at the end of the move in and during
   the pause all three links lie nearly on one line through the base, and m
-  drops to about 0.004 m^2, under 2 % of M0 (``min_manipulability_off``,
-  ``fold.min_over_m0``). Nothing in the controller watches m. On the way in
+  drops to about 0.004 m^2 (``min_manipulability_off``), under 2 % of M0
+  (``fold.min_over_m0``: 0.017, against 0.78 with the avoidance). Nothing in
+  the controller watches m. On the way in
   the Cartesian error stays near 1 cm, as with the avoidance
   (``fold.max_error_in``). The trouble comes on the way back: the target now moves along
   the line of the folded links, the one direction in which the TCP cannot
@@ -37,7 +38,7 @@ What the figures and numbers show, and why (numbers of the full run):
   to tip it out of the line; it then swings round through large joint angles,
   and the Cartesian error peaks at about 25 cm (``max_error_out_off``).
 * Scenario 1, avoidance on: the avoidance torque keeps the wrist bent while
-  the elbow folds, and m stays above about 0.2 m^2 (about 0.8 M0,
+  the elbow folds, and m goes down only to about 0.2 m^2 (about 0.8 M0,
   ``min_manipulability_on``, ``min_fraction_of_m0_on``: the potential only
   starts to push below M0, and the target keeps pulling the arm in). The
   return is tracked with an error of about 1.3 cm (``max_error_out_on``), and
@@ -65,11 +66,13 @@ What the figures and numbers show, and why (numbers of the full run):
   arm the spring again has almost no effect, so the radial motion of the TCP
   is hardly damped: the arm keeps swinging to the stretched configuration
   and away from it, the elbow and wrist angles changing sign on the way, m
-  and the Cartesian error (up to about 1 cm, ``boundary.max_error``) going up
-  and down with it. The projected avoidance makes the swing larger, with
-  torques up to about 90 N m on the way (``boundary.max_avoidance_torque``).
-  Only the unprojected avoidance torque keeps m above about 0.8 M0
-  (``boundary.min_over_m0``), and it pays with a steady Cartesian error of
+  and the Cartesian error going up and down with it (``boundary.max_error``:
+  9.3 and 10 mm, and 42 mm in the unprojected run). The projected avoidance
+  makes the swing larger, with torques up to about 90 N m on the way
+  (``boundary.max_avoidance_torque``).
+  Only the unprojected avoidance torque keeps m up, at about 0.8 M0
+  (``boundary.min_over_m0``: 0.0096, 0.0049 and 0.82 for off, projected and
+  unprojected), and it pays with a steady Cartesian error of
   about 2.6 cm (``boundary.final_error``): it works against the spring of the
   task. With the Moore-Penrose projector (a
   run with the same parameters, not part of this script because it is slow)
@@ -86,17 +89,9 @@ What the figures and numbers show, and why (numbers of the full run):
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, simulate
-from planar3dof.control import (
-    ControllerSum,
-    NullspaceDamping,
-    SingularityAvoidance,
-    TranslationalImpedance,
-    gravity_compensation,
-)
+from planar3dof import POSITION, Arm, ArmParams, control, simulate, taskspace
 from planar3dof.course import output_dir
-from planar3dof.plotting import plot_errors, plot_stroboscopic, save_figure, task_figure
-from planar3dof.taskspace import POSITION, manipulability
+from planar3dof.plotting import mark_times, plot_cases, plot_stroboscopic, save_figure, task_figure
 from planar3dof.trajectory import minimum_jerk, sequence
 
 Q0_DEG = [10.0, 60.0, -16.0]  # start at rest; its TCP position is the first target
@@ -116,7 +111,7 @@ COLORS = {"avoidance off": "0.4", "avoidance on": "#0072B2",
 
 
 # %% The complete control law
-def complete_controller(x_d, avoidance: str | None) -> ControllerSum:
+def complete_controller(x_d, avoidance: str | None) -> control.ControllerSum:
     """Impedance, nullspace damping, gravity compensation and (optionally) singularity avoidance.
 
     Parameters
@@ -127,13 +122,14 @@ def complete_controller(x_d, avoidance: str | None) -> ControllerSum:
         The projector of the avoidance torque ("moore_penrose", "dynamically_consistent",
         "none"), or None to switch the avoidance off.
     """
-    # HINT: the library's TranslationalImpedance(K, D, x_d), NullspaceDamping(D_n, projector),
-    # HINT: SingularityAvoidance(k_s, m0, projector) and gravity_compensation, in a dict of
-    # HINT: parts named "impedance", "nullspace_damping", "avoidance" and "gravity"
+    # HINT: from the library's control: TranslationalImpedance(K, D, x_d),
+    # HINT: NullspaceDamping(D_n, projector), SingularityAvoidance(k_s, m0, projector) and
+    # HINT: gravity_compensation, in a dict of parts named "impedance", "nullspace_damping",
+    # HINT: "avoidance" and "gravity"
     raise NotImplementedError(
         "Task 17 (Problem 2.5.7): the complete law: impedance + nullspace terms + gravity"
     )
-    return ControllerSum(**parts)
+    return control.ControllerSum(**parts)
 
 
 # %% Runs and their numbers
@@ -144,129 +140,87 @@ def run(arm, x_d, q0, t_final, avoidance, rate=100.0, rtol=1e-8):
                     rtol=rtol, atol=rtol * 1e-2)
 
 
-def summary(arm, r, x_d, phases=None) -> dict:
+def summary(arm, r, x_d, phases) -> dict:
     """Numbers of one run; ``phases`` maps a name to a time interval for the Cartesian error."""
-    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
-    error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)
-    out = {
-        "success": bool(r.success),
-        "message": r.message,
-        "t_end": float(r.t[-1]),  # s
-        "min_manipulability": float(m.min()),  # m^2
+    m = taskspace.manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
+    error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)  # m
+    numbers = {
+        "success": bool(r.success), "message": r.message, "t_end": float(r.t[-1]),  # s
+        "min_manipulability": float(m.min()), "final_manipulability": float(m[-1]),  # m^2
         "min_over_m0": float(m.min() / M0),
-        "final_manipulability": float(m[-1]),  # m^2
-        "max_error": float(error.max()),  # m
-        "final_error": float(error[-1]),  # m
+        "max_error": float(error.max()), "final_error": float(error[-1]),  # m
         "final_q_deg": np.rad2deg(r.q[-1]).round(2).tolist(),
-        "max_avoidance_torque": float(np.abs(r.tau_parts["avoidance"]).max())
-        if "avoidance" in r.tau_parts else 0.0,  # N m
+        # N m, the largest avoidance torque on any joint
+        "max_avoidance_torque": float(np.abs(r.tau_parts.get("avoidance", 0.0 * r.tau)).max()),
+        **{f"max_error_{name}": float(error[(r.t >= a) & (r.t <= b)].max())  # m
+           for name, (a, b) in phases.items()},
     }
-    for name, (a, b) in (phases or {}).items():
-        inside = (r.t >= a) & (r.t <= b)
-        out[f"max_error_{name}"] = float(error[inside].max())  # m
-    return out, m, error
+    return {"run": r, "numbers": numbers, "m": m, "error": error}
 
 
 # %% Simulation and figures
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
-    x0 = arm.forward_kinematics(q0)[:2]
+    x0, rtol = arm.forward_kinematics(q0)[:2], 1e-7 if quick else 1e-8
+    # scenario 1: into the shoulder and out, logged at 200 Hz (the dips of m are sharp)
     x_in = R_IN * x0 / np.linalg.norm(x0)
     t_out = T_IN + MOVE + HOLD
     x_d = sequence(minimum_jerk(x0, x_in, T_IN, MOVE), minimum_jerk(x_in, x0, t_out, MOVE))
     t_final = t_out + MOVE + HOLD
-    phases = {"in": (0.0, t_out), "out": (t_out, t_final)}
-
-    fold = {}
-    for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR)):
-        # logged at 200 Hz: the dips of m are sharp
-        r = run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick else 200.0,
-                rtol=1e-7 if quick else 1e-8)
-        fold[name] = (r, *summary(arm, r, x_d, phases))
-
-    # scenario 2: to the workspace boundary
-    x_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE)
+    fold = {name: summary(arm, run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick
+                                   else 200.0, rtol=rtol), x_d,
+                          {"in": (0.0, t_out), "out": (t_out, t_final)})
+            for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR))}
+    # scenario 2: to the workspace boundary (the projected avoidance in the full run only)
+    x_b, t_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE), 2.0 if quick else T_BOUNDARY
     cases = {"avoidance off": None, "avoidance on": PROJECTOR, "avoidance on, unprojected": "none"}
-    if quick:
-        del cases["avoidance on"]
-    t_b = 2.0 if quick else T_BOUNDARY
-    arrived = (T_IN + MOVE, t_b)
-    boundary = {}
-    for name, avoidance in cases.items():
-        r = run(arm, x_b, q0, t_b, avoidance, rtol=1e-7 if quick else 1e-8)
-        boundary[name] = (r, *summary(arm, r, x_b, {"after_arrival": arrived}))
+    boundary = {name: summary(arm, run(arm, x_b, q0, t_b, avoidance, rtol=rtol), x_b,
+                              {"after_arrival": (T_IN + MOVE, t_b)})
+                for name, avoidance in cases.items() if not (quick and name == "avoidance on")}
 
-    figures = [_figure_fold(out, arm, fold, x_in, t_out), _figure_boundary(out, boundary)]
-    off, on = fold["avoidance off"][1], fold["avoidance on"][1]
+    # figure 1: error and manipulability over time (left), the arm on the way in (right)
+    fig, axes = task_figure(17, f"Target into the shoulder ({R_IN:g} m from the base) and out "
+                            "again", nrows=2, ncols=2, figsize=(12.4, 8.4), sharex=False)
+    _error_and_manipulability(axes[:, 0], fold, [T_IN, T_IN + MOVE, t_out, t_out + MOVE], False)
+    for ax, (name, c) in zip(axes[:, 1], fold.items()):
+        shown = c["run"].t <= t_out
+        plot_stroboscopic(ax, arm, c["run"].q[shown], n=7, t=c["run"].t[shown], target=x_in,
+                          title=f"{name}: the move in (min m = "
+                          f"{c['numbers']['min_manipulability']:.3f} m$^2$)")
+    figures = [save_figure(fig, out, "task17_shoulder.png")]
+    # figure 2: the same for the boundary target
+    fig, axes = task_figure(17, f"Target on the workspace boundary, {BOUNDARY_TARGET} m",
+                            nrows=2, figsize=(9.0, 6.6))
+    _error_and_manipulability(axes, boundary, [T_IN, T_IN + MOVE], True,
+                              "; the projected avoidance cannot keep the arm bent")
+    figures.append(save_figure(fig, out, "task17_boundary.png"))
+
+    off, on = fold["avoidance off"]["numbers"], fold["avoidance on"]["numbers"]
     return {
-        "fold": {name: numbers for name, (_, numbers, _, _) in fold.items()},
-        "boundary": {name: numbers for name, (_, numbers, _, _) in boundary.items()},
+        "fold": {name: c["numbers"] for name, c in fold.items()},
+        "boundary": {name: c["numbers"] for name, c in boundary.items()},
         "min_manipulability_off": off["min_manipulability"],  # m^2
         "min_manipulability_on": on["min_manipulability"],  # m^2
         "min_manipulability_squared_off": off["min_manipulability"] ** 2,  # m^4 = det(J J^T)
         "min_manipulability_squared_on": on["min_manipulability"] ** 2,  # m^4
         "min_fraction_of_m0_on": on["min_over_m0"],
-        "max_error_out_off": off["max_error_out"],  # m
-        "max_error_out_on": on["max_error_out"],  # m
+        "max_error_out_off": off["max_error_out"], "max_error_out_on": on["max_error_out"],  # m
         "turning_point": x_in.tolist(),  # m
         "figures": figures,
     }
 
 
-def _figure_fold(out, arm, fold, x_in, t_out):
-    fig, axes = task_figure(17, f"Target into the shoulder ({R_IN:g} m from the base) and out "
-                            "again", nrows=2, ncols=2, figsize=(12.4, 8.4), sharex=False)
-    names = list(fold)
-    colors = [COLORS[n] for n in names]
-    t = fold[names[0]][0].t
-    plot_errors(axes[0, 0], t, np.column_stack([fold[n][3] * 1e3 for n in names]),
-                labels=names, colors=colors, unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0, 0].set_title("Cartesian error; dotted: start and end of the two moves",
-                         fontsize=10)
-    plot_errors(axes[1, 0], t, np.column_stack([fold[n][2] for n in names]), labels=names,
-                colors=colors, unit="m$^2$", quantity=r"manipulability $m$")
-    axes[1, 0].set_yscale("log")
-    axes[1, 0].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[1, 0].set_title(f"manipulability (log scale); dashed: $m_0$ = {M0:g} m$^2$",
-                         fontsize=10)
-    for ax in axes[:, 0]:
-        for edge in (T_IN, T_IN + MOVE, t_out, t_out + MOVE):
-            ax.axvline(edge, color="0.75", lw=0.8, ls=":", zorder=0)
-    for ax, name in zip(axes[:, 1], names):
-        r = fold[name][0]
-        shown = r.t <= t_out
-        plot_stroboscopic(ax, arm, r.q[shown], n=7, t=r.t[shown], target=x_in)
-        m_min = fold[name][1]["min_manipulability"]
-        ax.set_title(f"{name}: the move in (min m = {m_min:.3f} m$^2$)", fontsize=10)
-    return save_figure(fig, out, "task17_shoulder.png")
-
-
-def _figure_boundary(out, boundary):
-    fig, axes = task_figure(17, f"Target on the workspace boundary, {BOUNDARY_TARGET} m",
-                            nrows=2, figsize=(9.0, 6.6))
-    names = list(boundary)
-    t = min((boundary[n][0].t for n in names), key=len)
-    colors = [COLORS[n] for n in names]
-    plot_errors(axes[0], t, np.column_stack([boundary[n][3][:len(t)] * 1e3 for n in names]),
-                labels=names, colors=colors, unit="mm", quantity=r"$|x_t - x_d|$")
-    axes[0].set_yscale("log")
-    axes[0].set_ylim(bottom=1e-2)
-    axes[0].set_title("Cartesian error (log scale); dotted: start and end of the move",
-                      fontsize=10)
-    plot_errors(axes[1], t, np.column_stack([boundary[n][2][:len(t)] for n in names]),
-                labels=names, colors=colors, unit="m$^2$", quantity="manipulability $m$")
-    axes[1].set_yscale("log")
-    axes[1].axhline(M0, color="0.3", lw=1.0, ls="--")
-    axes[1].set_title(f"manipulability (log scale); dashed: $m_0$ = {M0:g} m$^2$; "
-                      "the projected avoidance cannot keep the arm bent", fontsize=10)
-    for ax in axes:
-        for edge in (T_IN, T_IN + MOVE):
-            ax.axvline(edge, color="0.75", lw=0.8, ls=":", zorder=0)
-    return save_figure(fig, out, "task17_boundary.png")
+def _error_and_manipulability(axes, runs, times, log_error, note=""):
+    """The Cartesian error (mm) and the manipulability of every run; dotted lines at ``times``."""
+    t = min((c["run"].t for c in runs.values()), key=len)  # as far as the shortest run went
+    plot_cases(axes[0], t, {name: c["error"][:len(t)] * 1e3 for name, c in runs.items()},
+               unit="mm", quantity=r"$|x_t - x_d|$", colors=COLORS, log=log_error,
+               ylim=(1e-2, None) if log_error else None, title="Cartesian error; dotted: the moves")
+    plot_cases(axes[1], t, {name: c["m"][:len(t)] for name, c in runs.items()}, unit="m$^2$",
+               quantity="manipulability $m$", colors=COLORS, log=True,
+               levels={f"$m_0$ = {M0:g} m$^2$": M0}, title=f"manipulability (log scale){note}")
+    mark_times(axes, times, color="0.75", lw=0.8)
 
 
 if __name__ == "__main__":

@@ -28,23 +28,25 @@ every quaternion has eta >= 0 (``min_eta``) and unit norm to rounding
 
 What the figures and numbers show:
 
-* task18_quaternion_error.png, left: the arm, driven by a joint PD along a
-  minimum-jerk path, turns its TCP by almost 300 deg past a fixed desired
-  orientation (from 50 to 340 deg, ``motion_phi_range_deg``). The error
-  quaternion has eps1 = eps2 = 0 throughout (``motion_max_eps_xy``: both
-  frames turn about z) and the angle 2 atan2(eps3, eta) recovered from it
-  equals the planar angle error phi - phi_d wrapped to (-180, 180] to rounding
-  (``motion_max_angle_mismatch_deg``). When the error passes 180 deg, eta
-  touches 0 and eps3 jumps from +1 to -1 (at ``motion_flip_time``): with
-  eta >= 0 the quaternion always describes the shorter of the two turns, so
-  from there on the error is counted from the other side. Right: the same on
-  a sweep of the angle error over two full turns
-  (``sweep_max_angle_mismatch_deg``).
+* task18_quaternion_error.png, over the angle error theta = phi - phi_d: the
+  error quaternion (top) and the angle 2 atan2(eps3, eta) recovered from it
+  (bottom), as lines on a sweep of theta over two full turns and as dots for
+  the arm, which, driven by a joint PD along a minimum-jerk path, turns its
+  TCP by almost 300 deg past a fixed desired orientation (from 50 to 340 deg,
+  ``motion_phi_range_deg``). The error quaternion has eps1 = eps2 = 0
+  throughout (``motion_max_eps_xy``: both frames turn about z) and the
+  recovered angle equals the planar angle error wrapped to (-180, 180] to
+  rounding (``motion_max_angle_mismatch_deg``, on the sweep
+  ``sweep_max_angle_mismatch_deg``). When the error passes 180 deg, eta
+  touches 0 and eps3 jumps from +1 to -1 (for the arm at
+  ``motion_flip_time``): with eta >= 0 the quaternion always describes the
+  shorter of the two turns, so from there on the error is counted from the
+  other side.
 * task18_near_pi.png: the error of eq. (15) and of Shepperd's method against
   the exact quaternion, for rotations by pi - delta about a skew 3-D axis. As
   1 + trace is about delta^2, its rounding error of about 1e-16 spoils eq.
   (15) like 1e-16 / delta^2: about 1e-12 at delta = 1e-2
-  (``eq15_error_delta_1e-2``), 7e-5 at 1e-6 (``eq15_error_delta_1e-6``), and
+  (``eq15_error_delta_1e-2``), 7e-5 at delta = 1e-6 (``eq15_error_delta_1e-6``), and
   below delta ~ 1e-8 the trace rounds to exactly -1 and eq. (15) returns inf
   or nan (``eq15_finite_near_pi`` for pi - 1e-9, ``eq15_finite_at_pi``).
   Shepperd's method stays at rounding level everywhere
@@ -91,27 +93,21 @@ Why the quaternion is the convenient choice:
 
 # %% Parameters a student may want to change
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from planar3dof import Arm, simulate
-from planar3dof.angles import wrap_angle
-from planar3dof.control import ControllerSum, JointPD, gravity_compensation, rotational_spring
+from planar3dof import Arm, analysis, angles, control, orientation, plotting, simulate, trajectory
 from planar3dof.course import output_dir
-from planar3dof.orientation import rotation_z
-from planar3dof.plotting import CARTESIAN_COLORS, JOINT_COLORS, save_figure, task_figure
-from planar3dof.trajectory import minimum_jerk
 
 Q_START_DEG = [-30.0, 60.0, 20.0]  # start of the motion: TCP orientation phi = 50 deg
 Q_END_DEG = [150.0, 60.0, 130.0]  # end of the motion: phi = 340 deg
 PHI_D_DEG = 80.0  # desired TCP orientation the error is measured against
 T_MOVE = 0.25, 3.0  # s: start and duration of the minimum-jerk joint move
-KP = [300.0, 150.0, 30.0]  # N m/rad, joint PD that moves the arm
-KD = [40.0, 15.0, 2.0]  # N m s/rad
+KP, KD = [300.0, 150.0, 30.0], [40.0, 15.0, 2.0]  # N m/rad, N m s/rad: the joint PD
 K_ROT = 20.0  # N m/rad, rotational stiffness for the spring comparison (Problem 2.6.4)
 N_RANDOM = 2000  # random 3-D rotations checked against the axis-angle formula
 NEAR_PI = 1e-9  # rad: the "almost half turn" pi - NEAR_PI of the checks
 AXIS = [1.0, -2.0, 2.0]  # a skew rotation axis for the near-pi study (normalised below)
 SEED = 18
+PINK, BLUE, ORANGE = plotting.CARTESIAN_COLORS[2], *plotting.JOINT_COLORS[:2]
 
 
 # %% The two blanks: rotation error matrix and quaternion
@@ -146,7 +142,6 @@ def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
 # %% Helpers (given)
 def axial_differences(R: np.ndarray) -> np.ndarray:
     """[r32 - r23, r13 - r31, r21 - r12] (3,) of a rotation matrix R (3, 3): 4 eta eps, eq. (15)."""
-    R = np.asarray(R)
     return np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
 
 
@@ -154,27 +149,19 @@ def quaternion_eq15(R: np.ndarray) -> np.ndarray:
     """The lab's eq. (15) taken literally (divides by 4 eta): to show where it breaks."""
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = 0.5 * np.sqrt(max(1.0 + np.trace(R), 0.0))
-        eps = axial_differences(R) / (4.0 * eta)
-    return np.concatenate([[eta], eps])
-
-
-def axis_angle_quaternion(axis, angle: float) -> np.ndarray:
-    """[cos(angle/2), sin(angle/2) axis] with eta >= 0 (axis a unit vector)."""
-    q = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * np.asarray(axis)])
-    return -q if q[0] < 0.0 else q
-
-
-def half_turn(axis) -> np.ndarray:
-    """The rotation by exactly pi about a unit axis a: 2 a a^T - I (symmetric)."""
-    a = np.asarray(axis, dtype=float)
-    return 2.0 * np.outer(a, a) - np.eye(3)
+        return np.concatenate([[eta], axial_differences(R) / (4.0 * eta)])
 
 
 def planar_error_quaternion(phi, phi_d: float) -> np.ndarray:
     """Error quaternions (N, 4) of TCP angles phi (N,) against phi_d, via the two blanks."""
-    R_d = rotation_z(phi_d)
-    return np.array([quaternion_from_rotation(rotation_error_matrix(rotation_z(p), R_d))
-                     for p in np.atleast_1d(phi)])
+    R_d = orientation.rotation_z(phi_d)
+    return np.array([quaternion_from_rotation(rotation_error_matrix(
+        orientation.rotation_z(p), R_d)) for p in np.atleast_1d(phi)])
+
+
+def max_angle_difference_deg(a, b) -> float:
+    """Largest difference in deg of two arrays of angles in rad, wrapped to (-180, 180]."""
+    return float(np.rad2deg(np.abs(angles.wrap_angle(a - b))).max())
 
 
 # %% Checks, simulation and figures
@@ -183,241 +170,136 @@ def check_against_axis_angle(n_random: int, rng: np.random.Generator) -> dict:
 
     Random axes and angles in [-pi, pi], then rotations by pi - NEAR_PI and by pi exactly
     about the three base axes and four random ones; the matrices come from SciPy's rotation
-    vectors (the half turns from ``half_turn``). At a half turn both signs of q are valid.
+    vectors (the half turns about a are 2 a a^T - I). At a half turn both signs of q are valid.
     """
-    axes = rng.normal(size=(n_random, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    angles = rng.uniform(-np.pi, np.pi, n_random)
-    special = rng.normal(size=(4, 3))
-    special = np.vstack([np.eye(3), special / np.linalg.norm(special, axis=1, keepdims=True)])
-    sets = {
-        "random": [(a, angle, Rotation.from_rotvec(angle * a).as_matrix())
-                   for a, angle in zip(axes, angles)],
-        "near_pi": [(a, np.pi - NEAR_PI, Rotation.from_rotvec((np.pi - NEAR_PI) * a).as_matrix())
-                    for a in special],
-        "at_pi": [(a, np.pi, half_turn(a)) for a in special],  # eta = cos(pi/2) ~ 6e-17
-    }
-    deviation, everything = {}, []
-    for name, cases in sets.items():
-        errors = []
-        for a, angle, R in cases:
-            q, exact = quaternion_from_rotation(R), axis_angle_quaternion(a, angle)
-            error = np.linalg.norm(q - exact)
-            errors.append(min(error, np.linalg.norm(q + exact)) if name == "at_pi" else error)
-            everything.append(q)
-        deviation[name] = float(max(errors))
-    everything = np.array(everything)
-    return {
-        "max_deviation": max(deviation.values()),  # over all checked rotations
-        "deviation_random": deviation["random"],
-        "deviation_near_pi": deviation["near_pi"],  # angle pi - 1e-9
-        "deviation_at_pi": deviation["at_pi"],  # angle pi exactly
-        "min_eta": float(everything[:, 0].min()),  # >= 0 by convention
-        "max_norm_error": float(np.abs(np.linalg.norm(everything, axis=1) - 1.0).max()),
-        "rotations_checked": int(len(everything)),
-    }
-
-
-def near_pi_study(deltas: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Errors of eq. (15) and of the blank for rotations by pi - delta about AXIS."""
-    a = np.asarray(AXIS) / np.linalg.norm(AXIS)
-    eq15, shepperd = [], []
-    for delta in deltas:
-        R = Rotation.from_rotvec((np.pi - delta) * a).as_matrix()
-        exact = axis_angle_quaternion(a, np.pi - delta)
-        eq15.append(np.linalg.norm(quaternion_eq15(R) - exact))
-        shepperd.append(np.linalg.norm(quaternion_from_rotation(R) - exact))
-    at_pi_finite = bool(np.isfinite(quaternion_eq15(half_turn(a))).all())
-    return np.array(eq15), np.array(shepperd), at_pi_finite
+    axes, turns = rng.normal(size=(n_random, 3)), rng.uniform(-np.pi, np.pi, n_random)
+    axes, special = (a / np.linalg.norm(a, axis=1, keepdims=True)
+                     for a in (axes, np.vstack([np.eye(3), rng.normal(size=(4, 3))])))
+    half_turns = [2.0 * np.outer(a, a) - np.eye(3) for a in special]
+    cases = {"random": (axes, turns, {}), "near_pi": (special, np.full(7, np.pi - NEAR_PI), {}),
+             "at_pi": (special, np.full(7, np.pi), {"matrices": half_turns, "either_sign": True})}
+    found = [analysis.quaternion_errors(quaternion_from_rotation, a, t, **options)
+             for a, t, options in cases.values()]  # errors (N,) and quaternions (N, 4)
+    deviation = {f"deviation_{name}": float(e.max()) for name, (e, _) in zip(cases, found)}
+    q = np.vstack([q for _, q in found])  # at pi, eta = cos(pi/2) ~ 6e-17
+    return {"max_deviation": max(deviation.values()), **deviation,  # near_pi: pi - 1e-9
+            "min_eta": float(q[:, 0].min()), "rotations_checked": len(q),  # eta >= 0 by convention
+            "max_norm_error": float(np.abs(np.linalg.norm(q, axis=1) - 1.0).max())}
 
 
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
-    rng = np.random.default_rng(SEED)
-    numbers = check_against_axis_angle(200 if quick else N_RANDOM, rng)
-
+    numbers = check_against_axis_angle(200 if quick else N_RANDOM, np.random.default_rng(SEED))
     # the arm moving past the desired orientation
-    arm = Arm()
     q0, q1 = np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG)
     t0, duration = (0.1, 1.2) if quick else T_MOVE
-    pd = JointPD(KP, KD, minimum_jerk(q0, q1, t0, duration))
+    pd = control.JointPD(KP, KD, trajectory.minimum_jerk(q0, q1, t0, duration))
     t_final = t0 + duration + 0.25
-    t = np.linspace(0.0, t_final, int(100 * t_final) + 1)
-    run = simulate(arm, ControllerSum(pd=pd, gravity=gravity_compensation), q0, t_final=t_final,
-                   t_eval=t)
-    if not run.success:
-        raise RuntimeError(run.message)
-    phi_d = np.deg2rad(PHI_D_DEG)
-    q_motion = planar_error_quaternion(run.x[:, 2], phi_d)
-    recovered = 2.0 * np.arctan2(q_motion[:, 3], q_motion[:, 0])
-    planar = wrap_angle(run.x[:, 2] - phi_d)
-    flip = np.flatnonzero(np.abs(np.diff(q_motion[:, 3])) > 1.0)  # eps3 jumps at 180 deg
-
-    # a sweep of the angle error over two turns, with +-180 deg on the grid
+    run = simulate(Arm(), control.ControllerSum(pd=pd, gravity=control.gravity_compensation), q0,
+                   t_final=t_final, t_eval=np.linspace(0.0, t_final, int(100 * t_final) + 1)
+                   ).ensure_success()
+    # the error quaternion along the motion, and on a sweep of the angle error over two turns
+    # (+-180 deg on the grid); the angle 2 atan2(eps3, eta) recovered from each
+    phi_d, phi = np.deg2rad(PHI_D_DEG), run.x[:, 2]
     theta = np.deg2rad(np.linspace(-360.0, 360.0, 241 if quick else 1441))
-    q_sweep = planar_error_quaternion(phi_d + theta, phi_d)
-    recovered_sweep = 2.0 * np.arctan2(q_sweep[:, 3], q_sweep[:, 0])
-
-    # Problem 2.6.4: the spring moments about z
-    moment = rotational_spring(q_sweep, K_ROT)[:, 2]
-    linear = -K_ROT * theta
-    direct = -K_ROT * 2.0 * q_sweep[:, 3]  # force on 2 eps used as a moment (no Jacobian)
-
-    def quaternion_moment(angle_deg: float) -> float:
-        q = planar_error_quaternion(phi_d + np.deg2rad(angle_deg), phi_d)
-        return float(rotational_spring(q, K_ROT)[0, 2])
-
+    q_motion, q_sweep = (planar_error_quaternion(p, phi_d) for p in (phi, phi_d + theta))
+    angle_motion, angle_sweep = (2.0 * np.arctan2(q[:, 3], q[:, 0]) for q in (q_motion, q_sweep))
+    flip = np.flatnonzero(np.abs(np.diff(q_motion[:, 3])) > 1.0)  # eps3 jumps at 180 deg
+    # Problem 2.6.4: the moment about z of the quaternion spring, at angle errors in deg
+    moment = control.rotational_spring(q_sweep, K_ROT)[:, 2]
     h = 1e-4  # deg, for the slopes
-    slope_0 = -(quaternion_moment(h) - quaternion_moment(-h)) / np.deg2rad(2 * h)
-    slope_180 = (quaternion_moment(-180.0 + h) - quaternion_moment(180.0 - h)) / np.deg2rad(2 * h)
+    m350, m10, m180, m_h, m_minus_h, m_after_180, m_before_180 = (
+        float(control.rotational_spring(q, K_ROT)[2]) for q in planar_error_quaternion(
+            phi_d + np.deg2rad([350.0, -10.0, 180.0, h, -h, -180.0 + h, 180.0 - h]), phi_d))
+    # eq. (15) against Shepperd for rotations by pi - delta about AXIS: first at three deltas
+    a = np.asarray(AXIS) / np.linalg.norm(AXIS)
+    deltas = np.concatenate([[NEAR_PI, 1e-2, 1e-6], np.logspace(-12, -1, 12 if quick else 45)])
+    err15, err_shepperd = (analysis.quaternion_errors(f, np.tile(a, (len(deltas), 1)),
+                                                      np.pi - deltas)[0]
+                           for f in (quaternion_eq15, quaternion_from_rotation))
+    at_pi = bool(np.isfinite(quaternion_eq15(2.0 * np.outer(a, a) - np.eye(3))).all())  # half turn
+    figures = [_figure_error(out, theta, q_sweep, phi - phi_d, q_motion, angle_motion, angle_sweep),
+               _figure_near_pi(out, deltas[3:], err15[3:], err_shepperd[3:], numbers),
+               _figure_spring(out, theta, q_sweep, moment, m350, m10)]
+    return {**numbers, "motion_success": bool(run.success),
+            "motion_phi_range_deg": np.rad2deg([phi[0], phi[-1]]).round(6).tolist(),
+            "motion_max_angle_mismatch_deg": max_angle_difference_deg(  # against the wrapped
+                angle_motion, angles.wrap_angle(phi - phi_d)),  # planar angle error
+            "motion_max_eps_xy": float(np.abs(q_motion[:, 1:3]).max()),  # 0 for planar frames
+            "motion_flip_time": float(run.t[flip[0] + 1]) if flip.size else None,  # s
+            "sweep_max_angle_mismatch_deg": max_angle_difference_deg(angle_sweep, theta),
+            "moment_350_deg": m350, "moment_minus_10_deg": m10, "moment_180_deg": m180,  # N m
+            "linear_moment_350_deg": float(-K_ROT * np.deg2rad(350.0)),  # N m
+            "small_angle_stiffness": float(-(m_h - m_minus_h) / np.deg2rad(2 * h)),  # N m/rad
+            "slope_at_180_deg": float((m_after_180 - m_before_180) / np.deg2rad(2 * h)),  # > 0
+            "max_moment": float(np.abs(moment).max()),  # N m, bounded by k
+            "eq15_finite_near_pi": bool(np.isfinite(err15[0])), "eq15_finite_at_pi": at_pi,
+            "eq15_error_delta_1e-2": float(err15[1]), "eq15_error_delta_1e-6": float(err15[2]),
+            "shepperd_error_near_pi_max": float(err_shepperd[3:].max()), "figures": figures}
 
-    # eq. (15) against Shepperd near a half turn
-    deltas = np.logspace(-12, -1, 12 if quick else 45)
-    err15, err_shepperd, eq15_finite_at_pi = near_pi_study(deltas)
 
-    # figure 1: the error quaternion while the arm moves, and on a sweep
-    fig, axes = task_figure(18, r"The rotation error as a quaternion ($\eta \geq 0$)", nrows=2,
-                            ncols=2, figsize=(12.4, 7.2), sharex="col")
-    ax = axes[0, 0]
-    for i, (name, color) in enumerate(zip([r"$\eta$", r"$\epsilon_1$", r"$\epsilon_2$",
-                                           r"$\epsilon_3$"], ("k", *CARTESIAN_COLORS))):
-        ax.plot(run.t, q_motion[:, i], color=color, lw=2.0 if i in (0, 3) else 1.2,
-                ls="-" if i in (0, 3) else ":", label=name)
-    if flip.size:
-        ax.axvline(run.t[flip[0]], color="0.5", lw=0.9, ls="--")
-        ax.annotate(r"error = 180$\degree$: $\epsilon_3$ flips", (run.t[flip[0]], 0.0),
-                    xytext=(8, -30), textcoords="offset points", fontsize=9)
-    ax.set_ylabel("error quaternion [-]")
-    ax.set_title(f"the arm turns its TCP from {np.rad2deg(run.x[0, 2]):.0f} to "
-                 f"{np.rad2deg(run.x[-1, 2]):.0f}$\\degree$, desired {PHI_D_DEG:.0f}$\\degree$",
-                 fontsize=10)
-    ax.legend(loc="lower left", fontsize=9, ncols=2)
-    ax = axes[1, 0]
-    ax.plot(run.t, np.rad2deg(run.x[:, 2] - phi_d), color="0.6", lw=1.2, ls=":",
-            label=r"$\varphi - \varphi_d$ (not wrapped)")
-    ax.plot(run.t, np.rad2deg(recovered), color=CARTESIAN_COLORS[2], lw=2.2,
-            label=r"$2\,\mathrm{atan2}(\epsilon_3, \eta)$")
-    ax.plot(run.t, np.rad2deg(planar), color="k", lw=1.2, ls="--",
-            label=r"wrap($\varphi - \varphi_d$)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("rotation error [deg]")
-    ax.set_title("angle recovered from the quaternion = wrapped planar error", fontsize=10)
-    ax.legend(loc="upper left", fontsize=9)
+def _figure_error(out, theta, q_sweep, motion, q_motion, angle_motion, angle_sweep):
+    fig, axes = plotting.task_figure(18, r"The rotation error as a quaternion ($\eta \geq 0$)",
+                                     nrows=2, figsize=(11.0, 7.6))
+    sweep, arm = np.rad2deg(theta), np.rad2deg(motion[::4])
+    axes[0].plot(arm, q_motion[::4][:, [0, 3]], "o", color="0.35", ms=3.5, zorder=3,
+                 label=["the arm (every 4th sample)", "_nolegend_"])
+    plotting.plot_quaternion(axes[0], sweep, q_sweep, title=r"$\eta = |\cos(\theta/2)|$ is never "
+                             rf"negative; dots: the arm turning past $\varphi_d$ = {PHI_D_DEG:g}°")
+    axes[1].plot(arm, np.rad2deg(angle_motion[::4]), "o", color="0.35", ms=3.5, zorder=3,
+                 label="the arm")
+    plotting.plot_cases(axes[1], sweep, {r"$2\,\mathrm{atan2}(\epsilon_3, \eta)$": np.rad2deg(
+        angle_sweep), r"wrap($\theta$) to (-180°, 180°]": np.rad2deg(angles.wrap_angle(theta))},
+        unit="deg", quantity="rotation error", colors=[PINK, "k"], styles=[{"lw": 2.2}, "--"],
+        xlabel=r"angle error $\theta = \varphi - \varphi_d$ [deg]", legend="upper left",
+        title="the angle recovered from the quaternion is the wrapped error: the short way round")
+    plotting.mark_times(axes, [-180.0, 180.0], color="0.5", ls="--")
+    axes[1].set_xticks(np.arange(-360, 361, 90))
+    return plotting.save_figure(fig, out, "task18_quaternion_error.png")
 
-    ax = axes[0, 1]
-    sweep_deg = np.rad2deg(theta)
-    ax.plot(sweep_deg, q_sweep[:, 0], color="k", lw=2.0, label=r"$\eta$")
-    ax.plot(sweep_deg, q_sweep[:, 3], color=CARTESIAN_COLORS[2], lw=2.0, label=r"$\epsilon_3$")
-    ax.set_ylabel("error quaternion [-]")
-    ax.set_title(r"sweep of the angle error: $\eta = |\cos(\theta/2)|$ never negative",
-                 fontsize=10)
-    ax.legend(loc="lower left", fontsize=9)
-    ax = axes[1, 1]
-    ax.plot(sweep_deg, np.rad2deg(recovered_sweep), color=CARTESIAN_COLORS[2], lw=2.2,
-            label=r"$2\,\mathrm{atan2}(\epsilon_3, \eta)$")
-    ax.plot(sweep_deg, np.rad2deg(2 * np.arctan2(np.linalg.norm(q_sweep[:, 1:], axis=1),
-                                                 q_sweep[:, 0])), color="0.45", lw=1.2, ls="--",
-            label=r"$2\,\mathrm{atan2}(|\epsilon|, \eta)$ (angle only)")
-    ax.set_xlabel(r"angle error $\theta = \varphi - \varphi_d$ [deg]")
-    ax.set_ylabel("rotation error [deg]")
-    ax.set_title("the quaternion sees the short way round", fontsize=10)
-    ax.legend(loc="upper left", fontsize=9)
-    for ax in axes[:, 1]:
-        for x180 in (-180.0, 180.0):
-            ax.axvline(x180, color="0.5", lw=0.9, ls="--")
-        ax.set_xticks(np.arange(-360, 361, 90))
-    for ax in axes.flat:
-        ax.grid(True, alpha=0.35)
-    figures = [save_figure(fig, out, "task18_quaternion_error.png")]
 
-    # figure 2: eq. (15) near a half turn
-    fig, ax = task_figure(18, r"Quaternion of a rotation by $\pi - \delta$: eq. (15) vs Shepperd",
-                          figsize=(8.0, 4.6))
-    floor = 1e-17  # zero errors drawn on the axis of the log plot
-    ax.loglog(deltas, np.maximum(err15, floor), "o-", color=JOINT_COLORS[1], ms=4,
-              label="eq. (15): divides by $4\\eta$")
-    ax.loglog(deltas, np.maximum(err_shepperd, floor), "s-", color=JOINT_COLORS[0], ms=4,
-              label="Shepperd (largest diagonal of $4 q q^T$)")
-    ax.loglog(deltas, 1e-16 / deltas**2, color="0.5", lw=1.0, ls=":",
-              label=r"machine precision / $\delta^2$")
-    broken = deltas[~np.isfinite(err15)]
-    if broken.size:
-        ax.axvspan(deltas[0], broken.max(), color=JOINT_COLORS[1], alpha=0.12, lw=0)
-        ax.text(np.sqrt(deltas[0] * broken.max()), 1e-2, "eq. (15):\ninf or nan", ha="center",
-                fontsize=9, color="0.2")
-    ax.set_xlabel(r"distance from a half turn $\delta$ [rad]")
-    ax.set_ylabel(r"$|q - q_{exact}|$ [-]")
-    ax.set_ylim(floor / 2, 1.0)
-    ax.set_title(f"axis {np.round(np.asarray(AXIS) / np.linalg.norm(AXIS), 3).tolist()}; "
-                 r"at $\delta = 0$ eq. (15) gives nan (0 / 0), Shepperd "
-                 f"{numbers['deviation_at_pi']:.0e}", fontsize=10)
+def _figure_near_pi(out, deltas, err15, err_shepperd, numbers):
+    fig, ax = plotting.task_figure(18, r"Quaternion of a rotation by $\pi - \delta$: eq. (15) vs "
+                                   "Shepperd", figsize=(8.0, 4.6))
+    plotting.plot_cases(ax, deltas, {r"eq. (15): divides by $4\eta$": np.where(
+        np.isfinite(err15), err15, np.nan), "Shepperd (largest diagonal of $4 q q^T$)":
+        err_shepperd, r"machine precision / $\delta^2$": 1e-16 / deltas**2}, unit="-",
+        quantity=r"$|q - q_{exact}|$", colors=[ORANGE, BLUE, "0.5"], log="xy", floor=1e-17,
+        styles=[{"marker": "o", "ms": 4}, {"marker": "s", "ms": 4}, {"ls": ":", "lw": 1.0}],
+        ylim=(5e-18, 1.0), legend="upper right",  # errors of 0 drawn at 1e-17
+        xlabel=r"distance from a half turn $\delta$ [rad]",
+        title=rf"at $\delta = 0$ eq. (15) gives nan (0 / 0), Shepperd "
+        f"{numbers['deviation_at_pi']:.0e}")
+    plotting.mark_intervals(ax, [[deltas[0], deltas[~np.isfinite(err15)].max()]],
+                            labels=["eq. (15):\ninf or nan"], color=ORANGE, alpha=0.12)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=9)
-    figures.append(save_figure(fig, out, "task18_near_pi.png"))
+    return plotting.save_figure(fig, out, "task18_near_pi.png")
 
-    # figure 3: Problem 2.6.4
-    fig, axes = task_figure(18, f"Rotational spring about z, k = {K_ROT:g} N m/rad "
-                            "(Problem 2.6.4)", nrows=2, figsize=(12.0, 7.4))
-    ax = axes[0]
-    ax.plot(sweep_deg, linear, color=JOINT_COLORS[1], lw=1.8, label=r"linear: $-k\,\theta$")
-    ax.plot(sweep_deg, direct, color="0.55", lw=1.2, ls="--",
-            label=r"$-k\,2\epsilon_3$ used as a moment (no Jacobian)")
-    ax.plot(sweep_deg, moment, color=JOINT_COLORS[0], lw=2.4,
-            label=r"quaternion spring: $-k \sin\theta$")
-    ax.set_ylim(-2.6 * K_ROT, 2.6 * K_ROT)
-    ax.plot([-180.0, 180.0], [0.0, 0.0], "o", mfc="white", mec="k", ms=8, zorder=5,
-            label=r"unstable equilibria at $\pm 180\degree$")
-    m350, m10 = quaternion_moment(350.0), quaternion_moment(-10.0)
-    ax.plot([350.0, -10.0], [m350, m10], "D", color=CARTESIAN_COLORS[0], ms=7, zorder=6,
-            label=rf"350$\degree$ and $-10\degree$: both {m350:.2f} N m")
-    ax.set_ylabel("moment $m_z$ = each joint torque [N m]")
-    ax.set_title(r"the linear spring gives $-k\,\theta$ = "
-                 f"{-K_ROT * np.deg2rad(350.0):.0f} N m at 350$\\degree$, "
-                 "the quaternion spring the moment of $-10\\degree$", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
-    ax = axes[1]
-    ax.plot(sweep_deg, 0.5 * K_ROT * theta**2, color=JOINT_COLORS[1], lw=1.8,
-            label=r"linear: $\frac{1}{2} k \theta^2$")
-    ax.plot(sweep_deg, 2.0 * K_ROT * np.sum(q_sweep[:, 1:] ** 2, axis=1), color=JOINT_COLORS[0],
-            lw=2.4, label=r"quaternion: $2 k\, \epsilon^T\epsilon = k (1 - \cos\theta)$")
-    ax.set_ylim(0.0, 3.0 * K_ROT)
-    ax.set_ylabel("potential energy [J]")
-    ax.set_xlabel(r"rotation error $\theta$ about z [deg]")
-    ax.set_title("the quaternion potential is periodic: maxima at $\\pm 180\\degree$, "
-                 "minima at every full turn", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
-    for ax in axes:
-        for x180 in (-180.0, 180.0):
-            ax.axvline(x180, color="0.5", lw=0.9, ls="--")
-        ax.axhline(0.0, color="0.3", lw=0.8)
-        ax.set_xticks(np.arange(-360, 361, 90))
-        ax.grid(True, alpha=0.35)
-    figures.append(save_figure(fig, out, "task18_spring_moment.png"))
 
-    numbers.update({
-        "motion_success": bool(run.success),
-        "motion_phi_range_deg": np.rad2deg([run.x[0, 2], run.x[-1, 2]]).round(6).tolist(),
-        "motion_max_angle_mismatch_deg": float(np.rad2deg(np.abs(
-            wrap_angle(recovered - planar))).max()),  # recovered vs wrapped planar error
-        "motion_max_eps_xy": float(np.abs(q_motion[:, 1:3]).max()),  # 0 for planar frames
-        "motion_flip_time": float(run.t[flip[0] + 1]) if flip.size else None,  # s
-        "sweep_max_angle_mismatch_deg": float(np.rad2deg(np.abs(
-            wrap_angle(recovered_sweep - theta))).max()),
-        "moment_350_deg": m350,  # N m
-        "moment_minus_10_deg": m10,  # N m
-        "linear_moment_350_deg": float(-K_ROT * np.deg2rad(350.0)),  # N m
-        "moment_180_deg": quaternion_moment(180.0),  # N m, ~0
-        "small_angle_stiffness": float(slope_0),  # N m/rad, -dm/dtheta at 0
-        "slope_at_180_deg": float(slope_180),  # N m/rad, dm/dtheta > 0: unstable
-        "max_moment": float(np.abs(moment).max()),  # N m, bounded by k
-        "eq15_finite_near_pi": bool(np.isfinite(near_pi_study(np.array([NEAR_PI]))[0][0])),
-        "eq15_error_delta_1e-2": float(near_pi_study(np.array([1e-2]))[0][0]),
-        "eq15_error_delta_1e-6": float(near_pi_study(np.array([1e-6]))[0][0]),
-        "shepperd_error_near_pi_max": float(err_shepperd.max()),
-        "eq15_finite_at_pi": eq15_finite_at_pi,
-        "figures": figures,
-    })
-    return numbers
+def _figure_spring(out, theta, q_sweep, moment, m350, m10):
+    fig, axes = plotting.task_figure(18, f"Rotational spring about z, k = {K_ROT:g} N m/rad "
+                                     "(Problem 2.6.4)", nrows=2, figsize=(12.0, 7.4))
+    axes[0].plot([350.0, -10.0], [m350, m10], "D", color=plotting.CARTESIAN_COLORS[0], ms=7,
+                 zorder=6, label=rf"350° and $-10°$: both {m350:.2f} N m")
+    sweep, styles = np.rad2deg(theta), [None, "--", {"lw": 2.4}]
+    plotting.plot_cases(axes[0], sweep, {
+        r"linear: $-k\,\theta$": -K_ROT * theta,
+        r"$-k\,2\epsilon_3$ used as a moment (no Jacobian)": -K_ROT * 2.0 * q_sweep[:, 3],
+        r"quaternion spring: $-k \sin\theta$": moment}, unit="N m", styles=styles,
+        quantity="moment $m_z$ = each joint torque", colors=[ORANGE, "0.55", BLUE],
+        ylim=(-2.6 * K_ROT, 2.6 * K_ROT), title=rf"linear spring: {-K_ROT * np.deg2rad(350.0):.0f}"
+        r" N m at 350°; quaternion spring: the moment of $-10°$, unstable at $\pm 180°$")
+    plotting.plot_cases(axes[1], sweep, {
+        r"linear: $\frac{1}{2} k \theta^2$": 0.5 * K_ROT * theta**2,
+        r"quaternion: $2 k\, \epsilon^T\epsilon = k (1 - \cos\theta)$":
+            2.0 * K_ROT * np.sum(q_sweep[:, 1:] ** 2, axis=1)}, unit="J", styles=styles[::2],
+        quantity="potential energy", colors=[ORANGE, BLUE], ylim=(0.0, 3.0 * K_ROT),
+        xlabel=r"rotation error $\theta$ about z [deg]",
+        title=r"the quaternion potential is periodic: maxima at $\pm 180°$, minima at every turn")
+    axes[0].axhline(0.0, color="0.3", lw=0.8)
+    axes[1].set_xticks(np.arange(-360, 361, 90))
+    plotting.mark_times(axes, [-180.0, 180.0], color="0.5", ls="--")
+    return plotting.save_figure(fig, out, "task18_spring_moment.png")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ What the figures and numbers show:
   ``move.max_joint2_deg``), far from the singularity q2 = 0.
 * task19_pose_response.png, bottom: the desired orientation is the start
   orientation plus 350 deg (``turn.commanded_turn_deg``). The quaternion
-  error sees a rotation of -10 deg, so the arm turns 10 deg back
+  error sees a rotation of -10 deg, so the arm turns back, by -10 deg
   (``turn.turn_made_deg``, at most 10.3 deg on the way,
   ``turn.largest_excursion_deg``), not 350 deg forward: poses whose angles
   differ by a full turn are the same pose, and the controller treats them so.
@@ -70,27 +70,9 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, simulate
-from planar3dof.angles import wrap_angle
-from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof import Arm, angles, control, orientation, plotting, simulate
 from planar3dof.course import output_dir
-from planar3dof.disturbances import Pulse, TcpForce
-from planar3dof.orientation import (
-    pose_to_transform,
-    quaternion_from_matrix,
-    rotation_z,
-    transform_inverse,
-)
-from planar3dof.plotting import (
-    CARTESIAN_COLORS,
-    JOINT_COLORS,
-    TARGET_COLOR,
-    draw_arm,
-    plot_stroboscopic,
-    plot_tcp_position,
-    save_figure,
-    task_figure,
-)
+from planar3dof.disturbances import Pulse, Pulses, TcpForce
 
 K_T_DIAG = (800.0, 200.0, 500.0)  # N/m in TCP coordinates: along the tool (x), across (y), z
 K_R_DIAG = (30.0, 30.0, 30.0)  # N m/rad in TCP coordinates (only z acts on the planar arm)
@@ -115,8 +97,8 @@ def offset_transform(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
     x, x_d : ndarray, shape (3,)
         Current and desired planar pose [x, y, phi] in m, m, rad.
     """
-    # HINT: pose_to_transform gives the 4x4 pose of a frame in the base frame;
-    # HINT: transform_inverse inverts a rigid transform. Compose the two frames.
+    # HINT: orientation.pose_to_transform gives the 4x4 pose of a frame in the base frame;
+    # HINT: orientation.transform_inverse inverts a rigid transform. Compose the two frames.
     raise NotImplementedError(
         "Task 19 (Problem 2.6.2): the transform from the TCP frame to the desired frame"
     )
@@ -139,209 +121,127 @@ def full_impedance_torque(state, x_d: np.ndarray, K_t: np.ndarray, K_r: np.ndarr
         Damping for [x, y, phi] in TCP coordinates (N s/m, N s/m, N m s/rad).
     """
     # HINT: from offset_transform: p_hat = its translation; the rotation error of Task 18 is
-    # HINT: the transpose of its rotation; quaternion_from_matrix gives [eta, eps]
+    # HINT: the transpose of its rotation; orientation.quaternion_from_matrix gives [eta, eps]
     # HINT: TCP coordinates: force f_hat = K_t p_hat; moment = cross(p_hat, f_hat) (the turning
     # HINT: spring axes) + the quaternion spring of Problem 2.6.3 for F_r = -K_r 2 eps
-    # HINT: R = rotation_z(phi) turns both to the base frame; keep the force's x, y and the
-    # HINT: moment's z. D turns to the base frame with the same R and acts on state.dx
+    # HINT: R = orientation.rotation_z(phi) turns both to the base frame; keep the force's x, y
+    # HINT: and the moment's z. D turns to the base frame with the same R and acts on state.dx
     raise NotImplementedError(
         "Task 19 (Problem 2.6.8): springs in TCP coordinates, quaternion error, damping, J^T W"
     )
     return tau
 
 
-# %% Scenarios
-def impedance_controller(x_d, K_t, K_r, D) -> ControllerSum:
+# %% Scenarios: a pose move, a turn by 350 deg, pushes on the held TCP
+def impedance_controller(x_d, K_t, K_r, D) -> control.ControllerSum:
     """The full impedance of the blank plus gravity compensation: ``(t, state) -> tau``."""
-    return ControllerSum(impedance=lambda t, state: full_impedance_torque(state, x_d, K_t, K_r, D),
-                         gravity=gravity_compensation)
+    return control.ControllerSum(
+        impedance=lambda t, state: full_impedance_torque(state, x_d, K_t, K_r, D),
+        gravity=control.gravity_compensation)
 
 
-class PushSequence:
-    """A force [F_x, F_y] (N, base frame) made of pulses, with their switching times."""
-
-    def __init__(self, pulses) -> None:
-        self.pulses = list(pulses)
-
-    @property
-    def switch_times(self) -> tuple[float, ...]:
-        return tuple(sorted(t for pulse in self.pulses for t in pulse.switch_times))
-
-    def __call__(self, t: float) -> np.ndarray:
-        return sum(pulse(t) for pulse in self.pulses)
-
-
-def run(arm, controller, q0, t_final, tau_ext=None, rate=100.0):
-    t = np.linspace(0.0, t_final, int(rate * t_final) + 1)
-    result = simulate(arm, controller, q0, t_final=t_final, t_eval=t, tau_ext=tau_ext)
-    if not result.success:
-        raise RuntimeError(result.message)
-    return result
+def run(arm, x_d, q0, t_final, tau_ext=None):
+    """From rest at q0, with the gains of the parameters; a sample every 10 ms."""
+    gains = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
+    return simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final,
+                    tau_ext=tau_ext).ensure_success()
 
 
 def pose_errors(result, x_d) -> dict:
-    position = np.linalg.norm(result.x[:, :2] - x_d[:2], axis=1)
-    orientation = np.rad2deg(np.abs(wrap_angle(result.x[:, 2] - x_d[2])))
-    return {"final_position_error": float(position[-1]),  # m
-            "final_orientation_error_deg": float(orientation[-1]),
-            "max_joint2_deg": float(np.rad2deg(result.q[:, 1]).max()),
-            "min_joint2_deg": float(np.rad2deg(result.q[:, 1]).min()),  # away from q2 = 0
+    """Final errors (m, deg), range of the elbow angle (deg, away from q2 = 0), peak torque."""
+    q2, x = np.rad2deg(result.q[:, 1]), result.x[-1]
+    return {"final_position_error": float(np.linalg.norm(x[:2] - x_d[:2])),  # m
+            "final_orientation_error_deg": float(np.rad2deg(abs(angles.wrap_angle(x[2] - x_d[2])))),
+            "max_joint2_deg": float(q2.max()), "min_joint2_deg": float(q2.min()),
             "peak_torque": float(np.abs(result.tau).max())}  # N m
 
 
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
-    K_t, K_r, D = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
     t_final = 2.0 if quick else T_FINAL
-
-    # 1) a pose move with a large change of orientation
-    q0 = np.deg2rad(Q_START_DEG)
     x_d = np.array([X_D[0], X_D[1], np.deg2rad(X_D[2])])
-    move = run(arm, impedance_controller(x_d, K_t, K_r, D), q0, t_final)
-    numbers = {"move": pose_errors(move, x_d)}
-    numbers["move"]["orientation_change_deg"] = float(np.rad2deg(x_d[2] - move.x[0, 2]))
-
-    # 2) desired orientation 350 deg away from the start
-    q_turn = np.deg2rad(Q_TURN_DEG)
-    x_turn = arm.forward_kinematics(q_turn)
-    x_d_turn = x_turn + [0.0, 0.0, np.deg2rad(TURN_DEG)]
-    turn = run(arm, impedance_controller(x_d_turn, K_t, K_r, D), q_turn, t_final)
+    move = run(arm, x_d, np.deg2rad(Q_START_DEG), t_final)
+    numbers = {"move": {**pose_errors(move, x_d),
+                        "orientation_change_deg": float(np.rad2deg(x_d[2] - move.x[0, 2]))}}
+    x_turn = arm.forward_kinematics(np.deg2rad(Q_TURN_DEG))
+    x_d_turn = x_turn + [0.0, 0.0, np.deg2rad(TURN_DEG)]  # the same pose as x_turn - 10 deg
+    turn = run(arm, x_d_turn, np.deg2rad(Q_TURN_DEG), t_final)
     turned = np.rad2deg(turn.x[:, 2] - x_turn[2])  # continuous: the turn actually made
-    numbers["turn"] = pose_errors(turn, x_d_turn)
-    numbers["turn"].update({"commanded_turn_deg": TURN_DEG,
-                            "turn_made_deg": float(turned[-1]),
-                            "largest_excursion_deg": float(turned[np.argmax(np.abs(turned))])})
+    numbers["turn"] = {**pose_errors(turn, x_d_turn), "commanded_turn_deg": TURN_DEG,
+                       "turn_made_deg": float(turned[-1]),
+                       "largest_excursion_deg": float(turned[np.argmax(np.abs(turned))])}
 
-    # 3) the stiffness lives in TCP coordinates: pushes along, across and diagonal to the tool
+    # pushes along, across and diagonal to the tool, given in TCP coordinates
     q_hold = np.deg2rad(Q_HOLD_DEG)
     x_hold = arm.forward_kinematics(q_hold)
-    R_hold = rotation_z(x_hold[2])[:2, :2]
+    R_hold = orientation.rotation_z(x_hold[2])[:2, :2]
     start, length, pause = (0.2, 1.2, 0.4) if quick else PUSH_TIMES
     names = list(PUSH_DIRECTIONS_DEG)[: 2 if quick else None]
-    pushes, windows = [], {}
-    for i, name in enumerate(names):
-        angle = np.deg2rad(PUSH_DIRECTIONS_DEG[name])
-        F_tcp = PUSH * np.array([np.cos(angle), np.sin(angle)])  # in TCP coordinates
-        t0 = start + i * (length + pause)
-        pushes.append(Pulse(t0, length, R_hold @ F_tcp))  # TcpForce takes base coordinates
-        windows[name] = (t0, t0 + length, F_tcp)
-    t_push = start + len(names) * (length + pause)
-    hold = run(arm, impedance_controller(x_hold, K_t, K_r, D), q_hold, t_push,
-               tau_ext=TcpForce(PushSequence(pushes)))
-    # deflection p - p_d in the current TCP frame, along and across the tool
-    rotations = rotation_z(hold.x[:, 2])[:, :2, :2]
-    deflection = np.einsum("nji,nj->ni", rotations, hold.x[:, :2] - x_hold[:2])
-    compliance = np.linalg.inv(K_t[:2, :2])
-    stiffness = {}
-    for name, (_, t1, F_tcp) in windows.items():
-        k = np.flatnonzero(hold.t < t1)[-1]  # last sample of the push: at rest again
-        R_now = rotation_z(hold.x[k, 2])[:2, :2]
-        F_now = R_now.T @ R_hold @ F_tcp  # the push seen from the TCP frame at that moment
-        stiffness[name] = {
-            "force_tcp": F_tcp.round(9).tolist(),  # N, in the TCP frame of the held pose
+    directions = np.deg2rad([PUSH_DIRECTIONS_DEG[name] for name in names])
+    F_tcp = PUSH * np.column_stack([np.cos(directions), np.sin(directions)])  # one push per row
+    pushes = Pulses(*[Pulse(start + i * (length + pause), length, R_hold @ F)  # base frame
+                      for i, F in enumerate(F_tcp)])
+    hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes))
+    # the deflection p - p_d in the current TCP frame: [along, across] the tool
+    R = orientation.rotation_z(hold.x[:, 2])[:, :2, :2]
+    deflection = np.einsum("nji,nj->ni", R, hold.x[:, :2] - x_hold[:2])
+    compliance = np.linalg.inv(np.diag(K_T_DIAG)[:2, :2])
+    numbers["stiffness"] = {}
+    for name, F, push in zip(names, F_tcp, pushes.pulses):
+        k = np.flatnonzero(hold.t < push.stop)[-1]  # last sample of the push: at rest again
+        numbers["stiffness"][name] = {
+            "force_tcp": F.round(9).tolist(),  # N, in the TCP frame of the held pose
             "deflection": deflection[k].tolist(),  # m, [along, across] the tool
-            "predicted": (compliance @ F_now).tolist(),  # m, K_t^-1 F
-            "rotation_deg": float(np.rad2deg(wrap_angle(hold.x[k, 2] - x_hold[2]))),
-            "speed_at_end": float(np.linalg.norm(hold.dx[k, :2])),  # m/s, ~0: settled
-        }
-    numbers["stiffness"] = stiffness
+            # m, K_t^-1 F, with F seen from the TCP frame at that moment
+            "predicted": (compliance @ (R[k].T @ R_hold @ F)).tolist()}
     numbers["hold_pose"] = [*x_hold[:2].round(6).tolist(), float(np.rad2deg(x_hold[2]))]
 
     # figure 1: TCP pose over time
-    fig, axes = task_figure(19, "Full Cartesian impedance: TCP pose over time", nrows=2,
-                            figsize=(9.6, 7.0))
-    plot_tcp_position(axes[0], move.t, move.x, reference=x_d, orientation=True,
-                      reference_label="desired $x_d$")
-    axes[0].set_title(f"pose move: {numbers['move']['orientation_change_deg']:.0f} deg turn and "
-                      f"{np.linalg.norm(x_d[:2] - move.x[0, :2]):.2f} m, "
-                      f"$K_t$ = diag({K_T_DIAG[0]:g}, {K_T_DIAG[1]:g}) N/m in TCP coordinates",
-                      fontsize=10)
-    ax = axes[1]
-    ax.plot(turn.t, turned, color=CARTESIAN_COLORS[2], lw=2.0,
-            label=r"$\varphi(t) - \varphi(0)$: the turn made")
-    ax.axhline(TURN_DEG, color=CARTESIAN_COLORS[2], lw=1.3, ls="--",
-               label=rf"commanded: $\varphi_d = \varphi(0) + {TURN_DEG:g}\degree$")
-    ax.axhline(TURN_DEG - 360.0, color="0.3", lw=1.2, ls=":",
-               label=rf"the same pose: $\varphi(0) {TURN_DEG - 360.0:+g}\degree$")
-    ax.set_ylabel("TCP rotation from the start [deg]")
-    ax.set_xlabel("time [s]")
-    ax.set_ylim(min(TURN_DEG - 360.0, 0.0) - 30.0, max(TURN_DEG, 0.0) + 30.0)
-    ax.set_title(f"desired orientation {TURN_DEG:g} deg from the start: the arm turns "
-                 f"{numbers['turn']['turn_made_deg']:.1f} deg", fontsize=10)
-    ax.grid(True, alpha=0.35)
-    ax.legend(loc="center left", fontsize=9)
-    zoom = ax.inset_axes([0.56, 0.2, 0.41, 0.5])
-    zoom.plot(turn.t, turned, color=CARTESIAN_COLORS[2], lw=2.0)
-    zoom.axhline(TURN_DEG - 360.0, color="0.3", lw=1.2, ls=":")
-    zoom.set_title("zoom [deg]", fontsize=9)
-    zoom.tick_params(labelsize=9)
-    zoom.grid(True, alpha=0.35)
-    figures = [save_figure(fig, out, "task19_pose_response.png")]
+    fig, axes = plotting.task_figure(19, "Full Cartesian impedance: TCP pose over time", nrows=2,
+                                     figsize=(9.6, 7.0))
+    plotting.plot_tcp_position(axes[0], move.t, move.x, reference=x_d, orientation=True,
+                               reference_label="desired $x_d$")
+    axes[0].set_title(f"pose move: $K_t$ = diag({K_T_DIAG[0]:g}, {K_T_DIAG[1]:g}) N/m in TCP "
+                      "coordinates", fontsize=10)
+    made, _, same = plotting.plot_cases(
+        axes[1], turn.t, {r"$\varphi(t) - \varphi(0)$: the turn made": turned}, unit="deg",
+        quantity="TCP rotation from the start", colors=[plotting.CARTESIAN_COLORS[2]],
+        levels={f"commanded: {TURN_DEG:+g}°": TURN_DEG, f"the same pose: {TURN_DEG - 360:+g}°":
+                TURN_DEG - 360.0}, legend="center left", ylim=(TURN_DEG - 390.0, TURN_DEG + 30.0),
+        title=f"desired: {TURN_DEG:g} deg from the start; the arm turns {turned[-1]:.1f} deg")
+    plotting.zoom_inset(axes[1], [made, same], title="zoom [deg]")
+    figures = [plotting.save_figure(fig, out, "task19_pose_response.png")]
 
     # figure 2: the arm in the plane
-    fig, axes = task_figure(19, "The two motions in the plane", ncols=2, figsize=(12.0, 5.2),
-                            sharex=False)
-    plot_stroboscopic(axes[0], arm, move.q, n=8, t=move.t, target=x_d)
-    axes[0].set_title("pose move", fontsize=10)
-    plot_stroboscopic(axes[1], arm, turn.q, n=6, t=turn.t, target=x_d_turn)
-    axes[1].set_title(f"desired: start {TURN_DEG:+g} deg, the same as {TURN_DEG - 360.0:+g} deg: "
-                      "the arm barely moves", fontsize=10)
-    figures.append(save_figure(fig, out, "task19_arm_plane.png"))
+    fig, axes = plotting.task_figure(19, "The two motions in the plane", ncols=2,
+                                     figsize=(12.0, 5.2), sharex=False)
+    plotting.plot_stroboscopic(axes[0], arm, move.q, n=8, t=move.t, target=x_d, title="pose move")
+    plotting.plot_stroboscopic(axes[1], arm, turn.q, n=6, t=turn.t, target=x_d_turn,
+                               title=f"desired: start {TURN_DEG:+g} deg: the arm barely moves")
+    figures.append(plotting.save_figure(fig, out, "task19_arm_plane.png"))
 
     # figure 3: the stiffness in TCP coordinates
-    fig, axes = task_figure(19, f"Stiffness defined in TCP coordinates: pushes of {PUSH:g} N "
-                            "on the held TCP", ncols=2, figsize=(12.4, 5.4), sharex=False)
-    ax = axes[0]
-    draw_arm(ax, arm, q_hold, frame=False, alpha=0.25)
-    p0 = x_hold[:2]
-    u, v = R_hold[:, 0], R_hold[:, 1]
-    span = 1.4 * PUSH / min(K_T_DIAG[:2])
-    for axis, color, label in ((u, CARTESIAN_COLORS[0], "tool axis (TCP x)"),
-                               (v, CARTESIAN_COLORS[1], "across the tool (TCP y)")):
-        ax.plot(*np.column_stack([p0 - span * axis, p0 + span * axis]), color=color, lw=1.0,
-                ls="-.", label=label)
-    angles = np.linspace(0.0, 2 * np.pi, 181)
-    ellipse = (R_hold @ compliance @ (PUSH * np.vstack([np.cos(angles), np.sin(angles)]))).T + p0
-    ax.plot(ellipse[:, 0], ellipse[:, 1], color="0.35", lw=1.2, ls="--",
-            label=r"$K_t^{-1} F$ for $|F|$ = " + f"{PUSH:g} N, all directions")
-    for (name, (t0, t1, F_tcp)), color in zip(windows.items(), JOINT_COLORS):
-        inside = (hold.t >= t0) & (hold.t < t1 + pause)
-        ax.plot(hold.x[inside, 0], hold.x[inside, 1], color=color, lw=1.2)
-        end = p0 + R_hold @ np.array(stiffness[name]["deflection"])
-        ax.plot(*end, "o", color=color, ms=7, label=f"push {name}")
-        F_dir = R_hold @ F_tcp / PUSH
-        ax.annotate("", end, xytext=end - 0.6 * span * F_dir,
-                    arrowprops=dict(arrowstyle="->", color=color, lw=1.6))
-    ax.plot(*p0, "X", color=TARGET_COLOR, ms=10, mec="white", label="desired TCP position")
-    ax.set_xlim(p0[0] - span, p0[0] + span)
-    ax.set_ylim(p0[1] - span, p0[1] + span)
-    ax.set_aspect("equal")
-    ax.set_title("zoom on the TCP: path during each push; arrows show the force", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
-    ax = axes[1]
-    ax.plot(hold.t, 100 * deflection[:, 0], color=CARTESIAN_COLORS[0], lw=1.8,
-            label="along the tool (TCP x)")
-    ax.plot(hold.t, 100 * deflection[:, 1], color=CARTESIAN_COLORS[1], lw=1.8,
-            label="across the tool (TCP y)")
-    for name, (t0, t1, F_tcp) in windows.items():
-        predicted = 100 * compliance @ F_tcp
-        for value, color in zip(predicted, CARTESIAN_COLORS[:2]):
-            ax.plot([t0, t1], [value, value], color=color, lw=1.2, ls="--")
-        ax.axvspan(t0, t1, color="0.85", alpha=0.5, lw=0)
-        ax.text(0.5 * (t0 + t1), 1.1 * 100 * PUSH / min(K_T_DIAG[:2]), name, ha="center",
-                fontsize=9)
-    ax.plot([], [], color="0.35", lw=1.2, ls="--", label=r"static $K_t^{-1} F$")
-    ax.set_ylim(-0.15 * 100 * PUSH / min(K_T_DIAG[:2]), 1.25 * 100 * PUSH / min(K_T_DIAG[:2]))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("TCP deflection in TCP coordinates [cm]")
-    ax.set_title("grey: push on (diagonal: 45 deg to the tool)", fontsize=10)
-    ax.grid(True, alpha=0.35)
-    ax.legend(loc="center right", fontsize=9)
-    figures.append(save_figure(fig, out, "task19_tcp_stiffness.png"))
-
-    numbers["figures"] = figures
-    return numbers
+    fig, axes = plotting.task_figure(19, f"Stiffness defined in TCP coordinates: pushes of "
+                                     f"{PUSH:g} N on the held TCP", ncols=2, figsize=(12.4, 5.4),
+                                     sharex=False)
+    plotting.draw_arm(axes[0], arm, q_hold, frame=False, alpha=0.25)
+    plotting.plot_compliance_ellipse(
+        axes[0], x_hold, compliance, PUSH, axis_labels=("tool axis (TCP x)", "across the tool"),
+        label=rf"$K_t^{{-1}} F$ for $|F|$ = {PUSH:g} N", center_label="desired TCP position")
+    plotting.plot_push_paths(axes[0], hold.t, hold.x, pushes, labels=[f"push {n}" for n in names])
+    axes[0].set_title("zoom on the TCP: path during each push; arrows show the force", fontsize=10)
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
+    static = np.array([compliance @ R_hold.T @ pushes(t) for t in hold.t])  # K_t^-1 F(t)
+    plotting.plot_errors(axes[1], hold.t, 100 * deflection, unit="cm",
+                         labels=["along the tool (TCP x)", "across the tool (TCP y)"],
+                         quantity="TCP deflection in TCP coordinates",
+                         colors=plotting.CARTESIAN_COLORS[:2], reference=100 * static,
+                         reference_label=r"static $K_t^{-1} F$")
+    plotting.mark_intervals(axes[1], [[p.start, p.stop] for p in pushes.pulses], labels=names)
+    axes[1].set_ylim(-15.0 * PUSH / min(K_T_DIAG[:2]), 125.0 * PUSH / min(K_T_DIAG[:2]))  # cm
+    figures.append(plotting.save_figure(fig, out, "task19_tcp_stiffness.png"))
+    return {**numbers, "figures": figures}
 
 
 if __name__ == "__main__":

@@ -18,10 +18,10 @@ changes with the configuration. ``damping_torque`` turns the damper into
 joint torques (Problem 2.6.7).
 
 The arm starts at rest in the lab's q_i and is sent to a pose up and to the
-right with the TCP turned by 50 deg, on the same elbow branch (``q_d_deg``;
-the square Jacobian of the full pose is singular at q2 = 0, where Lambda does
-not exist). No joint friction: the designed damping is all the damping there
-is.
+right with the TCP turned by 50 deg. Its joint angles q_d are on the same
+elbow branch as q_i (``q_d_deg``; the square Jacobian of the full pose is
+singular at q2 = 0, where Lambda does not exist). No joint friction: the
+designed damping is all the damping there is.
 
 What the figures and numbers show:
 
@@ -41,8 +41,8 @@ What the figures and numbers show:
   diagonalization hits zeta in every mode to rounding
   (``damping_ratio_double_diagonalization``). The factorization is exact
   only where Lambda and K commute; here the slow and the fast mode come out
-  1.4 % below zeta, at 0.690 (``damping_ratio_factorization``; 2 % for small
-  zeta, ``sweep_factorization`` against ``sweep_zeta``), and the error
+  1.4 % below zeta, at 0.690 (``damping_ratio_factorization``; for small
+  zeta 2 % below it; see ``sweep_factorization`` against ``sweep_zeta``), and the error
   vanishes at zeta = 1, where the factorization makes every mode critically
   damped. The middle mode, a motion along the TCP's own x axis (along the
   last link), is on zeta: at this pose that axis is almost an eigenvector of
@@ -77,24 +77,10 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, ik, simulate
-from planar3dof.analysis import linearize, modes, overshoot, settling_time
-from planar3dof.control import (
-    CartesianImpedance,
-    ControllerSum,
-    damping_matrix,
-    gravity_compensation,
-    symmetric_sqrt,
-)
+from planar3dof import Arm, ArmParams, RobotState, analysis, control, ik, plotting, simulate_cases
 from planar3dof.course import output_dir
 from planar3dof.errors import SingularityError
-from planar3dof.plotting import (
-    CARTESIAN_COLORS,
-    plot_errors,
-    plot_tcp_position,
-    save_figure,
-    task_figure,
-)
+from planar3dof.orientation import rotation_z
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m
@@ -129,7 +115,7 @@ def cartesian_damping(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray
     Lam and K must be given in the same coordinates; D is then in those coordinates too
     (N s/m for x, y; N m s/rad for phi; N s/rad or N s for the couplings).
     """
-    # HINT: as in Task 8: symmetric_sqrt of the inertia and of the stiffness, and
+    # HINT: as in Task 8: control.symmetric_sqrt of the inertia and of the stiffness, and
     # HINT: d = 2 zeta sqrt(m) sqrt(k) for one mass, written so that D stays symmetric
     raise NotImplementedError(
         "Task 20 (Problem 2.6.6): the square-root-matrix design with Lambda in the place of M"
@@ -151,7 +137,7 @@ def damping_torque(J: np.ndarray, D: np.ndarray, dx: np.ndarray) -> np.ndarray:
 
 def double_diagonalization(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
     """The exact alternative to cartesian_damping (modal coordinates of Lam and K)."""
-    return damping_matrix(Lam, K, zeta, method="double_diagonalization")
+    return control.damping_matrix(Lam, K, zeta, method="double_diagonalization")
 
 
 def unit_mass_rule(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
@@ -168,7 +154,7 @@ class DesignedImpedance:
     """
 
     def __init__(self, K_t, K_r, x_d, zeta, design=cartesian_damping):
-        self.springs = CartesianImpedance(K_t, K_r, x_d, D=0.0)
+        self.springs = control.CartesianImpedance(K_t, K_r, x_d, D=0.0)
         self.zeta, self.design = zeta, design
 
     def damping(self, state: RobotState) -> np.ndarray:
@@ -187,6 +173,14 @@ class DesignedImpedance:
 
 
 # %% Simulation and figures
+DESIGNS = {"factorization": cartesian_damping, "double_diagonalization": double_diagonalization,
+           "unit_mass": unit_mass_rule}
+
+
+def closed_loop(x_d, zeta: float, design: str) -> control.ControllerSum:
+    """The designed impedance (``design``: a key of DESIGNS) plus gravity compensation."""
+    return control.ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, DESIGNS[design]),
+                                 gravity=control.gravity_compensation)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -194,119 +188,34 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams(friction=FRICTION))
     q_i = np.deg2rad(Q_I_DEG)
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
-    # the joint angles of x_d on the start's elbow branch, next to q_i
-    q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)
+    q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)  # on the start's elbow branch
     t_final = 2.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
-    designs = {"factorization": cartesian_damping, "double_diagonalization": double_diagonalization}
+    runs = simulate_cases(arm, {m: closed_loop(x_d, ZETA, m) for m in ("factorization",
+                                "double_diagonalization")}, q_i, t_final=t_final, t_eval=t,
+                          rtol=1e-9, atol=1e-11)  # a failure: check the signs and symmetry of D
+    fact, ddiag = runs.values()
 
-    def closed_loop(zeta, method):
-        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, designs[method]),
-                             gravity=gravity_compensation)
-
-    def measured_damping(controller):
-        """Damping factors the closed loop really has, per mode, slowest first.
-
-        The nonlinear loop (model + controller) is linearised at rest at q_d by
-        central differences; each mode's damping factor comes from a pair of
-        eigenvalues of that Jacobian.
-        """
-        return modes(linearize(arm, controller, q_d))
-
-    runs = {}
-    for method in designs:
-        r = simulate(arm, closed_loop(ZETA, method), q_i, t_final=t_final, t_eval=t,
-                     rtol=1e-9, atol=1e-11)
-        if not r.success:
-            raise RuntimeError(f"{method}: {r.message} -- with the designed damping the arm "
-                               "should not get there: check the signs and the symmetry of D")
-        runs[method] = r
-    fact, ddiag = runs["factorization"], runs["double_diagonalization"]
-
-    # Lambda at q_d: pose task (square J) and position task (2x3 J)
-    at_goal = RobotState(arm, q_d, np.zeros(3))
-    J, M = at_goal.J, at_goal.M
-    Lam = cartesian_inertia(J, M)
-    Lam_t = cartesian_inertia(J[:2], M)
-    J_t_pinv = np.linalg.pinv(J[:2])
-    pinv_formula = J_t_pinv.T @ M @ J_t_pinv
-
-    # the damping matrices along the factorization run (base and TCP coordinates)
-    impedance = DesignedImpedance(K_T, K_R, x_d, ZETA)
+    # Lambda at q_d: of the pose (square J) and of the position (2x3 J), and pinv(J)^T M pinv(J)
+    J, M = arm.jacobian(q_d), arm.mass_matrix(q_d)
+    Lam, Lam_t = cartesian_inertia(J, M), cartesian_inertia(J[:2], M)
+    pinv_formula = np.linalg.pinv(J[:2]).T @ M @ np.linalg.pinv(J[:2])
+    # D(q) along the factorization run, in base and TCP coordinates, and the exact design's
     states = [RobotState(arm, q, dq) for q, dq in zip(fact.q, fact.dq)]
-    D_t = np.array([impedance.damping(s) for s in states])
-    P = np.array([_turn(phi) for phi in fact.x[:, 2]])
+    D_t, D_exact = (np.array([c.damping(s) for s in states]) for c in (DesignedImpedance(
+        K_T, K_R, x_d, ZETA, d) for d in (cartesian_damping, double_diagonalization)))
+    P = rotation_z(fact.x[:, 2])  # turns [x, y, phi] quantities from TCP to base coordinates
     D_tcp = np.swapaxes(P, 1, 2) @ D_t @ P
-    exact = DesignedImpedance(K_T, K_R, x_d, ZETA, double_diagonalization)
-    D_exact = np.array([exact.damping(s) for s in states])  # the same states
-    entries = [(0, 0), (1, 1), (0, 1)], [(2, 2), (0, 2), (1, 2)]
-
+    # damping factors of the loop linearised at rest at q_d, per mode (slowest first)
     sweep = ZETA_SWEEP[::3] if quick else ZETA_SWEEP
-    variants = {**designs, "unit_mass": unit_mass_rule}
+    at_zeta = {d: analysis.modes(analysis.linearize(arm, closed_loop(x_d, ZETA, d), q_d))
+               for d in DESIGNS}
+    measured = {d: np.array([analysis.modes(analysis.linearize(arm, closed_loop(x_d, z, d), q_d))
+                             .damping for z in sweep]) for d in DESIGNS}
+    overshoot = {m: analysis.overshoot(r.t, r.x, x_d) for m, r in runs.items()}
 
-    def loop(zeta, variant):
-        return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, variants[variant]),
-                             gravity=gravity_compensation)
-
-    measured = {v: np.array([measured_damping(loop(z, v)).damping for z in sweep])
-                for v in variants}
-    at_zeta = {v: measured_damping(loop(ZETA, v)) for v in variants}
-
-    # figure 1: the motion and D(q) along it
-    fig, axes = task_figure(20, rf"Cartesian damping designed from $\Lambda(q)$ for "
-                            rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
-    lines = plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x, orientation=True,
-                              reference_label="double diagonalization")
-    for ax, value, color in zip((axes[0], axes[0], lines[2].axes), (*x_d[:2], np.rad2deg(x_d[2])),
-                                CARTESIAN_COLORS):
-        ax.axhline(value, color=color, lw=0.8, ls=":")
-    axes[0].get_legend().set_loc("center right")
-    os_fact, os_ddiag = overshoot(fact.t, fact.x, x_d), overshoot(ddiag.t, ddiag.x, x_d)
-    axes[0].set_title(f"TCP pose; solid: factorization, overshoot {_percent(os_fact)} % "
-                      f"(x, y, $\\varphi$)\ndashed: double diagonalization, {_percent(os_ddiag)}"
-                      " %;  dotted: desired pose", fontsize=9.5)
-    names = "x", "y", r"\varphi"
-    for ax, block, unit in zip(axes[1:], entries, ("N s/m", "N s/rad, N m s/rad")):
-        labels = [f"$D_{{{names[i]}{names[j]}}}$" for i, j in block]
-        plot_errors(ax, fact.t, np.column_stack([D_t[:, i, j] for i, j in block]),
-                    labels=labels, unit=unit, quantity="damping",
-                    reference=np.column_stack([D_tcp[:, i, j] for i, j in block]),
-                    reference_label="in TCP coordinates")
-        ax.axhline(0.0, color="0.5", lw=0.6)
-    axes[1].set_title(r"translational entries of $D(q)$, redesigned from $\Lambda(q)$ at every "
-                      "call; solid: base frame", fontsize=9.5)
-    axes[2].set_title(r"rotational and coupling entries ($D_{\varphi\varphi}$ in N m s/rad, "
-                      "the couplings in N s/rad)", fontsize=9.5)
-    figures = [save_figure(fig, out, "task20_cartesian_damping.png")]
-
-    # figure 2: designed against measured damping factors
-    fig, axes = task_figure(20, "Damping factors of the closed loop linearised at the desired "
-                            "pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
-    labels = ["slow mode", "middle mode", "fast mode"]
-    plot_errors(axes[0], sweep, measured["factorization"], labels=labels, unit="-",
-                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$",
-                reference=measured["double_diagonalization"],
-                reference_label="double diagonalization")
-    axes[0].set_title("solid: factorization, dashed: double diag.\n"
-                      "grey: measured = designed", fontsize=10)
-    relative = {v: (measured[v] - sweep[:, None]) / sweep[:, None] * 100.0 for v in designs}
-    plot_errors(axes[1], sweep, relative["factorization"], labels=labels, unit="%",
-                quantity=r"$(\zeta_i - \zeta)/\zeta$", xlabel=r"designed $\zeta$",
-                reference=relative["double_diagonalization"],
-                reference_label="double diagonalization")
-    axes[1].set_title("relative deviation from the design\n(slow and fast mode on one line)",
-                      fontsize=10)
-    plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
-                quantity=r"measured $\zeta_i$", xlabel=r"designed $\zeta$")
-    axes[2].set_title(r"$D = 2\zeta\sqrt{K}$, i.e. as if $\Lambda = I$" + "\n(1 kg, 1 kg m$^2$)",
-                      fontsize=10)
-    for ax in axes[[0, 2]]:
-        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)
-    handles = axes[0].get_legend().legend_handles  # the modes and the dashed proxy
-    for ax in axes[1:]:
-        ax.get_legend().remove()  # the same entries as on the left
-    axes[0].legend(handles=handles, loc="upper left", fontsize=9)
-    figures.append(save_figure(fig, out, "task20_damping_ratios.png"))
+    figures = [_figure_damping(out, fact, ddiag, x_d, overshoot, D_t, D_tcp),
+               _figure_factors(out, sweep, measured)]
 
     diagonal = np.diagonal(D_t, axis1=1, axis2=2)
     return {
@@ -316,16 +225,9 @@ def main(out_dir=None, quick=False) -> dict:
         "pinv_formula_position": pinv_formula.tolist(),  # kg, pinv(J_t)^T M pinv(J_t), not Lambda
         "pinv_formula_excess": np.linalg.eigvalsh(pinv_formula - Lam_t).tolist(),  # kg
         "mode_frequency": at_zeta["factorization"].frequency.tolist(),  # rad/s, at ZETA
-        "damping_ratio_factorization": at_zeta["factorization"].damping.tolist(),  # per mode
-        "damping_ratio_double_diagonalization": at_zeta["double_diagonalization"].damping.tolist(),
-        "damping_ratio_unit_mass": at_zeta["unit_mass"].damping.tolist(),  # D = 2 zeta sqrt(K)
-        "sweep_zeta": sweep.tolist(),
-        "sweep_factorization": measured["factorization"].tolist(),  # per zeta, per mode
-        "sweep_double_diagonalization": measured["double_diagonalization"].tolist(),
-        "sweep_unit_mass": measured["unit_mass"].tolist(),
-        "overshoot_factorization": os_fact.tolist(),  # fraction of the step, x, y, phi
-        "overshoot_double_diagonalization": os_ddiag.tolist(),
-        "settling_time_factorization": settling_time(fact.t, fact.x, x_d).tolist(),  # s
+        **{f"damping_ratio_{d}": at_zeta[d].damping.tolist() for d in DESIGNS},  # per mode
+        "sweep_zeta": sweep.tolist(), **{f"sweep_{d}": m.tolist() for d, m in measured.items()},
+        **{f"overshoot_{m}": o.tolist() for m, o in overshoot.items()},  # fraction: x, y, phi
         "final_error": float(np.abs(x_d - fact.x[-1]).max()),  # m or rad
         "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
         "min_damping_eigenvalue": float(np.linalg.eigvalsh(D_t).min()),  # along the run
@@ -334,14 +236,52 @@ def main(out_dir=None, quick=False) -> dict:
     }
 
 
-def _turn(phi: float) -> np.ndarray:
-    """R_z(phi): turns [x, y, phi] quantities from TCP to base coordinates."""
-    c, s = np.cos(phi), np.sin(phi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+def _figure_damping(out, fact, ddiag, x_d, overshoot, D_t, D_tcp):
+    fig, axes = plotting.task_figure(20, r"Cartesian damping designed from $\Lambda(q)$ for "
+                                     rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
+    lines = plotting.plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x,
+                                       orientation=True, reference_label="double diagonalization")
+    for ax, value, color in zip((axes[0], axes[0], lines[2].axes),
+                                (*x_d[:2], np.rad2deg(x_d[2])), plotting.CARTESIAN_COLORS):
+        ax.axhline(value, color=color, lw=0.8, ls=":")
+    axes[0].get_legend().set_loc("center right")
+    os_fact, os_ddiag = (plotting.format_numbers(o, ".1f", scale=100) for o in overshoot.values())
+    axes[0].set_title(f"TCP pose, dotted: desired; overshoot (x, y, $\\varphi$) {os_fact} %, "
+                      f"dashed: {os_ddiag} %", fontsize=9.5)
+    names = "x", "y", r"\varphi"
+    blocks = {"N s/m": ((0, 1, 0), (0, 1, 1)), "N s/rad, N m s/rad": ((2, 0, 1), (2, 2, 2))}
+    for ax, (unit, (rows, cols)), title in zip(axes[1:], blocks.items(), (
+            "translational entries of $D(q)$, redesigned at every call; solid: base frame",
+            r"rotational ($D_{\varphi\varphi}$ in N m s/rad) and coupling entries")):
+        plotting.plot_errors(ax, fact.t, D_t[:, rows, cols], unit=unit, quantity="damping",
+                             labels=[f"$D_{{{names[i]}{names[j]}}}$" for i, j in zip(rows, cols)],
+                             reference=D_tcp[:, rows, cols], reference_label="in TCP coordinates")
+        ax.set_title(title, fontsize=9.5)
+    return plotting.save_figure(fig, out, "task20_cartesian_damping.png")
 
 
-def _percent(values) -> str:
-    return ", ".join(f"{100 * v:.1f}" for v in values)
+def _figure_factors(out, sweep, measured):
+    fig, axes = plotting.task_figure(20, "Damping factors of the closed loop linearised at the "
+                                     "desired pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
+    labels, designed = ["slow mode", "middle mode", "fast mode"], r"designed $\zeta$"
+    relative = {d: (measured[d] - sweep[:, None]) / sweep[:, None] * 100.0 for d in DESIGNS}
+    for ax, values, unit, quantity, title in zip(axes, (measured, relative), ("-", "%"), (
+            r"measured $\zeta_i$", r"$(\zeta_i - \zeta)/\zeta$"), (
+            "solid: factorization, dashed: double diag.", "relative deviation (slow = fast mode)")):
+        plotting.plot_errors(ax, sweep, values["factorization"], labels=labels, unit=unit,
+                             quantity=quantity, xlabel=designed, reference_label="double "
+                             "diagonalization", reference=values["double_diagonalization"])
+        ax.set_title(title, fontsize=10)
+    plotting.plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
+                         quantity=r"measured $\zeta_i$", xlabel=designed)
+    axes[2].set_title(r"$D = 2\zeta\sqrt{K}$, as if $\Lambda = I$ (1 kg, 1 kg m$^2$)", fontsize=10)
+    for ax in axes[[0, 2]]:
+        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0, label="measured = designed")
+    for ax in axes[1:]:
+        ax.get_legend().remove()  # the modes and the dashed proxy: as on the left
+    axes[0].legend(handles=[*axes[0].get_legend().legend_handles, axes[0].get_lines()[-1]],
+                   loc="upper left", fontsize=9)
+    return plotting.save_figure(fig, out, "task20_damping_ratios.png")
 
 
 if __name__ == "__main__":

@@ -69,25 +69,10 @@ coordinate x, y, phi or per mode, slowest first):
 
 # %% Parameters a student may want to change
 import numpy as np
-import scipy.linalg
 
-from planar3dof import Arm, ArmParams, RobotState, ik, simulate
-from planar3dof.analysis import (
-    linearize,
-    modes,
-    overshoot,
-    second_order_overshoot,
-    settling_time,
-)
-from planar3dof.control import (
-    CartesianImpedance,
-    ControllerSum,
-    DampingDesign,
-    gravity_compensation,
-)
+from planar3dof import Arm, ArmParams, RobotState, analysis, control, ik, plotting, simulate_cases
 from planar3dof.course import output_dir
 from planar3dof.orientation import rotation_z
-from planar3dof.plotting import CARTESIAN_COLORS, plot_errors, save_figure, task_figure
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab (elbow up)
 X_D = [0.73, -0.89]  # desired TCP position in m (as in Task 20)
@@ -105,7 +90,7 @@ ZETA_COLORS = ("#D55E00", "#0072B2", "#009E73")
 
 
 # %% The designed damper and the controller
-def damping_torque(state: RobotState, design: DampingDesign) -> np.ndarray:
+def damping_torque(state: RobotState, design: control.DampingDesign) -> np.ndarray:
     """Joint torques (3,) in N m of the Cartesian damper designed for this state.
 
     ``design(Lam)`` returns the damping matrix for the inertia ``Lam`` and the stiffness
@@ -120,136 +105,101 @@ def damping_torque(state: RobotState, design: DampingDesign) -> np.ndarray:
     return tau
 
 
-def impedance_controller(x_d: np.ndarray, zeta: float, method: str) -> ControllerSum:
+def impedance_controller(x_d: np.ndarray, zeta: float, method: str) -> control.ControllerSum:
     """Springs of Task 19, the designed damper and gravity compensation: ``(t, state) -> tau``."""
-    springs = CartesianImpedance(K_T, K_R, x_d, D=0.0)
-    design = DampingDesign(np.diag([*K_T, K_R]), zeta, method)
-    return ControllerSum(springs=springs, damper=lambda t, s: damping_torque(s, design),
-                         gravity=gravity_compensation)
+    springs = control.CartesianImpedance(K_T, K_R, x_d, D=0.0)
+    design = control.DampingDesign(np.diag([*K_T, K_R]), zeta, method)
+    return control.ControllerSum(springs=springs, damper=lambda t, s: damping_torque(s, design),
+                                 gravity=control.gravity_compensation)
 
 
 # %% Experiments and figures
-def start_on_branch(arm: Arm, x0: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-    """Joint angles (rad) of the pose x0 on the elbow branch of q_ref, next to it."""
-    up, down = ik.solutions(arm, x0)
-    return ik.nearest_equivalent(up if q_ref[1] < 0.0 else down, q_ref)
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
-    q_i = np.deg2rad(Q_I_DEG)
-    x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
-    x_i = arm.forward_kinematics(q_i)
-    q_d = start_on_branch(arm, x_d, q_i)
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
+    q_i, x_d = np.deg2rad(Q_I_DEG), np.array([*X_D, np.deg2rad(PHI_D_DEG)])
+    x_i, q_d = arm.forward_kinematics(q_i), ik.solution_on_branch(arm, x_d, q_i)
     t_final = 1.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
-    # the slowest undamped mode at x_d, in base coordinates, Lambda-normalised (v^T Lam v = 1)
+    # the undamped modes at x_d (K v = omega^2 Lambda v, base coordinates, v^T Lambda v = 1)
     at_goal = RobotState(arm, q_d, np.zeros(3))
     Lam = at_goal.pose.Lambda
-    K = CartesianImpedance(K_T, K_R, x_d, D=0.0).stiffness(at_goal)  # in base coordinates
-    omega2, V = scipy.linalg.eigh(K, Lam)
-    v = V[:, 0]
-    # the linear picture of the step: x_i - x_d = sum of the three mode shapes, c_i V[:, i]
-    c = V.T @ Lam @ (x_i - x_d)
-    slow_share = c[0] * v / (x_i - x_d)  # the slowest mode's part of each coordinate's step
+    K = control.CartesianImpedance(K_T, K_R, x_d, D=0.0).stiffness(at_goal)  # in base coordinates
+    omega, V = analysis.normal_modes(Lam, K)
+    v = V[:, 0]  # the slowest
+    # the linear picture of the step: x_i - x_d = sum of the three mode shapes, c_i V[:, i];
+    # the slowest mode's part c_0 v of each coordinate's step
+    share = (V.T @ Lam @ (x_i - x_d))[0] * v / (x_i - x_d)
     a = MODE_STEP / np.abs(v).max()  # modal amplitude of the release
+    controllers = {zeta: impedance_controller(x_d, zeta, METHOD) for zeta in ZETAS}
 
-    def run(zeta, q0, scale, duration=t_final):
-        r = simulate(arm, impedance_controller(x_d, zeta, METHOD), q0, t_final=duration,
-                     t_eval=t[t <= duration], rtol=1e-7, atol=1e-9 * scale)
-        if not r.success:
-            raise RuntimeError(f"zeta = {zeta}: {r.message} -- with the designed damping the "
-                               "arm should not get there: check the signs and frames of D")
-        return r
+    def runs(q0, scale, duration=t_final):  # one run per zeta, atol scaled to the motion
+        return list(simulate_cases(arm, controllers, q0, t_final=duration, t_eval=t[t <= duration],
+                                   rtol=1e-7, atol=1e-9 * scale).values())
 
-    q_small = start_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d)
-    q_mode = start_on_branch(arm, x_d + a * v, q_d)
-    large = [run(zeta, q_i, 1.0) for zeta in ZETAS]
-    small = [run(zeta, q_small, SMALL_STEP) for zeta in ZETAS]
-    t_mode = min(t_final, MODE_DURATION)
-    mode_runs = [run(zeta, q_mode, a, t_mode) for zeta in ZETAS]
-    z = [(r.x - x_d) @ (Lam @ v) / a for r in mode_runs]  # modal coordinate, 1 at the start
-
-    large_os = [overshoot(r.t, r.x, x_d) for r in large]
-    large_ts = [settling_time(r.t, r.x, x_d) for r in large]
-    small_os = [overshoot(r.t, r.x, x_d) for r in small]
-    mode_os = [overshoot(mode_runs[0].t, zi, 0.0) for zi in z]
-    textbook = [second_order_overshoot(zeta) for zeta in ZETAS]
-    loop = [modes(linearize(arm, impedance_controller(x_d, zeta, METHOD), q_d)) for zeta in ZETAS]
-    loop_zeta = [m.damping for m in loop]  # per mode, slowest first
+    # the large step, the same step scaled down (linear), and a release along the slowest mode
+    large = runs(q_i, 1.0)
+    small = runs(ik.solution_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP)
+    mode_runs = runs(ik.solution_on_branch(arm, x_d + a * v, q_d), a, min(t_final, MODE_DURATION))
+    z = np.column_stack([(r.x - x_d) @ (Lam @ v) / a for r in mode_runs])  # modal coordinate
+    large_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in large])  # per zeta, x y phi
+    large_ts = np.array([analysis.settling_time(r.t, r.x, x_d) for r in large])
+    small_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in small])
+    mode_os = [float(analysis.overshoot(mode_runs[0].t, zi, 0.0)) for zi in z.T]
+    # the loop's modes, linearised at x_d: damping[0] is what the slowest mode really has
+    loop = [analysis.modes(analysis.linearize(arm, law, q_d)) for law in controllers.values()]
+    mode_textbook = [analysis.second_order_overshoot(m.damping[0]) for m in loop]
 
     # figure 1: the large step, one panel per TCP coordinate
-    fig, axes = task_figure(21, "TCP pose for three damping factors (full Cartesian impedance)",
-                            nrows=3, figsize=(8.6, 8.6))
+    fig, axes = plotting.task_figure(21, "TCP pose for three damping factors", nrows=3)
     labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
-    names = ("x", "y", r"\varphi")
-    for k, ax in enumerate(axes):
-        scale, unit = (np.rad2deg, "deg") if k == 2 else ((lambda y: y), "m")
-        plot_errors(ax, t, scale(np.column_stack([r.x[:, k] for r in large])), labels=labels,
-                    unit=unit, quantity=f"TCP ${names[k]}$", colors=ZETA_COLORS)
-        ax.axhline(scale(x_d[k]), color="0.3", lw=1.0, ls="--", label="desired")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        ax.set_title(f"${names[k]}$: overshoot "
-                     + ", ".join(f"{100 * os[k]:.0f} %" for os in large_os)
-                     + "; settling (2 %) " + ", ".join(_seconds(ts[k], t_final)
-                                                       for ts in large_ts), fontsize=10)
-    figures = [save_figure(fig, out, "task21_cartesian_damping_factors.png")]
+    for k, (ax, name) in enumerate(zip(axes, ("x", "y", r"\varphi"))):
+        scale, unit = (np.rad2deg, "deg") if k == 2 else (np.asarray, "m")
+        os_k = plotting.format_numbers(large_os[:, k], ".0f", scale=100, unit="%")
+        ts_k = plotting.format_numbers(large_ts[:, k], ".2f", unit="s", inf=f"> {t_final:g} s")
+        plotting.plot_cases(ax, t, dict(zip(labels, (scale(r.x[:, k]) for r in large))),
+                            unit=unit, quantity=f"TCP ${name}$", levels={"desired": scale(x_d[k])},
+                            colors=ZETA_COLORS, title=f"${name}$ overshoot {os_k}, settling {ts_k}")
+    figures = [plotting.save_figure(fig, out, "task21_cartesian_damping_factors.png")]
 
     # figure 2: overshoot against the textbook, and one mode on its own
-    fig, axes = task_figure(21, "Overshoot per TCP coordinate and the textbook oscillator",
-                            ncols=2, figsize=(12.0, 4.8), sharex=False)
+    fig, axes = plotting.task_figure(21, "Overshoot per TCP coordinate and the textbook "
+                                     "oscillator", ncols=2, figsize=(12.0, 4.8), sharex=False)
+    for k, (c, name) in enumerate(zip(plotting.CARTESIAN_COLORS, ("x", "y", r"\varphi"))):
+        axes[0].plot(ZETAS, 100 * large_os[:, k], "o", color=c, ms=8, label=f"${name}$, large step")
+        axes[0].plot(ZETAS, 100 * small_os[:, k], "o", mfc="none", mew=1.6, ms=12, color=c,
+                     label=f"${name}$, {100 * SMALL_STEP:g} % step")
+    axes[0].plot(ZETAS, 100 * np.array(mode_os), "kx", ms=9, mew=2, label="slowest mode alone")
     grid = np.linspace(0.0, 1.2, 121)
-    axes[0].plot(grid, 100 * second_order_overshoot(grid), color="k", lw=1.4,
-                 label=r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$")
-    for k, color in enumerate(CARTESIAN_COLORS):
-        axes[0].plot(ZETAS, [100 * os[k] for os in large_os], "o", color=color, ms=8,
-                     label=f"${names[k]}$, large step")
-        axes[0].plot(ZETAS, [100 * os[k] for os in small_os], "o", mfc="none", mew=1.6, ms=12,
-                     color=color, label=f"${names[k]}$, {100 * SMALL_STEP:g} % step")
-    axes[0].plot(ZETAS, [100 * o for o in mode_os], "kx", ms=9, mew=2,
-                 label="slowest mode alone")
-    axes[0].set_xlabel(r"designed $\zeta$")
-    axes[0].set_ylabel("overshoot [% of the step]")
-    axes[0].grid(True, alpha=0.35)
-    axes[0].legend(fontsize=9, loc="upper right", ncols=2)
-    axes[0].set_title("each coordinate sees a mix of the three modes", fontsize=10)
-    plot_errors(axes[1], mode_runs[0].t, np.column_stack(z), labels=labels, unit="-",
-                quantity="modal deflection $z / z_0$", colors=ZETA_COLORS)
-    for m, color in zip(loop_zeta, ZETA_COLORS):
-        axes[1].axhline(-second_order_overshoot(m[0]), color=color, lw=0.9, ls=":")
-    axes[1].axhline(0.0, color="0.3", lw=0.8)
-    axes[1].set_title(rf"release along the slowest mode ($\omega$ = {np.sqrt(omega2[0]):.2f}"
-                      " rad/s); dotted: textbook\nundershoot for the mode's own damping "
-                      + ", ".join(f"{m[0]:.3f}" for m in loop_zeta), fontsize=10)
-    figures.append(save_figure(fig, out, "task21_overshoot.png"))
+    plotting.plot_cases(axes[0], grid, {r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$": 100 * analysis
+                        .second_order_overshoot(grid)}, unit="% of the step", quantity="overshoot",
+                        xlabel=r"designed $\zeta$", colors=["k"], legend="upper right",
+                        title="each coordinate sees a mix of the three modes")
+    plotting.plot_cases(axes[1], mode_runs[0].t, dict(zip(labels, z.T)), unit="-",
+                        quantity="modal deflection $z / z_0$", colors=ZETA_COLORS,
+                        title=r"release along the slowest mode; dotted: textbook at its $\zeta_1$")
+    for undershoot, color in zip(mode_textbook, ZETA_COLORS):
+        axes[1].axhline(-undershoot, color=color, lw=0.9, ls=":")
+    figures.append(plotting.save_figure(fig, out, "task21_overshoot.png"))
 
+    # lists per zeta, then per TCP coordinate (x, y, phi) or per mode (slowest first)
     return {
-        "zetas": list(ZETAS),
-        "method": METHOD,
-        "success": all(bool(r.success) for r in large + small + mode_runs),  # all 9 runs
+        "zetas": list(ZETAS), "loop_zeta": [m.damping.tolist() for m in loop],  # the loop's
+        "method": METHOD, "success": all(bool(r.success) for r in large + small + mode_runs),
         "final_error": [float(np.abs(r.x[-1] - x_d).max()) for r in large],  # m or rad
-        "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],  # deg
-        "overshoot": [os.tolist() for os in large_os],  # fraction of the step, per zeta: x, y, phi
-        "settling_time": [ts.tolist() for ts in large_ts],  # s, 2 % band, per zeta: x, y, phi
-        "overshoot_small_step": [os.tolist() for os in small_os],  # per zeta: x, y, phi
-        "textbook_overshoot": textbook,  # exp(-pi zeta / sqrt(1 - zeta^2)), per zeta
-        "loop_zeta": [m.tolist() for m in loop_zeta],  # per zeta, per mode (slowest first)
-        "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s, per zeta, per mode
-        "mode_frequency": float(np.sqrt(omega2[0])),  # rad/s, slowest undamped mode
-        "mode_shape": v.tolist(),  # [m, m, rad] per unit of the modal coordinate
-        "slow_mode_share": slow_share.tolist(),  # fraction of the step of x, y, phi
-        "mode_overshoot": [float(o) for o in mode_os],  # per zeta, release along the mode
-        "textbook_overshoot_loop_zeta": [second_order_overshoot(m[0]) for m in loop_zeta],
-        "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],  # N m, per joint
-        # (at t = 0 for every zeta: the springs alone, nothing moves yet)
+        "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],
+        "overshoot": large_os.tolist(), "settling_time": large_ts.tolist(),  # fraction, s (2 %)
+        "overshoot_small_step": small_os.tolist(), "slow_mode_share": share.tolist(),
+        "textbook_overshoot": [analysis.second_order_overshoot(zeta) for zeta in ZETAS],
+        "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s
+        # the slowest undamped mode: rad/s, [m, m, rad] per unit of the modal coordinate, and the
+        # overshoot of its release; slow_mode_share: its part of the step of x, y and phi
+        "mode_frequency": float(omega[0]), "mode_shape": v.tolist(), "mode_overshoot": mode_os,
+        "textbook_overshoot_loop_zeta": mode_textbook,
+        # N m, per joint: at t = 0 for every zeta (the springs alone, nothing moves yet)
+        "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],
         "figures": figures,
     }
-
-
-def _seconds(value: float, t_final: float) -> str:
-    return f"{value:.2f} s" if np.isfinite(value) else f"> {t_final:g} s"
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """Task 22 - Momentum observer for external torques (lab 3.7).
 
 The observer of Problems 2.7.3-2.7.5 is written here as a sampled block
-(`MomentumObserverBlock`, run at 1 kHz by `planar3dof.simulate`). It only
+(`MomentumObserverBlock`, run at 1 kHz by `planar3dof.simulate`, which keeps
+the block's memory p_hat, beta and r from one sample to the next). It only
 uses what a real controller has: the measured joint angles and velocities,
 the torque it commanded over the last sample interval, and the model. It
 never sees the true external torque.
@@ -27,7 +28,8 @@ What the figures and numbers show, and why:
   reaches the fraction 1 - (1 - K_I T)^n of it after n samples, 64 % after
   one time constant of 20 samples (``step_fraction_after_time_constant``
   per joint, ``step_expected_after_time_constant`` from the formula; the
-  whole step response stays within 0.0003 N m of it, ``step_max_deviation``).
+  whole step response deviates from it by up to 0.0003 N m,
+  ``step_max_deviation``).
   A short impact is therefore seen smoothed and delayed, and its peak is
   underestimated when the impact is shorter than 1/K_I: the 30 ms impact
   peaks at 55 N m on joint 1 (``impact_peak_true``), the residual at 43 N m
@@ -53,11 +55,10 @@ What the figures and numbers show, and why:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, simulate
+from planar3dof import Arm, plotting, simulate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.course import output_dir
 from planar3dof.disturbances import JointTorque, LinkForce, Pulse, TcpForce
-from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
 from planar3dof.trajectory import minimum_jerk
 
 Q_START_DEG = [-30.0, 60.0, 30.0]  # start of the move, at rest
@@ -70,8 +71,7 @@ K_I = 50.0  # 1/s, observer gain (time constant 1/K_I = 20 ms)
 IMPACT = (0.5, 0.03, [-40.0, 25.0])  # TCP impact: start (s), duration (s), force [F_x, F_y] (N)
 PUSH = (1, 0.3, 1.4, 0.8, [12.0, -8.0])  # link, distance (m), start (s), duration (s), force (N)
 T_FINAL = 2.4  # s
-STEP_TORQUE = [3.0, -2.0, 1.0]  # N m, joint torque step on the resting arm (t = STEP_AT)
-STEP_AT = 0.05  # s
+STEP_TORQUE, STEP_AT = [3.0, -2.0, 1.0], 0.05  # N m, s: joint torque step on the resting arm
 
 
 # %% The observer (Problems 2.7.3-2.7.5)
@@ -126,7 +126,11 @@ def observer_step(p_hat, r, tau, beta, p, gain, period):
 
 
 class MomentumObserverBlock:
-    """The momentum observer as a sampled block (``simulate(..., blocks={"r": ...})``).
+    """The observer of the two blanks as a sampled block (``simulate(..., blocks={"r": ...})``).
+
+    The block keeps no state of a run: its memory ``(T, p_hat, beta, r)`` of the last
+    sample is returned by ``start`` and ``update`` and kept by the simulation
+    (planar3dof.blocks); its output is the residual r (3,) in N m.
 
     Parameters
     ----------
@@ -140,55 +144,35 @@ class MomentumObserverBlock:
     def __init__(self, model, gain, friction=True) -> None:
         self.model, self.friction = model, friction
         self.gain = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
-        self.output = np.zeros(3)
 
-    def reset(self, t0, state, period) -> None:
-        """Start from the first measurement: p_hat(0) = p(0), r(0) = 0."""
+    def start(self, t0, state, period):
+        """The first measurement: p_hat = p = M(q) dq and r = 0, nothing to integrate yet."""
         if period is None or self.gain.max() * period >= 2.0:
             raise ValueError("the observer needs a sample period with K_I T < 2")
-        self.period = period
-        self.p_hat = self.model.mass_matrix(state.q) @ state.dq
-        self.beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
-        self.output = np.zeros(3)
-        self.first = True
+        beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
+        return (period, self.model.mass_matrix(state.q) @ state.dq, beta, np.zeros(3)), np.zeros(3)
 
-    def update(self, t, state, tau) -> np.ndarray:
+    def update(self, t, state, tau, memory):
+        """One sample: the memory of the previous one and tau, held over the interval between."""
+        period, p_hat, beta, r = memory
         p = self.model.mass_matrix(state.q) @ state.dq
-        if self.first:  # the reset's measurement: nothing to integrate yet
-            self.first = False
-        else:
-            self.p_hat, self.output = observer_step(self.p_hat, self.output, tau, self.beta, p,
-                                                    self.gain, self.period)
-        self.beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
-        return self.output
+        p_hat, r = observer_step(p_hat, r, tau, beta, p, self.gain, period)
+        beta = known_momentum_rate(self.model, state.q, state.dq, self.friction)
+        return (period, p_hat, beta, r), r
 
 
 # %% The scenario
-def controller():
-    """Joint PD along the minimum-jerk move, plus gravity compensation."""
-    path = minimum_jerk(np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG), *T_MOVE)
-    return ControllerSum(pd=JointPD(KP, KD, path), g=gravity_compensation)
-
-
-def disturbance(impact, push):
-    """The TCP impact plus the sustained push on a link: (t, state) -> tau_ext (N m)."""
-    hit = TcpForce(Pulse(impact[0], impact[1], impact[2]))
-    link, distance, start, duration, force = push
-    shove = LinkForce(link, distance, Pulse(start, duration, force))
-
-    def tau_ext(t, state):
-        return hit(t, state) + shove(t, state)
-
-    tau_ext.switch_times = hit.switch_times + shove.switch_times
-    return tau_ext
-
-
 def run(arm, rate, t_final, impact=IMPACT, push=PUSH, gain=K_I):
-    """The scenario with two observers (friction modelled / ignored)."""
-    blocks = {"r": MomentumObserverBlock(arm, gain), "r_nf": MomentumObserverBlock(arm, gain,
-                                                                                     False)}
-    return simulate(arm, controller(), np.deg2rad(Q_START_DEG), t_final=t_final,
-                    sample_rate=rate, tau_ext=disturbance(impact, push), blocks=blocks)
+    """The move under a joint PD with gravity compensation, with two observers (friction
+    modelled / ignored), hit by the TCP impact and the push on a link."""
+    path = minimum_jerk(np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG), *T_MOVE)
+    link, distance, start, duration, force = push
+    tau_ext = ControllerSum(impact=TcpForce(Pulse(*impact)),  # the torques of both add up
+                            push=LinkForce(link, distance, Pulse(start, duration, force)))
+    return simulate(arm, ControllerSum(pd=JointPD(KP, KD, path), g=gravity_compensation),
+                    np.deg2rad(Q_START_DEG), t_final=t_final, sample_rate=rate, tau_ext=tau_ext,
+                    blocks={"r": MomentumObserverBlock(arm, gain),
+                            "r_nf": MomentumObserverBlock(arm, gain, friction=False)})
 
 
 def step_response(arm, rate, gain=K_I, samples=60):
@@ -203,102 +187,79 @@ def step_response(arm, rate, gain=K_I, samples=60):
     return result, n[after], result.signals["r"][after], expected
 
 
-# %% Figures
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm()
-    if quick:
-        impact, push, t_final = (0.5, 0.03, IMPACT[2]), (*PUSH[:2], 1.2, 0.3, PUSH[4]), 1.5
-    else:
-        impact, push, t_final = IMPACT, PUSH, T_FINAL
+    out, arm = output_dir(__file__, out_dir), Arm()
+    impact, push, t_final = (((0.5, 0.03, IMPACT[2]), (*PUSH[:2], 1.2, 0.3, PUSH[4]), 1.5)
+                             if quick else (IMPACT, PUSH, T_FINAL))
     result = run(arm, SAMPLE_RATE, t_final, impact, push)
     t, r, r_nf, ext = result.t, result.signals["r"], result.signals["r_nf"], result.tau_ext
     friction = arm.friction_torque(result.dq)
-    free = t < impact[0]
-    push_start, push_end = push[2], push[2] + push[3]
-    settled = (t >= push_end - 0.15) & (t < push_end)
+    free, hit = t < impact[0], (t >= impact[0]) & (t < impact[0] + 0.2)
+    settled = (t >= push[2] + push[3] - 0.15) & (t < push[2] + push[3])
     step, n, r_step, expected = step_response(arm, SAMPLE_RATE)
-    time_constant = int(round(SAMPLE_RATE / K_I))
-
-    fig, axes = task_figure(22, f"Momentum observer ($K_I$ = {K_I:g} 1/s, {SAMPLE_RATE:g} Hz): "
-                            "residual r vs the true external torque", nrows=4,
-                            figsize=(8.6, 10.0))
-    for i in range(3):
-        ax = axes[i]
-        ax.plot(t, ext[:, i], color="0.3", lw=2.4, alpha=0.5, label=r"true $\tau_{ext}$")
-        ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=1.4, label=f"$r_{i + 1}$")
-        ax.set_ylabel(f"joint {i + 1} (N m)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper left", fontsize=9)
-    axes[0].set_title(f"impact at the TCP at {impact[0]:g} s ({1e3 * impact[1]:.0f} ms) during "
-                      f"the move; push on link {push[0] + 1} from {push_start:g} s", fontsize=10)
-    axes[2].set_title("no torque on joint 3 from the push: a force on link 2 does not reach "
-                      "joint 3", fontsize=10)
-    ax = axes[3]
-    for i in range(3):
-        ax.plot(t, r_nf[:, i] - r[:, i], color=JOINT_COLORS[i], lw=1.4,
-                label=f"joint {i + 1}: $r_{i + 1}$ without minus with friction model")
-        ax.plot(t, friction[:, i], "k:", lw=1.2,
-                label=r"friction torque $-K_f\dot q$" if i == 0 else None)
-    ax.set_title("an observer without the friction model adds the friction torque to r",
-                 fontsize=10)
-    ax.set_ylabel("residual (N m)")
-    ax.set_xlabel("time (s)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8, ncols=2)
-    figures = [save_figure(fig, out, "task22_residual.png")]
-
-    fig, axes = task_figure(22, "Estimator dynamics: torque step on the arm at rest", ncols=2,
-                            figsize=(11.0, 4.6), sharex=False)
-    ax = axes[0]
-    for i in range(3):
-        ax.plot(n, r_step[:, i] / STEP_TORQUE[i], "o", ms=3.5, color=JOINT_COLORS[i],
-                label=f"$r_{i + 1} / \\tau_{{ext,{i + 1}}}$")
-    ax.plot(n, expected[:, 0] / STEP_TORQUE[0], "k-", lw=1.2,
-            label=r"$1 - (1 - K_I T)^n$")
-    ax.axvline(time_constant, color="0.5", ls=":", lw=1.2)
-    ax.text(time_constant + 1, 0.3, f"$1/K_I$ = {time_constant} samples", fontsize=9)
-    ax.set_xlabel("samples n after the step")
-    ax.set_ylabel("fraction of the step")
-    ax.set_title("each joint follows a first-order lag", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=9)
-    ax = axes[1]
-    for i in range(3):
-        ax.plot(n, 1e3 * (r_step[:, i] - expected[:, i]), color=JOINT_COLORS[i],
-                label=f"joint {i + 1}")
-    ax.set_xlabel("samples n after the step")
-    ax.set_ylabel("r - prediction (mN m)")
-    ax.set_title(f"deviation from the prediction (steps of {np.abs(STEP_TORQUE).max():g} N m)",
-                 fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=9)
-    figures.append(save_figure(fig, out, "task22_step_response.png"))
-
+    tc = int(round(SAMPLE_RATE / K_I))  # samples in the time constant 1/K_I
+    figures = [_figure_residual(out, t, r, r_nf, ext, friction, impact, push),
+               _figure_step(out, n, r_step, expected, tc)]
     return {
         "success": bool(result.success and step.success),
-        "gain_K_I": K_I,  # 1/s
-        "sample_period": 1.0 / SAMPLE_RATE,  # s
-        "max_free_residual": float(np.abs(r[free]).max()),  # N m, before the impact
-        "max_free_torque": float(np.abs(result.tau[free]).max()),  # N m, commanded, for scale
-        "impact_peak_true": np.abs(ext[(t >= impact[0]) & (t < impact[0] + 0.2)]).max(
-            axis=0).round(4).tolist(),  # N m per joint
-        "impact_peak_residual": np.abs(r[(t >= impact[0]) & (t < impact[0] + 0.2)]).max(
-            axis=0).round(4).tolist(),  # N m per joint
-        "push_steady_error": float(np.abs(r[settled] - ext[settled]).max()),  # N m
-        "push_torque": ext[settled][-1].round(4).tolist(),  # N m, true, end of the push
-        "push_residual": r[settled][-1].round(4).tolist(),  # N m, at the end of the push
-        "friction_residual_error": float(np.abs(r_nf[free] - friction[free]).max()),  # N m
-        "max_friction_torque": float(np.abs(friction[free]).max()),  # N m
+        "gain_K_I": K_I, "sample_period": 1.0 / SAMPLE_RATE,  # 1/s, s
+        # all in N m: before the impact, the largest |r| and |tau| (commanded, for scale)
+        "max_free_residual": float(np.abs(r[free]).max()),
+        "max_free_torque": float(np.abs(result.tau[free]).max()),
+        # the peaks of the impact per joint, true and seen in r
+        "impact_peak_true": np.abs(ext[hit]).max(axis=0).round(4).tolist(),
+        "impact_peak_residual": np.abs(r[hit]).max(axis=0).round(4).tolist(),
+        # the push: the largest error in its last 0.15 s, the true torque and r at its end
+        "push_steady_error": float(np.abs(r[settled] - ext[settled]).max()),
+        "push_torque": ext[settled][-1].round(4).tolist(),
+        "push_residual": r[settled][-1].round(4).tolist(),
+        # in free motion: the residual without friction model against -K_f dq, and |K_f dq|
+        "friction_residual_error": float(np.abs(r_nf[free] - friction[free]).max()),
+        "max_friction_torque": float(np.abs(friction[free]).max()),
         "step_max_deviation": float(np.abs(r_step - expected).max()),  # N m
-        "step_fraction_after_time_constant": (r_step[n == time_constant][0]
-                                              / STEP_TORQUE).round(5).tolist(),
-        "step_expected_after_time_constant": float(1 - (1 - K_I / SAMPLE_RATE)
-                                                   ** time_constant),
+        "step_fraction_after_time_constant": (r_step[n == tc][0] / STEP_TORQUE).round(5).tolist(),
+        "step_expected_after_time_constant": float(1 - (1 - K_I / SAMPLE_RATE) ** tc),
         "figures": figures,
     }
+
+
+# %% Figures
+def _figure_residual(out, t, r, r_nf, ext, friction, impact, push):
+    fig, axes = plotting.task_figure(22, f"Momentum observer ($K_I$ = {K_I:g} 1/s, {SAMPLE_RATE:g}"
+                                     " Hz): residual r vs the true external torque", 4,
+                                     figsize=(9.6, 10.0))
+    for i in range(3):
+        plotting.plot_residuals(axes[i], t, r, true=ext, joints=[i],
+                                quantity=f"joint {i + 1} torque")
+    axes[0].set_title(f"impact at the TCP at {impact[0]:g} s ({1e3 * impact[1]:.0f} ms) during "
+                      f"the move; push on link {push[0] + 1} from {push[2]:g} s", fontsize=10)
+    axes[2].set_title("a force on link 2 (the push) does not reach joint 3", fontsize=10)
+    plotting.plot_errors(axes[3], t, r_nf - r, labels=[f"joint {i + 1}" for i in range(3)],
+                         unit="N m", quantity=r"$r_{nf} - r$", reference=friction,
+                         reference_label=r"friction torque $-K_f\dot q$")
+    axes[3].set_title("residual without minus with the friction model: an observer without it "
+                      "adds the friction torque to r", fontsize=10)
+    return plotting.save_figure(fig, out, "task22_residual.png")
+
+
+def _figure_step(out, n, r_step, expected, tc):
+    fig, axes = plotting.task_figure(22, "Estimator dynamics: torque step on the arm at rest",
+                                     ncols=2, figsize=(12.0, 4.6), sharex=False)
+    fraction = r_step / STEP_TORQUE
+    cases = {f"$r_{i + 1} / \\tau_{{ext,{i + 1}}}$": fraction[:, i] for i in range(3)}
+    dots = {k: {"ls": "none", "marker": "o", "ms": m} for k, m in zip(cases, (7, 5, 3))}  # overlap
+    cases[r"$1 - (1 - K_I T)^n$"] = expected[:, 0] / STEP_TORQUE[0]
+    plotting.plot_cases(axes[0], n, cases, unit="-", quantity="fraction of the step", styles=dots,
+                        xlabel="samples n after the step", colors=[*plotting.JOINT_COLORS, "k"],
+                        title=f"each joint follows a first-order lag (dotted: $1/K_I$ = {tc} "
+                        "samples)")
+    plotting.mark_times(axes[0], tc, color="0.4")
+    plotting.plot_errors(axes[1], n, 1e3 * (r_step - expected), unit="mN m",
+                         xlabel="samples n after the step", quantity="r - prediction",
+                         labels=[f"joint {i}" for i in (1, 2, 3)])
+    axes[1].set_title(f"deviation from the prediction, steps of up to {max(STEP_TORQUE):g} N m",
+                      fontsize=10)
+    return plotting.save_figure(fig, out, "task22_step_response.png")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,13 @@ middle link or on the first link. From the residual r the script
 * compares the observer with the two naive estimators of Problem 2.7.2 on a
   run with small seeded measurement noise;
 * reacts: from the detection sample on, the arm stops, floats (gravity
-  compensation only) or retreats along the residual (reflex).
+  compensation only) or retreats along the residual (reflex). Online, the
+  student's isolation rule runs inside the library's detector block
+  (planar3dof.collision.CollisionDetector, after the observer block) and the
+  student's stop law inside its reaction (planar3dof.control.CollisionReaction);
+  the simulation keeps the detector's memory, the latched detection, whose
+  link is updated until ISOLATE_AFTER after the detection, so that it names
+  the last link for the TCP contact (``reactions.isolated_link``).
 
 What the figures and numbers show, and why:
 
@@ -48,12 +54,12 @@ What the figures and numbers show, and why:
   of the PD as an external torque in free motion (1.4 N m rms), and it is
   wrong while the contact pushes the arm off its path.
 * Stop brakes the arm to rest and holds the contact pose against the force
-  (``reactions.final_speed`` near zero, the TCP within 2 mm of where it was
-  detected, ``reactions.tcp_shift_along_force``); float lets the contact push
-  the arm away with nothing but friction resisting; reflex drives the arm
-  along the estimated external torque, away from the contact and faster than
-  floating (``reactions.mean_tcp_velocity_along_force`` over the first 0.2 s
-  after the detection). The column "none" keeps the move without a reaction.
+  (``reactions.stop.final_speed`` near zero, the TCP within 2 mm of where it
+  was detected, ``reactions.stop.tcp_shift_along_force``); float lets the
+  contact push the arm away with nothing but friction resisting; reflex
+  drives the arm along the estimated external torque, away from the contact
+  and faster than floating (``reactions.mean_tcp_velocity_along_force`` over
+  the first 0.2 s after the detection). The column "none" keeps the move without a reaction.
 """
 
 # Student version, generated from solutions/task23_detecting_impacts.py
@@ -65,13 +71,12 @@ What the figures and numbers show, and why:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, simulate
-from planar3dof.collision import identify_force
-from planar3dof.control import ControllerSum, JointPD, gravity_compensation
+from planar3dof import Arm, plotting, simulate
+from planar3dof.collision import CollisionDetector, detection_of, identify_force
+from planar3dof.control import CollisionReaction, ControllerSum, JointPD, gravity_compensation
 from planar3dof.course import output_dir
 from planar3dof.disturbances import LinkForce, Pulse, TcpForce
 from planar3dof.observer import MomentumObserver, torque_from_measurements, torque_from_trajectory
-from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
 from planar3dof.trajectory import minimum_jerk
 
 Q_START_DEG = [-30.0, 60.0, 30.0]  # start of the move, at rest
@@ -83,16 +88,14 @@ SAMPLE_RATE = 1000.0  # Hz
 K_I = 50.0  # 1/s, observer gain
 THRESHOLD = [1.0, 1.0, 0.5]  # N m, detection thresholds per joint
 CONTACT_START, CONTACT_DURATION = 0.6, 0.6  # s, each contact force acts during the move
-CONTACTS = {  # name: (link or None for the TCP, distance from the link's joint (m), force (N))
-    "TCP": (None, None, [-8.0, 6.0]),
-    "link 2": (1, 0.3, [10.0, -6.0]),
-    "link 1": (0, 0.35, [-6.0, 12.0]),
-}
+# name: (link or None for the TCP, distance from the link's joint (m), force (N))
+CONTACTS = {"TCP": (None, None, [-8.0, 6.0]), "link 2": (1, 0.3, [10.0, -6.0]),
+            "link 1": (0, 0.35, [-6.0, 12.0])}
 T_FINAL = 1.4  # s
 NOISE_STD = (1e-5, 1e-3)  # measurement noise on q (rad) and dq (rad/s) for the comparison
 REACTION_CONTACT = (1.2, 0.15, [-6.0, 4.0])  # TCP, arm held after the move: start (s), s, N
 ISOLATE_AFTER = 0.06  # s after the detection (3 / K_I): isolate once the residual has risen
-REACTION_GAINS = {"Kp": 200.0, "Kd": 30.0, "K_R": 2.0}  # N m/rad, N m s/rad, 1
+KP_STOP, KD_STOP, K_R = 200.0, 30.0, 2.0  # "stop": N m/rad, N m s/rad; "reflex": K_R (1)
 T_REACTION = 0.8  # s after the reaction contact starts
 
 
@@ -145,48 +148,6 @@ def stop_torque(state, q_contact, Kp, Kd):
     return tau
 
 
-class Detector:
-    """Online detection block (listed after its observer): latches the first detection."""
-
-    def __init__(self, observer, threshold) -> None:
-        self.observer, self.threshold = observer, np.asarray(threshold, dtype=float)
-        self.reset()
-
-    def reset(self, t0=None, state=None, period=None) -> None:
-        self.time, self.link, self.output = None, None, np.array([0.0, -1.0])
-
-    def update(self, t, state, tau) -> np.ndarray:
-        if self.time is None:
-            r = np.asarray(self.observer.output)
-            if first_above([t], [r], self.threshold) is not None:
-                self.time, self.link = float(t), isolate_link(r, self.threshold)
-                self.output = np.array([1.0, float(self.link)])
-        return self.output
-
-
-class Reaction:
-    """The nominal controller until the detector fires, then "stop", "float" or "reflex"."""
-
-    def __init__(self, nominal, detector, strategy, Kp=200.0, Kd=30.0, K_R=2.0) -> None:
-        self.nominal, self.detector, self.strategy = nominal, detector, strategy
-        self.Kp, self.Kd, self.K_R = Kp, Kd, K_R
-        self.q_contact = None
-
-    def reset(self, t0=None, state=None, period=None) -> None:
-        self.q_contact = None
-
-    def __call__(self, t, state) -> np.ndarray:
-        if self.detector.time is None:
-            return self.nominal(t, state)
-        if self.strategy == "float":
-            return state.g
-        if self.strategy == "reflex":
-            return state.g + self.K_R * self.detector.observer.output
-        if self.q_contact is None:
-            self.q_contact = state.q.copy()
-        return stop_torque(state, self.q_contact, self.Kp, self.Kd)
-
-
 # %% Scenario
 def path():
     return minimum_jerk(np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG), *T_MOVE)
@@ -196,181 +157,149 @@ def nominal():
     return ControllerSum(pd=JointPD(KP, KD, path()), g=gravity_compensation)
 
 
-def contact(link, distance, force, start, duration):
-    pulse = Pulse(start, duration, force)
-    return TcpForce(pulse) if link is None else LinkForce(link, distance, pulse)
-
-
-def observe(arm, tau_ext, t_final, noise_std=None):
-    """A run with the observer; returns the result (residual in signals["r"])."""
+def observe(arm, contact, duration, t_final, noise_std=None):
+    """A run with the observer and one of the CONTACTS (residual in signals["r"])."""
+    link, distance, force = contact
+    pulse = Pulse(CONTACT_START, duration, force)
+    tau_ext = TcpForce(pulse) if link is None else LinkForce(link, distance, pulse)
     return simulate(arm, nominal(), np.deg2rad(Q_START_DEG), t_final=t_final,
                     sample_rate=SAMPLE_RATE, tau_ext=tau_ext, noise_std=noise_std, seed=23,
-                    blocks={"r": MomentumObserver(arm, K_I)})
+                    blocks={"r": MomentumObserver(arm, K_I)}).ensure_success()
 
 
 def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
-    """A run with the online detector and a reaction (strategy None: no reaction)."""
-    observer = MomentumObserver(arm, K_I)
-    detector = Detector(observer, THRESHOLD)
-    controller = nominal() if strategy is None else Reaction(nominal(), detector, strategy,
-                                                             **REACTION_GAINS)
-    result = simulate(arm, controller, np.deg2rad(Q_START_DEG), t_final=t_final,
-                      sample_rate=SAMPLE_RATE, tau_ext=TcpForce(Pulse(*contact_spec)),
-                      blocks={"r": observer, "detection": detector})
-    return result, detector
+    """A run with the online detection (your isolate_link) and a reaction (None: none).
+
+    The observer's block "r" runs first, then the detector "detection", which reads r; the
+    reaction reads the detection in the same sample and uses your stop_torque for "stop".
+    """
+    controller = nominal() if strategy is None else CollisionReaction(
+        nominal(), strategy, K_R=K_R, stop=lambda s, q_c: stop_torque(s, q_c, KP_STOP, KD_STOP))
+    blocks = {"r": MomentumObserver(arm, K_I),
+              "detection": CollisionDetector(THRESHOLD, settle=ISOLATE_AFTER, isolate=isolate_link)}
+    return simulate(arm, controller, np.deg2rad(Q_START_DEG), t_final=t_final,
+                    sample_rate=SAMPLE_RATE, tau_ext=TcpForce(Pulse(*contact_spec)),
+                    blocks=blocks).ensure_success()
 
 
-# %% Figures
+# %% Evaluation
+def contact_numbers(arm, result, link, distance, force, end) -> dict:
+    """Detection, isolation and identification of one contact that lasts until ``end`` (s)."""
+    t, r = result.t, result.signals["r"]
+    k = first_above(t, r, THRESHOLD)
+    hit, last = k is not None, np.flatnonzero(t < end)[-1]  # last: the last sample of the contact
+    later = k + round(ISOLATE_AFTER * SAMPLE_RATE) if hit else None
+    q_m, q, tau_ext = result.q_measured[last], result.q[last], result.tau_ext[last]
+    return {
+        "success": bool(result.success), "detected": hit,
+        "detection_time": float(t[k]) if hit else None,  # s
+        "detection_delay": float(t[k] - CONTACT_START) if hit else None,  # s
+        "false_alarm": bool(hit and t[k] < CONTACT_START),
+        "isolated_link_at_detection": isolate_link(r[k], THRESHOLD) if hit else None,
+        "isolated_link": isolate_link(r[later], THRESHOLD) if hit else None,  # 0-based
+        "true_link": 2 if link is None else link,
+        "max_free_residual": float(np.abs(r[t < CONTACT_START]).max()),  # N m
+        "steady_error": float(np.abs(r[last] - tau_ext).max()),  # N m
+        # the forces in N: true, identified from r, and the part of the true one the joints feel
+        "force_true": list(map(float, force)),
+        "force_identified": identify_force(arm, q_m, r[last], link, distance).round(4).tolist(),
+        "force_felt": identify_force(arm, q, tau_ext, link, distance).round(4).tolist(),
+    }
+
+
+def reaction_numbers(result, direction) -> dict:
+    """What the arm did after the online detection, along the contact force ``direction``."""
+    hit = detection_of(result)
+    along = (result.x[:, :2] - result.x[hit.index, :2]) @ direction  # m
+    speed = np.linalg.norm(result.dq, axis=1)  # rad/s
+    return {
+        "success": bool(result.success), "detection_time": hit.time,  # s
+        "isolated_link": hit.link,  # the most distal link seen within ISOLATE_AFTER
+        "final_speed": float(speed[-1]),  # rad/s, |dq| at the end
+        "tcp_shift_along_force": float(along[-1]),  # m, from the detection on
+        "mean_tcp_velocity_along_force": float(np.mean(result.dx[result.t > hit.time][:200, :2]
+                                                       @ direction)),  # m/s, over 0.2 s
+    }, (result.t, along, speed)
 
 
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm()
-    threshold = np.asarray(THRESHOLD)
+    out, arm = output_dir(__file__, out_dir), Arm()
     duration = 0.3 if quick else CONTACT_DURATION
-    t_final = CONTACT_START + duration + (0.1 if quick else T_FINAL - CONTACT_START
-                                          - CONTACT_DURATION)
-    cases = {}
-    for name, (link, distance, force) in CONTACTS.items():
-        result = observe(arm, contact(link, distance, force, CONTACT_START, duration), t_final)
-        t, r = result.t, result.signals["r"]
-        k = first_above(t, r, threshold)
-        last = np.flatnonzero(t < CONTACT_START + duration)[-1]  # last sample of the contact
-        kwargs = {} if link is None else {"link_index": link, "distance": distance}
-        estimate = identify_force(arm, result.q_measured[last], r[last], **kwargs)
-        if link is None:
-            J_c = arm.jacobian(result.q[last])[:2]
-        else:
-            J_c = arm.link_point_jacobian(result.q[last], link, distance)
-        cases[name] = {
-            "result": result,
-            "success": bool(result.success),
-            "detected": k is not None,
-            "detection_time": None if k is None else float(t[k]),  # s
-            "detection_delay": None if k is None else float(t[k] - CONTACT_START),  # s
-            "false_alarm": bool(k is not None and t[k] < CONTACT_START),
-            "isolated_link_at_detection": None if k is None else isolate_link(r[k], threshold),
-            "isolated_link": None if k is None else isolate_link(
-                r[k + int(round(ISOLATE_AFTER * SAMPLE_RATE))], threshold),  # 0-based
-            "true_link": 2 if link is None else link,
-            "max_free_residual": float(np.abs(r[t < CONTACT_START]).max()),  # N m
-            "steady_error": float(np.abs(r[last] - result.tau_ext[last]).max()),  # N m
-            "force_true": list(map(float, force)),  # N
-            "force_identified": estimate.round(4).tolist(),  # N
-            "force_felt": np.linalg.pinv(J_c.T) @ J_c.T @ np.asarray(force),  # N, seen by joints
-        }
-        cases[name]["force_felt"] = cases[name]["force_felt"].round(4).tolist()
+    end = CONTACT_START + duration  # of each contact
+    t_final = end + 0.1 if quick else T_FINAL
+    runs = {name: observe(arm, spec, duration, t_final) for name, spec in CONTACTS.items()}
+    cases = {name: contact_numbers(arm, runs[name], *CONTACTS[name], end) for name in runs}
+    # the observer against the naive estimators, with measurement noise
+    noisy = observe(arm, CONTACTS["TCP"], duration, t_final, NOISE_STD)
+    t, free = noisy.t, noisy.t < CONTACT_START
+    estimates = {"eq. 18a (measurements)": torque_from_measurements(
+                     arm, t, noisy.q_measured, noisy.dq_measured, noisy.tau),
+                 "eq. 18b (desired trajectory)": torque_from_trajectory(arm, *path()(t), noisy.tau),
+                 "observer r": noisy.signals["r"]}
+    rms = {k: float(np.sqrt(np.mean((e[free] - noisy.tau_ext[free]) ** 2))) for k, e in
+           estimates.items()}
+    # the reactions to one TCP contact
+    direction = np.asarray(REACTION_CONTACT[2]) / np.linalg.norm(REACTION_CONTACT[2])
+    t_react = REACTION_CONTACT[0] + (0.5 if quick else T_REACTION)
+    reacted = {"none" if s is None else s: reaction_numbers(react(arm, s, t_react), direction)
+               for s in (None, "stop", "float", "reflex")}
+    figures = [_figure_detection(out, runs, cases, duration),
+               _figure_naive(out, noisy, estimates, rms), _figure_reactions(out, reacted)]
+    # in N m: the thresholds, the rms error of each estimator and the largest |r| before the contact
+    return {"threshold": THRESHOLD, "cases": cases, "noise_rms_free": rms,
+            "noise_max_observer": float(np.abs(noisy.signals["r"][free]).max()),
+            "reactions": {name: n for name, (n, _) in reacted.items()}, "figures": figures}
 
-    # figure 1: detection and isolation
-    fig, axes = task_figure(23, f"Detection and isolation (thresholds {THRESHOLD} N m, "
-                            f"$K_I$ = {K_I:g} 1/s)", nrows=3, figsize=(8.6, 8.6))
-    for ax, (name, case) in zip(axes, cases.items()):
-        t, r = case["result"].t, case["result"].signals["r"]
-        for i in range(3):
-            ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=1.5, label=f"$r_{i + 1}$")
-            ax.plot(t, case["result"].tau_ext[:, i], color=JOINT_COLORS[i], lw=1.0, ls=":",
-                    label=r"true $\tau_{ext}$" if i == 0 else None)
-        for i, level in enumerate(THRESHOLD):
-            ax.axhline(level, color=JOINT_COLORS[i], lw=0.8, ls="--", zorder=0,
-                       label=r"$\pm$ threshold" if i == 0 else None)
-            ax.axhline(-level, color=JOINT_COLORS[i], lw=0.8, ls="--", zorder=0)
-        ax.axvspan(CONTACT_START, CONTACT_START + duration, color="tab:red", alpha=0.07)
-        if case["detected"]:
-            ax.axvline(case["detection_time"], color="k", lw=1.0, ls="--", label="detection")
-        ax.set_title(f"contact on the {name}: detected {1e3 * case['detection_delay']:.0f} ms "
-                     f"after it starts; {1e3 * ISOLATE_AFTER:.0f} ms later isolated: link "
-                     f"{case['isolated_link'] + 1} "
-                     f"(true: {case['true_link'] + 1})", fontsize=10)
-        ax.set_ylabel("torque (N m)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8, ncols=3)
-    axes[-1].set_xlabel("time (s)")
-    figures = [save_figure(fig, out, "task23_detection.png")]
 
-    # figure 2: the observer vs the naive estimators, with measurement noise
-    link, distance, force = CONTACTS["TCP"]
-    noisy = observe(arm, contact(link, distance, force, CONTACT_START, duration), t_final,
-                    noise_std=NOISE_STD)
-    t = noisy.t
-    naive_a = torque_from_measurements(arm, t, noisy.q_measured, noisy.dq_measured, noisy.tau)
-    q_d, dq_d, ddq_d = path()(t)
-    naive_b = torque_from_trajectory(arm, q_d, dq_d, ddq_d, noisy.tau)
-    estimates = {"observer r": noisy.signals["r"], "eq. 18a (measurements)": naive_a,
-                 "eq. 18b (desired trajectory)": naive_b}
-    free = t < CONTACT_START
-    rms = {name: float(np.sqrt(np.mean((e[free] - noisy.tau_ext[free]) ** 2)))
-           for name, e in estimates.items()}
-    fig, axes = task_figure(23, "Observer vs naive estimators, noise on q and $\\dot q$ "
-                            f"(std {NOISE_STD[0]:g} rad, {NOISE_STD[1]:g} rad/s)", nrows=3,
-                            figsize=(8.6, 8.0))
-    styles = {"eq. 18a (measurements)": ("0.6", 0.6), "eq. 18b (desired trajectory)":
-              ("tab:purple", 1.4), "observer r": ("tab:blue", 1.6)}
+# %% Figures
+def _figure_detection(out, runs, cases, duration):
+    fig, axes = plotting.task_figure(23, f"Detection and isolation (thresholds {THRESHOLD} N m, "
+                                     f"$K_I$ = {K_I:g} 1/s)", nrows=3, figsize=(9.6, 8.6))
+    later = round(1e3 * ISOLATE_AFTER)  # ms
+    for ax, (name, c) in zip(axes, cases.items()):
+        plotting.plot_residuals(ax, runs[name].t, runs[name].signals["r"], true=runs[name].tau_ext,
+                                threshold=THRESHOLD, detection=c["detection_time"],
+                                contact=(CONTACT_START, CONTACT_START + duration),
+                                title=f"contact on the {name} (shaded): detected after "
+                                f"{1e3 * c['detection_delay']:.0f} ms; {later} ms later isolated: "
+                                f"link {c['isolated_link'] + 1} (true: {c['true_link'] + 1})")
+    return plotting.save_figure(fig, out, "task23_detection.png")
+
+
+def _figure_naive(out, noisy, estimates, rms):
+    fig, axes = plotting.task_figure(23, "Observer vs naive estimators, noise on q and $\\dot q$ "
+                                     f"(std {NOISE_STD[0]:g} rad, {NOISE_STD[1]:g} rad/s)", nrows=3,
+                                     figsize=(9.6, 8.0))
+    labels = {k: f"{k}, rms error in free motion {rms[k]:.2f} N m" for k in rms}
     for i, ax in enumerate(axes):
-        for name in ("eq. 18a (measurements)", "eq. 18b (desired trajectory)", "observer r"):
-            color, width = styles[name]
-            ax.plot(t, estimates[name][:, i], color=color, lw=width,
-                    label=f"{name}, rms error in free motion {rms[name]:.2f} N m")
-        ax.plot(t, noisy.tau_ext[:, i], "k--", lw=1.2, label=r"true $\tau_{ext}$")
-        ax.set_ylim(-20, 20)
-        ax.set_ylabel(f"joint {i + 1} (N m)")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="lower left", fontsize=8)
+        ax.plot(noisy.t, noisy.tau_ext[:, i], "k--", lw=1.2, zorder=5, label=r"true $\tau_{ext}$")
+        plotting.plot_cases(ax, noisy.t, {labels[k]: estimates[k][:, i] for k in labels},
+                            unit="N m", quantity=f"joint {i + 1} torque", ylim=(-20, 20),
+                            colors=["0.6", "tab:purple", "tab:blue"],
+                            styles={labels["eq. 18a (measurements)"]: {"lw": 0.6}},
+                            legend="lower left" if i == 0 else None)
     axes[0].set_title("TCP contact during the move; 18a drowns in the differentiated noise, "
                       "18b sees the tracking error", fontsize=10)
-    axes[-1].set_xlabel("time (s)")
-    figures.append(save_figure(fig, out, "task23_naive_estimators.png"))
+    return plotting.save_figure(fig, out, "task23_naive_estimators.png")
 
-    # figure 3: the three reactions to the same TCP contact
-    t_react = REACTION_CONTACT[0] + (0.5 if quick else T_REACTION)
-    direction = np.asarray(REACTION_CONTACT[2]) / np.linalg.norm(REACTION_CONTACT[2])
-    reactions = {}
-    fig, axes = task_figure(23, "Reactions to a TCP contact "
-                            f"({np.linalg.norm(REACTION_CONTACT[2]):.0f} N for "
-                            f"{1e3 * REACTION_CONTACT[1]:.0f} ms)", nrows=2, figsize=(8.6, 6.8))
-    colors = {None: "0.5", "stop": "tab:red", "float": "tab:green", "reflex": "tab:blue"}
-    for strategy in (None, "stop", "float", "reflex"):
-        result, detector = react(arm, strategy, t_react)
-        k0 = int(np.searchsorted(result.t, detector.time))
-        along = (result.x[:, :2] - result.x[k0, :2]) @ direction
-        speed = np.linalg.norm(result.dq, axis=1)
-        label = "no reaction (keeps the move)" if strategy is None else strategy
-        axes[0].plot(result.t, 1e3 * along, color=colors[strategy], lw=1.6, label=label)
-        axes[1].plot(result.t, speed, color=colors[strategy], lw=1.6, label=label)
-        after = result.t > detector.time
-        reactions["none" if strategy is None else strategy] = {
-            "success": bool(result.success),
-            "detection_time": detector.time,  # s
-            "isolated_link": detector.link,
-            "final_speed": float(speed[-1]),  # rad/s, |dq| at the end
-            "tcp_shift_along_force": float(along[-1]),  # m, from the detection on
-            "mean_tcp_velocity_along_force": float(np.mean(result.dx[after][:200, :2]
-                                                           @ direction)),  # m/s, 0.2 s
-        }
-    for ax in axes:
-        ax.axvspan(REACTION_CONTACT[0], REACTION_CONTACT[0] + REACTION_CONTACT[1],
-                   color="tab:red", alpha=0.07, label="contact force on")
-        ax.axvline(reactions["stop"]["detection_time"], color="k", ls="--", lw=1.0,
-                   label="detection")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("TCP along the force (mm)")
-    axes[0].set_title("TCP displacement along the contact force, from the detection on",
-                      fontsize=10)
-    axes[0].legend(loc="upper left", fontsize=9, ncols=2)
-    axes[1].set_ylabel(r"$|\dot q|$ (rad/s)")
-    axes[1].set_xlabel("time (s)")
-    axes[1].set_title("joint speed: stop brakes to rest, float and reflex give way", fontsize=10)
-    figures.append(save_figure(fig, out, "task23_reactions.png"))
 
-    for case in cases.values():
-        del case["result"]
-    return {
-        "threshold": THRESHOLD,  # N m
-        "cases": cases,
-        "noise_rms_free": rms,  # N m, rms error of each estimator before the contact
-        "noise_max_observer": float(np.abs(noisy.signals["r"][free]).max()),  # N m
-        "reactions": reactions,
-        "figures": figures,
-    }
+def _figure_reactions(out, reacted):
+    start, length, force = REACTION_CONTACT
+    fig, axes = plotting.task_figure(23, f"Reactions to a TCP contact ({np.linalg.norm(force):.0f}"
+                                     f" N for {1e3 * length:.0f} ms)", nrows=2, figsize=(8.6, 6.8))
+    plotting.mark_intervals(axes, [[start, start + length]], labels=["contact force on"],
+                            color="tab:red", alpha=0.07)
+    plotting.mark_times(axes, reacted["stop"][0]["detection_time"], color="k", ls="--")
+    t, names = reacted["stop"][1][0], {"none": "no reaction (keeps the move)"}  # t of every run
+    colors = ["0.5", "tab:red", "tab:green", "tab:blue"]
+    plotting.plot_cases(axes[0], t, {names.get(k, k): 1e3 * c[1] for k, (_, c) in reacted.items()},
+                        unit="mm", quantity="TCP along the force", colors=colors,
+                        legend="upper left", title="TCP displacement along the contact force, "
+                        "from the detection (dashed) on")
+    plotting.plot_cases(axes[1], t, {names.get(k, k): c[2] for k, (_, c) in reacted.items()},
+                        unit="rad/s", quantity=r"$|\dot q|$", colors=colors, legend=None,
+                        title="joint speed: stop brakes to rest, float and reflex give way")
+    return plotting.save_figure(fig, out, "task23_reactions.png")
 
 
 if __name__ == "__main__":

@@ -73,15 +73,13 @@ What the numbers and figures show, and why:
 
 # %% Parameters a student may want to change
 import numpy as np
-from matplotlib.lines import Line2D
 
-from planar3dof import Arm, simulate
-from planar3dof.collision import detect, isolate
+from planar3dof import Arm, analysis, plotting, simulate
+from planar3dof.collision import detect
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.course import output_dir
 from planar3dof.disturbances import Pulse, TcpForce
 from planar3dof.observer import MomentumObserver
-from planar3dof.plotting import JOINT_COLORS, plot_errors, save_figure, task_figure
 
 SAMPLE_RATE = 1000.0  # Hz, rate of the controller and the observer
 SIGMA_Q = 1e-4  # rad, noise on the measured joint angles
@@ -140,133 +138,99 @@ def select_gain(gains, thresholds, tau_min: float, ratio: float, period: float) 
 
 
 # %% Simulation
-def hold_controller(q_hold):
-    return ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
-
-
-def calibrate(arm, q_hold, gains, t_final):
-    """Collision-free run with one observer per gain; returns (t, {gain: r (N, 3)})."""
-    blocks = {f"K_I = {k:g}": MomentumObserver(arm, k) for k in gains}
-    result = simulate(arm, hold_controller(q_hold), q_hold, t_final=t_final,
-                      sample_rate=SAMPLE_RATE, noise_std=(SIGMA_Q, SIGMA_DQ),
-                      seed=SEED_CALIBRATION, blocks=blocks)
-    if not result.success:
-        raise RuntimeError(result.message)
-    return result.t, {k: result.signals[f"K_I = {k:g}"] for k in gains}
-
-
-def test_run(arm, q_hold, gain, t_free, t_final):
-    impact = TcpForce(Pulse(t_free, IMPACT_DURATION, IMPACT_FORCE))
-    result = simulate(arm, hold_controller(q_hold), q_hold, t_final=t_final,
-                      sample_rate=SAMPLE_RATE, noise_std=(SIGMA_Q, SIGMA_DQ), seed=SEED_TEST,
-                      tau_ext=impact, blocks={"r": MomentumObserver(arm, gain)})
-    if not result.success:
-        raise RuntimeError(result.message)
+def run(arm, q_hold, blocks, t_final, seed, tau_ext=None):
+    """The arm held at q_hold by a joint PD with gravity compensation, measured with noise."""
+    hold = ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
+    result = simulate(arm, hold, q_hold, t_final=t_final, sample_rate=SAMPLE_RATE,
+                      noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed, tau_ext=tau_ext, blocks=blocks)
+    result.ensure_success()
     return result
 
 
-def false_alarms(t, r, threshold, t_end) -> int:
-    """Samples before t_end (s) where some |r_i| exceeds its threshold (Task 23's detection)."""
-    return sum(isolate(row, threshold) is not None for row in r[t < t_end])
-
-
-# %% Figures
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm()
-    q_hold = np.deg2rad(Q_HOLD_DEG)
+    out, arm, q_hold = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_HOLD_DEG)
     period = 1.0 / SAMPLE_RATE
     t_cal, t_free = (0.5, 0.4) if quick else (T_CALIBRATION, T_FREE)
     t_final = t_free + 3 * IMPACT_DURATION
-
-    _, residuals = calibrate(arm, q_hold, CANDIDATE_GAINS, t_cal)
-    stds = np.array([residuals[k].std(axis=0) for k in CANDIDATE_GAINS])
-    thresholds = np.array([threshold_from_noise(residuals[k], FACTOR) for k in CANDIDATE_GAINS])
+    # 1. calibration: one observer per candidate gain in one collision-free run (the same noise)
+    blocks = {f"K_I = {k:g}": MomentumObserver(arm, k) for k in CANDIDATE_GAINS}
+    residuals = [run(arm, q_hold, blocks, t_cal, SEED_CALIBRATION).signals[name] for name in blocks]
+    stds = np.array([r_free.std(axis=0) for r_free in residuals])
+    thresholds = np.array([threshold_from_noise(r_free, FACTOR) for r_free in residuals])
+    # 2. the choice, and how the noise grows with the gain (slope of log std over log K_I)
     gain = select_gain(CANDIDATE_GAINS, thresholds, TAU_MIN, RATIO, period)
     chosen = CANDIDATE_GAINS.index(gain)
     threshold = thresholds[chosen]
     slope = float(np.polyfit(np.log(CANDIDATE_GAINS), np.log(stds.max(axis=1)), 1)[0])
+    # 3. the test: fresh noise, a collision-free stretch, then the impact on the TCP
+    result = run(arm, q_hold, {"r": MomentumObserver(arm, gain)}, t_final, SEED_TEST,
+                 TcpForce(Pulse(t_free, IMPACT_DURATION, IMPACT_FORCE)))
+    t, r = result.t, result.signals["r"]
+    hit = detect(t, r, threshold, start=t_free)
+    alarms = analysis.samples_above(r[t < t_free], threshold)  # Task 23's detection, no collision
+    figures = [_figure_noise(out, arm, q_hold, stds, thresholds, gain),
+               _figure_test(out, result, gain, threshold, hit, alarms, t_free)]
+    return {
+        "gain": gain, "gain_times_period": gain * period,  # 1/s, 1
+        "threshold": threshold.tolist(),  # N m, per joint
+        "residual_std": stds[chosen].tolist(),  # N m, per joint, collision-free
+        # per candidate gain (1/s): the collision-free scatter and the threshold, (gains, joints)
+        "candidate_gains": list(CANDIDATE_GAINS), "candidate_std": stds.tolist(),  # N m
+        "candidate_thresholds": thresholds.tolist(),  # N m
+        "noise_slope": slope,  # d log(std r) / d log(K_I)
+        "detected": hit.detected, "detection_time": hit.time,  # s
+        "detection_delay": hit.time - t_free if hit.detected else None,  # s after the impact
+        "detection_joint": None if hit.index is None  # 0-based, the joint furthest over
+        else int(np.argmax(np.abs(r[hit.index]) / threshold)),
+        "isolated_link": hit.link, "impact_start": t_free,  # s
+        "peak_external_torque": np.abs(result.tau_ext).max(axis=0).tolist(),  # N m, per joint
+        "false_alarms": alarms,  # samples over the collision-free stretch of the test run
+        "collision_free_samples": int(np.count_nonzero(t < t_free)),
+        "hold_pose_deg": list(Q_HOLD_DEG), "noise_std": [SIGMA_Q, SIGMA_DQ],  # deg; rad, rad/s
+        "figures": figures,
+    }
 
-    result = test_run(arm, q_hold, gain, t_free, t_final)
-    r = result.signals["r"]
-    hit = detect(result.t, r, threshold, start=t_free)
-    alarms = false_alarms(result.t, r, threshold, t_free)
-    peak_ext = np.abs(result.tau_ext).max(axis=0)
 
-    # figure 1: noise and threshold against the gain
-    fig, ax = task_figure(24, "Residual noise and threshold against the observer gain",
-                          figsize=(7.6, 4.6))
-    gains = np.array(CANDIDATE_GAINS)
-    M = arm.mass_matrix(q_hold)
-    sigma_p = SIGMA_DQ * np.sqrt(np.diag(M @ M))
+# %% Figures
+def _figure_noise(out, arm, q_hold, stds, thresholds, gain):
+    """The measured scatter and the thresholds against K_I; lines: K_I sigma_p sqrt(2/(2-K_I T))
+    with sigma_p = sigma_dq sqrt(diag(M M)), the noise of the measured momentum M dq."""
+    fig, ax = plotting.task_figure(24, "Residual noise and threshold against the observer gain",
+                                   figsize=(7.6, 4.6))
+    gains, period = np.array(CANDIDATE_GAINS), 1.0 / SAMPLE_RATE
+    sigma_p = SIGMA_DQ * np.linalg.norm(arm.mass_matrix(q_hold), axis=1)  # M symmetric: the rows
     fine = np.geomspace(gains[0], gains[-1], 100)
-    for i in range(3):
-        ax.loglog(gains, stds[:, i], "o", color=JOINT_COLORS[i], label=f"std of $r_{i + 1}$")
-        ax.loglog(fine, fine * sigma_p[i] * np.sqrt(2 / (2 - fine * period)), "-",
-                  color=JOINT_COLORS[i], lw=0.8)
+    for i, color in enumerate(plotting.JOINT_COLORS):
+        ax.loglog(gains, stds[:, i], "o", color=color, label=f"std of $r_{i + 1}$")
+        ax.loglog(fine, fine * sigma_p[i] * np.sqrt(2 / (2 - fine * period)), "-", color=color,
+                  lw=0.8)
     ax.loglog(gains, thresholds.max(axis=1), "k^", label=f"threshold ({FACTOR:g} std, worst joint)")
     ax.axhline(RATIO * TAU_MIN, color="k", ls="--", lw=1,
                label=f"admissible threshold {RATIO:g} x {TAU_MIN:g} N m")
     ax.axvline(gain, color="0.5", ls=":", lw=1.5, label=f"chosen $K_I$ = {gain:g} 1/s")
-    ax.set_xlabel("observer gain $K_I$ [1/s]")
-    ax.set_ylabel("residual [N m]")
+    ax.set(xlabel="observer gain $K_I$ [1/s]", ylabel="residual [N m]")
     ax.set_title(r"markers: measured (collision-free, at rest); lines: "
                  r"$K_I\,\sigma_p\sqrt{2/(2-K_I T)}$", fontsize=10)
     ax.legend(fontsize=9, loc="upper left")
     ax.grid(True, which="both", alpha=0.3)
-    figures = [save_figure(fig, out, "task24_noise_vs_gain.png")]
+    return plotting.save_figure(fig, out, "task24_noise_vs_gain.png")
 
-    # figure 2: the test run
-    fig, axes = task_figure(24, f"Test impact seen with $K_I$ = {gain:g} 1/s "
-                            f"(threshold {FACTOR:g} std)", nrows=2, figsize=(8.6, 6.6),
-                            sharex=False)
-    for ax, window in zip(axes, ((0.0, t_final), (t_free - 0.02, t_free + 0.06))):
-        keep = (result.t >= window[0]) & (result.t <= window[1])
-        plot_errors(ax, result.t[keep], r[keep], unit="N m", quantity="residual r",
-                    labels=[f"$r_{i + 1}$" for i in range(3)],
-                    reference=result.tau_ext[keep], reference_label=r"true $\tau_{ext}$")
-        handles = list(ax.get_legend().legend_handles)
-        for i in range(3):
-            for sign in (-1, 1):
-                ax.axhline(sign * threshold[i], color=JOINT_COLORS[i], ls=":", lw=1.0)
-        handles.append(Line2D([], [], color="0.35", ls=":", lw=1.0, label=r"$\pm$ threshold"))
-        if hit.detected:
-            handles.append(ax.axvline(hit.time, color="k", ls="-.", lw=1.2, label="detection"))
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
-    axes[0].set_title(f"collision-free until {t_free:g} s ({alarms} false alarms), then a "
-                      f"{np.hypot(*IMPACT_FORCE):g} N push on the TCP for "
-                      f"{1e3 * IMPACT_DURATION:g} ms", fontsize=10)
-    delay = hit.time - t_free if hit.detected else None
-    axes[1].set_title("zoom on the impact: detected "
-                      + (f"{1e3 * delay:.0f} ms after it starts" if hit.detected else "never")
-                      + f"; time constant $1/K_I$ = {1e3 / gain:.0f} ms", fontsize=10)
-    figures.append(save_figure(fig, out, "task24_detection.png"))
 
-    return {
-        "gain": gain,  # 1/s
-        "gain_times_period": gain * period,  # 1
-        "threshold": threshold.tolist(),  # N m, per joint
-        "residual_std": stds[chosen].tolist(),  # N m, per joint, collision-free
-        "candidate_gains": list(CANDIDATE_GAINS),  # 1/s
-        "candidate_std": stds.tolist(),  # N m, (gains, joints)
-        "candidate_thresholds": thresholds.tolist(),  # N m, (gains, joints)
-        "noise_slope": slope,  # d log(std r) / d log(K_I)
-        "detected": hit.detected,
-        "detection_time": hit.time,  # s
-        "detection_delay": delay,  # s after the impact starts
-        "detection_joint": None if hit.index is None  # 0-based, the joint furthest over
-        else int(np.argmax(np.abs(r[hit.index]) / threshold)),
-        "isolated_link": hit.link,
-        "impact_start": t_free,  # s
-        "peak_external_torque": peak_ext.tolist(),  # N m, per joint
-        "false_alarms": alarms,  # samples over the collision-free stretch of the test run
-        "collision_free_samples": int(np.count_nonzero(result.t < t_free)),
-        "hold_pose_deg": list(Q_HOLD_DEG),
-        "noise_std": [SIGMA_Q, SIGMA_DQ],  # rad, rad/s
-        "figures": figures,
-    }
+def _figure_test(out, result, gain, threshold, hit, alarms, t_free):
+    """The test run, whole and zoomed on the impact."""
+    fig, axes = plotting.task_figure(24, f"Test impact seen with $K_I$ = {gain:g} 1/s (threshold "
+                                     f"{FACTOR:g} std)", nrows=2, figsize=(8.6, 6.6), sharex=False)
+    detected = f"{1e3 * (hit.time - t_free):.0f} ms after it starts" if hit.detected else "never"
+    titles = (f"collision-free until {t_free:g} s ({alarms} false alarms), then a "
+              f"{np.hypot(*IMPACT_FORCE):g} N push on the TCP for {1e3 * IMPACT_DURATION:g} ms",
+              f"zoom on the impact: detected {detected}; time constant $1/K_I$ = "
+              f"{1e3 / gain:.0f} ms")
+    windows = ((0.0, result.t[-1]), (t_free - 0.02, t_free + 0.06))
+    for ax, (a, b), title in zip(axes, windows, titles):
+        keep = (result.t >= a) & (result.t <= b)
+        plotting.plot_residuals(ax, result.t[keep], result.signals["r"][keep], title=title,
+                                true=result.tau_ext[keep], threshold=threshold, detection=hit.time)
+    return plotting.save_figure(fig, out, "task24_detection.png")
 
 
 if __name__ == "__main__":

@@ -5,9 +5,9 @@ side by side as blocks of one sampled simulation (1 kHz), so they see the
 same noisy measurements (the noise levels of Task 24) and the same
 collisions. The arm is held at rest by a joint PD with gravity compensation.
 After a collision-free stretch it is hit twice on the TCP: a short impact
-(30 ms, ``impact_start``), then a sustained push (0.6 s, ``push_start``) of
-about half the force (joint torques ``external_torque_impact`` and
-``external_torque_push``).
+of 30 ms from 0.8 s on (``impact_start``), then a sustained push of 0.6 s
+from 1.5 s on (``push_start``) with about half the force (joint torques
+``external_torque_impact`` and ``external_torque_push``).
 
 Each gain gets its own threshold from its residual in a separate
 collision-free calibration run (another noise seed), six standard
@@ -30,10 +30,10 @@ What the figure and the numbers show, and why:
   a few milliseconds (``per_gain.impact_delay``, ``per_gain.push_delay``).
   But its residual is a poor estimate of the torque: while the 30 ms impact
   lasts (much shorter than 1/K_I) it only integrates the impulse, so it
-  peaks at about K_I times the impulse (2.3 N m for a 16 N m impact on joint
-  1, ``per_gain.impact_peak``) and then decays slowly, a tail that could
-  hide the start of the next event. It shows the size of the sustained push
-  only after several hundred ms.
+  peaks at about K_I times the impulse (``per_gain.impact_peak``: 2.3 N m on
+  joint 1, for an impact of 16 N m there) and then decays slowly, a tail
+  that could hide the start of the next event. It shows the size of the
+  sustained push only after several hundred ms.
 * K_I = 20 and 100 1/s: the residual reaches a good part of the impact torque
   (20 1/s) or all of it (100 1/s) before the impact ends; the noise is larger
   (``per_gain.residual_std``) but the thresholds stay below the collision
@@ -68,15 +68,12 @@ What the figure and the numbers show, and why:
 import math
 
 import numpy as np
-from matplotlib.lines import Line2D
 
-from planar3dof import Arm, simulate
-from planar3dof.collision import detect, isolate
+from planar3dof import Arm, analysis, plotting, simulate
 from planar3dof.control import ControllerSum, JointPD, gravity_compensation
 from planar3dof.course import output_dir
-from planar3dof.disturbances import Pulse, TcpForce
+from planar3dof.disturbances import Pulse, Pulses, TcpForce
 from planar3dof.observer import MomentumObserver
-from planar3dof.plotting import JOINT_COLORS, save_figure, task_figure
 
 SAMPLE_RATE = 1000.0  # Hz
 SIGMA_Q = 1e-4  # rad, noise on the measured joint angles (as Task 24)
@@ -124,52 +121,60 @@ def predicted_delay(threshold, torque, gain: float, period: float) -> float:
 
 
 # %% Simulation
-def hold_controller(q_hold):
-    return ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
-
-
-def observers(arm, gains):
-    return {f"K_I = {k:g}": MomentumObserver(arm, k) for k in gains}
-
-
 def run(arm, q_hold, t_final, seed, tau_ext=None):
-    result = simulate(arm, hold_controller(q_hold), q_hold, t_final=t_final,
-                      sample_rate=SAMPLE_RATE, noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed,
-                      tau_ext=tau_ext, blocks=observers(arm, GAINS))
-    if not result.success:
-        raise RuntimeError(result.message)
+    """The arm held at q_hold, measured with noise, with one observer per gain ("K_I = 5", ...)."""
+    hold = ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
+    result = simulate(arm, hold, q_hold, t_final=t_final, sample_rate=SAMPLE_RATE,
+                      noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed, tau_ext=tau_ext,
+                      blocks={f"K_I = {k:g}": MomentumObserver(arm, k) for k in GAINS})
+    result.ensure_success()
     return result
 
 
-class _TwoPulses:
-    """Sum of two TCP-force pulses (a time function with both pulses' switching times)."""
+def main(out_dir=None, quick=False) -> dict:
+    out, arm, q_hold = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_HOLD_DEG)
+    period = 1.0 / SAMPLE_RATE
+    t_cal, t_free = (0.4, 0.3) if quick else (T_CALIBRATION, T_FREE)
+    t_push = t_free + PUSH_AFTER
+    t_final = t_push + PUSH[0] + 0.2
+    # calibration and test run, each with one observer per gain (other noise seeds)
+    calibration = run(arm, q_hold, t_cal, SEED_CALIBRATION)
+    test = run(arm, q_hold, t_final, SEED_TEST, TcpForce(Pulses(
+        Pulse(t_free, IMPACT[0], IMPACT[1]), Pulse(t_push, PUSH[0], PUSH[1]))))
+    t, tau_ext, free = test.t, test.tau_ext, test.t < t_free
+    k_impact, k_push = (int(np.searchsorted(t, s - 1e-9)) for s in (t_free, t_push))
+    per_gain = {}
+    for k in GAINS:
+        r, r_cal = test.signals[f"K_I = {k:g}"], calibration.signals[f"K_I = {k:g}"]
+        thr = threshold_from_noise(r_cal, FACTOR)
+        per_gain[f"{k:g}"] = {
+            "gain": k, "gain_times_period": k * period,  # 1/s, 1
+            # in N m: the scatter of r in the calibration and before the impact, the threshold
+            "residual_std": r_cal.std(axis=0).tolist(),
+            "residual_std_test": r[free].std(axis=0).tolist(), "threshold": thr.tolist(),
+            "false_alarms": analysis.samples_above(r[free], thr),
+            "false_alarms_common": analysis.samples_above(r[free], COMMON_THRESHOLD),
+            # detection delays in s (None: missed) and those of the noise-free lag (inf: never)
+            "impact_delay": analysis.detection_delay(t, r, thr, t_free, t_push),
+            "impact_predicted": predicted_delay(thr, tau_ext[k_impact], k, period),
+            "push_delay": analysis.detection_delay(t, r, thr, t_push, t_final),
+            "push_predicted": predicted_delay(thr, tau_ext[k_push], k, period),
+            "impact_peak": np.abs(r[k_impact:k_push]).max(axis=0).tolist(),  # N m
+        }
+    figures = [_figure_residuals(out, test, per_gain), _figure_zoom(out, test, per_gain, t_free)]
+    return {
+        "gains": list(GAINS), "per_gain": per_gain,  # 1/s
+        "threshold_kind": f"per gain, {FACTOR:g} std of its collision-free residual",
+        "common_threshold": COMMON_THRESHOLD,  # N m, only for false_alarms_common
+        "collision_free_samples": int(np.count_nonzero(free)),
+        "impact_start": t_free, "push_start": t_push,  # s
+        # N m, the joint torques at the start of the impact and of the push
+        "external_torque_impact": tau_ext[k_impact].tolist(),
+        "external_torque_push": tau_ext[k_push].tolist(), "figures": figures,
+    }
 
-    def __init__(self, first: Pulse, second: Pulse) -> None:
-        self.first, self.second = first, second
-        self.switch_times = (*first.switch_times, *second.switch_times)
 
-    def __call__(self, t: float) -> np.ndarray:
-        return self.first(t) + self.second(t)
-
-
-def false_alarms(r, threshold) -> int:
-    """Samples of the residual r (N, 3) where some |r_i| exceeds its threshold (Task 23)."""
-    return sum(isolate(row, threshold) is not None for row in r)
-
-
-def event_delay(t, r, threshold, start, stop):
-    """Detection delay (s) of an event starting at ``start``, or None if missed before ``stop``.
-
-    Also None when the residual is still above the threshold at ``start`` (not re-armed).
-    """
-    k0 = int(np.searchsorted(t, start - 1e-9))
-    if isolate(r[k0], threshold) is not None:  # some joint still above its threshold
-        return None
-    hit = detect(t, r, threshold, start=start)
-    return hit.time - start if hit.detected and hit.time < stop else None
-
-
-# %% Figure
+# %% Figures
 def _delay_text(numbers: dict, event: str) -> str:
     """'3 ms (lag: 3)': measured delay of an event and the noise-free prediction, in ms."""
     delay, lag = numbers[f"{event}_delay"], numbers[f"{event}_predicted"]
@@ -177,103 +182,38 @@ def _delay_text(numbers: dict, event: str) -> str:
     return ("missed" if delay is None else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
 
 
-def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm()
-    q_hold = np.deg2rad(Q_HOLD_DEG)
-    period = 1.0 / SAMPLE_RATE
-    t_cal, t_free = (0.4, 0.3) if quick else (T_CALIBRATION, T_FREE)
-    t_push = t_free + PUSH_AFTER
-    t_final = t_push + PUSH[0] + 0.2
-
-    calibration = run(arm, q_hold, t_cal, SEED_CALIBRATION)
-    thresholds = {k: threshold_from_noise(calibration.signals[f"K_I = {k:g}"], FACTOR)
-                  for k in GAINS}
-    disturbance = TcpForce(_TwoPulses(Pulse(t_free, IMPACT[0], IMPACT[1]),
-                                      Pulse(t_push, PUSH[0], PUSH[1])))
-    test = run(arm, q_hold, t_final, SEED_TEST, tau_ext=disturbance)
-    t, tau_ext = test.t, test.tau_ext
-    k_impact, k_push = (int(np.searchsorted(t, s - 1e-9)) for s in (t_free, t_push))
-
-    per_gain = {}
-    for k in GAINS:
-        r, thr = test.signals[f"K_I = {k:g}"], thresholds[k]
-        free = t < t_free
-        per_gain[f"{k:g}"] = {
-            "gain": k,  # 1/s
-            "gain_times_period": k * period,
-            "residual_std": calibration.signals[f"K_I = {k:g}"].std(axis=0).tolist(),  # N m
-            "residual_std_test": r[free].std(axis=0).tolist(),  # N m, test run before impact
-            "threshold": thr.tolist(),  # N m
-            "false_alarms": false_alarms(r[free], thr),
-            "false_alarms_common": false_alarms(r[free], COMMON_THRESHOLD),
-            "impact_delay": event_delay(t, r, thr, t_free, t_push),  # s or None (missed)
-            "impact_predicted": predicted_delay(thr, tau_ext[k_impact], k, period),  # s
-            "push_delay": event_delay(t, r, thr, t_push, t_final),  # s or None
-            "push_predicted": predicted_delay(thr, tau_ext[k_push], k, period),  # s
-            "impact_peak": np.abs(r[k_impact:k_push]).max(axis=0).tolist(),  # N m
-        }
-    samples_free = int(np.count_nonzero(t < t_free))
-
-    # figure: one panel per gain, residuals on a common scale
-    fig, axes = task_figure(25, "Momentum observer residual for four gains: same noise, same "
-                            "collisions", nrows=len(GAINS), figsize=(10.6, 2.3 * len(GAINS) + 0.8))
-    limit = 1.25 * np.abs(tau_ext).max()
+def _figure_residuals(out, test, per_gain):
+    """One panel per gain, the residuals on a common scale."""
+    fig, axes = plotting.task_figure(25, "Momentum observer residual for four gains: same noise, "
+                                     "same collisions", len(GAINS),
+                                     figsize=(10.6, 2.3 * len(GAINS) + 0.8))
+    limit = 1.25 * np.abs(test.tau_ext).max()
     for ax, k in zip(axes, GAINS):
         r, n = test.signals[f"K_I = {k:g}"], per_gain[f"{k:g}"]
-        for i in range(3):
-            ax.plot(t, r[:, i], color=JOINT_COLORS[i], lw=1.0, label=f"$r_{i + 1}$")
-            ax.plot(t, tau_ext[:, i], color=JOINT_COLORS[i], lw=1.2, ls="--")
-            for sign in (-1, 1):
-                ax.axhline(sign * n["threshold"][i], color=JOINT_COLORS[i], ls=":", lw=1.0)
-        ax.set_ylim(-limit, limit)
         clipped = "; y axis clipped" if np.abs(r).max() > limit else ""
-        ax.set_ylabel("r [N m]")
-        ax.grid(True, alpha=0.35)
+        handles = plotting.plot_residuals(
+            ax, test.t, r, true=test.tau_ext, threshold=n["threshold"], quantity="r", width=1.0,
+            legend=None, title=f"$K_I$ = {k:g} 1/s ($1/K_I$ = {1e3 / k:g} ms): noise std $\\leq$ "
+            f"{max(n['residual_std']):.2g} N m, {n['false_alarms']} false alarms; detection: "
+            f"impact {_delay_text(n, 'impact')}, push {_delay_text(n, 'push')}{clipped}")
+        ax.set_ylim(-limit, limit)
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=9,
+               title="(lag: the delay of a noise-free step in ms)", title_fontsize=9)
+    return plotting.save_figure(fig, out, "task25_residuals.png")
 
-        ax.set_title(f"$K_I$ = {k:g} 1/s ($1/K_I$ = {1e3 / k:g} ms): noise std $\\leq$ "
-                     f"{max(n['residual_std']):.2g} N m, {n['false_alarms']} false alarms; "
-                     f"detection: impact {_delay_text(n, 'impact')}, push "
-                     f"{_delay_text(n, 'push')}{clipped}",
-                     fontsize=9.5)
-    axes[-1].set_xlabel("time [s]")
-    handles = [Line2D([], [], color=c, lw=1.2, label=f"$r_{i + 1}$")
-               for i, c in enumerate(JOINT_COLORS[:3])]
-    handles += [Line2D([], [], color="0.35", ls="--", lw=1.2, label=r"true $\tau_{ext}$"),
-                Line2D([], [], color="0.35", ls=":", lw=1.0,
-                       label=rf"$\pm$ threshold ({FACTOR:g} std)")]
-    handles.append(Line2D([], [], color="none", label="(lag: delay of a noise-free step, ms)"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=6, fontsize=9)
-    figures = [save_figure(fig, out, "task25_residuals.png")]
 
-    # figure 2: zoom on the short impact
-    fig, axes = task_figure(25, "Zoom on the short impact (30 ms): joint 1", ncols=1,
-                            figsize=(8.0, 4.4))
-    window = (t >= t_free - 0.02) & (t <= t_free + 0.15)
-    axes.plot(t[window], tau_ext[window, 0], "k--", lw=1.4, label=r"true $\tau_{ext,1}$")
-    for k in GAINS:
-        r = test.signals[f"K_I = {k:g}"]
-        line, = axes.plot(t[window], r[window, 0], lw=1.2, label=f"$K_I$ = {k:g} 1/s")
-        axes.axhline(per_gain[f"{k:g}"]["threshold"][0], color=line.get_color(), ls=":", lw=1.0)
-    axes.set_xlabel("time [s]")
-    axes.set_ylabel("$r_1$ [N m]")
-    axes.set_title("dotted: each gain's threshold on joint 1", fontsize=10)
-    axes.grid(True, alpha=0.35)
-    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
-    figures.append(save_figure(fig, out, "task25_impact_zoom.png"))
-
-    return {
-        "gains": list(GAINS),  # 1/s
-        "per_gain": per_gain,
-        "threshold_kind": f"per gain, {FACTOR:g} std of its collision-free residual",
-        "common_threshold": COMMON_THRESHOLD,  # N m, only for false_alarms_common
-        "collision_free_samples": samples_free,
-        "impact_start": t_free,  # s
-        "push_start": t_push,  # s
-        "external_torque_impact": tau_ext[k_impact].tolist(),  # N m at the impact's start
-        "external_torque_push": tau_ext[k_push].tolist(),  # N m at the push's start
-        "figures": figures,
-    }
+def _figure_zoom(out, test, per_gain, t_free):
+    fig, ax = plotting.task_figure(25, "Zoom on the short impact (30 ms): joint 1",
+                                   figsize=(8.0, 4.4))
+    window = (test.t >= t_free - 0.02) & (test.t <= t_free + 0.15)
+    for k, color in zip(GAINS, ("C0", "C1", "C2", "C3")):
+        ax.axhline(per_gain[f"{k:g}"]["threshold"][0], color=color, ls=":", lw=1.0)
+    cases = {f"$K_I$ = {k:g} 1/s": test.signals[f"K_I = {k:g}"][window, 0] for k in GAINS}
+    plotting.plot_cases(ax, test.t[window], {r"true $\tau_{ext,1}$": test.tau_ext[window, 0],
+                                             **cases}, colors=["k", "C0", "C1", "C2", "C3"],
+                        styles={r"true $\tau_{ext,1}$": "--"}, unit="N m", quantity="$r_1$",
+                        title="dotted: each gain's threshold on joint 1")
+    return plotting.save_figure(fig, out, "task25_impact_zoom.png")
 
 
 if __name__ == "__main__":

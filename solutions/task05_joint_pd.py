@@ -107,8 +107,7 @@ def main(out_dir=None, quick=False) -> dict:
     t_final = 2.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int(1000 * t_final) + 1)
     r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
-    if not r.success:
-        raise RuntimeError(r.message)
+    r.ensure_success()
 
     # linearised at q_d with gravity compensated: M ddq + (Kd + K_f) dq + Kp q = 0. Its
     # modes come from the eigenvalues s of the first-order form [q, dq]: a complex pair

@@ -95,8 +95,7 @@ def main(out_dir=None, quick=False) -> dict:
     def run(**parts):
         r = simulate(arm, ControllerSum(pd=JointPD(Kp, Kd, q_d), **parts), q_i,
                      t_final=t_final, t_eval=t, rtol=1e-10, atol=1e-12)
-        if not r.success:
-            raise RuntimeError(r.message)
+        r.ensure_success()
         return r
 
     with_g = run(gravity=gravity_compensation)

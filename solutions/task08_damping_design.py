@@ -62,16 +62,10 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, plotting, simulate
+from planar3dof import Arm, ArmParams, plotting, simulate_cases
 from planar3dof.analysis import linearize, modes, overshoot, settling_time, state_matrix
-from planar3dof.control import (
-    ControllerSum,
-    DampedJointPD,
-    JointPD,
-    damping_matrix,
-    gravity_compensation,
-    symmetric_sqrt,
-)
+from planar3dof.control import ControllerSum, DampedJointPD, JointPD, gravity_compensation
+from planar3dof.control.damping import damping_matrix, symmetric_sqrt
 from planar3dof.course import output_dir
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start pose q_i of the lab
@@ -137,11 +131,8 @@ def main(out_dir=None, quick=False) -> dict:
         """
         return modes(linearize(arm, closed_loop(zeta, method), q_d)).damping
 
-    runs = {m: simulate(arm, closed_loop(ZETA, m), q_i, t_final=t_final, t_eval=t, rtol=1e-9,
-                        atol=1e-11) for m in METHODS}
-    for method, r in runs.items():
-        if not r.success:
-            raise RuntimeError(f"{method}: {r.message}")
+    runs = simulate_cases(arm, {m: closed_loop(ZETA, m) for m in METHODS}, q_i, t_final=t_final,
+                          t_eval=t, rtol=1e-9, atol=1e-11)
     fact, ddiag = runs["factorization"], runs["double_diagonalization"]
     # the damping matrices along each motion, and the modal damping of the loop frozen in the
     # configurations of the run (quasi-stationary, eq. 8), every 4th sample
@@ -168,8 +159,7 @@ def main(out_dir=None, quick=False) -> dict:
                          unit="N m s/rad", quantity="damping", reference_label="double "
                          "diagonalization", reference=np.diagonal(Kd[METHODS[1]], axis1=1, axis2=2))
     axes[1].set_yscale("log")
-    axes[1].set_title(r"diagonal of $K_d(q)$, redesigned from $M(q)$ at every controller call",
-                      fontsize=9.5)
+    axes[1].set_title(r"diagonal of $K_d(q)$, redesigned from $M(q)$ at every call", fontsize=9.5)
     figures = [plotting.save_figure(fig, out, "task08_damping_design.png")]
 
     fig, axes = plotting.task_figure(8, r"Modal damping factors of the two designs for the desired "
@@ -179,8 +169,7 @@ def main(out_dir=None, quick=False) -> dict:
                          quantity=r"modal damping $\zeta_i$", reference=frozen[METHODS[1]],
                          reference_label="double diagonalization")
     axes[0].set_title(rf"$\zeta$ = {ZETA:g}: the loop frozen in each configuration of the run"
-                      f"\n(solid: factorization, {along_run[0]:.3f} to {along_run[1]:.3f}; "
-                      "dashed: double diag.)", fontsize=10)
+                      f"\n(factorization: {along_run[0]:.3f} to {along_run[1]:.3f})", fontsize=10)
     axes[0].get_legend().remove()  # the same legend as on the right
     plotting.plot_errors(axes[1], sweep, 100.0 * deviation["factorization"], labels=labels,
                          unit="%", quantity=r"$(\zeta_i - \zeta)/\zeta$", xlabel=r"designed "

@@ -109,26 +109,14 @@ class LoopRun:
 def run_loop(arm, x_d, q0, update, gain, tol=TOL, max_iter=1000) -> LoopRun:
     """Iterate q_{k+1} = q_k + update(J(q_k), e_k, gain) until |e_k| <= tol or max_iter steps."""
     q = wrap_angle(np.asarray(q0, dtype=float))
-    errors = []
-    for k in range(max_iter + 1):
-        e = ik.pose_error(arm, x_d, q)  # x_d - f(q), orientation wrapped
-        errors.append(e)
-        if np.linalg.norm(e) <= tol:
-            return LoopRun(gain, q, np.array(errors), True)
-        if k == max_iter:
-            break
-        try:
-            q = wrap_angle(q + update(arm.jacobian(q), e, gain))
-        except np.linalg.LinAlgError:  # Newton at an exactly singular Jacobian
-            break
-    return LoopRun(gain, q, np.array(errors), False)
-
-
-def sweep(arm, x_d, q0, update, gains, max_iter) -> list[LoopRun]:
-    """The loop from q0 for each gain of the grid (first, last, step)."""
-    first, last, step = gains
-    grid = np.round(np.arange(first, last + step / 2, step), 9)
-    return [run_loop(arm, x_d, q0, update, K, max_iter=max_iter) for K in grid]
+    errors = [ik.pose_error(arm, x_d, q)]  # e_k = x_d - f(q_k), orientation wrapped
+    try:
+        while np.linalg.norm(errors[-1]) > tol and len(errors) <= max_iter:
+            q = wrap_angle(q + update(arm.jacobian(q), errors[-1], gain))
+            errors.append(ik.pose_error(arm, x_d, q))
+    except np.linalg.LinAlgError:  # Newton at an exactly singular Jacobian: no step
+        pass
+    return LoopRun(gain, q, np.array(errors), bool(np.linalg.norm(errors[-1]) <= tol))
 
 
 # %% Run and plot
@@ -139,21 +127,23 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm()
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     q0 = np.deg2rad(Q0_DEG)
-    g_gains = (0.20, 0.50, 0.05) if quick else GRADIENT_GAINS
-    n_gains = (0.25, 2.25, 0.25) if quick else NEWTON_GAINS
-    gradient_runs = sweep(arm, x_d, q0, transpose_update, g_gains, GRADIENT_MAX_ITER)
-    newton_runs = sweep(arm, x_d, q0, newton_update, n_gains, NEWTON_MAX_ITER)
-    converged = {name: [r for r in runs if r.converged]
-                 for name, runs in (("gradient", gradient_runs), ("newton", newton_runs))}
-    limit = {name: max(r.gain for r in runs) for name, runs in converged.items()}
-    fewest = {name: min(runs, key=lambda r: r.iterations) for name, runs in converged.items()}
-    # the solution the gradient loop reaches near its limit, and the analytic gains there
-    q_star = max(converged["gradient"], key=lambda r: r.gain).q
-    gradient_marks = {"analytic bound at the solution": ik.gradient_gain_limit(arm, q_star),
-                      "bound evaluated at $q_0$": ik.gradient_gain_limit(arm, q0),
-                      "optimal gain at the solution": ik.gradient_optimal_gain(arm, q_star),
-                      "ik.gradient_safe_gain": ik.gradient_safe_gain(arm)}
-    newton_marks = {"analytic bound": ik.newton_gain_limit(), "K = 1: quadratic": 1.0}
+    gains = {"gradient": (0.20, 0.50, 0.05) if quick else GRADIENT_GAINS,
+             "newton": (0.25, 2.25, 0.25) if quick else NEWTON_GAINS}
+    caps = {"gradient": GRADIENT_MAX_ITER, "newton": NEWTON_MAX_ITER}
+    grid = {name: np.round(np.arange(first, last + step / 2, step), 9)  # last gain included
+            for name, (first, last, step) in gains.items()}
+    runs = {name: [run_loop(arm, x_d, q0, update, K, max_iter=caps[name]) for K in grid[name]]
+            for name, update in (("gradient", transpose_update), ("newton", newton_update))}
+    # the runs that converged, in the order of the (ascending) gains
+    converged = {name: [r for r in rs if r.converged] for name, rs in runs.items()}
+    fewest = {name: min(ok, key=lambda r: r.iterations) for name, ok in converged.items()}
+    # the solution the gradient loop reaches at its largest converging gain, the gains there
+    q_star = converged["gradient"][-1].q
+    marks = {"gradient": {"analytic bound at the solution": ik.gradient_gain_limit(arm, q_star),
+                          "bound evaluated at $q_0$": ik.gradient_gain_limit(arm, q0),
+                          "optimal gain at the solution": ik.gradient_optimal_gain(arm, q_star),
+                          "ik.gradient_safe_gain": ik.gradient_safe_gain(arm)},
+             "newton": {"analytic bound": ik.newton_gain_limit(), "K = 1: quadratic": 1.0}}
 
     # figure 1: the two loops
     fig, axes = task_figure(10, "The iterative inverse kinematics as a feedback loop",
@@ -162,41 +152,36 @@ def main(out_dir=None, quick=False) -> dict:
                  r"\,(x_d - f(q_k))$   (stable for $0 < K < 2/\sigma_{max}^2(J)$)")
     draw_ik_loop(axes[1], r"$J^{-1}(q_k)$", title=r"Newton's method: $q_{k+1} = q_k + K\,"
                  r"J^{-1}(q_k)\,(x_d - f(q_k))$   (stable for $0 < K < 2$)")
-    fig.text(0.5, 0.01, r"$z^{-1}$: unit delay (one iteration). A Simulink integrator "
-             r"with a fixed Euler step $h$ is the same loop with the gain $K h$.",
-             ha="center", fontsize=10)
+    fig.text(0.5, 0.01, r"$z^{-1}$: unit delay (one iteration). A Simulink integrator with a fixed "
+             r"Euler step $h$ is the same loop with the gain $K h$.", ha="center", fontsize=10)
     figures = [save_figure(fig, out, "task10_loop_schemes.png")]
 
     # figure 2: iterations against gain
     fig, axes = task_figure(10, f"Gain sweep from $q_0$ = {Q0_DEG} deg: iterations "
                             f"to reach |e| $\\leq$ {TOL:g}", nrows=2, figsize=(8.6, 7.0),
                             sharex=False)
-    for ax, name, runs, cap, marks in (
-            (axes[0], "gradient", gradient_runs, GRADIENT_MAX_ITER, gradient_marks),
-            (axes[1], "newton", newton_runs, NEWTON_MAX_ITER, newton_marks)):
-        plot_sweep(ax, [r.gain for r in runs], [r.iterations for r in runs],
-                   [r.converged for r in runs], cap=cap, marks=marks, xlabel="gain K [-]",
-                   ylabel="iterations [-]", failed_label=f"not converged in {cap} iterations")
+    for ax, (name, rs) in zip(axes, runs.items()):
+        plot_sweep(ax, [r.gain for r in rs], [r.iterations for r in rs], [r.converged for r in rs],
+                   cap=caps[name], marks=marks[name], xlabel="gain K [-]", ylabel="iterations [-]",
+                   failed_label=f"not converged in {caps[name]} iterations")
         method = "gradient method ($J^T$)" if name == "gradient" else "Newton's method ($J^{-1}$)"
-        ax.set_title(f"{method}: largest converging gain of the sweep {limit[name]:.3g}",
-                     fontsize=10)
+        ax.set_title(f"{method}: largest converging gain of the sweep "
+                     f"{converged[name][-1].gain:.3g}", fontsize=10)
     figures.append(save_figure(fig, out, "task10_gain_sweep.png"))
 
+    # per method: the largest converging gain of the sweep, its step and the fastest run
+    numbers = {f"{name}_{key}": value for name, ok in converged.items() for key, value in {
+        "measured_limit": float(ok[-1].gain), "sweep_step": float(gains[name][2]),
+        "fewest_iterations": fewest[name].iterations, "gain_of_fewest": float(fewest[name].gain),
+    }.items()}
     return {
-        "gradient_measured_limit": float(limit["gradient"]),
-        "gradient_analytic_bound": float(gradient_marks["analytic bound at the solution"]),
-        "gradient_sweep_step": float(g_gains[2]),
-        "gradient_bound_at_start": float(gradient_marks["bound evaluated at $q_0$"]),
-        "gradient_optimal_gain": float(gradient_marks["optimal gain at the solution"]),
-        "gradient_safe_gain": float(gradient_marks["ik.gradient_safe_gain"]),
-        "gradient_fewest_iterations": fewest["gradient"].iterations,
-        "gradient_gain_of_fewest": float(fewest["gradient"].gain),
+        **numbers,
+        "gradient_analytic_bound": float(marks["gradient"]["analytic bound at the solution"]),
+        "gradient_bound_at_start": float(marks["gradient"]["bound evaluated at $q_0$"]),
+        "gradient_optimal_gain": float(marks["gradient"]["optimal gain at the solution"]),
+        "gradient_safe_gain": float(marks["gradient"]["ik.gradient_safe_gain"]),
         "gradient_solution_deg": np.rad2deg(q_star).tolist(),
-        "newton_measured_limit": float(limit["newton"]),
-        "newton_analytic_bound": float(newton_marks["analytic bound"]),
-        "newton_sweep_step": float(n_gains[2]),
-        "newton_fewest_iterations": fewest["newton"].iterations,
-        "newton_gain_of_fewest": float(fewest["newton"].gain),
+        "newton_analytic_bound": float(marks["newton"]["analytic bound"]),
         "figures": figures,
     }
 

@@ -70,11 +70,9 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, plotting, simulate
-from planar3dof.analysis import hold_summary, self_motion_speed
+from planar3dof import POSITION, Arm, ArmParams, RobotState, analysis, plotting, simulate, taskspace
 from planar3dof.control import ControllerSum, gravity_compensation
 from planar3dof.course import output_dir
-from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import sequence, step
 
 Q_I_DEG = [-60.0, -30.0, 20.0]  # start at rest (the lab's q_i); x_d starts at f(q_i)
@@ -124,38 +122,20 @@ def impedance_torque(state: RobotState, x_d: np.ndarray, K: np.ndarray,
     return tau
 
 
-def impedance_controller(x_d, K, D):
-    """``(t, state) -> tau``: :func:`impedance_torque` towards ``x_d(t)`` (a step sequence)."""
+def impedance_controller(x_d, K, D) -> ControllerSum:
+    """``(t, state) -> tau``: :func:`impedance_torque` towards ``x_d(t)`` (a step sequence), plus
+    gravity compensation (Task 4)."""
 
-    def controller(t, state):
+    def impedance(t, state):
         return impedance_torque(state, x_d(t)[0], K, D)
 
-    controller.switch_times = x_d.switch_times  # the simulation stops at the jumps
-    return controller
+    impedance.switch_times = x_d.switch_times  # the simulation stops at the jumps
+    return ControllerSum(impedance=impedance, gravity=gravity_compensation)
 
 
-# %% Evaluation
-def spring_energy(x, x_d, K) -> np.ndarray:
-    """Energy (N,) in J stored in the Cartesian spring, for positions (N, 2) and targets (N, 2)."""
-    e = x - x_d
-    return 0.5 * np.einsum("ni,ij,nj->n", e, K, e)
-
-
-def hold_numbers(arm, r, x_d, t_a, t_b) -> dict:
-    """Numbers of one hold [t_a, t_b) of the target x_d (analysis.hold_summary), angles in deg."""
-    angles = ("late_joint_travel", "late_phi_travel", "final_q", "final_dq")
-    summary = hold_summary(arm, r, x_d, t_a, t_b, band=0.01)  # settling to 1 % of the step
-    return {"target": np.round(x_d, 6).tolist(), **{f"{k}_deg" if k in angles else k:
-                                                    np.rad2deg(v).tolist() if k in angles else v
-                                                    for k, v in summary.items()}}
-
-
-# %% Simulation and figures
-
-
+# %% Simulation, numbers and figures
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     K, D, q_i = np.diag(K_DIAG), np.diag(D_DIAG), np.deg2rad(Q_I_DEG)
     hold, hold_singular = (1.2, 2.5) if quick else (HOLD, HOLD_SINGULAR)
     targets = np.array([arm.forward_kinematics(q_i)[:2], *TARGETS, SINGULAR_TARGET])
@@ -163,93 +143,72 @@ def main(out_dir=None, quick=False) -> dict:
     x_d = sequence(*(step(a, b, t) for a, b, t in zip(targets[:-1], targets[1:], jumps)))
     t_final = jumps[-1] + hold_singular
     t = np.linspace(0.0, t_final, int(round(200 * t_final)) + 1)
-    controller = ControllerSum(impedance=impedance_controller(x_d, K, D),
-                               gravity=gravity_compensation)
-    r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
-    if not r.success:
-        raise RuntimeError(r.message)
+    r = simulate(arm, impedance_controller(x_d, K, D), q_i, t_final=t_final, t_eval=t,
+                 rtol=1e-9, atol=1e-11)
+    r.ensure_success()
 
-    holds = [hold_numbers(arm, r, x, a, b)  # the last hold runs to the end
+    # one record per hold (the last runs to the end); settling to 1 % of the step, angles in deg
+    holds = [{"target": x.tolist(), **analysis.hold_summary(arm, r, x, a, b, degrees=True)}
              for x, a, b in zip(targets[1:], jumps, [*jumps[1:], np.inf])]
     regular, singular = holds[:-1], holds[-1]
-    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)), m^2
-    v_null = np.abs(self_motion_speed(arm, r.q, r.dq))  # rad/s, moves the joints, not the TCP
+    m = taskspace.manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)), m^2
+    v_null = np.abs(analysis.self_motion_speed(arm, r.q, r.dq))  # rad/s: joints move, TCP not
     x_ref = x_d(r.t)[0]
-    error = np.linalg.norm(r.x[:, :2] - x_ref, axis=1)
-    energy = r.kinetic_energy + spring_energy(r.x[:, :2], x_ref, K)
-    late = error[r.t >= 0.5 * (jumps[-1] + t_final)]  # second half of the last hold
-
-    def listed(key, holds=regular, **style):  # one number per hold, for the titles
-        return plotting.format_numbers([h[key] for h in holds], **style)
+    e = r.x[:, :2] - x_ref  # m, TCP position error
+    energy = r.kinetic_energy + 0.5 * np.einsum("ni,ij,nj->n", e, K, e)  # T + U_K in J
 
     # figure 1: TCP position, error, manipulability
     fig, axes = plotting.task_figure(13, "Translational impedance: three regular targets, then "
                                      "[0, 1.5] m", nrows=3, figsize=(8.6, 8.4))
     plotting.plot_tcp_position(axes[0], r.t, r.x[:, :2], reference=x_ref, reference_label="$x_d$")
     axes[0].set_title(f"TCP position; K = diag{K_DIAG} N/m, D = diag{D_DIAG} N s/m", fontsize=10)
-    plotting.plot_cases(axes[1], r.t, {r"$|x - x_d|$": error}, unit="m", quantity="TCP error",
-                        colors=["k"], log=True, ylim=(1e-5, 2.0), title=f"at the end of holds 1-3: "
-                        f"{listed('final_error', fmt='.2f', scale=1e3)} mm; second half of the "
-                        f"last hold: {1e3 * late.min():.0f} to {1e3 * late.max():.0f} mm")
+    plotting.plot_cases(axes[1], r.t, {r"$|x - x_d|$": np.linalg.norm(e, axis=1)}, unit="m",
+                        quantity="TCP error", colors=["k"], log=True, ylim=(1e-5, 2.0),
+                        title=f"late at [0, 1.5] m up to {1e3 * singular['late_max_error']:.0f} mm")
     plotting.plot_cases(axes[2], r.t, {r"$\sqrt{\det(J_t J_t^T)}$": m}, unit="m$^2$",
                         quantity="manipulability", colors=["k"], ylim=(0.0, None),
-                        title=f"translational manipulability; at the end of holds 1-3: "
-                        f"{listed('final_manipulability', fmt='.2f')} m$^2$, lowest in the last "
-                        f"hold: {singular['min_manipulability']:.3f} m$^2$")
+                        title=f"down to {singular['min_manipulability']:.3f} m$^2$ at [0, 1.5] m")
     plotting.mark_times(axes, jumps)
     figures = [plotting.save_figure(fig, out, "task13_translational_impedance.png")]
 
     # figure 2: the arm at the end of each hold, and the TCP near [0, 1.5] m
     fig, axes = plotting.task_figure(13, "The arm at the end of each hold; the TCP near [0, 1.5] "
                                      "m", ncols=2, figsize=(12.0, 5.8), sharex=False)
-    ends = [np.deg2rad(h["final_q_deg"]) for h in holds]
+    ends = np.deg2rad([h["final_q_deg"] for h in holds])
+    errors = plotting.format_numbers([h["final_error"] for h in holds], ".1f", scale=1e3)
     labels = ["start $q_i$", "end of holds 1-3", *[None] * (len(ends) - 2), "end of the last hold"]
-    errors = listed("final_error", holds, fmt=".1f", scale=1e3)
     plotting.plot_configurations(axes[0], arm, [q_i, *ends], labels=labels, boundary=True,
                                  colors=[*[None] * len(ends), plotting.CARTESIAN_COLORS[0]],
                                  targets=targets[1:], target_label="targets 1-4",
                                  title=f"end of each hold; errors {errors} mm")
     zoom = r.t >= jumps[-1] + 0.5
-    closest = 1e3 * np.linalg.norm(r.x[zoom, :2] - targets[-1], axis=1).min()
     plotting.plot_tcp_trace(axes[1], r.t[zoom], r.x[zoom], target=targets[-1], arm=arm,
-                            target_label="target 4", title=f"TCP from {jumps[-1] + 0.5:g} s on "
-                            f"(zoom, mm); closest to target 4: {closest:.1f} mm")
+                            target_label="target 4", title=f"TCP from {jumps[-1] + 0.5:g} s on")
     figures.append(plotting.save_figure(fig, out, "task13_arm.png"))
 
     # figure 3: the motion nobody controls
     fig, axes = plotting.task_figure(13, "The motion the translational impedance leaves free",
                                      nrows=4, figsize=(8.6, 10.4))
     plotting.plot_joint_angles(axes[0], r.t, r.q)
-    axes[0].set_title("joint angles; in the second half of holds 1-3 a joint travels up to "
+    axes[0].set_title("joint angles; late in holds 1-3 a joint travels up to "
                       f"{max(h['late_joint_travel_deg'] for h in regular):.0f} deg", fontsize=10)
-    orange, pink = plotting.CARTESIAN_COLORS[0], plotting.CARTESIAN_COLORS[2]
-    plotting.plot_cases(axes[1], r.t, {r"$\varphi$": np.rad2deg(r.x[:, 2])}, unit="deg",
-                        quantity=r"TCP orientation $\varphi$", colors=[pink],
-                        title=r"TCP orientation $\varphi$, which the controller leaves free")
-    speeds = {r"nullspace part of $\dot q$ [rad/s]": v_null,
+    plotting.plot_tcp_orientation(axes[1], r.t, r.x[:, 2])  # nothing controls it
+    speeds = {r"$\dot q$ in the nullspace of $J_t$ [rad/s]": v_null,
               r"TCP speed $|\dot x|$ [m/s]": np.linalg.norm(r.dx[:, :2], axis=1)}
-    plotting.plot_cases(axes[2], r.t, speeds, unit="rad/s or m/s", quantity="speed",
-                        colors=["k", orange], log=True, ylim=(1e-5, None), title=r"joint speed in"
-                        r" the nullspace of $J_t$ (does not move the TCP), and the TCP speed")
-    friction = " and by joint friction" if any(FRICTION) else " alone (no friction)"
-    plotting.plot_cases(axes[3], r.t, {"$T + U_K$": energy}, unit="J", quantity="energy",
-                        colors=["k"], log=True, title="kinetic + spring energy; taken out by the "
-                        "damper on the TCP velocity" + friction)
+    plotting.plot_cases(axes[2], r.t, speeds, unit="rad/s or m/s", quantity="speed", log=True,
+                        colors=["k", plotting.CARTESIAN_COLORS[0]], ylim=(1e-5, None))
+    plotting.plot_cases(axes[3], r.t, {"$T + U_K$": energy}, unit="J", quantity="energy", log=True,
+                        colors=["k"], title="kinetic + spring energy, drained only by damping")
     plotting.mark_times(axes, jumps)
     figures.append(plotting.save_figure(fig, out, "task13_nullspace_motion.png"))
 
     return {
-        "success": bool(r.success),
-        "message": r.message,
-        "K": K.tolist(),  # N/m
-        "D": D.tolist(),  # N s/m
-        "jump_times": jumps.tolist(),  # s
-        "regular": regular,  # one dict per regular target (units in analysis.hold_summary)
-        "singular": singular,  # the hold at [0, 1.5] m
+        "success": bool(r.success), "message": r.message, "jump_times": jumps.tolist(),  # s
+        "K": K.tolist(), "D": D.tolist(),  # N/m, N s/m
+        "regular": regular, "singular": singular,  # per hold (units in analysis.hold_summary)
         "singular_final_nullspace_speed": float(v_null[-1]),  # rad/s
         "energy_at_last_jump": float(energy[r.t >= jumps[-1]][0]),  # J, T + U_K just after it
-        "energy_end": float(energy[-1]),  # J
-        "peak_torque": float(np.abs(r.tau).max()),  # N m
+        "energy_end": float(energy[-1]), "peak_torque": float(np.abs(r.tau).max()),  # J, N m
         "figures": figures,
     }
 

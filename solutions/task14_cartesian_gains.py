@@ -70,7 +70,7 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, ik, plotting, simulate
+from planar3dof import Arm, ArmParams, RobotState, ik, plotting, simulate_cases
 from planar3dof.analysis import linearize, modes, self_motion_speed, step_summary
 from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
 from planar3dof.course import output_dir
@@ -113,17 +113,7 @@ def task_modes(arm, controller, q):
     """
     m = modes(linearize(arm, controller, q))
     keep = np.isfinite(m.frequency) & (m.frequency > 1e-3)
-    if keep.sum() != 2:
-        raise RuntimeError(f"expected two TCP modes, got frequencies {m.frequency}")
     return m.frequency[keep], m.damping[keep]
-
-
-def rest_configuration(arm, x_d, q) -> np.ndarray:
-    """The configuration at rest on x_d (TCP position) with the orientation phi of q."""
-    result = ik.newton(arm, [x_d[0], x_d[1], float(np.sum(q))], q, tol=1e-13)
-    if not result.success:
-        raise RuntimeError(f"no rest configuration at {x_d} near {q}: {result.reason}")
-    return result.q
 
 
 def case_summary(arm, r, x0, x_d, K, D) -> dict:
@@ -131,20 +121,19 @@ def case_summary(arm, r, x0, x_d, K, D) -> dict:
 
     analysis.step_summary: overshoot along the step and per coordinate (fractions),
     2 % settling times in s (of |x - x_d| and per coordinate), final error and
-    largest deviation from the straight path in m.
+    largest deviation from the straight path in m. The rest configuration is the one
+    on x_d with the TCP orientation phi where the run ended (Newton's method).
     """
-    q_rest = rest_configuration(arm, x_d, r.q[-1])
+    q_rest = ik.newton(arm, [*x_d, np.sum(r.q[-1])], r.q[-1], tol=1e-13).q
     frequency, damping = task_modes(arm, make_controller(x_d, K, D), q_rest)
     return {
-        "K": np.diag(K).tolist(),  # N/m, the diagonal of K (x, y)
-        "D": np.diag(D).tolist(),  # N s/m, the diagonal of D
+        "K": np.diag(K).tolist(), "D": np.diag(D).tolist(),  # N/m, N s/m: the diagonals (x, y)
         **step_summary(r, x0, x_d),
         "peak_torque": float(np.abs(r.tau_parts["impedance"]).max()),  # N m
         # the joint motion that does not move the TCP (Task 13), at the end
         "final_nullspace_speed": float(abs(self_motion_speed(arm, r.q[-1:], r.dq[-1:])[0])),
         "rest_q_deg": np.rad2deg(q_rest).tolist(),  # deg, linearised here
-        "mode_frequencies": frequency.tolist(),  # rad/s, the TCP's two modes
-        "mode_damping": damping.tolist(),  # damping factors, same order
+        "mode_frequencies": frequency.tolist(), "mode_damping": damping.tolist(),  # rad/s, -
     }
 
 
@@ -157,106 +146,71 @@ def self_motion_sweep(arm, x_d, K, D, phi):
     (2 branches, len(phi), 2), NaN where phi is out of reach.
     """
     controller = make_controller(x_d, K, D)
-    damping = np.full((2, len(phi), 2), np.nan)
-    inertia = np.full((2, len(phi), 2), np.nan)
+    damping, inertia = np.full((2, len(phi), 2), np.nan), np.full((2, len(phi), 2), np.nan)
     for k, angle in enumerate(phi):
-        for branch, q in enumerate(ik.solutions(arm, [x_d[0], x_d[1], angle])):
+        for branch, q in enumerate(ik.solutions(arm, [*x_d, angle])):
             damping[branch, k] = task_modes(arm, controller, q)[1]
-            inertia[branch, k] = np.linalg.eigvalsh(RobotState(arm, q, np.zeros(3))
-                                                    .position.Lambda)
+            inertia[branch, k] = np.linalg.eigvalsh(RobotState(arm, q, np.zeros(3)).position.Lambda)
     return damping, inertia
 
 
 # %% Simulation and figures
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
     x0 = arm.forward_kinematics(q0)[:2]
-    x_d = x0 + np.asarray(STEP)
-    t_final = 2.0 if quick else T_FINAL
+    x_d, t_final = x0 + np.asarray(STEP), 2.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int(round(400 * t_final)) + 1)
-
-    runs, numbers = {}, {}
-    for name, (k_diag, d_diag, _) in CASES.items():
-        K, D = np.diag(k_diag), np.diag(d_diag)
-        r = simulate(arm, make_controller(x_d, K, D), q0, t_final=t_final, t_eval=t,
-                     rtol=1e-9, atol=1e-11)
-        if not r.success:
-            raise RuntimeError(f"{name}: {r.message}")
-        miss = float(np.linalg.norm(r.x[-1, :2] - x_d))
-        if miss > 0.1 * np.linalg.norm(STEP):
-            raise RuntimeError(f"{name}: the TCP ended {miss:.3f} m from x_d, more than 10 % of "
-                               "the step: these gains do not settle within T_FINAL (CASES)")
-        runs[name] = r
-        numbers[name] = case_summary(arm, r, x0, x_d, K, D)
+    gains = {name: (np.diag(k), np.diag(d)) for name, (k, d, _) in CASES.items()}  # K, D
+    runs = simulate_cases(arm, {name: make_controller(x_d, K, D) for name, (K, D) in gains.items()},
+                          q0, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
+    numbers = {name: case_summary(arm, r, x0, x_d, *gains[name]) for name, r in runs.items()}
 
     # figure 1: TCP position over time, one row per study, x left and y right
     fig, axes = plotting.task_figure(14, "TCP position after a step of $x_d$, for several K and "
                                      "D", nrows=3, ncols=2, figsize=(14.0, 9.0))
     for row, (study, names) in enumerate(ROWS.items()):
         for col, coordinate in enumerate("xy"):
-            cases = {f"{name}:\nK = {_gains(CASES[name][0])} N/m, D = {_gains(CASES[name][1])} "
-                     "N s/m": runs[name].x[:, col] for name in names}
-            plotting.plot_cases(axes[row, col], t, cases | {"target": np.full(len(t), x_d[col])},
-                                unit="m", quantity=f"TCP {coordinate}", legend="outside" if col
-                                else None, colors=[*(CASES[name][2] for name in names), "0.4"],
-                                styles={"target": {"ls": "--", "lw": 1.2, "zorder": 0}},
+            cases = {f"{name}:\nK = diag{CASES[name][0]} N/m,\nD = diag{CASES[name][1]} N s/m":
+                     runs[name].x[:, col] for name in names}
+            plotting.plot_cases(axes[row, col], t, cases, unit="m", quantity=f"TCP {coordinate}",
+                                colors=[CASES[name][2] for name in names], levels={"target":
+                                x_d[col]}, legend="outside" if col else None,
                                 title=f"{study}: TCP {coordinate}")
     figures = [plotting.save_figure(fig, out, "task14_cartesian_gains.png")]
 
     # figure 2: damping factors and Cartesian inertia at rest at x_d along the self-motion
-    step_deg = 4.0 * SWEEP_PHI_STEP_DEG if quick else SWEEP_PHI_STEP_DEG
-    phi = np.deg2rad(np.arange(-180.0, 180.0, step_deg))
-    reference = CASES["reference"]  # the gains of the sweep
-    sweep, inertia = self_motion_sweep(arm, x_d, np.diag(reference[0]), np.diag(reference[1]), phi)
+    phi = np.deg2rad(np.arange(-180.0, 180.0, SWEEP_PHI_STEP_DEG * (4.0 if quick else 1.0)))
+    sweep, inertia = self_motion_sweep(arm, x_d, *gains["reference"], phi)
     reachable = np.isfinite(sweep[0, :, 0])
     phi_deg = np.rad2deg(phi)[reachable]
     fig, axes = plotting.task_figure(14, "One constant D, many damping factors: the loop at rest "
-                                     "at $x_d$, reference gains", ncols=2, figsize=(12.0, 4.9),
-                                     sharex=False)
-    orange = plotting.CARTESIAN_COLORS[0]
-    panels = ((sweep, ["slow mode", "fast mode"], "-", r"damping factor $\zeta$", f"K = "
-               f"{_gains(reference[0])} N/m, D = {_gains(reference[1])} N s/m; dotted: critical "
-               "damping"), (inertia[..., ::-1], ["heavy direction", "light direction"], "kg",
-                            r"eigenvalues of $\Lambda(q)$", "Cartesian inertia of the TCP"))
-    for ax, (values, names, unit, quantity, title) in zip(axes, panels):
+                                     "at $x_d$ (reference gains)", ncols=2, figsize=(12.0, 4.9))
+    axes[0].plot([np.sum(numbers["reference"]["rest_q_deg"])] * 2, numbers["reference"][
+        "mode_damping"], "o", color="0.3", ms=7, label="where the reference run ended")
+    panels = {r"damping factor $\zeta$": (sweep, ["slow mode", "fast mode"], "-"),
+              r"eigenvalues of $\Lambda(q)$": (inertia[..., ::-1], ["heavy", "light"], "kg")}
+    for ax, (quantity, (values, names, unit)), top in zip(axes, panels.items(), (0.9, 0.8)):
         cases = {f"{name}, elbow {elbow}": values[b, reachable, i]
                  for b, elbow in enumerate(("up", "down")) for i, name in enumerate(names)}
         plotting.plot_cases(ax, phi_deg, cases, unit=unit, quantity=quantity, legend=None,
-                            colors=["k", orange] * 2, ylim=(0.0, None),
-                            styles={k: {"ls": "--"} for k in cases if "down" in k}, title=title,
+                            colors=["k", plotting.CARTESIAN_COLORS[0]] * 2, ylim=(0.0, None),
+                            styles={k: "--" for k in cases if "down" in k}, levels={
+                                "critical damping": 1.0} if unit == "-" else None,
                             xlabel=r"TCP orientation $\varphi$ of the configuration at $x_d$ [deg]")
-    rest = numbers["reference"]
-    axes[0].plot([np.sum(rest["rest_q_deg"])] * 2, rest["mode_damping"], "o", color="0.3", ms=7,
-                 label="where the reference run ended")
-    axes[0].axhline(1.0, color="0.5", lw=0.8, ls=":")
-    for ax, top in zip(axes, (0.9, 0.8)):
         ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(0.0, top))
     figures.append(plotting.save_figure(fig, out, "task14_damping_factors.png"))
 
-    slow, fast = (sweep[..., i][np.isfinite(sweep[..., i])] for i in (0, 1))
-    light, heavy = (inertia[..., i][np.isfinite(inertia[..., i])] for i in (0, 1))
+    ranges = {"reference_slow_mode_damping": sweep[..., 0], "reference_fast_mode_damping":
+              sweep[..., 1], "light_inertia": inertia[..., 0], "heavy_inertia": inertia[..., 1]}
     return {
-        "x0": x0.tolist(),  # m
-        "x_d": x_d.tolist(),  # m
-        "cases": numbers,
-        "sweep_phi_deg": phi_deg.tolist(),  # deg
+        "x0": x0.tolist(), "x_d": x_d.tolist(), "sweep_phi_deg": phi_deg.tolist(),  # m, m, deg
         "sweep_damping": sweep[:, reachable].round(6).tolist(),  # [branch][phi][slow, fast]
         "sweep_inertia": inertia[:, reachable].round(6).tolist(),  # kg, [branch][phi][light, heavy]
-        "reference_slow_mode_damping_range": [float(slow.min()), float(slow.max())],
-        "reference_fast_mode_damping_range": [float(fast.min()), float(fast.max())],
-        "heavy_inertia_range": [float(heavy.min()), float(heavy.max())],  # kg
-        "light_inertia_range": [float(light.min()), float(light.max())],  # kg
-        "figures": figures,
+        # [min, max] over the sweep (inertia in kg)
+        **{f"{key}_range": [float(np.nanmin(a)), float(np.nanmax(a))] for key, a in ranges.items()},
+        "cases": numbers, "figures": figures,
     }
-
-
-def _gains(diagonal) -> str:
-    a, b = diagonal
-    return f"{a:g}" if a == b else f"diag({a:g}, {b:g})"
 
 
 if __name__ == "__main__":

@@ -28,11 +28,12 @@ What the figures and numbers show, and why (numbers of the full run):
 * Without nullspace damping the self-motion goes on: with gravity compensated
   there is no potential along the self-motion, and the task damper only sees
   TCP velocities, so the kinetic energy stays in it (99.9 % after 2.5 s,
-  ``cases.kinetic_energy_ratio_end_start``). The speed v changes (from 1 to
-  about 0.7 rad/s, ``cases.self_motion_speed_end``) because the inertia felt
-  along n changes with the configuration; the joints swing by 50 to 100 deg
-  (``cases.joint_travel_deg``) while the TCP stays within 0.2 mm of the
-  target (``cases.max_tcp_deviation``; figure 1).
+  ``cases.kinetic_energy_ratio_end_start``). The speed v, 1 rad/s at the
+  start, changes to about 0.71 rad/s at the end (``cases.self_motion_speed_end``)
+  because the inertia felt along n changes with the configuration; the
+  joints swing by about 51, 103 and 60 deg (``cases.joint_travel_deg``)
+  while the TCP deviates from the target by about 0.18 mm at the most
+  (``cases.max_tcp_deviation``; figure 1).
 * With nullspace damping the self-motion decays exponentially, to 5 % in about
   0.39 s (``cases.decay_time``) and to about 1e-9 rad/s at the end. For the
   dynamically consistent projector the closed loop linearised at q0
@@ -73,10 +74,8 @@ What the figures and numbers show, and why (numbers of the full run):
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, analysis, plotting, simulate
-from planar3dof.control import ControllerSum, TranslationalImpedance, gravity_compensation
+from planar3dof import Arm, ArmParams, analysis, control, plotting, simulate_cases, trajectory
 from planar3dof.course import output_dir
-from planar3dof.trajectory import minimum_jerk
 
 Q0_DEG = [20.0, 60.0, 45.0]  # start configuration; its TCP position is the target
 SELF_MOTION_SPEED = 1.0  # rad/s, initial joint speed along the self-motion direction n
@@ -139,7 +138,7 @@ def nullspace_damping(D_n: np.ndarray, kind: str):
     return lambda t, state: nullspace_damping_torque(state, D_n, kind)
 
 
-def closed_loop(x_d, projector) -> ControllerSum:
+def closed_loop(x_d, projector) -> control.ControllerSum:
     """The controller of one case: ``(t, state) -> tau``, holding the TCP on ``x_d`` (m).
 
     The translational impedance of Task 13 (K_T, D_T) and gravity compensation, plus the
@@ -147,24 +146,22 @@ def closed_loop(x_d, projector) -> ControllerSum:
     ``projector`` is None.
     """
     # BEGIN SOLUTION (Problem 2.5.3) the nullspace damping in the loop, next to the impedance
-    # HINT: a ControllerSum of named parts: the library's TranslationalImpedance(K, D, x_d)
-    # HINT: (your law of Task 13), gravity_compensation, and your nullspace_damping(...) as
-    # HINT: "nullspace" (the evaluation reads tau_parts["nullspace"])
-    parts = {"impedance": TranslationalImpedance(K_T, D_T, x_d), "gravity": gravity_compensation}
+    # HINT: a control.ControllerSum of named parts: control.TranslationalImpedance(K, D, x_d)
+    # HINT: (your law of Task 13), control.gravity_compensation, and your nullspace_damping(...)
+    # HINT: as "nullspace" (the evaluation reads tau_parts["nullspace"])
+    parts = {"impedance": control.TranslationalImpedance(K_T, D_T, x_d),
+             "gravity": control.gravity_compensation}
     if projector is not None:
         parts["nullspace"] = nullspace_damping(D_N * np.eye(3), projector)
     # END SOLUTION
-    return ControllerSum(**parts)
+    return control.ControllerSum(**parts)
 
 
 # %% Simulation and figures
 def run(arm, x_d, q0, dq0, t):
     """Simulate every case; a dict name -> SimulationResult (all on the grid ``t``)."""
-    runs = {name: simulate(arm, closed_loop(x_d, projector), q0, dq0, t[-1], t_eval=t,
-                           rtol=1e-8, atol=1e-10) for name, projector in CASES.items()}
-    for name in (name for name, r in runs.items() if not r.success):
-        raise RuntimeError(f"{name}: {runs[name].message}")
-    return runs
+    return simulate_cases(arm, {name: closed_loop(x_d, projector) for name, projector in
+                                CASES.items()}, q0, dq0, t[-1], t_eval=t, rtol=1e-8, atol=1e-10)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -179,74 +176,58 @@ def main(out_dir=None, quick=False) -> dict:
     # scenario 1: pure self-motion at the start, the target fixed; scenario 2: from rest, the
     # target moves (how far is each TCP path from that of the arm without nullspace damping?)
     runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t)
-    x_d = minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
+    x_d = trajectory.minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
     moving = run(arm, x_d, q0, np.zeros(3), t2)
     # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
     A = {name: analysis.linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}
     inertia_along_n = float(n0 @ arm.mass_matrix(q0) @ n0)  # kg m^2
     cases, curves = {}, {}
-    for name, r in runs.items():
-        m = moving[name]
-        speed, moving_speed = (analysis.self_motion_speed(arm, s.q, s.dq) for s in (r, m))
+    for (name, r), m in zip(runs.items(), moving.values()):
+        speed = analysis.self_motion_speed(arm, r.q, r.dq)
         # |J_t M^-1 tau_n| (m/s^2) and |(J_t^+)^T tau_n| (N): what tau_n does to the TCP
-        (acc, force), (moving_acc, moving_force) = (analysis.tcp_disturbance(
+        (acc, force), (_, moving_force) = (analysis.tcp_disturbance(
             arm, s.q, s.tau_parts.get("nullspace", 0.0 * s.tau)) for s in (r, m))
         curves[name] = {"speed": speed, "deviation": np.linalg.norm(r.x[:, :2] - x0, axis=1),
                         "acceleration": acc, "path_difference": np.linalg.norm(
                             m.x[:, :2] - moving["no nullspace damping"].x[:, :2], axis=1)}
-        deviation, rate_n = curves[name]["deviation"], (
-            analysis.eigenvalue_along(A[name], n0) if CASES[name] else 0.0)  # m, 1/s
+        rate_n = analysis.eigenvalue_along(A[name], n0) if CASES[name] else 0.0  # 1/s
         cases[name] = {
-            "max_tcp_deviation": float(deviation.max()),  # m
-            "final_tcp_deviation": float(deviation[-1]),  # m
-            "self_motion_speed_start": float(speed[0]), "self_motion_speed_end": float(speed[-1]),
+            "max_tcp_deviation": float(curves[name]["deviation"].max()),  # m
+            "self_motion_speed_end": float(speed[-1]),  # rad/s
             "speed_ratio_end_start": float(abs(speed[-1] / speed[0])),
             "kinetic_energy_ratio_end_start": float(r.kinetic_energy[-1] / r.kinetic_energy[0]),
             "decay_time": analysis.decay_time(t, speed, DECAY_LEVEL),  # s, None if not reached
             "max_tcp_acceleration_from_tau_n": float(acc.max()),  # m/s^2
             "max_static_force_of_tau_n": float(force.max()),  # N
-            "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),  # deg per joint
-            "linearised_rate": rate_n,
+            "linearised_rate": rate_n, "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),
             "task_eigenvalue_shift": analysis.eigenvalue_shift(A[name], A["no nullspace damping"]),
-            **({"linearised_decay_time": float(np.log(DECAY_LEVEL) / rate_n)}  # s, to 5 %
-               if rate_n < 0.0 else {}),
             "moving_max_path_difference": float(curves[name]["path_difference"].max()),  # m
-            "moving_max_tracking_error": float(np.linalg.norm(m.x[:, :2] - x_d(t2)[0],
-                                                              axis=1).max()),  # m
-            "moving_final_self_motion_speed": float(moving_speed[-1]),  # rad/s
-            "moving_max_tcp_acceleration_from_tau_n": float(moving_acc.max()),  # m/s^2
             "moving_max_static_force_of_tau_n": float(moving_force.max()),  # N
         }
-    return {"cases": cases,
-            "inertia_along_n": inertia_along_n,  # kg m^2, n^T M(q0) n
+    return {"cases": cases, "inertia_along_n": inertia_along_n,  # kg m^2, n^T M(q0) n
             "predicted_rate": -D_N / inertia_along_n,  # 1/s, -D_n / (n^T M n)
-            "target": x0.tolist(),  # m
             "figures": [_figure_self_motion(out, arm, runs, cases, curves, t, x0),
                         _figure_tcp(out, curves, t, t2)]}
 
 
 def _figure_self_motion(out, arm, runs, cases, curves, t, x0):
-    fig, axes = plotting.task_figure(15, "Self-motion with the TCP held: without and with "
-                                     "nullspace damping", nrows=2, ncols=2, figsize=(12.0, 8.6),
-                                     sharex=False)
-    for ax, name, title in zip(axes[0], ("no nullspace damping", "dynamically consistent"), (
-            "no nullspace damping: the self-motion goes on",
-            "dynamically consistent nullspace damping: it stops")):
-        plotting.plot_stroboscopic(ax, arm, runs[name].q, n=10, t=t, target=x0)
-        ax.set_title(title, fontsize=10)
-    dc, linear = cases["dynamically consistent"], "linearised loop (dyn. consistent)"
+    fig, axes = plotting.task_figure(15, "Nullspace damping of the self-motion, the TCP held",
+                                     nrows=2, ncols=2, figsize=(12.0, 8.6), sharex=False)
+    for ax, name, end in zip(axes[0], ("no nullspace damping", "dynamically consistent"),
+                             ("goes on", "stops")):
+        plotting.plot_stroboscopic(ax, arm, runs[name].q, n=10, t=t, target=x0,
+                                   title=f"{name}: the self-motion {end}")
+    dc, linear = "dynamically consistent", "linearised loop (dyn. consistent)"
     speeds = {name: np.abs(c["speed"]) for name, c in curves.items()}
-    speeds[linear] = abs(dc["self_motion_speed_start"]) * np.exp(dc["linearised_rate"] * t)
-    plotting.plot_cases(axes[1, 0], t, speeds, unit="rad/s", colors={**COLORS, linear: "k"},
-                        quantity=r"self-motion speed $|n^T \dot q|$",
-                        styles={"unprojected": {"ls": ":"}, linear: {"ls": "--", "lw": 1.0}},
-                        log=True, floor=1e-16, ylim=(1e-6, 5.0), legend="center right",
-                        title=f"decays with $D_n$ = {D_N:g} N m s/rad, persists without")
+    speeds[linear] = abs(curves[dc]["speed"][0]) * np.exp(cases[dc]["linearised_rate"] * t)
+    plotting.plot_cases(axes[1, 0], t, speeds, unit="rad/s", colors=[*COLORS.values(), "k"],
+                        quantity=r"self-motion speed $|n^T \dot q|$", log=True, floor=1e-16,
+                        styles=[None, None, None, ":", {"ls": "--", "lw": 1.0}], ylim=(1e-6, 5.0),
+                        legend="center right", title=f"with $D_n$ = {D_N:g} N m s/rad")
     plotting.plot_joint_angles(axes[1, 1], t, runs["no nullspace damping"].q,
                                reference=runs["dynamically consistent"].q,
                                reference_label="dyn. consistent damping")
-    axes[1, 1].set_title("joint angles: solid without nullspace damping, dashed with it",
-                         fontsize=10)
+    axes[1, 1].set_title("joint angles: solid without nullspace damping", fontsize=10)
     return plotting.save_figure(fig, out, "task15_self_motion.png")
 
 
@@ -254,10 +235,9 @@ def _figure_tcp(out, curves, t, t2):
     fig, axes = plotting.task_figure(15, "How much the nullspace term disturbs the TCP", nrows=3,
                                      figsize=(9.0, 9.6), sharex=False)
     damped = [name for name in CASES if CASES[name] is not None]
-    floor = 1e-7  # mm: below this the deviation is integration noise (atol 1e-10)
     plotting.plot_cases(axes[0], t, {n: c["deviation"] * 1e3 for n, c in curves.items()},
                         unit="mm", quantity=r"$|x_t - x_d|$", colors=COLORS, log=True,
-                        floor=floor, ylim=(floor, 5.0), title="self-motion scenario: TCP "
+                        floor=1e-7, ylim=(1e-7, 5.0), title="self-motion scenario: TCP "
                         "deviation from the fixed target (floor: integration accuracy)")
     plotting.plot_cases(axes[1], t, {n: curves[n]["acceleration"] for n in damped},
                         unit="m/s$^2$", quantity=r"$|J_t M^{-1} \tau_n|$", colors=COLORS,

@@ -27,8 +27,9 @@ What the figures and numbers show, and why (numbers of the full run):
   cheapest for its inertia. The elbow closes to about 180 deg, the wrist
   straightens and the whole arm turns: at the end of the move in and during
   the pause all three links lie nearly on one line through the base, and m
-  drops to about 0.004 m^2, under 2 % of M0 (``min_manipulability_off``,
-  ``fold.min_over_m0``). Nothing in the controller watches m. On the way in
+  drops to about 0.004 m^2 (``min_manipulability_off``), under 2 % of M0
+  (``fold.min_over_m0``: 0.017, against 0.78 with the avoidance). Nothing in
+  the controller watches m. On the way in
   the Cartesian error stays near 1 cm, as with the avoidance
   (``fold.max_error_in``). The trouble comes on the way back: the target now moves along
   the line of the folded links, the one direction in which the TCP cannot
@@ -37,7 +38,7 @@ What the figures and numbers show, and why (numbers of the full run):
   to tip it out of the line; it then swings round through large joint angles,
   and the Cartesian error peaks at about 25 cm (``max_error_out_off``).
 * Scenario 1, avoidance on: the avoidance torque keeps the wrist bent while
-  the elbow folds, and m stays above about 0.2 m^2 (about 0.8 M0,
+  the elbow folds, and m goes down only to about 0.2 m^2 (about 0.8 M0,
   ``min_manipulability_on``, ``min_fraction_of_m0_on``: the potential only
   starts to push below M0, and the target keeps pulling the arm in). The
   return is tracked with an error of about 1.3 cm (``max_error_out_on``), and
@@ -65,11 +66,13 @@ What the figures and numbers show, and why (numbers of the full run):
   arm the spring again has almost no effect, so the radial motion of the TCP
   is hardly damped: the arm keeps swinging to the stretched configuration
   and away from it, the elbow and wrist angles changing sign on the way, m
-  and the Cartesian error (up to about 1 cm, ``boundary.max_error``) going up
-  and down with it. The projected avoidance makes the swing larger, with
-  torques up to about 90 N m on the way (``boundary.max_avoidance_torque``).
-  Only the unprojected avoidance torque keeps m above about 0.8 M0
-  (``boundary.min_over_m0``), and it pays with a steady Cartesian error of
+  and the Cartesian error going up and down with it (``boundary.max_error``:
+  9.3 and 10 mm, and 42 mm in the unprojected run). The projected avoidance
+  makes the swing larger, with torques up to about 90 N m on the way
+  (``boundary.max_avoidance_torque``).
+  Only the unprojected avoidance torque keeps m up, at about 0.8 M0
+  (``boundary.min_over_m0``: 0.0096, 0.0049 and 0.82 for off, projected and
+  unprojected), and it pays with a steady Cartesian error of
   about 2.6 cm (``boundary.final_error``): it works against the spring of the
   task. With the Moore-Penrose projector (a
   run with the same parameters, not part of this script because it is slow)
@@ -80,17 +83,9 @@ What the figures and numbers show, and why (numbers of the full run):
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, simulate
-from planar3dof.control import (
-    ControllerSum,
-    NullspaceDamping,
-    SingularityAvoidance,
-    TranslationalImpedance,
-    gravity_compensation,
-)
+from planar3dof import POSITION, Arm, ArmParams, control, simulate, taskspace
 from planar3dof.course import output_dir
 from planar3dof.plotting import mark_times, plot_cases, plot_stroboscopic, save_figure, task_figure
-from planar3dof.taskspace import POSITION, manipulability
 from planar3dof.trajectory import minimum_jerk, sequence
 
 Q0_DEG = [10.0, 60.0, -16.0]  # start at rest; its TCP position is the first target
@@ -110,7 +105,7 @@ COLORS = {"avoidance off": "0.4", "avoidance on": "#0072B2",
 
 
 # %% The complete control law
-def complete_controller(x_d, avoidance: str | None) -> ControllerSum:
+def complete_controller(x_d, avoidance: str | None) -> control.ControllerSum:
     """Impedance, nullspace damping, gravity compensation and (optionally) singularity avoidance.
 
     Parameters
@@ -122,18 +117,17 @@ def complete_controller(x_d, avoidance: str | None) -> ControllerSum:
         "none"), or None to switch the avoidance off.
     """
     # BEGIN SOLUTION (Problem 2.5.7) the complete law: impedance + nullspace terms + gravity
-    # HINT: the library's TranslationalImpedance(K, D, x_d), NullspaceDamping(D_n, projector),
-    # HINT: SingularityAvoidance(k_s, m0, projector) and gravity_compensation, in a dict of
-    # HINT: parts named "impedance", "nullspace_damping", "avoidance" and "gravity"
-    parts = {
-        "impedance": TranslationalImpedance(K_T, D_T, x_d),
-        "nullspace_damping": NullspaceDamping(D_N, NULLSPACE_PROJECTOR),
-        "gravity": gravity_compensation,
-    }
+    # HINT: from the library's control: TranslationalImpedance(K, D, x_d),
+    # HINT: NullspaceDamping(D_n, projector), SingularityAvoidance(k_s, m0, projector) and
+    # HINT: gravity_compensation, in a dict of parts named "impedance", "nullspace_damping",
+    # HINT: "avoidance" and "gravity"
+    parts = {"impedance": control.TranslationalImpedance(K_T, D_T, x_d),
+             "nullspace_damping": control.NullspaceDamping(D_N, NULLSPACE_PROJECTOR),
+             "gravity": control.gravity_compensation}
     if avoidance is not None:
-        parts["avoidance"] = SingularityAvoidance(K_S, M0, avoidance)
+        parts["avoidance"] = control.SingularityAvoidance(K_S, M0, avoidance)
     # END SOLUTION
-    return ControllerSum(**parts)
+    return control.ControllerSum(**parts)
 
 
 # %% Runs and their numbers
@@ -144,47 +138,62 @@ def run(arm, x_d, q0, t_final, avoidance, rate=100.0, rtol=1e-8):
                     rtol=rtol, atol=rtol * 1e-2)
 
 
-def summary(arm, r, x_d, phases=None) -> dict:
+def summary(arm, r, x_d, phases) -> dict:
     """Numbers of one run; ``phases`` maps a name to a time interval for the Cartesian error."""
-    m = manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
+    m = taskspace.manipulability(arm, r.q, POSITION)  # sqrt(det(J_t J_t^T)) in m^2, Task 16
     error = np.linalg.norm(r.x[:, :2] - x_d(r.t)[0], axis=1)  # m
     numbers = {
         "success": bool(r.success), "message": r.message, "t_end": float(r.t[-1]),  # s
-        "min_manipulability": float(m.min()), "min_over_m0": float(m.min() / M0),  # m^2, -
-        "final_manipulability": float(m[-1]),  # m^2
+        "min_manipulability": float(m.min()), "final_manipulability": float(m[-1]),  # m^2
+        "min_over_m0": float(m.min() / M0),
         "max_error": float(error.max()), "final_error": float(error[-1]),  # m
         "final_q_deg": np.rad2deg(r.q[-1]).round(2).tolist(),
+        # N m, the largest avoidance torque on any joint
         "max_avoidance_torque": float(np.abs(r.tau_parts.get("avoidance", 0.0 * r.tau)).max()),
-    }  # N m
-    for name, (a, b) in (phases or {}).items():
-        numbers[f"max_error_{name}"] = float(error[(r.t >= a) & (r.t <= b)].max())  # m
+        **{f"max_error_{name}": float(error[(r.t >= a) & (r.t <= b)].max())  # m
+           for name, (a, b) in phases.items()},
+    }
     return {"run": r, "numbers": numbers, "m": m, "error": error}
 
 
 # %% Simulation and figures
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
-    x0 = arm.forward_kinematics(q0)[:2]
+    x0, rtol = arm.forward_kinematics(q0)[:2], 1e-7 if quick else 1e-8
     # scenario 1: into the shoulder and out, logged at 200 Hz (the dips of m are sharp)
     x_in = R_IN * x0 / np.linalg.norm(x0)
     t_out = T_IN + MOVE + HOLD
     x_d = sequence(minimum_jerk(x0, x_in, T_IN, MOVE), minimum_jerk(x_in, x0, t_out, MOVE))
-    t_final, rtol = t_out + MOVE + HOLD, 1e-7 if quick else 1e-8
+    t_final = t_out + MOVE + HOLD
     fold = {name: summary(arm, run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick
                                    else 200.0, rtol=rtol), x_d,
                           {"in": (0.0, t_out), "out": (t_out, t_final)})
             for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR))}
     # scenario 2: to the workspace boundary (the projected avoidance in the full run only)
-    x_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE)
-    t_b = 2.0 if quick else T_BOUNDARY
+    x_b, t_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE), 2.0 if quick else T_BOUNDARY
     cases = {"avoidance off": None, "avoidance on": PROJECTOR, "avoidance on, unprojected": "none"}
     boundary = {name: summary(arm, run(arm, x_b, q0, t_b, avoidance, rtol=rtol), x_b,
                               {"after_arrival": (T_IN + MOVE, t_b)})
                 for name, avoidance in cases.items() if not (quick and name == "avoidance on")}
 
-    figures = [_figure_fold(out, arm, fold, x_in, t_out), _figure_boundary(out, boundary)]
+    # figure 1: error and manipulability over time (left), the arm on the way in (right)
+    fig, axes = task_figure(17, f"Target into the shoulder ({R_IN:g} m from the base) and out "
+                            "again", nrows=2, ncols=2, figsize=(12.4, 8.4), sharex=False)
+    _error_and_manipulability(axes[:, 0], fold, [T_IN, T_IN + MOVE, t_out, t_out + MOVE], False)
+    for ax, (name, c) in zip(axes[:, 1], fold.items()):
+        shown = c["run"].t <= t_out
+        plot_stroboscopic(ax, arm, c["run"].q[shown], n=7, t=c["run"].t[shown], target=x_in,
+                          title=f"{name}: the move in (min m = "
+                          f"{c['numbers']['min_manipulability']:.3f} m$^2$)")
+    figures = [save_figure(fig, out, "task17_shoulder.png")]
+    # figure 2: the same for the boundary target
+    fig, axes = task_figure(17, f"Target on the workspace boundary, {BOUNDARY_TARGET} m",
+                            nrows=2, figsize=(9.0, 6.6))
+    _error_and_manipulability(axes, boundary, [T_IN, T_IN + MOVE], True,
+                              "; the projected avoidance cannot keep the arm bent")
+    figures.append(save_figure(fig, out, "task17_boundary.png"))
+
     off, on = fold["avoidance off"]["numbers"], fold["avoidance on"]["numbers"]
     return {
         "fold": {name: c["numbers"] for name, c in fold.items()},
@@ -194,48 +203,22 @@ def main(out_dir=None, quick=False) -> dict:
         "min_manipulability_squared_off": off["min_manipulability"] ** 2,  # m^4 = det(J J^T)
         "min_manipulability_squared_on": on["min_manipulability"] ** 2,  # m^4
         "min_fraction_of_m0_on": on["min_over_m0"],
-        "max_error_out_off": off["max_error_out"],  # m
-        "max_error_out_on": on["max_error_out"],  # m
+        "max_error_out_off": off["max_error_out"], "max_error_out_on": on["max_error_out"],  # m
         "turning_point": x_in.tolist(),  # m
         "figures": figures,
     }
 
 
-def _error_and_manipulability(axes, runs, t, log_error, note=""):
-    """The Cartesian error (mm) and the manipulability of every run, over ``t``."""
-    colors, n = [COLORS[name] for name in runs], len(t)
-    plot_cases(axes[0], t, {name: c["error"][:n] * 1e3 for name, c in runs.items()}, unit="mm",
-               quantity=r"$|x_t - x_d|$", colors=colors, log=log_error,
-               ylim=(1e-2, None) if log_error else None, title="Cartesian error"
-               f"{' (log scale)' if log_error else ''}; dotted: start and end of the move(s)")
-    plot_cases(axes[1], t, {**{name: c["m"][:n] for name, c in runs.items()},
-                            f"$m_0$ = {M0:g} m$^2$": np.full(n, M0)}, unit="m$^2$",
-               quantity="manipulability $m$", colors=[*colors, "0.3"], log=True,
-               styles={f"$m_0$ = {M0:g} m$^2$": {"ls": "--", "lw": 1.0}},
-               title=f"manipulability (log scale){note}")
-
-
-def _figure_fold(out, arm, fold, x_in, t_out):
-    fig, axes = task_figure(17, f"Target into the shoulder ({R_IN:g} m from the base) and out "
-                            "again", nrows=2, ncols=2, figsize=(12.4, 8.4), sharex=False)
-    _error_and_manipulability(axes[:, 0], fold, fold["avoidance off"]["run"].t, log_error=False)
-    mark_times(axes[:, 0], [T_IN, T_IN + MOVE, t_out, t_out + MOVE], color="0.75", lw=0.8)
-    for ax, (name, c) in zip(axes[:, 1], fold.items()):
-        shown = c["run"].t <= t_out
-        plot_stroboscopic(ax, arm, c["run"].q[shown], n=7, t=c["run"].t[shown], target=x_in)
-        ax.set_title(f"{name}: the move in (min m = {c['numbers']['min_manipulability']:.3f} "
-                     "m$^2$)", fontsize=10)
-    return save_figure(fig, out, "task17_shoulder.png")
-
-
-def _figure_boundary(out, boundary):
-    fig, axes = task_figure(17, f"Target on the workspace boundary, {BOUNDARY_TARGET} m",
-                            nrows=2, figsize=(9.0, 6.6))
-    t = min((c["run"].t for c in boundary.values()), key=len)
-    _error_and_manipulability(axes, boundary, t, log_error=True,
-                              note="; the projected avoidance cannot keep the arm bent")
-    mark_times(axes, [T_IN, T_IN + MOVE], color="0.75", lw=0.8)
-    return save_figure(fig, out, "task17_boundary.png")
+def _error_and_manipulability(axes, runs, times, log_error, note=""):
+    """The Cartesian error (mm) and the manipulability of every run; dotted lines at ``times``."""
+    t = min((c["run"].t for c in runs.values()), key=len)  # as far as the shortest run went
+    plot_cases(axes[0], t, {name: c["error"][:len(t)] * 1e3 for name, c in runs.items()},
+               unit="mm", quantity=r"$|x_t - x_d|$", colors=COLORS, log=log_error,
+               ylim=(1e-2, None) if log_error else None, title="Cartesian error; dotted: the moves")
+    plot_cases(axes[1], t, {name: c["m"][:len(t)] for name, c in runs.items()}, unit="m$^2$",
+               quantity="manipulability $m$", colors=COLORS, log=True,
+               levels={f"$m_0$ = {M0:g} m$^2$": M0}, title=f"manipulability (log scale){note}")
+    mark_times(axes, times, color="0.75", lw=0.8)
 
 
 if __name__ == "__main__":

@@ -53,7 +53,7 @@ What the figures and numbers show:
   ``move.max_joint2_deg``), far from the singularity q2 = 0.
 * task19_pose_response.png, bottom: the desired orientation is the start
   orientation plus 350 deg (``turn.commanded_turn_deg``). The quaternion
-  error sees a rotation of -10 deg, so the arm turns 10 deg back
+  error sees a rotation of -10 deg, so the arm turns back, by -10 deg
   (``turn.turn_made_deg``, at most 10.3 deg on the way,
   ``turn.largest_excursion_deg``), not 350 deg forward: poses whose angles
   differ by a full turn are the same pose, and the controller treats them so.
@@ -78,17 +78,9 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, plotting, simulate
-from planar3dof.angles import wrap_angle
-from planar3dof.control import ControllerSum, gravity_compensation
+from planar3dof import Arm, angles, control, orientation, plotting, simulate
 from planar3dof.course import output_dir
 from planar3dof.disturbances import Pulse, Pulses, TcpForce
-from planar3dof.orientation import (
-    pose_to_transform,
-    quaternion_from_matrix,
-    rotation_z,
-    transform_inverse,
-)
 
 K_T_DIAG = (800.0, 200.0, 500.0)  # N/m in TCP coordinates: along the tool (x), across (y), z
 K_R_DIAG = (30.0, 30.0, 30.0)  # N m/rad in TCP coordinates (only z acts on the planar arm)
@@ -114,9 +106,10 @@ def offset_transform(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
         Current and desired planar pose [x, y, phi] in m, m, rad.
     """
     # BEGIN SOLUTION (Problem 2.6.2) the transform from the TCP frame to the desired frame
-    # HINT: pose_to_transform gives the 4x4 pose of a frame in the base frame;
-    # HINT: transform_inverse inverts a rigid transform. Compose the two frames.
-    T_e = transform_inverse(pose_to_transform(x)) @ pose_to_transform(x_d)
+    # HINT: orientation.pose_to_transform gives the 4x4 pose of a frame in the base frame;
+    # HINT: orientation.transform_inverse inverts a rigid transform. Compose the two frames.
+    T_e = (orientation.transform_inverse(orientation.pose_to_transform(x))
+           @ orientation.pose_to_transform(x_d))
     # END SOLUTION
     return T_e
 
@@ -138,19 +131,19 @@ def full_impedance_torque(state, x_d: np.ndarray, K_t: np.ndarray, K_r: np.ndarr
     """
     # BEGIN SOLUTION (Problem 2.6.8) springs in TCP coordinates, quaternion error, damping, J^T W
     # HINT: from offset_transform: p_hat = its translation; the rotation error of Task 18 is
-    # HINT: the transpose of its rotation; quaternion_from_matrix gives [eta, eps]
+    # HINT: the transpose of its rotation; orientation.quaternion_from_matrix gives [eta, eps]
     # HINT: TCP coordinates: force f_hat = K_t p_hat; moment = cross(p_hat, f_hat) (the turning
     # HINT: spring axes) + the quaternion spring of Problem 2.6.3 for F_r = -K_r 2 eps
-    # HINT: R = rotation_z(phi) turns both to the base frame; keep the force's x, y and the
-    # HINT: moment's z. D turns to the base frame with the same R and acts on state.dx
+    # HINT: R = orientation.rotation_z(phi) turns both to the base frame; keep the force's x, y
+    # HINT: and the moment's z. D turns to the base frame with the same R and acts on state.dx
     T_e = offset_transform(state.x, x_d)
     p_hat = T_e[:3, 3]
-    q_e = quaternion_from_matrix(T_e[:3, :3].T)
+    q_e = orientation.quaternion_from_matrix(T_e[:3, :3].T)
     eta, eps = q_e[0], q_e[1:]
     f_hat = K_t @ p_hat
     F_r = -K_r @ (2.0 * eps)
     m_hat = np.cross(p_hat, f_hat) + eta * F_r - np.cross(eps, F_r)
-    R = rotation_z(state.x[2])
+    R = orientation.rotation_z(state.x[2])
     force, moment = R @ f_hat, R @ m_hat
     wrench = np.array([force[0], force[1], moment[2]]) - R @ D @ R.T @ state.dx
     tau = state.J.T @ wrench
@@ -159,26 +152,25 @@ def full_impedance_torque(state, x_d: np.ndarray, K_t: np.ndarray, K_r: np.ndarr
 
 
 # %% Scenarios: a pose move, a turn by 350 deg, pushes on the held TCP
-def impedance_controller(x_d, K_t, K_r, D) -> ControllerSum:
+def impedance_controller(x_d, K_t, K_r, D) -> control.ControllerSum:
     """The full impedance of the blank plus gravity compensation: ``(t, state) -> tau``."""
-    return ControllerSum(impedance=lambda t, state: full_impedance_torque(state, x_d, K_t, K_r, D),
-                         gravity=gravity_compensation)
+    return control.ControllerSum(
+        impedance=lambda t, state: full_impedance_torque(state, x_d, K_t, K_r, D),
+        gravity=control.gravity_compensation)
 
 
 def run(arm, x_d, q0, t_final, tau_ext=None):
     """From rest at q0, with the gains of the parameters; a sample every 10 ms."""
     gains = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
-    result = simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final, tau_ext=tau_ext)
-    if not result.success:
-        raise RuntimeError(result.message)
-    return result
+    return simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final,
+                    tau_ext=tau_ext).ensure_success()
 
 
 def pose_errors(result, x_d) -> dict:
     """Final errors (m, deg), range of the elbow angle (deg, away from q2 = 0), peak torque."""
     q2, x = np.rad2deg(result.q[:, 1]), result.x[-1]
     return {"final_position_error": float(np.linalg.norm(x[:2] - x_d[:2])),  # m
-            "final_orientation_error_deg": float(np.rad2deg(abs(wrap_angle(x[2] - x_d[2])))),
+            "final_orientation_error_deg": float(np.rad2deg(abs(angles.wrap_angle(x[2] - x_d[2])))),
             "max_joint2_deg": float(q2.max()), "min_joint2_deg": float(q2.min()),
             "peak_torque": float(np.abs(result.tau).max())}  # N m
 
@@ -202,17 +194,17 @@ def main(out_dir=None, quick=False) -> dict:
     # pushes along, across and diagonal to the tool, given in TCP coordinates
     q_hold = np.deg2rad(Q_HOLD_DEG)
     x_hold = arm.forward_kinematics(q_hold)
-    R_hold = rotation_z(x_hold[2])[:2, :2]
+    R_hold = orientation.rotation_z(x_hold[2])[:2, :2]
     start, length, pause = (0.2, 1.2, 0.4) if quick else PUSH_TIMES
     names = list(PUSH_DIRECTIONS_DEG)[: 2 if quick else None]
-    angles = np.deg2rad([PUSH_DIRECTIONS_DEG[name] for name in names])
-    F_tcp = PUSH * np.column_stack([np.cos(angles), np.sin(angles)])  # one push per row
+    directions = np.deg2rad([PUSH_DIRECTIONS_DEG[name] for name in names])
+    F_tcp = PUSH * np.column_stack([np.cos(directions), np.sin(directions)])  # one push per row
     pushes = Pulses(*[Pulse(start + i * (length + pause), length, R_hold @ F)  # base frame
                       for i, F in enumerate(F_tcp)])
     hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes))
     # the deflection p - p_d in the current TCP frame: [along, across] the tool
-    deflection = np.einsum("nji,nj->ni", rotation_z(hold.x[:, 2])[:, :2, :2],
-                           hold.x[:, :2] - x_hold[:2])
+    R = orientation.rotation_z(hold.x[:, 2])[:, :2, :2]
+    deflection = np.einsum("nji,nj->ni", R, hold.x[:, :2] - x_hold[:2])
     compliance = np.linalg.inv(np.diag(K_T_DIAG)[:2, :2])
     numbers["stiffness"] = {}
     for name, F, push in zip(names, F_tcp, pushes.pulses):
@@ -221,9 +213,7 @@ def main(out_dir=None, quick=False) -> dict:
             "force_tcp": F.round(9).tolist(),  # N, in the TCP frame of the held pose
             "deflection": deflection[k].tolist(),  # m, [along, across] the tool
             # m, K_t^-1 F, with F seen from the TCP frame at that moment
-            "predicted": (compliance @ (rotation_z(hold.x[k, 2])[:2, :2].T @ R_hold @ F)).tolist(),
-            "rotation_deg": float(np.rad2deg(wrap_angle(hold.x[k, 2] - x_hold[2]))),
-            "speed_at_end": float(np.linalg.norm(hold.dx[k, :2]))}  # m/s, ~0: settled
+            "predicted": (compliance @ (R[k].T @ R_hold @ F)).tolist()}
     numbers["hold_pose"] = [*x_hold[:2].round(6).tolist(), float(np.rad2deg(x_hold[2]))]
 
     # figure 1: TCP pose over time
@@ -231,32 +221,23 @@ def main(out_dir=None, quick=False) -> dict:
                                      figsize=(9.6, 7.0))
     plotting.plot_tcp_position(axes[0], move.t, move.x, reference=x_d, orientation=True,
                                reference_label="desired $x_d$")
-    axes[0].set_title(f"pose move: {numbers['move']['orientation_change_deg']:.0f} deg turn and "
-                      f"{np.linalg.norm(x_d[:2] - move.x[0, :2]):.2f} m, $K_t$ = diag("
-                      f"{K_T_DIAG[0]:g}, {K_T_DIAG[1]:g}) N/m in TCP coordinates", fontsize=10)
-    ax, phi_color = axes[1], plotting.CARTESIAN_COLORS[2]
-    made = plotting.plot_errors(ax, turn.t, turned, unit="deg", colors=[phi_color],
-                                labels=[r"$\varphi(t) - \varphi(0)$: the turn made"],
-                                quantity="TCP rotation from the start")
-    ax.axhline(TURN_DEG, color=phi_color, lw=1.3, ls="--",
-               label=rf"commanded: $\varphi_d = \varphi(0) + {TURN_DEG:g}\degree$")
-    same = ax.axhline(TURN_DEG - 360.0, color="0.3", lw=1.2, ls=":",
-                      label=rf"the same pose: $\varphi(0) {TURN_DEG - 360.0:+g}\degree$")
-    ax.legend(loc="center left", fontsize=9)
-    ax.set_ylim(min(TURN_DEG - 360.0, 0.0) - 30.0, max(TURN_DEG, 0.0) + 30.0)
-    ax.set_title(f"desired orientation {TURN_DEG:g} deg from the start: the arm turns "
-                 f"{numbers['turn']['turn_made_deg']:.1f} deg", fontsize=10)
-    plotting.zoom_inset(ax, [*made, same], title="zoom [deg]")
+    axes[0].set_title(f"pose move: $K_t$ = diag({K_T_DIAG[0]:g}, {K_T_DIAG[1]:g}) N/m in TCP "
+                      "coordinates", fontsize=10)
+    made, _, same = plotting.plot_cases(
+        axes[1], turn.t, {r"$\varphi(t) - \varphi(0)$: the turn made": turned}, unit="deg",
+        quantity="TCP rotation from the start", colors=[plotting.CARTESIAN_COLORS[2]],
+        levels={f"commanded: {TURN_DEG:+g}°": TURN_DEG, f"the same pose: {TURN_DEG - 360:+g}°":
+                TURN_DEG - 360.0}, legend="center left", ylim=(TURN_DEG - 390.0, TURN_DEG + 30.0),
+        title=f"desired: {TURN_DEG:g} deg from the start; the arm turns {turned[-1]:.1f} deg")
+    plotting.zoom_inset(axes[1], [made, same], title="zoom [deg]")
     figures = [plotting.save_figure(fig, out, "task19_pose_response.png")]
 
     # figure 2: the arm in the plane
     fig, axes = plotting.task_figure(19, "The two motions in the plane", ncols=2,
                                      figsize=(12.0, 5.2), sharex=False)
-    plotting.plot_stroboscopic(axes[0], arm, move.q, n=8, t=move.t, target=x_d)
-    axes[0].set_title("pose move", fontsize=10)
-    plotting.plot_stroboscopic(axes[1], arm, turn.q, n=6, t=turn.t, target=x_d_turn)
-    axes[1].set_title(f"desired: start {TURN_DEG:+g} deg, the same as {TURN_DEG - 360.0:+g} deg: "
-                      "the arm barely moves", fontsize=10)
+    plotting.plot_stroboscopic(axes[0], arm, move.q, n=8, t=move.t, target=x_d, title="pose move")
+    plotting.plot_stroboscopic(axes[1], arm, turn.q, n=6, t=turn.t, target=x_d_turn,
+                               title=f"desired: start {TURN_DEG:+g} deg: the arm barely moves")
     figures.append(plotting.save_figure(fig, out, "task19_arm_plane.png"))
 
     # figure 3: the stiffness in TCP coordinates
@@ -265,10 +246,8 @@ def main(out_dir=None, quick=False) -> dict:
                                      sharex=False)
     plotting.draw_arm(axes[0], arm, q_hold, frame=False, alpha=0.25)
     plotting.plot_compliance_ellipse(
-        axes[0], x_hold, compliance, PUSH, axis_labels=("tool axis (TCP x)",
-                                                        "across the tool (TCP y)"),
-        label=rf"$K_t^{{-1}} F$ for $|F|$ = {PUSH:g} N, all directions",
-        center_label="desired TCP position")
+        axes[0], x_hold, compliance, PUSH, axis_labels=("tool axis (TCP x)", "across the tool"),
+        label=rf"$K_t^{{-1}} F$ for $|F|$ = {PUSH:g} N", center_label="desired TCP position")
     plotting.plot_push_paths(axes[0], hold.t, hold.x, pushes, labels=[f"push {n}" for n in names])
     axes[0].set_title("zoom on the TCP: path during each push; arrows show the force", fontsize=10)
     axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)
@@ -280,8 +259,6 @@ def main(out_dir=None, quick=False) -> dict:
                          reference_label=r"static $K_t^{-1} F$")
     plotting.mark_intervals(axes[1], [[p.start, p.stop] for p in pushes.pulses], labels=names)
     axes[1].set_ylim(-15.0 * PUSH / min(K_T_DIAG[:2]), 125.0 * PUSH / min(K_T_DIAG[:2]))  # cm
-    axes[1].set_title("grey: push on (diagonal: 45 deg to the tool)", fontsize=10)
-    axes[1].legend(handles=axes[1].get_legend().legend_handles, loc="center right", fontsize=9)
     figures.append(plotting.save_figure(fig, out, "task19_tcp_stiffness.png"))
     return {**numbers, "figures": figures}
 

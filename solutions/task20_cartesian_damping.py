@@ -24,10 +24,10 @@ transposed Jacobian.
 END SOLUTION
 
 The arm starts at rest in the lab's q_i and is sent to a pose up and to the
-right with the TCP turned by 50 deg, on the same elbow branch (``q_d_deg``;
-the square Jacobian of the full pose is singular at q2 = 0, where Lambda does
-not exist). No joint friction: the designed damping is all the damping there
-is.
+right with the TCP turned by 50 deg. Its joint angles q_d are on the same
+elbow branch as q_i (``q_d_deg``; the square Jacobian of the full pose is
+singular at q2 = 0, where Lambda does not exist). No joint friction: the
+designed damping is all the damping there is.
 
 What the figures and numbers show:
 
@@ -47,8 +47,8 @@ What the figures and numbers show:
   diagonalization hits zeta in every mode to rounding
   (``damping_ratio_double_diagonalization``). The factorization is exact
   only where Lambda and K commute; here the slow and the fast mode come out
-  1.4 % below zeta, at 0.690 (``damping_ratio_factorization``; 2 % for small
-  zeta, ``sweep_factorization`` against ``sweep_zeta``), and the error
+  1.4 % below zeta, at 0.690 (``damping_ratio_factorization``; for small
+  zeta 2 % below it; see ``sweep_factorization`` against ``sweep_zeta``), and the error
   vanishes at zeta = 1, where the factorization makes every mode critically
   damped. The middle mode, a motion along the TCP's own x axis (along the
   last link), is on zeta: at this pose that axis is almost an eigenvector of
@@ -77,14 +77,7 @@ What the figures and numbers show:
 # %% Parameters a student may want to change
 import numpy as np
 
-from planar3dof import Arm, ArmParams, RobotState, analysis, ik, plotting, simulate
-from planar3dof.control import (
-    CartesianImpedance,
-    ControllerSum,
-    damping_matrix,
-    gravity_compensation,
-    symmetric_sqrt,
-)
+from planar3dof import Arm, ArmParams, RobotState, analysis, control, ik, plotting, simulate_cases
 from planar3dof.course import output_dir
 from planar3dof.errors import SingularityError
 from planar3dof.orientation import rotation_z
@@ -125,10 +118,10 @@ def cartesian_damping(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray
     (N s/m for x, y; N m s/rad for phi; N s/rad or N s for the couplings).
     """
     # BEGIN SOLUTION (Problem 2.6.6) the square-root-matrix design with Lambda in the place of M
-    # HINT: as in Task 8: symmetric_sqrt of the inertia and of the stiffness, and
+    # HINT: as in Task 8: control.symmetric_sqrt of the inertia and of the stiffness, and
     # HINT: d = 2 zeta sqrt(m) sqrt(k) for one mass, written so that D stays symmetric
-    L1 = symmetric_sqrt(Lam)
-    K1 = symmetric_sqrt(K)
+    L1 = control.symmetric_sqrt(Lam)
+    K1 = control.symmetric_sqrt(K)
     D = zeta * (L1 @ K1 + K1 @ L1)
     # END SOLUTION
     return D
@@ -148,7 +141,7 @@ def damping_torque(J: np.ndarray, D: np.ndarray, dx: np.ndarray) -> np.ndarray:
 
 def double_diagonalization(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
     """The exact alternative to cartesian_damping (modal coordinates of Lam and K)."""
-    return damping_matrix(Lam, K, zeta, method="double_diagonalization")
+    return control.damping_matrix(Lam, K, zeta, method="double_diagonalization")
 
 
 def unit_mass_rule(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
@@ -165,7 +158,7 @@ class DesignedImpedance:
     """
 
     def __init__(self, K_t, K_r, x_d, zeta, design=cartesian_damping):
-        self.springs = CartesianImpedance(K_t, K_r, x_d, D=0.0)
+        self.springs = control.CartesianImpedance(K_t, K_r, x_d, D=0.0)
         self.zeta, self.design = zeta, design
 
     def damping(self, state: RobotState) -> np.ndarray:
@@ -188,10 +181,10 @@ DESIGNS = {"factorization": cartesian_damping, "double_diagonalization": double_
            "unit_mass": unit_mass_rule}
 
 
-def closed_loop(x_d, zeta: float, design: str) -> ControllerSum:
+def closed_loop(x_d, zeta: float, design: str) -> control.ControllerSum:
     """The designed impedance (``design``: a key of DESIGNS) plus gravity compensation."""
-    return ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, DESIGNS[design]),
-                         gravity=gravity_compensation)
+    return control.ControllerSum(impedance=DesignedImpedance(K_T, K_R, x_d, zeta, DESIGNS[design]),
+                                 gravity=control.gravity_compensation)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -202,10 +195,9 @@ def main(out_dir=None, quick=False) -> dict:
     q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)  # on the start's elbow branch
     t_final = 2.0 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
-    runs = {m: simulate(arm, closed_loop(x_d, ZETA, m), q_i, t_final=t_final, t_eval=t,
-                        rtol=1e-9, atol=1e-11) for m in ("factorization", "double_diagonalization")}
-    for method in (m for m, r in runs.items() if not r.success):  # the arm should not get there
-        raise RuntimeError(f"{method}: {runs[method].message} -- check the signs and symmetry of D")
+    runs = simulate_cases(arm, {m: closed_loop(x_d, ZETA, m) for m in ("factorization",
+                                "double_diagonalization")}, q_i, t_final=t_final, t_eval=t,
+                          rtol=1e-9, atol=1e-11)  # a failure: check the signs and symmetry of D
     fact, ddiag = runs.values()
 
     # Lambda at q_d: of the pose (square J) and of the position (2x3 J), and pinv(J)^T M pinv(J)
@@ -214,9 +206,8 @@ def main(out_dir=None, quick=False) -> dict:
     pinv_formula = np.linalg.pinv(J[:2]).T @ M @ np.linalg.pinv(J[:2])
     # D(q) along the factorization run, in base and TCP coordinates, and the exact design's
     states = [RobotState(arm, q, dq) for q, dq in zip(fact.q, fact.dq)]
-    designed = DesignedImpedance(K_T, K_R, x_d, ZETA)
-    exact = DesignedImpedance(K_T, K_R, x_d, ZETA, double_diagonalization)
-    D_t, D_exact = (np.array([c.damping(s) for s in states]) for c in (designed, exact))
+    D_t, D_exact = (np.array([c.damping(s) for s in states]) for c in (DesignedImpedance(
+        K_T, K_R, x_d, ZETA, d) for d in (cartesian_damping, double_diagonalization)))
     P = rotation_z(fact.x[:, 2])  # turns [x, y, phi] quantities from TCP to base coordinates
     D_tcp = np.swapaxes(P, 1, 2) @ D_t @ P
     # damping factors of the loop linearised at rest at q_d, per mode (slowest first)
@@ -227,55 +218,8 @@ def main(out_dir=None, quick=False) -> dict:
                              .damping for z in sweep]) for d in DESIGNS}
     overshoot = {m: analysis.overshoot(r.t, r.x, x_d) for m, r in runs.items()}
 
-    # figure 1: the motion and D(q) along it
-    fig, axes = plotting.task_figure(20, r"Cartesian damping designed from $\Lambda(q)$ for "
-                                     rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
-    lines = plotting.plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x,
-                                       orientation=True, reference_label="double diagonalization")
-    for ax, value, color in zip((axes[0], axes[0], lines[2].axes),
-                                (*x_d[:2], np.rad2deg(x_d[2])), plotting.CARTESIAN_COLORS):
-        ax.axhline(value, color=color, lw=0.8, ls=":")
-    axes[0].get_legend().set_loc("center right")
-    os_fact, os_ddiag = (plotting.format_numbers(o, ".1f", scale=100) for o in overshoot.values())
-    axes[0].set_title(f"TCP pose; solid: factorization, overshoot {os_fact} % (x, y, $\\varphi$)\n"
-                      f"dashed: double diagonalization, {os_ddiag} %;  dotted: desired pose",
-                      fontsize=9.5)
-    names = "x", "y", r"\varphi"
-    blocks = {"N s/m": ((0, 1, 0), (0, 1, 1)), "N s/rad, N m s/rad": ((2, 0, 1), (2, 2, 2))}
-    for ax, (unit, (rows, cols)) in zip(axes[1:], blocks.items()):  # entries D[rows, cols]
-        plotting.plot_errors(ax, fact.t, D_t[:, rows, cols], unit=unit, quantity="damping",
-                             labels=[f"$D_{{{names[i]}{names[j]}}}$" for i, j in zip(rows, cols)],
-                             reference=D_tcp[:, rows, cols], reference_label="in TCP coordinates")
-        ax.axhline(0.0, color="0.5", lw=0.6)
-    axes[1].set_title(r"translational entries of $D(q)$, redesigned from $\Lambda(q)$ at every "
-                      "call; solid: base frame", fontsize=9.5)
-    axes[2].set_title(r"rotational and coupling entries ($D_{\varphi\varphi}$ in N m s/rad, "
-                      "the couplings in N s/rad)", fontsize=9.5)
-    figures = [plotting.save_figure(fig, out, "task20_cartesian_damping.png")]
-
-    # figure 2: designed against measured damping factors
-    fig, axes = plotting.task_figure(20, "Damping factors of the closed loop linearised at the "
-                                     "desired pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
-    labels, designed = ["slow mode", "middle mode", "fast mode"], r"designed $\zeta$"
-    relative = {d: (measured[d] - sweep[:, None]) / sweep[:, None] * 100.0 for d in DESIGNS}
-    for ax, values, unit, quantity in zip(axes, (measured, relative), ("-", "%"), (
-            r"measured $\zeta_i$", r"$(\zeta_i - \zeta)/\zeta$")):
-        plotting.plot_errors(ax, sweep, values["factorization"], labels=labels, unit=unit,
-                             quantity=quantity, xlabel=designed, reference_label="double "
-                             "diagonalization", reference=values["double_diagonalization"])
-    plotting.plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
-                         quantity=r"measured $\zeta_i$", xlabel=designed)
-    for ax, title in zip(axes, (
-            "solid: factorization, dashed: double diag.\ngrey: measured = designed",
-            "relative deviation from the design\n(slow and fast mode on one line)",
-            r"$D = 2\zeta\sqrt{K}$, i.e. as if $\Lambda = I$" + "\n(1 kg, 1 kg m$^2$)")):
-        ax.set_title(title, fontsize=10)
-    for ax in axes[[0, 2]]:
-        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0)  # measured = designed
-    for ax in axes[1:]:
-        ax.get_legend().remove()  # the modes and the dashed proxy: as on the left
-    axes[0].legend(handles=axes[0].get_legend().legend_handles, loc="upper left", fontsize=9)
-    figures.append(plotting.save_figure(fig, out, "task20_damping_ratios.png"))
+    figures = [_figure_damping(out, fact, ddiag, x_d, overshoot, D_t, D_tcp),
+               _figure_factors(out, sweep, measured)]
 
     diagonal = np.diagonal(D_t, axis1=1, axis2=2)
     return {
@@ -286,16 +230,62 @@ def main(out_dir=None, quick=False) -> dict:
         "pinv_formula_excess": np.linalg.eigvalsh(pinv_formula - Lam_t).tolist(),  # kg
         "mode_frequency": at_zeta["factorization"].frequency.tolist(),  # rad/s, at ZETA
         **{f"damping_ratio_{d}": at_zeta[d].damping.tolist() for d in DESIGNS},  # per mode
-        "sweep_zeta": sweep.tolist(),
-        **{f"sweep_{d}": measured[d].tolist() for d in DESIGNS},  # per zeta, per mode
+        "sweep_zeta": sweep.tolist(), **{f"sweep_{d}": m.tolist() for d, m in measured.items()},
         **{f"overshoot_{m}": o.tolist() for m, o in overshoot.items()},  # fraction: x, y, phi
-        "settling_time_factorization": analysis.settling_time(fact.t, fact.x, x_d).tolist(),  # s
         "final_error": float(np.abs(x_d - fact.x[-1]).max()),  # m or rad
         "damping_range": (diagonal.max(axis=0) / diagonal.min(axis=0)).tolist(),  # max/min
         "min_damping_eigenvalue": float(np.linalg.eigvalsh(D_t).min()),  # along the run
         "designs_max_difference": float(np.abs(D_exact - D_t).max()),  # same states, SI units
         "figures": figures,
     }
+
+
+def _figure_damping(out, fact, ddiag, x_d, overshoot, D_t, D_tcp):
+    fig, axes = plotting.task_figure(20, r"Cartesian damping designed from $\Lambda(q)$ for "
+                                     rf"$\zeta$ = {ZETA:g}", nrows=3, figsize=(8.6, 8.8))
+    lines = plotting.plot_tcp_position(axes[0], fact.t, fact.x, reference=ddiag.x,
+                                       orientation=True, reference_label="double diagonalization")
+    for ax, value, color in zip((axes[0], axes[0], lines[2].axes),
+                                (*x_d[:2], np.rad2deg(x_d[2])), plotting.CARTESIAN_COLORS):
+        ax.axhline(value, color=color, lw=0.8, ls=":")
+    axes[0].get_legend().set_loc("center right")
+    os_fact, os_ddiag = (plotting.format_numbers(o, ".1f", scale=100) for o in overshoot.values())
+    axes[0].set_title(f"TCP pose, dotted: desired; overshoot (x, y, $\\varphi$) {os_fact} %, "
+                      f"dashed: {os_ddiag} %", fontsize=9.5)
+    names = "x", "y", r"\varphi"
+    blocks = {"N s/m": ((0, 1, 0), (0, 1, 1)), "N s/rad, N m s/rad": ((2, 0, 1), (2, 2, 2))}
+    for ax, (unit, (rows, cols)), title in zip(axes[1:], blocks.items(), (
+            "translational entries of $D(q)$, redesigned at every call; solid: base frame",
+            r"rotational ($D_{\varphi\varphi}$ in N m s/rad) and coupling entries")):
+        plotting.plot_errors(ax, fact.t, D_t[:, rows, cols], unit=unit, quantity="damping",
+                             labels=[f"$D_{{{names[i]}{names[j]}}}$" for i, j in zip(rows, cols)],
+                             reference=D_tcp[:, rows, cols], reference_label="in TCP coordinates")
+        ax.set_title(title, fontsize=9.5)
+    return plotting.save_figure(fig, out, "task20_cartesian_damping.png")
+
+
+def _figure_factors(out, sweep, measured):
+    fig, axes = plotting.task_figure(20, "Damping factors of the closed loop linearised at the "
+                                     "desired pose", ncols=3, figsize=(13.6, 4.6), sharex=False)
+    labels, designed = ["slow mode", "middle mode", "fast mode"], r"designed $\zeta$"
+    relative = {d: (measured[d] - sweep[:, None]) / sweep[:, None] * 100.0 for d in DESIGNS}
+    for ax, values, unit, quantity, title in zip(axes, (measured, relative), ("-", "%"), (
+            r"measured $\zeta_i$", r"$(\zeta_i - \zeta)/\zeta$"), (
+            "solid: factorization, dashed: double diag.", "relative deviation (slow = fast mode)")):
+        plotting.plot_errors(ax, sweep, values["factorization"], labels=labels, unit=unit,
+                             quantity=quantity, xlabel=designed, reference_label="double "
+                             "diagonalization", reference=values["double_diagonalization"])
+        ax.set_title(title, fontsize=10)
+    plotting.plot_errors(axes[2], sweep, measured["unit_mass"], labels=labels, unit="-",
+                         quantity=r"measured $\zeta_i$", xlabel=designed)
+    axes[2].set_title(r"$D = 2\zeta\sqrt{K}$, as if $\Lambda = I$ (1 kg, 1 kg m$^2$)", fontsize=10)
+    for ax in axes[[0, 2]]:
+        ax.plot(sweep, sweep, color="0.6", lw=0.8, zorder=0, label="measured = designed")
+    for ax in axes[1:]:
+        ax.get_legend().remove()  # the modes and the dashed proxy: as on the left
+    axes[0].legend(handles=[*axes[0].get_legend().legend_handles, axes[0].get_lines()[-1]],
+                   loc="upper left", fontsize=9)
+    return plotting.save_figure(fig, out, "task20_damping_ratios.png")
 
 
 if __name__ == "__main__":

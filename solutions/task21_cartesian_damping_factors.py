@@ -63,15 +63,8 @@ coordinate x, y, phi or per mode, slowest first):
 
 # %% Parameters a student may want to change
 import numpy as np
-import scipy.linalg
 
-from planar3dof import Arm, ArmParams, RobotState, analysis, ik, plotting, simulate
-from planar3dof.control import (
-    CartesianImpedance,
-    ControllerSum,
-    DampingDesign,
-    gravity_compensation,
-)
+from planar3dof import Arm, ArmParams, RobotState, analysis, control, ik, plotting, simulate_cases
 from planar3dof.course import output_dir
 from planar3dof.orientation import rotation_z
 
@@ -91,7 +84,7 @@ ZETA_COLORS = ("#D55E00", "#0072B2", "#009E73")
 
 
 # %% The designed damper and the controller
-def damping_torque(state: RobotState, design: DampingDesign) -> np.ndarray:
+def damping_torque(state: RobotState, design: control.DampingDesign) -> np.ndarray:
     """Joint torques (3,) in N m of the Cartesian damper designed for this state.
 
     ``design(Lam)`` returns the damping matrix for the inertia ``Lam`` and the stiffness
@@ -109,122 +102,97 @@ def damping_torque(state: RobotState, design: DampingDesign) -> np.ndarray:
     return tau
 
 
-def impedance_controller(x_d: np.ndarray, zeta: float, method: str) -> ControllerSum:
+def impedance_controller(x_d: np.ndarray, zeta: float, method: str) -> control.ControllerSum:
     """Springs of Task 19, the designed damper and gravity compensation: ``(t, state) -> tau``."""
-    springs = CartesianImpedance(K_T, K_R, x_d, D=0.0)
-    design = DampingDesign(np.diag([*K_T, K_R]), zeta, method)
-    return ControllerSum(springs=springs, damper=lambda t, s: damping_torque(s, design),
-                         gravity=gravity_compensation)
+    springs = control.CartesianImpedance(K_T, K_R, x_d, D=0.0)
+    design = control.DampingDesign(np.diag([*K_T, K_R]), zeta, method)
+    return control.ControllerSum(springs=springs, damper=lambda t, s: damping_torque(s, design),
+                                 gravity=control.gravity_compensation)
 
 
 # %% Experiments and figures
-def start_on_branch(arm: Arm, x0: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
-    """Joint angles (rad) of the pose x0 on the elbow branch of q_ref, next to it."""
-    up, down = ik.solutions(arm, x0)
-    return ik.nearest_equivalent(up if q_ref[1] < 0.0 else down, q_ref)
-
-
 def main(out_dir=None, quick=False) -> dict:
-    out = output_dir(__file__, out_dir)
-    arm = Arm(ArmParams(friction=FRICTION))
-    q_i = np.deg2rad(Q_I_DEG)
-    x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
-    x_i = arm.forward_kinematics(q_i)
-    q_d = start_on_branch(arm, x_d, q_i)
+    out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
+    q_i, x_d = np.deg2rad(Q_I_DEG), np.array([*X_D, np.deg2rad(PHI_D_DEG)])
+    x_i, q_d = arm.forward_kinematics(q_i), ik.solution_on_branch(arm, x_d, q_i)
     t_final = 1.5 if quick else T_FINAL
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
-    # the slowest undamped mode at x_d, in base coordinates, Lambda-normalised (v^T Lam v = 1)
+    # the undamped modes at x_d (K v = omega^2 Lambda v, base coordinates, v^T Lambda v = 1)
     at_goal = RobotState(arm, q_d, np.zeros(3))
     Lam = at_goal.pose.Lambda
-    K = CartesianImpedance(K_T, K_R, x_d, D=0.0).stiffness(at_goal)  # in base coordinates
-    omega2, V = scipy.linalg.eigh(K, Lam)
-    v = V[:, 0]
-    # the linear picture of the step: x_i - x_d = sum of the three mode shapes, c_i V[:, i]
-    c = V.T @ Lam @ (x_i - x_d)
-    slow_share = c[0] * v / (x_i - x_d)  # the slowest mode's part of each coordinate's step
+    K = control.CartesianImpedance(K_T, K_R, x_d, D=0.0).stiffness(at_goal)  # in base coordinates
+    omega, V = analysis.normal_modes(Lam, K)
+    v = V[:, 0]  # the slowest
+    # the linear picture of the step: x_i - x_d = sum of the three mode shapes, c_i V[:, i];
+    # the slowest mode's part c_0 v of each coordinate's step
+    share = (V.T @ Lam @ (x_i - x_d))[0] * v / (x_i - x_d)
     a = MODE_STEP / np.abs(v).max()  # modal amplitude of the release
+    controllers = {zeta: impedance_controller(x_d, zeta, METHOD) for zeta in ZETAS}
 
-    def run(zeta, q0, scale, duration=t_final):
-        r = simulate(arm, impedance_controller(x_d, zeta, METHOD), q0, t_final=duration,
-                     t_eval=t[t <= duration], rtol=1e-7, atol=1e-9 * scale)
-        if not r.success:  # with the designed damping the arm should not get there
-            raise RuntimeError(f"zeta = {zeta}: {r.message} -- check the signs and frames of D")
-        return r
+    def runs(q0, scale, duration=t_final):  # one run per zeta, atol scaled to the motion
+        return list(simulate_cases(arm, controllers, q0, t_final=duration, t_eval=t[t <= duration],
+                                   rtol=1e-7, atol=1e-9 * scale).values())
 
     # the large step, the same step scaled down (linear), and a release along the slowest mode
-    large = [run(zeta, q_i, 1.0) for zeta in ZETAS]
-    small = [run(zeta, start_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP)
-             for zeta in ZETAS]
-    mode_runs = [run(zeta, start_on_branch(arm, x_d + a * v, q_d), a,
-                     min(t_final, MODE_DURATION)) for zeta in ZETAS]
+    large = runs(q_i, 1.0)
+    small = runs(ik.solution_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP)
+    mode_runs = runs(ik.solution_on_branch(arm, x_d + a * v, q_d), a, min(t_final, MODE_DURATION))
     z = np.column_stack([(r.x - x_d) @ (Lam @ v) / a for r in mode_runs])  # modal coordinate
     large_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in large])  # per zeta, x y phi
     large_ts = np.array([analysis.settling_time(r.t, r.x, x_d) for r in large])
     small_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in small])
     mode_os = [float(analysis.overshoot(mode_runs[0].t, zi, 0.0)) for zi in z.T]
-    loop = [analysis.modes(analysis.linearize(arm, impedance_controller(x_d, zeta, METHOD), q_d))
-            for zeta in ZETAS]
-    slow_zeta = [m.damping[0] for m in loop]  # the damping the loop has in the slowest mode
+    # the loop's modes, linearised at x_d: damping[0] is what the slowest mode really has
+    loop = [analysis.modes(analysis.linearize(arm, law, q_d)) for law in controllers.values()]
+    mode_textbook = [analysis.second_order_overshoot(m.damping[0]) for m in loop]
 
     # figure 1: the large step, one panel per TCP coordinate
-    fig, axes = plotting.task_figure(21, "TCP pose for three damping factors (full Cartesian "
-                                     "impedance)", nrows=3, figsize=(8.6, 8.6))
+    fig, axes = plotting.task_figure(21, "TCP pose for three damping factors", nrows=3)
     labels = [rf"$\zeta$ = {zeta:g}" for zeta in ZETAS]
     for k, (ax, name) in enumerate(zip(axes, ("x", "y", r"\varphi"))):
         scale, unit = (np.rad2deg, "deg") if k == 2 else (np.asarray, "m")
         os_k = plotting.format_numbers(large_os[:, k], ".0f", scale=100, unit="%")
         ts_k = plotting.format_numbers(large_ts[:, k], ".2f", unit="s", inf=f"> {t_final:g} s")
-        plotting.plot_cases(ax, t, {**dict(zip(labels, scale([r.x[:, k] for r in large]))),
-                                    "desired": np.full_like(t, scale(x_d[k]))},
-                            unit=unit, quantity=f"TCP ${name}$", colors=[*ZETA_COLORS, "0.3"],
-                            styles={"desired": {"ls": "--", "lw": 1.0}},
-                            title=f"${name}$: overshoot {os_k}; settling (2 %) {ts_k}")
+        plotting.plot_cases(ax, t, dict(zip(labels, (scale(r.x[:, k]) for r in large))),
+                            unit=unit, quantity=f"TCP ${name}$", levels={"desired": scale(x_d[k])},
+                            colors=ZETA_COLORS, title=f"${name}$ overshoot {os_k}, settling {ts_k}")
     figures = [plotting.save_figure(fig, out, "task21_cartesian_damping_factors.png")]
 
     # figure 2: overshoot against the textbook, and one mode on its own
     fig, axes = plotting.task_figure(21, "Overshoot per TCP coordinate and the textbook "
                                      "oscillator", ncols=2, figsize=(12.0, 4.8), sharex=False)
-    grid = np.linspace(0.0, 1.2, 121)
-    axes[0].plot(grid, 100 * analysis.second_order_overshoot(grid), color="k", lw=1.4,
-                 label=r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$")
-    for k, (color, name) in enumerate(zip(plotting.CARTESIAN_COLORS, ("x", "y", r"\varphi"))):
-        axes[0].plot(ZETAS, 100 * large_os[:, k], "o", color=color, ms=8,
-                     label=f"${name}$, large step")
-        axes[0].plot(ZETAS, 100 * small_os[:, k], "o", mfc="none", mew=1.6, ms=12, color=color,
+    for k, (c, name) in enumerate(zip(plotting.CARTESIAN_COLORS, ("x", "y", r"\varphi"))):
+        axes[0].plot(ZETAS, 100 * large_os[:, k], "o", color=c, ms=8, label=f"${name}$, large step")
+        axes[0].plot(ZETAS, 100 * small_os[:, k], "o", mfc="none", mew=1.6, ms=12, color=c,
                      label=f"${name}$, {100 * SMALL_STEP:g} % step")
     axes[0].plot(ZETAS, 100 * np.array(mode_os), "kx", ms=9, mew=2, label="slowest mode alone")
-    axes[0].set(xlabel=r"designed $\zeta$", ylabel="overshoot [% of the step]")
-    axes[0].grid(True, alpha=0.35)
-    axes[0].legend(fontsize=9, loc="upper right", ncols=2)
-    axes[0].set_title("each coordinate sees a mix of the three modes", fontsize=10)
-    plotting.plot_errors(axes[1], mode_runs[0].t, z, labels=labels, unit="-",
-                         quantity="modal deflection $z / z_0$", colors=ZETA_COLORS)
-    for zeta_1, color in zip(slow_zeta, ZETA_COLORS):
-        axes[1].axhline(-analysis.second_order_overshoot(zeta_1), color=color, lw=0.9, ls=":")
-    axes[1].axhline(0.0, color="0.3", lw=0.8)
-    axes[1].set_title(rf"release along the slowest mode ($\omega$ = {np.sqrt(omega2[0]):.2f}"
-                      " rad/s); dotted: textbook\nundershoot for the mode's own damping "
-                      + plotting.format_numbers(slow_zeta, ".3f"), fontsize=10)
+    grid = np.linspace(0.0, 1.2, 121)
+    plotting.plot_cases(axes[0], grid, {r"textbook $e^{-\pi\zeta/\sqrt{1-\zeta^2}}$": 100 * analysis
+                        .second_order_overshoot(grid)}, unit="% of the step", quantity="overshoot",
+                        xlabel=r"designed $\zeta$", colors=["k"], legend="upper right",
+                        title="each coordinate sees a mix of the three modes")
+    plotting.plot_cases(axes[1], mode_runs[0].t, dict(zip(labels, z.T)), unit="-",
+                        quantity="modal deflection $z / z_0$", colors=ZETA_COLORS,
+                        title=r"release along the slowest mode; dotted: textbook at its $\zeta_1$")
+    for undershoot, color in zip(mode_textbook, ZETA_COLORS):
+        axes[1].axhline(-undershoot, color=color, lw=0.9, ls=":")
     figures.append(plotting.save_figure(fig, out, "task21_overshoot.png"))
 
     # lists per zeta, then per TCP coordinate (x, y, phi) or per mode (slowest first)
     return {
-        "zetas": list(ZETAS), "method": METHOD,
-        "success": all(bool(r.success) for r in large + small + mode_runs),  # all 9 runs
+        "zetas": list(ZETAS), "loop_zeta": [m.damping.tolist() for m in loop],  # the loop's
+        "method": METHOD, "success": all(bool(r.success) for r in large + small + mode_runs),
         "final_error": [float(np.abs(r.x[-1] - x_d).max()) for r in large],  # m or rad
         "min_abs_q2_deg": [float(np.rad2deg(np.abs(r.q[:, 1]).min())) for r in large],
-        "overshoot": large_os.tolist(),  # fraction of the step
-        "settling_time": large_ts.tolist(),  # s, 2 % band
-        "overshoot_small_step": small_os.tolist(),
+        "overshoot": large_os.tolist(), "settling_time": large_ts.tolist(),  # fraction, s (2 %)
+        "overshoot_small_step": small_os.tolist(), "slow_mode_share": share.tolist(),
         "textbook_overshoot": [analysis.second_order_overshoot(zeta) for zeta in ZETAS],
-        "loop_zeta": [m.damping.tolist() for m in loop],
         "loop_frequency": [m.frequency.tolist() for m in loop],  # rad/s
-        "mode_frequency": float(np.sqrt(omega2[0])),  # rad/s, slowest undamped mode
-        "mode_shape": v.tolist(),  # [m, m, rad] per unit of the modal coordinate
-        "slow_mode_share": slow_share.tolist(),  # fraction of the step of x, y, phi
-        "mode_overshoot": mode_os,  # release along the slowest mode
-        "textbook_overshoot_loop_zeta": [analysis.second_order_overshoot(z1) for z1 in slow_zeta],
+        # the slowest undamped mode: rad/s, [m, m, rad] per unit of the modal coordinate, and the
+        # overshoot of its release; slow_mode_share: its part of the step of x, y and phi
+        "mode_frequency": float(omega[0]), "mode_shape": v.tolist(), "mode_overshoot": mode_os,
+        "textbook_overshoot_loop_zeta": mode_textbook,
         # N m, per joint: at t = 0 for every zeta (the springs alone, nothing moves yet)
         "peak_torque": [np.abs(r.tau).max(axis=0).tolist() for r in large],
         "figures": figures,

@@ -163,8 +163,7 @@ def run(arm, q_hold, blocks, t_final, seed, tau_ext=None):
     hold = ControllerSum(pd=JointPD(KP, KD, q_hold), gravity=gravity_compensation)
     result = simulate(arm, hold, q_hold, t_final=t_final, sample_rate=SAMPLE_RATE,
                       noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed, tau_ext=tau_ext, blocks=blocks)
-    if not result.success:
-        raise RuntimeError(result.message)
+    result.ensure_success()
     return result
 
 

@@ -139,8 +139,7 @@ def run(arm, q_hold, t_final, seed, tau_ext=None):
     result = simulate(arm, hold, q_hold, t_final=t_final, sample_rate=SAMPLE_RATE,
                       noise_std=(SIGMA_Q, SIGMA_DQ), seed=seed, tau_ext=tau_ext,
                       blocks={f"K_I = {k:g}": MomentumObserver(arm, k) for k in GAINS})
-    if not result.success:
-        raise RuntimeError(result.message)
+    result.ensure_success()
     return result
 
 

@@ -938,3 +938,61 @@ def test_detection_delay_finds_the_first_crossing_of_an_event_and_refuses_an_una
         detection_delay(t, r, threshold, 0.5, stop=0.5)
     with pytest.raises(ValueError, match="^r"):
         detection_delay(t, r[:-1], threshold, 0.5)
+
+
+def test_normal_modes_are_the_undamped_pencil_modes_and_swing_alone_when_released():
+    from planar3dof.analysis import normal_modes
+
+    rng = np.random.default_rng(21)
+    M, K = random_spd(rng, condition=30.0), random_spd(rng, condition=300.0, scale=5.0)
+    omega, V = normal_modes(M, K)
+    assert omega.shape == (3,) and V.shape == (3, 3) and np.all(np.diff(omega) > 0)
+    np.testing.assert_allclose(omega, oscillator_modes(M, np.zeros((3, 3)), K)[0], rtol=1e-9)
+    np.testing.assert_allclose(V.T @ M @ V, np.eye(3), atol=1e-12)
+    for w, v in zip(omega, V.T):
+        np.testing.assert_allclose(K @ v, w**2 * M @ v, atol=1e-10 * np.abs(K).max())
+    # released at rest along one shape, M x'' + K x = 0 stays in it: x(t) = v cos(omega t)
+    t = np.linspace(0.0, 3.0, 61)
+    sol = scipy.integrate.solve_ivp(
+        lambda _, y: np.concatenate([y[3:], -np.linalg.solve(M, K @ y[:3])]), (0.0, 3.0),
+        np.concatenate([V[:, 1], np.zeros(3)]), t_eval=t, rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(sol.y[:3].T, np.outer(np.cos(omega[1] * t), V[:, 1]), atol=1e-7)
+    # one degree of freedom: sqrt(k / m); a stiffness with a free direction gives omega = 0
+    assert normal_modes([[4.0]], [[9.0]])[0][0] == pytest.approx(1.5, rel=1e-14)
+    assert normal_modes(M, random_spd(rng, rank=2))[0][0] == pytest.approx(0.0, abs=1e-6)
+    for bad_M, bad_K, name in ((-M, K, "M"), (M, -K, "K"), (M, K[:2, :2], "K"),
+                               (M + np.triu(np.ones((3, 3)), 1), K, "M")):
+        with pytest.raises(ValueError, match=f"^{name}"):
+            normal_modes(bad_M, bad_K)
+
+
+def test_hold_summary_in_degrees_converts_and_renames_only_the_angles():
+    """degrees=True: the four angle entries from the joint samples themselves, times 180/pi,
+    under names ending in _deg and in the same place; every other entry as in radians."""
+    from planar3dof.analysis import hold_summary
+    from strategies import random_arm
+
+    rng = np.random.default_rng(1313)
+    arm = random_arm(rng)
+    t = np.linspace(0.0, 2.0, 801)
+    q = np.array([0.2, -1.1, 0.7]) + 0.3 * np.sin(np.outer(t, [1.3, -0.7, 2.1]))
+    r = _hold_result(arm, t, q)
+    target = arm.forward_kinematics(q[-1])[:2] + np.array([0.01, -0.02])
+    plain = hold_summary(arm, r, target, 0.4, 1.7)
+    in_deg = hold_summary(arm, r, target, 0.4, 1.7, degrees=True)
+    angles = ("late_joint_travel", "late_phi_travel", "final_q", "final_dq")
+    assert list(in_deg) == [f"{k}_deg" if k in angles else k for k in plain]
+    assert {k: v for k, v in in_deg.items() if not k.endswith("_deg")} == \
+        {k: v for k, v in plain.items() if k not in angles}
+    hold = (t >= 0.4) & (t < 1.7)
+    late, last = hold & (t >= (0.4 + t[hold][-1]) / 2), np.flatnonzero(hold)[-1]
+    per_rad = 180.0 / math.pi
+    assert in_deg["late_joint_travel_deg"] == pytest.approx(
+        per_rad * max(q[late, i].max() - q[late, i].min() for i in range(3)), rel=1e-12)
+    phi = q[late, 0] + q[late, 1] + q[late, 2]
+    assert in_deg["late_phi_travel_deg"] == pytest.approx(per_rad * (phi.max() - phi.min()),
+                                                          rel=1e-12)
+    np.testing.assert_allclose(in_deg["final_q_deg"], per_rad * q[last], rtol=1e-12)
+    np.testing.assert_allclose(in_deg["final_dq_deg"], per_rad * r.dq[last], rtol=1e-12)
+    with pytest.raises(ValueError, match="^degrees"):
+        hold_summary(arm, r, target, 0.4, 1.7, degrees=1)

@@ -578,3 +578,33 @@ def test_batched_gain_limits():
     np.testing.assert_allclose(batch, [ik.gradient_gain_limit(ARM, q) for q in qs])
     at_singular = ik.gradient_optimal_gain(ARM, qs[1])
     assert at_singular == pytest.approx(ik.gradient_gain_limit(ARM, qs[1]))  # sigma_min = 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_solution_on_branch_is_the_configuration_next_to_the_reference(seed):
+    """A configuration q of known branch, its pose, and a reference a few full turns and a
+    little noise away: the result is q shifted by those turns; a reference on the other branch
+    gets the mirror configuration (same pose, q2 of the other sign)."""
+    rng = np.random.default_rng(4100 + seed)
+    arm = random_arm(rng)
+    q = rng.uniform(-math.pi, math.pi, 3)
+    q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 2.7)
+    turns = 2.0 * math.pi * rng.integers(-2, 3, 3)
+    reference = q + turns + rng.uniform(-0.3, 0.3, 3)
+    x_d = arm.forward_kinematics(q)
+    np.testing.assert_allclose(ik.solution_on_branch(arm, x_d, reference), q + turns, atol=1e-9)
+    mirrored = reference.copy()
+    mirrored[1] = -q[1] + turns[1]  # the other branch, still near the reference's revolution
+    other = ik.solution_on_branch(arm, x_d, mirrored)
+    np.testing.assert_allclose(arm.forward_kinematics(other)[:2], x_d[:2], atol=1e-9)
+    assert wrap_angle(other[2] + other[0] + other[1] - x_d[2]) == pytest.approx(0.0, abs=1e-9)
+    assert np.sign(wrap_angle(other[1])) == -np.sign(q[1])
+    assert np.all(np.abs(other - mirrored) <= math.pi + 1e-12)
+
+
+def test_solution_on_branch_refuses_a_pose_out_of_reach():
+    arm = Arm()
+    with pytest.raises(ValueError, match="^x_d"):
+        ik.solution_on_branch(arm, [5.0, 0.0, 0.0], [0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match="^reference"):
+        ik.solution_on_branch(arm, [0.5, 0.5, 0.0], [0.1, 0.2])

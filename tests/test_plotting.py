@@ -1000,3 +1000,174 @@ def test_plot_residuals_rejects_bad_input(kwargs, name):
         plot_residuals(axes(), t, np.zeros((11, 3)), **kwargs)
     with pytest.raises(ValueError, match="^r"):
         plot_residuals(axes(), t, np.zeros((10, 3)))
+
+
+def test_plot_error_histories_draws_each_runs_error_norm_and_marks_a_run_that_stopped_at_once():
+    from planar3dof import ik
+    from planar3dof.plotting import plot_error_histories
+
+    rng = np.random.default_rng(11)
+    arm = random_arm(rng)
+    q_star = np.array([0.4, -1.1, 0.7]) + rng.uniform(-0.2, 0.2, 3)
+    x_d = arm.forward_kinematics(q_star)
+    runs = {"Newton": ik.newton(arm, x_d, q_star + 0.3),
+            "gradient": ik.gradient(arm, x_d, q_star + 0.3, max_iter=20_000),
+            "Newton, singular": ik.newton(arm, x_d, [0.3, 0.0, 0.5])}  # q2 = 0: det J = 0
+    assert runs["Newton, singular"].iterations == 0 and not runs["Newton, singular"].success
+    assert runs["Newton"].success and runs["gradient"].success
+    ax = axes()
+    lines = plot_error_histories(ax, runs, colors=["#0072B2", "#D55E00", "#0072B2"],
+                                 styles={"Newton": {"marker": "o"}, "gradient": "--"}, tol=1e-10,
+                                 title="three runs")
+    length = max(len(r.errors) for r in runs.values())
+    for line, r in zip(lines, runs.values()):
+        norms = np.sqrt((r.errors**2).sum(axis=1))  # the plain norm: weights are ones
+        y = np.asarray(line.get_ydata(), dtype=float)
+        assert len(y) == length and np.isnan(y[len(norms):]).all()
+        np.testing.assert_allclose(y[:len(norms)], norms, rtol=1e-12)
+        np.testing.assert_array_equal(line.get_xdata(), np.arange(length))
+    assert [line.get_label() for line in lines] == [
+        "Newton", "gradient", "Newton, singular: stopped, singular Jacobian"]
+    assert lines[0].get_marker() == "o" and lines[1].get_linestyle() == "--"
+    assert lines[2].get_marker() == "X" and to_hex(lines[1].get_color()) == "#d55e00"
+    tol = [line for line in ax.lines if line.get_label() == "tolerance 1e-10"]
+    assert len(tol) == 1 and tol[0].get_ydata()[0] == 1e-10
+    assert ax.get_yscale() == "log" and ax.get_xlabel() == "iteration k [-]"
+    assert ax.get_ylabel() == "$|e_k|$ [m, rad]" and ax.get_title() == "three runs"
+    assert [t.get_text() for t in ax.get_legend().get_texts()][-1] == "tolerance 1e-10"
+    # anything with error_norms will do; colours by name follow the appended label
+    class Run:
+        error_norms = np.array([1.0, 0.1, 0.01])
+
+    drawn = plot_error_histories(axes(), {"a": Run()}, colors={"a": "k"}, legend=None,
+                                 quantity="residual", unit="N")
+    assert drawn[0].axes.get_legend() is None and drawn[0].axes.get_ylabel() == "residual [N]"
+    for bad, kwargs, name in (({}, {}, "results"), ({"a": object()}, {}, r"results\['a'\]"),
+                              ({"a": Run()}, {"styles": "--"}, "styles"),
+                              ({"a": Run()}, {"tol": -1.0}, "tol")):
+        with pytest.raises(ValueError, match=f"^{name}"):
+            plot_error_histories(axes(), bad, **kwargs)
+
+
+def test_plot_columns_draws_column_k_of_every_case_and_the_target_in_panel_k():
+    from planar3dof.plotting import plot_columns
+
+    rng = np.random.default_rng(12)
+    t = np.linspace(0.0, 2.0, 41)
+    cases = {f"case {i}": rng.normal(size=(41, 3)) for i in range(2)}
+    target = np.array([0.3, -1.2, 2.5])
+    fig, panels = task_figure(1, "columns", nrows=3)
+    lines = plot_columns(panels, t, cases, target=target, quantities=["a", "b", "c"],
+                         unit=["m", "m", "deg"], colors=["#0072B2", "#D55E00"],
+                         titles=["one", "two", "three"])
+    assert len(lines) == 3
+    for k, (ax, drawn) in enumerate(zip(panels, lines)):
+        assert [line.get_label() for line in drawn] == ["case 0", "case 1", "desired"]
+        for line, values in zip(drawn, cases.values()):
+            np.testing.assert_array_equal(line.get_ydata(), values[:, k])
+        np.testing.assert_array_equal(drawn[2].get_ydata(), np.full(41, target[k]))
+        assert drawn[2].get_linestyle() == "--" and to_hex(drawn[2].get_color()) == to_hex("0.3")
+        assert to_hex(drawn[1].get_color()) == "#d55e00"
+        assert ax.get_ylabel() == ["a [m]", "b [m]", "c [deg]"][k]
+        assert ax.get_title() == ["one", "two", "three"][k]
+    # without a target, one unit for all panels, no legend
+    fig, panels = task_figure(1, "columns", nrows=2)
+    two = {"x": np.ones((41, 2))}
+    drawn = plot_columns(panels, t, two, quantities=["p", "q"], unit="N", legend=None)
+    assert [len(d) for d in drawn] == [1, 1] and panels[1].get_ylabel() == "q [N]"
+    assert panels[0].get_legend() is None
+    for kwargs, name in (({"cases": {"x": np.ones((41, 3))}}, r"cases\['x'\]"),
+                         ({"quantities": ["p"]}, "quantities"), ({"unit": ["N"]}, "unit"),
+                         ({"colors": ["k", "r"]}, "colors"), ({"target": [1.0, 2.0, 3.0]},
+                                                               "target"),
+                         ({"cases": {}}, "cases"), ({"titles": "one"}, "titles")):
+        arguments = {"cases": two, "quantities": ["p", "q"], "unit": "N"} | kwargs
+        with pytest.raises(ValueError, match=f"^{name}"):
+            plot_columns(panels, t, arguments.pop("cases"), **arguments)
+
+
+def test_plot_joint_map_draws_a_level_line_and_joint_paths_with_their_start():
+    from planar3dof.plotting import plot_joint_map
+
+    ax = axes()
+    angles = np.linspace(-np.pi, np.pi, 25)
+    q2, q3 = np.meshgrid(angles, angles, indexing="ij")
+    values = np.hypot(q2, q3)  # distance from the origin: its level 1 is the unit circle
+    s = np.linspace(0.0, 1.0, 7)
+    path = np.column_stack([0.3 + s, 0.5 * s, -s])  # all three joints; q2, q3 are drawn
+    plot_joint_map(ax, q2, q3, values, levels=np.linspace(0.0, 5.0, 6), level=1.0,
+                   level_label="r = 1", paths={"run": path, "other": path[::-1]},
+                   path_colors=["#D55E00", "k"])
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    np.testing.assert_allclose(lines["run"].get_xdata(), np.rad2deg(path[:, 1]))
+    np.testing.assert_allclose(lines["run"].get_ydata(), np.rad2deg(path[:, 2]))
+    assert to_hex(lines["other"].get_color()) == "#000000"
+    starts = [line for line in ax.get_lines() if line.get_marker() == "o"]
+    np.testing.assert_allclose([[line.get_xdata()[0], line.get_ydata()[0]] for line in starts],
+                               np.rad2deg([path[0, 1:], path[-1, 1:]]))
+    # the level line lies on the circle of radius 1 rad = 57.3 deg, in white
+    contour = ax.collections[-1]
+    assert to_hex(contour.get_edgecolor()[0]) == "#ffffff"
+    vertices = np.vstack([p.vertices for p in contour.get_paths() if len(p.vertices)])
+    np.testing.assert_allclose(np.hypot(*vertices.T), np.rad2deg(1.0), rtol=0.02)
+    assert {t.get_text() for t in ax.get_legend().get_texts()} == {"r = 1", "run", "other"}
+    # default path colours differ from each other; bad input is refused by name
+    default = axes()
+    plot_joint_map(default, q2, q3, values, levels=[0.0, 5.0], paths={"a": path, "b": path})
+    assert len({line.get_color() for line in default.get_lines()}) == 2
+    for kwargs, name in (({"paths": [path]}, "paths"), ({"paths": {"a": path[:, :2]}},
+                                                          r"paths\['a'\]"),
+                         ({"paths": {"a": path}, "path_colors": ["k", "r"]}, "path_colors"),
+                         ({"level": np.nan}, "level")):
+        with pytest.raises(ValueError, match=f"^{name}"):
+            plot_joint_map(axes(), q2, q3, values, levels=[0.0, 5.0], **kwargs)
+
+
+def test_plot_cases_takes_styles_as_a_list_in_the_order_of_the_cases():
+    from planar3dof.plotting import plot_cases
+
+    ax = axes()
+    t = np.linspace(0.0, 1.0, 11)
+    lines = plot_cases(ax, t, {"a": t, "b": 2 * t, "c": 3 * t}, unit="m", quantity="x",
+                       styles=[None, "--", {"marker": "o", "lw": 3.0}])
+    assert [line.get_linestyle() for line in lines] == ["-", "--", "-"]
+    assert lines[2].get_marker() == "o" and lines[2].get_linewidth() == 3.0
+    assert lines[0].get_linewidth() == 1.6  # the default width
+    with pytest.raises(ValueError, match="^styles must have 3 entries"):
+        plot_cases(axes(), t, {"a": t, "b": t, "c": t}, unit="m", quantity="x", styles=["--"])
+
+
+def test_mark_intervals_centres_its_label_as_seen_on_a_log_axis():
+    from planar3dof.plotting import mark_intervals
+
+    linear, log = axes(), axes()
+    log.set_xscale("log")
+    for ax in (linear, log):
+        mark_intervals(ax, [[1e-12, 1e-8]], labels=["span"])
+    (x_linear, _), (x_log, _) = (ax.texts[0].get_position() for ax in (linear, log))
+    assert x_linear == pytest.approx(0.5 * (1e-12 + 1e-8))
+    assert math.log10(x_log) == pytest.approx(-10.0)  # the middle of the decades
+
+
+def test_plot_cases_levels_are_horizontal_lines_after_the_cases_restyled_by_label():
+    from planar3dof.plotting import plot_cases
+
+    ax = axes()
+    t = np.linspace(0.0, 2.0, 21)
+    cases = {"run": 0.3 + np.sin(t)}
+    lines = plot_cases(ax, t, cases, unit="m", quantity="x", levels={"target": 0.75,
+                       "_hidden": -0.2, "limit": np.float64(1.1)}, styles={"limit": {
+                           "color": "#D55E00", "ls": ":"}, "_hidden": "-"})
+    assert [line.get_label() for line in lines] == ["run", "target", "_hidden", "limit"]
+    for line, value in zip(lines[1:], (0.75, -0.2, 1.1)):
+        # a horizontal line across the axes: constant y, x from 0 to 1 in axes coordinates
+        assert list(line.get_ydata()) == [value, value] and list(line.get_xdata()) == [0, 1]
+    assert lines[1].get_linestyle() == "--" and to_hex(lines[1].get_color()) == to_hex("0.3")
+    assert lines[3].get_linestyle() == ":" and to_hex(lines[3].get_color()) == "#d55e00"
+    assert lines[2].get_linestyle() == "-" and lines[1].get_linewidth() == 1.0
+    # the legend lists the cases, then the levels without a leading underscore
+    assert [text.get_text() for text in ax.get_legend().get_texts()] == ["run", "target", "limit"]
+    for bad, match in (({"x": np.inf}, r"^levels\['x'\]"), ([0.5], "^levels must"),
+                       ({"x": "high"}, r"^levels\['x'\]")):
+        with pytest.raises(ValueError, match=match):
+            plot_cases(axes(), t, cases, unit="m", quantity="x", levels=bad)

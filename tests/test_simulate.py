@@ -609,3 +609,41 @@ def test_ensure_success_passes_a_completed_run_and_raises_the_message_of_a_faile
     with pytest.raises(RuntimeError, match="diverged at t = .* sample rate") as raised:
         failed.ensure_success()
     assert str(raised.value) == failed.message
+
+
+def test_simulate_cases_runs_each_controller_as_simulate_would_and_names_a_failed_case():
+    from planar3dof import simulate_cases
+
+    arm = random_arm(11)
+    q0, dq0 = np.array([0.4, -0.7, 1.1]), np.array([0.2, 0.0, -0.3])
+    t = np.linspace(0.0, 0.3, 31)
+    cases = {kp: ControllerSum(g=gravity_compensation, pd=JointPD(kp, 6.0, [0.1, 0.5, -0.2]))
+             for kp in (30.0, 90.0, 10.0)}
+    runs = simulate_cases(arm, cases, q0, dq0, 0.3, t_eval=t, rtol=1e-9, atol=1e-11)
+    assert list(runs) == [30.0, 90.0, 10.0]
+    for kp, r in runs.items():  # each one the run simulate makes on its own
+        alone = simulate(arm, cases[kp], q0, dq0, t_final=0.3, t_eval=t, rtol=1e-9, atol=1e-11)
+        np.testing.assert_array_equal(r.q, alone.q)
+        np.testing.assert_array_equal(r.tau, alone.tau)
+        assert r.success and r.t.tolist() == t.tolist()
+    # a spring of the wrong sign diverges: named by its case, or returned with check=False
+    q_d = np.deg2rad([0.0, 30.0, -30.0])
+    Kp, Kd = np.diag([180.0, 45.0, 5.0]), np.diag([45.0, 11.0, 1.3])
+
+    def wrong_spring(t, state):
+        return Kp @ (state.q - q_d) - Kd @ state.dq
+
+    mixed = {"right": cases[30.0], "wrong sign": ControllerSum(pd=wrong_spring,
+                                                               gravity=gravity_compensation)}
+    start = np.deg2rad([-60.0, -30.0, 20.0])
+    with pytest.raises(RuntimeError, match="^case 'wrong sign': .*rose steadily"):
+        simulate_cases(arm, mixed, start, t_final=5.0)
+    kept = simulate_cases(arm, mixed, start, t_final=5.0, check=False)
+    assert kept["right"].success and not kept["wrong sign"].success
+    for bad, match in (({}, "^controllers"), ([zero_torque], "^controllers")):
+        with pytest.raises(ValueError, match=match):
+            simulate_cases(arm, bad, q0)
+    with pytest.raises(ValueError, match="^check"):
+        simulate_cases(arm, cases, q0, check="yes")
+    with pytest.raises(ValueError, match="unknown keyword"):
+        simulate_cases(arm, cases, q0, t_final=0.1, tfinal=0.1)

@@ -14,10 +14,11 @@ from .blocks import Block
 from .errors import SingularityError
 from .params import ArmParams
 from .result import SimStatus, SimulationResult
-from .simulate import simulate
+from .simulate import simulate, simulate_cases
 from .state import RobotState
 from .taskspace import POSE, POSITION, Task, TaskState
 
 __all__ = ["POSE", "POSITION", "Arm", "ArmParams", "Block", "RobotState", "SimStatus",
-           "SimulationResult", "SingularityError", "Task", "TaskState", "simulate", "wrap_angle"]
+           "SimulationResult", "SingularityError", "Task", "TaskState", "simulate",
+           "simulate_cases", "wrap_angle"]
 __version__ = "0.1.0"

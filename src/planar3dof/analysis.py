@@ -6,7 +6,8 @@ The tools that the task scripts and the tests share to judge a controller:
   :math:`\dot x = f(x)`, :math:`x = [q, \dot q]`, around a rest point, by
   central differences of the nonlinear model and controller;
 * :func:`state_matrix`: the same first-order form for a given linear
-  oscillator :math:`M\ddot x + D\dot x + Kx = 0`;
+  oscillator :math:`M\ddot x + D\dot x + Kx = 0`, and :func:`normal_modes`
+  (frequencies and shapes) of its undamped part;
 * :func:`modes`: natural frequencies and damping factors from the eigenvalues
   of such a state matrix, one entry per mode (a :class:`Modes` result);
 * :func:`overshoot`, :func:`settling_time`, :func:`rise_time` and
@@ -31,6 +32,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 from scipy.spatial.transform import Rotation
 
 from .angles import wrap_angle
@@ -56,7 +58,8 @@ from .validation import (
     vector,
 )
 
-__all__ = ["linearize", "state_matrix", "modes", "Modes", "overshoot", "settling_time",
+__all__ = ["linearize", "state_matrix", "normal_modes", "modes", "Modes", "overshoot",
+           "settling_time",
            "rise_time", "step_info", "StepInfo", "second_order_overshoot",
            "self_motion_direction", "self_motion_speed", "tcp_disturbance", "decay_time",
            "eigenvalue_along", "eigenvalue_shift", "quaternion_errors",
@@ -225,6 +228,55 @@ def state_matrix(M, D, K) -> np.ndarray:
     except np.linalg.LinAlgError:
         raise ValueError("M must be invertible (an inertia matrix)") from None
     return np.block([[np.zeros((n, n)), np.eye(n)], lower])
+
+
+def normal_modes(M, K) -> tuple[np.ndarray, np.ndarray]:
+    r"""Natural frequencies and mode shapes of the undamped oscillator :math:`M\ddot x + Kx = 0`.
+
+    From the generalised eigenproblem
+
+    .. math::
+        K v_i = \omega_i^2 M v_i, \qquad V^T M V = I, \qquad
+        V^T K V = \mathrm{diag}(\omega_i^2),
+
+    so a deflection :math:`x` has the modal coordinates :math:`z = V^T M x`, and
+    released at rest along :math:`v_i` the undamped system swings in that
+    shape alone, at :math:`\omega_i`. With the quasi-stationary inertia
+    :math:`M(q_d)` and the PD stiffness these are the modes of eq. (8) without
+    damping (Tasks 8 and 9); with the Cartesian inertia and stiffness, those of
+    the TCP.
+
+    Parameters
+    ----------
+    M : array_like, shape (n, n)
+        Symmetric positive definite inertia (kg m^2 for joints).
+    K : array_like, shape (n, n)
+        Symmetric positive semi-definite stiffness (N m/rad for joints).
+
+    Returns
+    -------
+    omega : ndarray, shape (n,)
+        Natural frequencies in rad/s, ascending (the slowest mode first).
+    V : ndarray, shape (n, n)
+        Mode shapes, column ``i`` for ``omega[i]``, M-normalised.
+
+    Raises
+    ------
+    ValueError
+        If ``M`` is not symmetric positive definite, or ``K`` not symmetric
+        positive semi-definite of the same size.
+    """
+    M = symmetric_matrix("M", M)
+    K = symmetric_matrix("K", K, len(M))
+    try:
+        lam, V = scipy.linalg.eigh(K, M)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"M must be positive definite (an inertia matrix), got its smallest "
+                         f"eigenvalue {np.linalg.eigvalsh(M).min():.3g}") from None
+    if lam[0] < -1e-12 * max(1.0, float(np.abs(lam).max())):
+        raise ValueError(f"K must be positive semi-definite (a stiffness), got the "
+                         f"eigenvalue {lam[0]:.3g} of M^-1 K")
+    return np.sqrt(np.maximum(lam, 0.0)), V
 
 
 # -- modes ------------------------------------------------------------------------------
@@ -889,7 +941,7 @@ def hold_window(t, t_start: float, t_end: float = math.inf,
 
 
 def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *,
-                 band: float = 0.01, late_fraction: float = 0.5) -> dict:
+                 band: float = 0.01, late_fraction: float = 0.5, degrees: bool = False) -> dict:
     r"""Numbers of one hold of a TCP target: the arrival, and the motion that is left after it.
 
     With the TCP position error :math:`e(t) = |x(t) - x_d|` over the hold
@@ -931,6 +983,11 @@ def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *
         Settling band as a fraction of the error at the start of the hold.
     late_fraction : float in [0, 1], default 0.5
         Where the late part begins (see :func:`hold_window`).
+    degrees : bool, default False
+        Give the angles in degrees, for a record that people read: then
+        ``late_joint_travel``, ``late_phi_travel``, ``final_q`` and ``final_dq``
+        become ``late_joint_travel_deg``, ``late_phi_travel_deg``, ``final_q_deg``
+        (deg) and ``final_dq_deg`` (deg/s), in the same place.
 
     Returns
     -------
@@ -943,6 +1000,7 @@ def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *
             raise ValueError(f"result must be a SimulationResult (with t, q, dq, x, dx), "
                              f"got {type(result).__name__} without {name!r}")
     target = vector("target", target, 2, "TCP coordinates in m")
+    degrees = check_flag("degrees", degrees)
     inside, late = hold_window(result.t, t_start, t_end, late_fraction)
     t = np.asarray(result.t, dtype=float)
     q, dq = _joint_samples("result.q", result.q), _joint_samples("result.dq", result.dq)
@@ -957,7 +1015,7 @@ def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *
     else:
         settled = float(settling_time(t[inside] - t_start, hold, 0.0, band=band))
     manipulability = _manipulability(arm, q[inside], POSITION)  # closed form, eq. (14)
-    return {
+    summary = {
         "final_error": float(error[last]),
         "settling_time": settled,
         "late_max_error": float(error[late].max()),
@@ -972,6 +1030,11 @@ def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *
         "final_manipulability": float(manipulability[-1]),
         "min_manipulability": float(manipulability.min()),
     }
+    if not degrees:
+        return summary
+    angles = ("late_joint_travel", "late_phi_travel", "final_q", "final_dq")
+    return {f"{k}_deg" if k in angles else k: np.rad2deg(v).tolist() if k in angles else v
+            for k, v in summary.items()}
 
 
 def step_summary(result, start, target, *, band: float = 0.02) -> dict:

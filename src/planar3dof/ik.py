@@ -130,6 +130,7 @@ __all__ = [
     "gradient_safe_gain",
     "elbow_configuration",
     "nearest_equivalent",
+    "solution_on_branch",
 ]
 
 # A run stops as diverged once its weighted error exceeds the smallest error seen so
@@ -641,6 +642,43 @@ def nearest_equivalent(q, reference) -> np.ndarray:
     q = finite_array("q", q, last=3, what="joint angles in rad")
     reference = finite_array("reference", reference, last=3, what="joint angles in rad")
     return reference + wrap_angle(q - reference)
+
+
+def solution_on_branch(arm: Arm, x_d, reference) -> np.ndarray:
+    r"""The closed-form solution of :math:`f(q) = x_d` on the elbow branch of ``reference``.
+
+    Of the two :func:`solutions`, the one whose elbow angle :math:`q_2` has the
+    sign of :math:`\operatorname{wrap}(q_{2,\mathrm{ref}})` (elbow up for
+    :math:`q_2 < 0`, elbow down otherwise), returned as the equivalent angles
+    nearest ``reference`` (:func:`nearest_equivalent`): the pose ``x_d`` reached
+    without the arm flipping its elbow or turning a joint by a full revolution,
+    e.g. a start or goal configuration next to a given one.
+
+    Parameters
+    ----------
+    arm : Arm
+    x_d : array_like, shape (3,)
+        Desired pose ``[x, y, phi]`` in m, m, rad.
+    reference : array_like, shape (3,)
+        Joint angles in rad that pick the branch and the revolution.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Joint angles in rad with :math:`f(q) = x_d` and :math:`|q_i - q_{i,\mathrm{ref}}| \le \pi`.
+
+    Raises
+    ------
+    ValueError
+        If ``x_d`` is out of reach.
+    """
+    reference = vector("reference", reference, 3, "joint angles in rad")
+    found = solutions(arm, x_d)
+    if not found:
+        raise ValueError(f"x_d = {np.asarray(x_d).tolist()} is out of reach: no configuration "
+                         "puts the TCP there")
+    up, down = found
+    return nearest_equivalent(up if wrap_angle(reference[1]) < 0.0 else down, reference)
 
 
 # --------------------------------------------------------------------------- helpers

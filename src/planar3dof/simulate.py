@@ -45,13 +45,13 @@ from scipy.integrate import solve_ivp
 from .arm import Arm
 from .blocks import declared_blocks, is_continuous
 from .control.base import ControllerSum, switch_times
-from .errors import SingularityError
+from .errors import SimulationFailed, SingularityError
 from .result import SimStatus, SimulationResult
 from .state import RobotState
 from .stepper import StepFailure, dp45_interval
-from .validation import check_arm, check_callable, joint_vector, positive, torque
+from .validation import check_arm, check_callable, check_flag, joint_vector, positive, torque
 
-__all__ = ["simulate", "SimulationResult", "SimStatus"]
+__all__ = ["simulate", "simulate_cases", "SimulationResult", "SimStatus"]
 
 LOG_RATE = 100.0  # Hz: default output grid of continuous simulations
 
@@ -230,6 +230,58 @@ def simulate(
     sigma_q, sigma_dq = _noise(noise_std)
     return run.sampled(y0, t_final, sample_rate, switches, sigma_q, sigma_dq,
                        np.random.default_rng(seed))
+
+
+def simulate_cases(arm: Arm, controllers: Mapping, q0, dq0=None, t_final: float = 5.0, *,
+                   check: bool = True, **options) -> dict:
+    """Simulate several controllers from the same start, one :func:`simulate` run per case.
+
+    For a study of gains or variants: every case starts at ``(q0, dq0)`` and runs
+    for ``t_final`` with the same ``options``; only the controller differs.
+
+    Parameters
+    ----------
+    arm : Arm
+        The plant.
+    controllers : mapping of case -> callable ``(t, state) -> tau``
+        The controllers by case name (any hashable key: a name, a gain, a damping
+        factor), simulated in the mapping's order.
+    q0, dq0, t_final
+        As in :func:`simulate`, the same for every case.
+    check : bool, default True
+        Raise :class:`~planar3dof.errors.SimulationFailed` (a ``RuntimeError``)
+        naming the case and saying why, at the first run
+        that does not succeed (``False``: return it as it ended, e.g. to report
+        a run that stopped at a singularity).
+    **options
+        Any other keyword argument of :func:`simulate` (``t_eval``, ``rtol``,
+        ``atol``, ``tau_ext``, ``sample_rate``, ...), the same for every case.
+
+    Returns
+    -------
+    dict of case -> SimulationResult
+        In the order of ``controllers``.
+
+    Examples
+    --------
+    >>> from planar3dof import Arm
+    >>> from planar3dof.control import JointPD, gravity_compensation, ControllerSum
+    >>> cases = {kp: ControllerSum(pd=JointPD(kp, 5.0, [0.2, 0.1, 0.0]),
+    ...                            gravity=gravity_compensation) for kp in (20.0, 80.0)}
+    >>> runs = simulate_cases(Arm(), cases, [0.0, 0.0, 0.0], t_final=0.1)
+    >>> list(runs)
+    [20.0, 80.0]
+    """
+    if not hasattr(controllers, "items") or len(controllers) == 0:
+        raise ValueError(f"controllers must be a non-empty mapping case -> controller, got "
+                         f"{controllers!r}")
+    check = check_flag("check", check)
+    runs = {}
+    for case, controller in controllers.items():
+        runs[case] = simulate(arm, controller, q0, dq0, t_final, **options)
+        if check and not runs[case].success:
+            raise SimulationFailed(f"case {case!r}: {runs[case].message}", runs[case].status)
+    return runs
 
 
 class _Run:

@@ -21,7 +21,7 @@ from planar3dof.control import (
     ControllerSum,
     rotational_spring,
 )
-from planar3dof.orientation import rotation_error
+from planar3dof.orientation import rotation_error, rotation_z
 from strategies import central_difference, random_arm, random_spd
 
 
@@ -138,8 +138,8 @@ def test_task18_rotation_error_matrix_is_the_tcp_seen_from_the_desired_frame(tas
         state = RobotState(arm, rng.uniform(-4, 4, 3), np.zeros(3))
         x_d = np.array([0.1, 0.2, rng.uniform(-10, 10)])
         c = CartesianImpedance(100.0, 10.0, x_d, D=1.0)
-        R_e = task18.rotation_error_matrix(task18.rotation_z(state.x[2]),
-                                           task18.rotation_z(x_d[2]))
+        R_e = task18.rotation_error_matrix(rotation_z(state.x[2]),
+                                           rotation_z(x_d[2]))
         np.testing.assert_allclose(task18.quaternion_from_rotation(R_e),
                                    c.error_quaternion(0.0, state), atol=1e-13)
 
@@ -201,8 +201,8 @@ def test_rotational_spring_350_deg_acts_as_minus_10_and_is_continuous(task18):
     phi_d = 0.4
 
     def moment(theta_deg):
-        R_e = task18.rotation_error_matrix(task18.rotation_z(phi_d + math.radians(theta_deg)),
-                                           task18.rotation_z(phi_d))
+        R_e = task18.rotation_error_matrix(rotation_z(phi_d + math.radians(theta_deg)),
+                                           rotation_z(phi_d))
         return rotational_spring(task18.quaternion_from_rotation(R_e), k)[2]
 
     assert moment(350.0) == pytest.approx(moment(-10.0), rel=1e-12)

@@ -43,6 +43,8 @@ __all__ = [
     "plot_errors",
     "plot_energy",
     "plot_cases",
+    "plot_error_histories",
+    "plot_columns",
     "mark_times",
     "plot_quaternion",
     "mark_intervals",
@@ -378,6 +380,7 @@ def plot_cases(
     ylim: tuple[float, float] | None = None,
     title: str | None = None,
     legend: str | None = "outside",
+    levels=None,
 ) -> list[Line2D]:
     """Plot one quantity for several named cases (runs, variants, methods) in one axes.
 
@@ -400,9 +403,10 @@ def plot_cases(
     xlabel : str, default "time [s]"
     colors : mapping of str to colour, or sequence of colours, optional
         By case name or one per case; Matplotlib's cycle ``C0, C1, ...`` by default.
-    styles : mapping of str to dict or str, optional
+    styles : mapping of str to dict or str, or list of them, optional
         Extra Line2D keywords by case name, e.g. ``{"linearised": {"ls": "--", "lw": 1.0}}``,
-        or just a line style such as ``"--"`` (default: solid, width 1.6).
+        or just a line style such as ``"--"`` (default: solid, width 1.6); or a list with
+        one entry per case, in order (``None`` or ``{}`` for the default).
     log : bool or {"x", "y", "xy"}, default False
         Logarithmic axes: True or "y" for the y axis, "x" for x, "xy" for both.
     floor : float, optional
@@ -417,11 +421,17 @@ def plot_cases(
         location such as ``"upper left"`` inside it, None draws none. It lists
         every labelled artist of the axes, so markers or lines drawn before
         (e.g. a threshold) appear in it too.
+    levels : mapping of str to float, optional
+        Constant values of the quantity (a target, a threshold, a design value),
+        label -> value in the unit of the cases: each is drawn as a thin dashed
+        grey line across the axes, listed in the legend after the cases (a label
+        starting with "_" is left out of it). ``styles`` restyles a level by its
+        label, e.g. ``{"m0": {"color": "C1", "ls": ":"}}``.
 
     Returns
     -------
     list of Line2D
-        One per case, in order.
+        One per case, in order, then one per level.
 
     Examples
     --------
@@ -450,8 +460,14 @@ def plot_cases(
         raise ValueError(f"colors must have {len(names)} entries (one per case), "
                          f"got {len(colors)}")
     styles = {} if styles is None else styles
+    if isinstance(styles, (list, tuple)):
+        if len(styles) != len(names):
+            raise ValueError(f"styles must have {len(names)} entries (one per case), "
+                             f"got {len(styles)}")
+        styles = {key: {} if style is None else style for key, style in zip(cases, styles)}
     if not hasattr(styles, "items"):
-        raise ValueError(f"styles must be a mapping name -> dict of line keywords, got {styles!r}")
+        raise ValueError(f"styles must be a mapping name -> dict of line keywords, or a list "
+                         f"of them, got {styles!r}")
     if log not in (False, True, "x", "y", "xy"):
         raise ValueError(f"log must be False, True, 'x', 'y' or 'xy', got {log!r}")
     if floor is not None:
@@ -464,6 +480,14 @@ def plot_cases(
         style = styles.get(key, {})
         style = {"lw": 1.6, **({"ls": style} if isinstance(style, str) else style)}
         lines.append(ax.plot(t, v, color=color, label=name, **style)[0])
+    if levels is not None and not hasattr(levels, "items"):
+        raise ValueError(f"levels must be a mapping label -> value, got {levels!r}")
+    for label, level in ({} if levels is None else levels).items():
+        level = finite_number(f"levels[{label!r}]", level, unit)
+        style = styles.get(label, {})
+        style = {"color": "0.3", "ls": "--", "lw": 1.0,
+                 **({"ls": style} if isinstance(style, str) else style)}
+        lines.append(ax.axhline(level, label=str(label), **style))
     if log in (True, "y", "xy"):
         ax.set_yscale("log")
     if log in ("x", "xy"):
@@ -488,6 +512,147 @@ def _case_values(name: str, value, n: int) -> np.ndarray:
         raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
     series(name, np.where(np.isnan(a), 0.0, a), 1, n)  # shape, length and no inf
     return a.reshape(-1)
+
+
+def plot_error_histories(ax: Axes, results, *, colors=None, styles=None,
+                         tol: float | None = None, quantity: str = "$|e_k|$",
+                         unit: str = "m, rad", title: str | None = None,
+                         legend: str | None = "outside") -> list[Line2D]:
+    r"""The error norm of iterative solver runs over the iterations, on a log scale.
+
+    One line per run, :math:`\|e_k\|` over the iteration number
+    :math:`k = 0, 1, \dots` (drawn with :func:`plot_cases`); each line ends
+    where its run stopped. A run that did not succeed gets the label of its
+    status appended to its legend entry (``"<name>: stopped, <status>"``), and
+    one that stopped at its first iterate is drawn as a single big cross.
+
+    Parameters
+    ----------
+    ax : Axes
+    results : mapping of str to result
+        Legend entry -> run, e.g. an :class:`~planar3dof.ik.IKResult`. A run
+        must have ``error_norms`` (array (k + 1,), the error norm at every
+        iterate: m and rad weighted alike for the inverse kinematics) and may
+        have ``success`` (bool) and ``status`` (with a ``label``).
+    colors, styles : optional
+        As in :func:`plot_cases`, by the keys of ``results``.
+    tol : float, optional
+        The stopping tolerance, a dotted grey line (listed last in the legend).
+    quantity : str, default "$|e_k|$"
+        What is plotted, for the y label "<quantity> [<unit>]".
+    unit : str, default "m, rad"
+        Unit of the error norms.
+    title : str, optional
+        Axes title (font size 10).
+    legend : str or None, default "outside"
+        As in :func:`plot_cases`.
+
+    Returns
+    -------
+    list of Line2D
+        One per run, in order.
+    """
+    _check_axes(ax)
+    if not hasattr(results, "items") or len(results) == 0:
+        raise ValueError(f"results must be a non-empty mapping name -> run, got {results!r}")
+    norms = {}
+    for name, result in results.items():
+        if not hasattr(result, "error_norms"):
+            raise ValueError(f"results[{name!r}] must have error_norms (e.g. an ik.IKResult), "
+                             f"got {type(result).__name__}")
+        norms[name] = series(f"results[{name!r}].error_norms", result.error_norms, 1)[:, 0]
+    styles = {} if styles is None else styles
+    if not hasattr(styles, "items"):
+        raise ValueError(f"styles must be a mapping name -> dict of line keywords, got {styles!r}")
+    length = max(len(v) for v in norms.values())
+    labels, cases, case_styles = {}, {}, {}
+    for name, v in norms.items():
+        result = results[name]
+        labels[name] = label = (str(name) if getattr(result, "success", True)
+                                else f"{name}: stopped, {result.status.label}")
+        cases[label] = np.concatenate([v, np.full(length - len(v), np.nan)])
+        style = styles.get(name, {})
+        style = {"ls": style} if isinstance(style, str) else dict(style)
+        case_styles[label] = style | ({"marker": "X", "ms": 11} if len(v) == 1 else {})
+    if hasattr(colors, "items"):
+        colors = {labels.get(name, name): c for name, c in colors.items()}
+    lines = plot_cases(ax, np.arange(length), cases, unit=unit, quantity=quantity,
+                       xlabel="iteration k [-]", colors=colors, styles=case_styles, log=True,
+                       title=title, legend=None)
+    if tol is not None:
+        tol = positive("tol", tol)
+        ax.axhline(tol, color="0.4", lw=1.0, ls=":", label=f"tolerance {tol:g}")
+    if legend == "outside":
+        _legend(ax, None, outside=True)
+    elif legend is not None:
+        ax.legend(loc=legend, fontsize=9)
+    return lines
+
+
+def plot_columns(axes, t, cases, *, quantities, unit, target=None,
+                 target_label: str = "desired", colors=None, titles=None,
+                 legend: str | None = "outside") -> list[list[Line2D]]:
+    """One panel per signal (joint, TCP coordinate) with one line per case in each.
+
+    Panel ``k`` shows column ``k`` of every case, drawn with :func:`plot_cases`,
+    and, if ``target`` is given, the target of that column as a thin dashed
+    grey line (for a step response: where each signal should end up).
+
+    Parameters
+    ----------
+    axes : sequence of k Axes
+        One per column, e.g. the three rows of ``task_figure(n, title, nrows=3)``.
+    t : array_like, shape (N,)
+        Time in s.
+    cases : mapping of str to array_like, shape (N, k)
+        Case name -> signals, one column per panel (angles already in degrees
+        if ``unit`` says so), drawn in the mapping's order.
+    quantities : sequence of k str
+        What each panel shows, for its y label, e.g. ``["$q_1$", "$q_2$", "$q_3$"]``.
+    unit : str or sequence of k str
+        Unit of the values, one for all panels or one per panel.
+    target : array_like, shape (k,) or (N, k), optional
+        The target of each column, constant or over time.
+    target_label : str, default "desired"
+        Legend entry of the target line.
+    colors : sequence of colours, optional
+        One per case; Matplotlib's cycle ``C0, C1, ...`` by default.
+    titles : sequence of k str, optional
+        Title of each panel (font size 10).
+    legend : str or None, default "outside"
+        As in :func:`plot_cases`, for every panel.
+
+    Returns
+    -------
+    list of list of Line2D
+        Per panel, the lines of the cases in order (then the target line).
+    """
+    axes = list(np.ravel(axes)) if isinstance(axes, np.ndarray) else list(axes)
+    k = len(axes)
+    t = time_samples("t", t)
+    if not hasattr(cases, "items") or len(cases) == 0:
+        raise ValueError(f"cases must be a non-empty mapping name -> values (N, {k}), "
+                         f"got {cases!r}")
+    values = {str(name): series(f"cases[{name!r}]", v, k, len(t)) for name, v in cases.items()}
+    quantities = strings("quantities", quantities, k)
+    units = [unit] * k if isinstance(unit, str) else strings("unit", unit, k)
+    titles = [None] * k if titles is None else strings("titles", titles, k)
+    colors = [f"C{i % 10}" for i in range(len(values))] if colors is None else list(colors)
+    if len(colors) != len(values):
+        raise ValueError(f"colors must have {len(values)} entries (one per case), "
+                         f"got {len(colors)}")
+    if target is not None:
+        target = constant_or_series("target", target, len(t), k)
+        colors.append("0.3")
+    lines = []
+    for j, ax in enumerate(axes):
+        panel = {name: v[:, j] for name, v in values.items()}
+        if target is not None:
+            panel[target_label] = target[:, j]
+        lines.append(plot_cases(ax, t, panel, unit=units[j], quantity=quantities[j],
+                                colors=colors, styles={target_label: {"ls": "--", "lw": 1.0}},
+                                title=titles[j], legend=legend))
+    return lines
 
 
 def plot_quaternion(
@@ -575,7 +740,8 @@ def mark_intervals(axes, intervals, *, labels=None, color="0.85", alpha: float =
     """Shade intervals of the x axis (a push, a contact, a hold) on one or several axes.
 
     The shading is drawn behind the data; the optional labels are written
-    centred over each interval, just below the top of each axes.
+    centred over each interval (as seen: on a logarithmic x axis, set before
+    the call, at the geometric mean of its ends), just below the top of each axes.
 
     Parameters
     ----------
@@ -616,8 +782,9 @@ def mark_intervals(axes, intervals, *, labels=None, color="0.85", alpha: float =
     for ax in axes:
         for k, (a, b) in enumerate(spans):
             shaded.append(ax.axvspan(a, b, color=color, alpha=alpha, lw=0, zorder=0))
-            if labels is not None:
-                ax.text(0.5 * (a + b), 0.96, labels[k], transform=ax.get_xaxis_transform(),
+            if labels is not None:  # centred as seen: the geometric mean on a log axis
+                middle = np.sqrt(a * b) if ax.get_xscale() == "log" and a > 0 else 0.5 * (a + b)
+                ax.text(middle, 0.96, labels[k], transform=ax.get_xaxis_transform(),
                         ha="center", va="top", fontsize=9)
     return shaded
 

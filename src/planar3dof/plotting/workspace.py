@@ -19,6 +19,7 @@ from ..validation import (
     check_flag,
     count,
     finite_array,
+    finite_number,
     non_negative,
     position_or_pose,
     positive,
@@ -46,6 +47,9 @@ __all__ = ["ArmArtists", "StroboscopicArtists", "draw_arm", "update_arm", "plot_
 _FRAME_SCALE = 0.12  # TCP frame arrows as a fraction of the reach
 
 _BASE_SCALE = 0.05  # size of the base support symbol as a fraction of the reach
+
+# paths drawn over a joint map (viridis): light or warm colours that stand out on it
+_MAP_PATH_COLORS = ("#D55E00", "0.85", "#E69F00", "#CC79A7", "white", "#F0E442", "#56B4E9", "k")
 
 
 @dataclass
@@ -300,13 +304,20 @@ def plot_joint_map(
     joints: tuple[int, int] = (2, 3),
     title: str | None = None,
     cmap: str = "viridis",
+    level: float | None = None,
+    level_label: str | None = None,
+    paths=None,
+    path_colors=None,
 ) -> QuadContourSet:
     """Filled contours of a quantity over two joint angles: a map of the joint space, in degrees.
 
     For example the manipulability over the elbow and wrist angles, where its
     zeros (the singular configurations) show as points or lines. The axes get
     equal scales, the range of the grid as limits, ticks every 90 deg and the
-    labels ``"$q_i$ [deg]"``.
+    labels ``"$q_i$ [deg]"``. Optionally one level is drawn as a white line
+    (e.g. a threshold), and paths of the arm through joint space (a run, a
+    line of configurations) are drawn over the map, each with a dot at its
+    start; both then get a legend in the lower left corner.
 
     Parameters
     ----------
@@ -323,6 +334,16 @@ def plot_joint_map(
     title : str, optional
         Axes title (font size 10).
     cmap : str, default "viridis"
+    level : float, optional
+        A value of ``values`` whose contour is drawn as a white line.
+    level_label : str, optional
+        Legend entry of that line.
+    paths : mapping of str to array_like, shape (N, 3), optional
+        Label -> joint angles in rad of the arm along a path (all three joints;
+        the two of ``joints`` are drawn), in the mapping's order.
+    path_colors : sequence of colours, optional
+        One per path; by default orange, light grey, yellow, pink, ... (colours
+        that stand out on the default colour map, repeated after eight paths).
 
     Returns
     -------
@@ -347,6 +368,24 @@ def plot_joint_map(
     ax.yaxis.set_major_locator(MultipleLocator(90.0))
     if title is not None:
         ax.set_title(title, fontsize=10)
+    if level is not None:
+        ax.contour(x, y, values, levels=[finite_number("level", level)], colors="white",
+                   linewidths=2.2)
+        ax.plot([], [], color="white", lw=2.2, label=level_label)
+    paths = {} if paths is None else paths
+    if not hasattr(paths, "items"):
+        raise ValueError(f"paths must be a mapping label -> joint angles (N, 3), got {paths!r}")
+    colors = [_MAP_PATH_COLORS[i % len(_MAP_PATH_COLORS)] for i in range(len(paths))] \
+        if path_colors is None else list(path_colors)
+    if len(colors) != len(paths):
+        raise ValueError(f"path_colors must have {len(paths)} entries (one per path), got "
+                         f"{len(colors)}")
+    for (name, q), color in zip(paths.items(), colors):
+        q = np.rad2deg(series(f"paths[{name!r}]", q, 3)[:, [a - 1, b - 1]])
+        ax.plot(q[:, 0], q[:, 1], color=color, lw=2.2, label=name)
+        ax.plot(q[0, 0], q[0, 1], "o", color=color, ms=5)
+    if paths or level_label is not None:
+        ax.legend(fontsize=9, loc="lower left", facecolor="0.85")
     return filled
 
 
