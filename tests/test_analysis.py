@@ -597,7 +597,14 @@ def test_tcp_disturbance_against_the_projectors():
     acceleration, force = tcp_disturbance(arm, q, tau)
     for k in range(6):
         J, M = arm.jacobian(q[k])[:2], arm.mass_matrix(q[k])
-        assert acceleration[k] == pytest.approx(np.linalg.norm(J @ np.linalg.inv(M) @ tau[k]))
+        # from rest, what tau adds to the model's forward dynamics, seen through a
+        # differenced Jacobian (dJ/dt dq = 0 at rest)
+        ddq = arm.forward_dynamics(q[k], np.zeros(3), tau[k]) - \
+            arm.forward_dynamics(q[k], np.zeros(3), np.zeros(3))
+        J_fd = np.column_stack([(arm.forward_kinematics(q[k] + 1e-6 * e)[:2]
+                                 - arm.forward_kinematics(q[k] - 1e-6 * e)[:2]) / 2e-6
+                                for e in np.eye(3)])
+        assert acceleration[k] == pytest.approx(np.linalg.norm(J_fd @ ddq), rel=1e-7)
         # the force F with J^T F closest to tau, by least squares (not by a pseudo-inverse)
         F = np.linalg.lstsq(J.T, tau[k], rcond=None)[0]
         assert force[k] == pytest.approx(np.linalg.norm(F))
@@ -609,6 +616,8 @@ def test_tcp_disturbance_against_the_projectors():
         assert a_dyn[0] < 1e-12 and f_mp[0] < 1e-12
     with pytest.raises(ValueError, match="^tau must have shape"):
         tcp_disturbance(arm, q, tau[0])
+    with pytest.raises(ValueError, match=r"^q must be finite; found NaN or inf at index \(2, 1\)"):
+        tcp_disturbance(arm, np.where(np.arange(18).reshape(6, 3) == 7, np.nan, q), tau)
 
 
 def test_decay_time_of_an_exponential():
@@ -626,6 +635,8 @@ def test_decay_time_of_an_exponential():
         decay_time(t, np.zeros_like(t), 0.5)
     with pytest.raises(ValueError, match="same length"):
         decay_time(t, y[:-1], 0.5)
+    with pytest.raises(ValueError, match="^t must be non-decreasing"):
+        decay_time(t[::-1], y, 0.5)
 
 
 def test_eigenvalue_along_and_eigenvalue_shift_on_known_oscillators():
@@ -657,6 +668,8 @@ def test_eigenvalue_along_and_eigenvalue_shift_on_known_oscillators():
         eigenvalue_along(A, [1.0, 0.0])
     with pytest.raises(ValueError, match="same shape"):
         eigenvalue_shift(A, A[:4, :4])
+    with pytest.raises(ValueError, match="^A has no eigenvalue"):  # nothing but zeros
+        eigenvalue_along(np.zeros((6, 6)), Q[:, 0])
 
 
 def test_quaternion_errors_against_scipy():
@@ -690,6 +703,8 @@ def test_quaternion_errors_against_scipy():
         quaternion_errors(scipy_convert, 2 * axes, angles)
     with pytest.raises(ValueError, match="shape"):
         quaternion_errors(lambda R: np.zeros(3), axes, angles)
+    with pytest.raises(ValueError, match="^convert must return"):
+        quaternion_errors(lambda R: "wxyz", axes, angles)
 
 
 # -- holds of a target, a TCP step against its straight line ----------------------------
@@ -785,6 +800,14 @@ def test_hold_summary_against_known_signals_and_finite_differences():
         hold_summary(arm, {"t": t}, target, t_a, t_b)
     with pytest.raises(ValueError, match="^arm"):
         hold_summary("arm", r, target, t_a, t_b)
+    from types import SimpleNamespace
+
+    short = SimpleNamespace(**{**vars(r), "q": r.q[:-1]})
+    with pytest.raises(ValueError, match=r"^result.q has 4000 samples but result.t has 4001"):
+        hold_summary(arm, short, target, t_a, t_b)
+    flat = SimpleNamespace(**{**vars(r), "x": r.x[:, 0]})
+    with pytest.raises(ValueError, match=r"^result.x must have shape \(N, 2\) or \(N, 3\)"):
+        hold_summary(arm, flat, target, t_a, t_b)
 
 
 def test_line_coordinates_recover_progress_and_offset():
@@ -835,9 +858,13 @@ def test_step_summary_of_a_known_second_order_path():
     outside = np.flatnonzero(error > 0.02 * error[0])
     assert t[outside[-1]] <= summary["settling_time"] <= t[outside[-1] + 1]
     assert summary["final_error"] == pytest.approx(error[-1])
-    assert len(summary["settling_time_xy"]) == 2
+    for i in range(2):  # per coordinate, by brute force against its own 2 % band
+        outside = np.flatnonzero(np.abs(xy[:, i] - target[i]) > 0.02 * abs(step[i]))
+        assert t[outside[-1]] <= summary["settling_time_xy"][i] <= t[outside[-1] + 1]
     with pytest.raises(ValueError, match="^result must"):
         step_summary(object(), start, target)
+    with pytest.raises(ValueError, match=r"^result.x must have shape"):
+        step_summary(SimpleNamespace(t=t, x=xy[:, 0]), start, target)
 
 
 # -------------------------------------------- paths, IK branches, residuals and thresholds
@@ -936,6 +963,8 @@ def test_detection_delay_finds_the_first_crossing_of_an_event_and_refuses_an_una
         assert detection_delay(t, r, threshold, start) == pytest.approx(brute(start)), start
     with pytest.raises(ValueError, match="^stop"):
         detection_delay(t, r, threshold, 0.5, stop=0.5)
+    with pytest.raises(ValueError, match="^stop"):
+        detection_delay(t, r, threshold, 0.5, stop=True)  # a flag is no time
     with pytest.raises(ValueError, match="^r"):
         detection_delay(t, r[:-1], threshold, 0.5)
 

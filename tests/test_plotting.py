@@ -967,6 +967,7 @@ def test_plot_residuals_draws_each_joint_with_its_torque_thresholds_detection_an
         np.testing.assert_array_equal(line.get_ydata(), r[:, i])
         assert to_hex(line.get_color()) == to_hex(JOINT_COLORS[i])
     dashed = [line for line in ax.lines if line.get_linestyle() == "--"]
+    assert len(dashed) == 3  # one true external torque per joint (not an empty loop)
     for i, line in enumerate(dashed):
         np.testing.assert_array_equal(line.get_ydata(), true[:, i])
     levels = sorted(line.get_ydata()[0] for line in ax.lines if line.get_linestyle() == ":")

@@ -58,14 +58,39 @@ from .validation import (
     vector,
 )
 
-__all__ = ["linearize", "state_matrix", "normal_modes", "modes", "Modes", "overshoot",
-           "settling_time",
-           "rise_time", "step_info", "StepInfo", "second_order_overshoot",
-           "self_motion_direction", "self_motion_speed", "tcp_disturbance", "decay_time",
-           "eigenvalue_along", "eigenvalue_shift", "quaternion_errors",
-           "hold_window", "hold_summary", "step_summary",
-           "line_coordinates", "distance_to_polyline", "branch_changes", "samples_above",
-           "detection_delay"]
+__all__ = [
+    # results
+    "Modes",
+    "StepInfo",
+    # linearised loop and its modes
+    "linearize",
+    "state_matrix",
+    "normal_modes",
+    "modes",
+    "eigenvalue_along",
+    "eigenvalue_shift",
+    # step responses, holds and decays
+    "overshoot",
+    "settling_time",
+    "rise_time",
+    "step_info",
+    "second_order_overshoot",
+    "decay_time",
+    "hold_window",
+    "hold_summary",
+    "step_summary",
+    # motion in the plane and in joint space
+    "self_motion_direction",
+    "self_motion_speed",
+    "tcp_disturbance",
+    "line_coordinates",
+    "distance_to_polyline",
+    "branch_changes",
+    # residuals against thresholds, conversions
+    "samples_above",
+    "detection_delay",
+    "quaternion_errors",
+]
 
 # Relative step of the central differences: eps^(1/3) balances the truncation
 # error (~ h^2) against the rounding error (~ eps / h), as scipy's 3-point rule.
@@ -78,6 +103,13 @@ EQUILIBRIUM_RTOL = math.sqrt(np.finfo(float).eps)
 # (critical damping) is found by the eigensolver only to ~sqrt(eps) relative, and may
 # come out as a pair with a tiny imaginary part.
 COMPLEX_RTOL = 1e-6
+
+# Within this many rad of 0 or pi the elbow is stretched or folded (as ik.elbow_configuration).
+_BRANCH_TOL = 1e-9
+
+# Sample times within this many s below an event's start count as at the start
+# (a time computed as k T may come out a rounding error early).
+_TIME_TOL = 1e-9
 
 
 # -- linearised closed loop -------------------------------------------------------------
@@ -647,7 +679,7 @@ def self_motion_speed(arm, q, dq) -> np.ndarray:
         In rad/s.
     """
     arm = check_arm(arm)
-    q, dq = _joint_samples("q", q), _joint_samples("dq", dq)
+    q, dq = series("q", q, 3), series("dq", dq, 3)
     if q.shape != dq.shape:
         raise ValueError(f"q and dq must have the same shape (N, 3), got {q.shape} and "
                          f"{dq.shape}")
@@ -683,7 +715,7 @@ def tcp_disturbance(arm, q, tau) -> tuple[np.ndarray, np.ndarray]:
         :math:`F` in N.
     """
     arm = check_arm(arm)
-    q, tau = _joint_samples("q", q), _joint_samples("tau", tau)
+    q, tau = series("q", q, 3), series("tau", tau, 3)
     if q.shape != tau.shape:
         raise ValueError(f"q and tau must have the same shape (N, 3), got {q.shape} and "
                          f"{tau.shape}")
@@ -716,13 +748,11 @@ def decay_time(t, y, fraction: float) -> float | None:
     float or None
         :math:`t_d` in s, or None if :math:`|y|` never falls below the level.
     """
-    t = finite_array("t", t, what="an array of real numbers")
+    t = time_samples("t", t)
     y = finite_array("y", y, what="an array of real numbers")
-    if t.ndim != 1 or y.shape != t.shape:
+    if y.shape != t.shape:
         raise ValueError(f"t and y must be 1-D of the same length, got shapes {t.shape} and "
                          f"{y.shape}")
-    if (np.diff(t) < 0.0).any():
-        raise ValueError("t must be non-decreasing (sample times in order)")
     fraction = positive("fraction", fraction)
     if fraction >= 1.0:
         raise ValueError(f"fraction must be below 1, got {fraction}")
@@ -762,9 +792,13 @@ def eigenvalue_along(A, direction, zero_tol: float = 1e-6) -> float:
     direction = vector("direction", direction, n)
     zero_tol = non_negative("zero_tol", zero_tol)
     w, V = np.linalg.eig(A)
-    shape = V[:n] / np.linalg.norm(V[:n], axis=0)
-    alignment = np.abs(direction @ shape)
-    alignment[np.abs(w) < zero_tol * np.abs(w).max()] = -1.0
+    size = np.linalg.norm(V[:n], axis=0)
+    candidate = (np.abs(w) > zero_tol * np.abs(w).max()) & (size > 0.0)  # as documented
+    if not candidate.any():
+        raise ValueError("A has no eigenvalue above zero_tol with a mode shape: nothing to "
+                         "choose from")
+    alignment = np.full(len(w), -1.0)
+    alignment[candidate] = np.abs(direction @ V[:n, candidate]) / size[candidate]
     return float(w[np.argmax(alignment)].real)
 
 
@@ -855,35 +889,16 @@ def quaternion_errors(convert, axes, angles, *, matrices=None,
     for a, angle, R in zip(axes, angles, matrices):
         exact = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * a])
         exact = -exact if exact[0] < 0.0 else exact
-        q = np.asarray(convert(R), dtype=float)
+        try:
+            q = np.asarray(convert(R), dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("convert must return a quaternion of 4 real numbers") from None
         if q.shape != (4,):
             raise ValueError(f"convert must return a quaternion of shape (4,), got {q.shape}")
         quaternions.append(q)
         errors.append(min(np.linalg.norm(q - sign * exact)
                           for sign in ((1.0, -1.0) if either_sign else (1.0,))))
     return np.array(errors), np.array(quaternions)
-
-
-def _joint_samples(name: str, value) -> np.ndarray:
-    a = finite_array(name, value, what="an array of real numbers")
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), one row per sample, got shape "
-                         f"{a.shape}")
-    return a
-
-
-def _square(name: str, value) -> np.ndarray:
-    a = finite_array(name, value, what="an array of real numbers")
-    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.size == 0:
-        raise ValueError(f"{name} must be a square matrix, got shape {a.shape}")
-    return a
-
-
-def _state_matrix_argument(A) -> np.ndarray:
-    A = _square("A", A)
-    if A.shape[0] % 2:
-        raise ValueError(f"A must be of even size 2n (the state [x, dx]), got shape {A.shape}")
-    return A
 
 
 # -- holds of a target, motion in the plane ---------------------------------------------
@@ -925,11 +940,7 @@ def hold_window(t, t_start: float, t_end: float = math.inf,
     """
     t = time_samples("t", t)
     t_start = finite_number("t_start", t_start, "s")
-    end = float(t_end) if isinstance(t_end, (int, float, np.number)) else math.nan
-    if isinstance(t_end, bool) or not end > t_start:  # NaN fails too
-        raise ValueError(f"t_end must be a time in s after t_start = {t_start}, or inf; "
-                         f"got {t_end!r}")
-    t_end = end
+    t_end = _time_after("t_end", t_end, "t_start", t_start)
     late_fraction = unit_interval("late_fraction", late_fraction)
     inside = (t >= t_start) & (t < t_end)
     if not inside.any():
@@ -1002,9 +1013,11 @@ def hold_summary(arm, result, target, t_start: float, t_end: float = math.inf, *
     target = vector("target", target, 2, "TCP coordinates in m")
     degrees = check_flag("degrees", degrees)
     inside, late = hold_window(result.t, t_start, t_end, late_fraction)
-    t = np.asarray(result.t, dtype=float)
-    q, dq = _joint_samples("result.q", result.q), _joint_samples("result.dq", result.dq)
-    x, dx = np.asarray(result.x, dtype=float)[:, :2], np.asarray(result.dx, dtype=float)[:, :2]
+    t = time_samples("result.t", result.t)
+    q, dq = (series(f"result.{name}", getattr(result, name), 3, len(t), times="result.t")
+             for name in ("q", "dq"))
+    x, dx = (series(f"result.{name}", getattr(result, name), (2, 3), len(t),
+                    times="result.t")[:, :2] for name in ("x", "dx"))
     error = np.linalg.norm(x - target, axis=1)
     last = int(np.flatnonzero(inside)[-1])
     hold = error[inside]
@@ -1074,7 +1087,8 @@ def step_summary(result, start, target, *, band: float = 0.02) -> dict:
             raise ValueError(f"result must be a SimulationResult (with t and x), got "
                              f"{type(result).__name__} without {name!r}")
     target = vector("target", target, 2, "TCP coordinates in m")
-    t, x = result.t, np.asarray(result.x, dtype=float)[:, :2]
+    t = time_samples("result.t", result.t)
+    x = series("result.x", result.x, (2, 3), len(t), times="result.t")[:, :2]
     progress, across = line_coordinates(x, start, target)
     error = np.linalg.norm(x - target, axis=1)
     return {
@@ -1124,73 +1138,6 @@ def line_coordinates(x, start, end) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"start and end must differ to define a line, both are {start.tolist()}")
     u = step / size
     return (x - start) @ u / size, (x - start) @ np.array([-u[1], u[0]])
-
-
-# -- private helpers --------------------------------------------------------------------
-
-
-def _pair_real(s: np.ndarray, shapes: np.ndarray) -> np.ndarray:
-    """Real eigenvalues ``s`` (2k,) as k pairs (k, 2), paired by their shapes (n, 2k).
-
-    Greedy: the two most parallel shapes form a pair, then the two most parallel
-    of the rest, and so on. Each pair is ordered by magnitude.
-    """
-    unit = shapes / np.linalg.norm(shapes, axis=0)
-    similarity = np.abs(unit.conj().T @ unit)
-    np.fill_diagonal(similarity, -1.0)
-    pairs = []
-    for _ in range(len(s) // 2):
-        i, j = np.unravel_index(np.argmax(similarity), similarity.shape)
-        pairs.append(sorted((s[i], s[j]), key=abs))
-        similarity[[i, j], :] = similarity[:, [i, j]] = -1.0
-    return np.array(pairs, dtype=float).reshape(-1, 2)
-
-
-def _step_response(t, y, y_final):
-    """Validated ``t (N,)``, ``y (N,) | (N, k)``, ``y_final`` and the step ``y_final - y[0]``."""
-    t = finite_array("t", t, what="an array of real numbers")
-    y = finite_array("y", y, what="an array of real numbers")
-    y_final = finite_array("y_final", y_final, what="a number or an array of numbers")
-    if t.ndim != 1 or len(t) < 2:
-        raise ValueError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
-    if (np.diff(t) <= 0.0).any():
-        raise ValueError("t must be strictly increasing")
-    if y.ndim not in (1, 2) or y.shape[0] != len(t):
-        raise ValueError(f"y must have shape ({len(t)},) or ({len(t)}, k) to match t, "
-                         f"got shape {y.shape}")
-    columns = () if y.ndim == 1 else (y.shape[1],)
-    if y_final.shape not in ((), columns):
-        raise ValueError(f"y_final must be a number{' or shape ' + str(columns) if columns else ''}"
-                         f", got shape {y_final.shape}")
-    step = np.broadcast_to(y_final - y[0], y[0].shape)
-    if (step == 0.0).any():
-        raise ValueError("y_final equals the first sample y[0]: there is no step to measure")
-    return t, y, y_final, step
-
-
-def _last_entry(t: np.ndarray, distance: np.ndarray, band: float) -> float:
-    """When ``distance`` (in steps) last falls to ``band``; ``inf`` if it never stays inside."""
-    k = int(np.flatnonzero(distance > band)[-1])  # not empty: distance[0] is 1 > band
-    if k == len(t) - 1:
-        return math.inf
-    d0, d1 = distance[k], distance[k + 1]
-    return float(t[k] + (t[k + 1] - t[k]) * (d0 - band) / (d0 - d1))
-
-
-def _rise(t: np.ndarray, progress: np.ndarray, low: float, high: float) -> float:
-    """Time from ``progress`` (0 at ``t[0]``) first reaching ``low`` to ``high``; ``inf`` if not."""
-    if not (progress >= high).any():
-        return math.inf
-    return _first_reach(t, progress, high) - _first_reach(t, progress, low)
-
-
-def _first_reach(t: np.ndarray, progress: np.ndarray, level: float) -> float:
-    """First time ``progress`` reaches ``level`` (it does), interpolated between samples."""
-    k = int(np.argmax(progress >= level))
-    if k == 0:
-        return float(t[0])
-    p0, p1 = progress[k - 1], progress[k]
-    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - p0) / (p1 - p0))
 
 
 # -- paths, IK branches, residuals against thresholds -----------------------------------
@@ -1263,10 +1210,6 @@ def branch_changes(q) -> int:
     return int(np.count_nonzero(sign[1:] != sign[:-1]))
 
 
-#: Within this many rad of 0 or pi the elbow is stretched or folded (as ik.elbow_configuration).
-_BRANCH_TOL = 1e-9
-
-
 def samples_above(r, threshold) -> int:
     r"""Number of samples at which some residual exceeds its threshold, :math:`|r_i| > \bar r_i`.
 
@@ -1288,11 +1231,6 @@ def samples_above(r, threshold) -> int:
     r = series("r", r, 3)
     level = per_joint("threshold", threshold, "a positive threshold in N m")
     return int(np.count_nonzero((np.abs(r) > level).any(axis=1)))
-
-
-#: Sample times within this many s below an event's start count as at the start
-#: (a time computed as k T may come out a rounding error early).
-_TIME_TOL = 1e-9
 
 
 def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> float | None:
@@ -1330,9 +1268,7 @@ def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> fl
     r = series("r", r, 3, len(t))
     level = per_joint("threshold", threshold, "a positive threshold in N m")
     start = finite_number("start", start, "s")
-    stop = float(stop) if isinstance(stop, (int, float, np.number)) else math.nan
-    if not stop > start:  # NaN fails too
-        raise ValueError(f"stop must be a time in s after start = {start}, or inf")
+    stop = _time_after("stop", stop, "start", start)
     window = np.flatnonzero((t >= start - _TIME_TOL) & (t < stop))
     if not window.size:
         return None
@@ -1340,3 +1276,93 @@ def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> fl
     if above[0] or not above.any():
         return None
     return float(t[window[int(np.argmax(above))]] - start)
+
+
+# -- private helpers --------------------------------------------------------------------
+
+
+def _square(name: str, value) -> np.ndarray:
+    a = finite_array(name, value, what="an array of real numbers")
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or a.size == 0:
+        raise ValueError(f"{name} must be a square matrix, got shape {a.shape}")
+    return a
+
+
+def _time_after(name: str, value, start_name: str, start: float) -> float:
+    """``value`` as a time in s after ``start`` (or inf); bools, NaN and other types refused."""
+    end = float(value) if isinstance(value, (int, float, np.number)) else math.nan
+    if isinstance(value, bool) or not end > start:  # NaN fails too
+        raise ValueError(f"{name} must be a time in s after {start_name} = {start}, or inf; "
+                         f"got {value!r}")
+    return end
+
+
+def _state_matrix_argument(A) -> np.ndarray:
+    A = _square("A", A)
+    if A.shape[0] % 2:
+        raise ValueError(f"A must be of even size 2n (the state [x, dx]), got shape {A.shape}")
+    return A
+
+
+def _pair_real(s: np.ndarray, shapes: np.ndarray) -> np.ndarray:
+    """Real eigenvalues ``s`` (2k,) as k pairs (k, 2), paired by their shapes (n, 2k).
+
+    Greedy: the two most parallel shapes form a pair, then the two most parallel
+    of the rest, and so on. Each pair is ordered by magnitude.
+    """
+    unit = shapes / np.linalg.norm(shapes, axis=0)
+    similarity = np.abs(unit.conj().T @ unit)
+    np.fill_diagonal(similarity, -1.0)
+    pairs = []
+    for _ in range(len(s) // 2):
+        i, j = np.unravel_index(np.argmax(similarity), similarity.shape)
+        pairs.append(sorted((s[i], s[j]), key=abs))
+        similarity[[i, j], :] = similarity[:, [i, j]] = -1.0
+    return np.array(pairs, dtype=float).reshape(-1, 2)
+
+
+def _step_response(t, y, y_final):
+    """Validated ``t (N,)``, ``y (N,) | (N, k)``, ``y_final`` and the step ``y_final - y[0]``."""
+    t = finite_array("t", t, what="an array of real numbers")
+    y = finite_array("y", y, what="an array of real numbers")
+    y_final = finite_array("y_final", y_final, what="a number or an array of numbers")
+    if t.ndim != 1 or len(t) < 2:
+        raise ValueError(f"t must be 1-D with at least 2 samples, got shape {t.shape}")
+    if (np.diff(t) <= 0.0).any():
+        raise ValueError("t must be strictly increasing")
+    if y.ndim not in (1, 2) or y.shape[0] != len(t):
+        raise ValueError(f"y must have shape ({len(t)},) or ({len(t)}, k) to match t, "
+                         f"got shape {y.shape}")
+    columns = () if y.ndim == 1 else (y.shape[1],)
+    if y_final.shape not in ((), columns):
+        raise ValueError(f"y_final must be a number{' or shape ' + str(columns) if columns else ''}"
+                         f", got shape {y_final.shape}")
+    step = np.broadcast_to(y_final - y[0], y[0].shape)
+    if (step == 0.0).any():
+        raise ValueError("y_final equals the first sample y[0]: there is no step to measure")
+    return t, y, y_final, step
+
+
+def _last_entry(t: np.ndarray, distance: np.ndarray, band: float) -> float:
+    """When ``distance`` (in steps) last falls to ``band``; ``inf`` if it never stays inside."""
+    k = int(np.flatnonzero(distance > band)[-1])  # not empty: distance[0] is 1 > band
+    if k == len(t) - 1:
+        return math.inf
+    d0, d1 = distance[k], distance[k + 1]
+    return float(t[k] + (t[k + 1] - t[k]) * (d0 - band) / (d0 - d1))
+
+
+def _rise(t: np.ndarray, progress: np.ndarray, low: float, high: float) -> float:
+    """Time from ``progress`` (0 at ``t[0]``) first reaching ``low`` to ``high``; ``inf`` if not."""
+    if not (progress >= high).any():
+        return math.inf
+    return _first_reach(t, progress, high) - _first_reach(t, progress, low)
+
+
+def _first_reach(t: np.ndarray, progress: np.ndarray, level: float) -> float:
+    """First time ``progress`` reaches ``level`` (it does), interpolated between samples."""
+    k = int(np.argmax(progress >= level))
+    if k == 0:
+        return float(t[0])
+    p0, p1 = progress[k - 1], progress[k]
+    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - p0) / (p1 - p0))

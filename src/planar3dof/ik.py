@@ -490,7 +490,7 @@ def solutions(arm: Arm, x_d) -> list[np.ndarray]:
         the pose cannot be reached.
     """
     check_arm(arm)
-    x_d = vector("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
+    x_d = vector("x_d", x_d, 3, "pose coordinates [x, y, phi] in m, m, rad")
     l1, l2, l3 = arm.params.l
     wx = x_d[0] - l3 * math.cos(x_d[2])
     wy = x_d[1] - l3 * math.sin(x_d[2])
@@ -701,7 +701,7 @@ def _iterate(method: str, arm: Arm, x_d, q0, tol, max_iter, weights, step: Step,
              hints: _Hints) -> IKResult:
     """The loop shared by the solvers: error, stopping test, step, diagnosis."""
     check_arm(arm)
-    x_d = vector("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
+    x_d = vector("x_d", x_d, 3, "pose coordinates [x, y, phi] in m, m, rad")
     q = wrap_angle(vector("q0", q0, 3, "joint angles in rad"))
     tol = positive("tol", tol)
     max_iter = count("max_iter", max_iter)

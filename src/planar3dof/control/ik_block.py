@@ -104,7 +104,7 @@ class IKBlock:
 
     def __init__(self, x_d, *, method: str = "newton", velocity_feedforward: bool = False,
                  **ik_options) -> None:
-        self._reference = Reference("x_d", x_d, 3, "a pose [x, y, phi] in m, m, rad")
+        self._reference = Reference("x_d", x_d, 3, "pose coordinates [x, y, phi] in m, m, rad")
         self.x_d = self._reference.value
         if method not in IK_METHODS:
             raise ValueError(f"method must be one of {sorted(IK_METHODS)}, got {method!r}")

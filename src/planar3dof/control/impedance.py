@@ -34,7 +34,7 @@ from .damping import DAMPING_METHODS, DampingDesign
 __all__ = ["TranslationalImpedance", "CartesianImpedance", "rotational_spring"]
 
 _POSITION = "a TCP position [x, y] in m"
-_POSE = "a pose [x, y, phi] in m, m, rad"
+_POSE = "pose coordinates [x, y, phi] in m, m, rad"
 
 
 class TranslationalImpedance:

@@ -327,44 +327,6 @@ def plot_energy(ax: Axes, t, kinetic, potential, total=None) -> list[Line2D]:
                         ylabel="energy [J]")
 
 
-@dataclass
-class _Drawn:
-    values: list[Line2D]
-    references: list[Line2D]
-    proxy: list[Line2D]
-
-
-def _plot_series(ax, t, values, *, name, labels, colors, ylabel, width, scale=None,
-                 reference=None, reference_label="desired",
-                 xlabel=_TIME_LABEL) -> list[Line2D]:
-    """Validate, convert, draw and decorate one family of time series."""
-    _check_axes(ax)
-    t = time_samples("t", t)
-    values = series(name, values, width, len(t))
-    ref = None if reference is None else constant_or_series("reference", reference, len(t),
-                                                             width)
-    if scale is not None:
-        values = scale(values)
-        ref = None if ref is None else scale(ref)
-    drawn = _draw(ax, t, values, labels, colors, ref, reference_label)
-    _decorate(ax, ylabel, xlabel)
-    if xlabel != _TIME_LABEL and np.all(t == np.round(t)):
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # iteration numbers
-    _legend(ax, drawn.values + drawn.proxy, outside=True)
-    return drawn.values + drawn.references
-
-
-def _draw(ax, t, values, labels, colors, ref, reference_label="desired") -> _Drawn:
-    lines = [ax.plot(t, values[:, i], color=colors[i], lw=1.6, label=labels[i])[0]
-             for i in range(values.shape[1])]
-    references, proxy = [], []
-    if ref is not None:
-        references = [ax.plot(t, ref[:, i], color=colors[i], lw=1.3, ls="--",
-                              label="_nolegend_")[0] for i in range(values.shape[1])]
-        proxy = [Line2D([], [], color="0.35", lw=1.3, ls="--", label=str(reference_label))]
-    return _Drawn(lines, references, proxy)
-
-
 def plot_cases(
     ax: Axes,
     t,
@@ -502,16 +464,6 @@ def plot_cases(
     elif legend is not None:
         ax.legend(loc=legend, fontsize=9)
     return lines
-
-
-def _case_values(name: str, value, n: int) -> np.ndarray:
-    """One case of :func:`plot_cases` as a float array (n,); NaN allowed (gaps), inf not."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
-    series(name, np.where(np.isnan(a), 0.0, a), 1, n)  # shape, length and no inf
-    return a.reshape(-1)
 
 
 def plot_error_histories(ax: Axes, results, *, colors=None, styles=None,
@@ -1019,3 +971,51 @@ def plot_residuals(ax: Axes, t, r, *, true=None, threshold=None, detection=None,
     elif legend is not None:
         ax.legend(handles=lines + handles, loc=legend, fontsize=9)
     return lines + handles
+
+
+@dataclass
+class _Drawn:
+    values: list[Line2D]
+    references: list[Line2D]
+    proxy: list[Line2D]
+
+
+def _plot_series(ax, t, values, *, name, labels, colors, ylabel, width, scale=None,
+                 reference=None, reference_label="desired",
+                 xlabel=_TIME_LABEL) -> list[Line2D]:
+    """Validate, convert, draw and decorate one family of time series."""
+    _check_axes(ax)
+    t = time_samples("t", t)
+    values = series(name, values, width, len(t))
+    ref = None if reference is None else constant_or_series("reference", reference, len(t),
+                                                             width)
+    if scale is not None:
+        values = scale(values)
+        ref = None if ref is None else scale(ref)
+    drawn = _draw(ax, t, values, labels, colors, ref, reference_label)
+    _decorate(ax, ylabel, xlabel)
+    if xlabel != _TIME_LABEL and np.all(t == np.round(t)):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # iteration numbers
+    _legend(ax, drawn.values + drawn.proxy, outside=True)
+    return drawn.values + drawn.references
+
+
+def _draw(ax, t, values, labels, colors, ref, reference_label="desired") -> _Drawn:
+    lines = [ax.plot(t, values[:, i], color=colors[i], lw=1.6, label=labels[i])[0]
+             for i in range(values.shape[1])]
+    references, proxy = [], []
+    if ref is not None:
+        references = [ax.plot(t, ref[:, i], color=colors[i], lw=1.3, ls="--",
+                              label="_nolegend_")[0] for i in range(values.shape[1])]
+        proxy = [Line2D([], [], color="0.35", lw=1.3, ls="--", label=str(reference_label))]
+    return _Drawn(lines, references, proxy)
+
+
+def _case_values(name: str, value, n: int) -> np.ndarray:
+    """One case of :func:`plot_cases` as a float array (n,); NaN allowed (gaps), inf not."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+    series(name, np.where(np.isnan(a), 0.0, a), 1, n)  # shape, length and no inf
+    return a.reshape(-1)

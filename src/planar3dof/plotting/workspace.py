@@ -411,7 +411,7 @@ def plot_workspace_boundary(ax: Axes, arm, *, scale: float = 1.0,
     Line2D
     """
     _check_axes(ax)
-    radius = _scale(scale) * _reach(arm)
+    radius = positive("scale", scale) * _reach(arm)
     angle = np.linspace(0.0, 2.0 * np.pi, 721)
     (line,) = ax.plot(radius * np.cos(angle), radius * np.sin(angle), ls="--", color="0.5",
                       lw=1.0, zorder=1, label=label)
@@ -446,7 +446,7 @@ def plot_targets(ax: Axes, targets, *, numbered: bool = True, label: str | None 
     a = finite_array("targets", targets)
     if a.ndim == 1:
         a = a[None, :]
-    points = _scale(scale) * series("targets", a, (2, 3))[:, :2]
+    points = positive("scale", scale) * series("targets", a, (2, 3))[:, :2]
     size = positive("size", size, "points")
     (markers,) = ax.plot(points[:, 0], points[:, 1], ls="none", marker="X", ms=size,
                          mfc=TARGET_COLOR, mec="white", mew=0.8, zorder=7, label=label)
@@ -503,7 +503,7 @@ def plot_tcp_trace(ax: Axes, t, x, *, target=None, target_label: str | None = "t
     """
     _check_axes(ax)
     t = time_samples("t", t)
-    factor = _scale(scale)
+    factor = positive("scale", scale)
     points = factor * series("x", x, (2, 3), len(t))[:, :2]
     if not isinstance(unit, str) or not unit.strip():
         raise ValueError(f"unit must be a non-empty string such as 'mm', got {unit!r}")
@@ -588,28 +588,6 @@ def plot_configurations(ax: Axes, arm, q, *, labels=None, colors=None, alphas=No
     return arms
 
 
-def _per_arm(name, values, n) -> list:
-    values = list(values)
-    if len(values) != n:
-        raise ValueError(f"{name} must have {n} entries (one per configuration), "
-                         f"got {len(values)}")
-    return values
-
-
-def _title_and_legend(ax, title, legend) -> None:
-    if title is not None:
-        if not isinstance(title, str):
-            raise ValueError(f"title must be a string, got {title!r}")
-        ax.set_title(title, fontsize=10)
-    if legend is not None:
-        ax.legend(loc=legend, fontsize=9)
-
-
-def _scale(scale) -> float:
-    """A positive, finite factor on plotted coordinates."""
-    return positive("scale", scale)
-
-
 def plot_compliance_ellipse(ax: Axes, pose, compliance, force: float, *, span=None,
                             axis_labels=None, label: str | None = None,
                             center_label: str | None = None) -> Line2D:
@@ -656,7 +634,7 @@ def plot_compliance_ellipse(ax: Axes, pose, compliance, force: float, *, span=No
         The ellipse.
     """
     _check_axes(ax)
-    pose = vector("pose", pose, 3, "a pose [x, y, phi] in m, m, rad")
+    pose = vector("pose", pose, 3, "pose coordinates [x, y, phi] in m, m, rad")
     C = finite_array("compliance", compliance)
     if C.shape != (2, 2):
         raise ValueError(f"compliance must have shape (2, 2), got shape {C.shape}")
@@ -743,6 +721,23 @@ def plot_push_paths(ax: Axes, t, x, pushes, *, labels=None, colors=None,
         ax.annotate("", end, xytext=end - length * force / np.linalg.norm(force),
                     arrowprops=dict(arrowstyle="->", color=color, lw=1.6))
     return dots
+
+
+def _per_arm(name, values, n) -> list:
+    values = list(values)
+    if len(values) != n:
+        raise ValueError(f"{name} must have {n} entries (one per configuration), "
+                         f"got {len(values)}")
+    return values
+
+
+def _title_and_legend(ax, title, legend) -> None:
+    if title is not None:
+        if not isinstance(title, str):
+            raise ValueError(f"title must be a string, got {title!r}")
+        ax.set_title(title, fontsize=10)
+    if legend is not None:
+        ax.legend(loc=legend, fontsize=9)
 
 
 def _arm_axes(ax) -> None:
