@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import operator
+import reprlib
 from collections.abc import Callable
 
 import numpy as np
@@ -66,7 +67,7 @@ def positive(name: str, value: object, unit: str = "") -> float:
     """``value`` as a positive finite float; ``ValueError`` naming ``name`` otherwise."""
     x = _real(name, value, "a positive number", unit)
     if not x > 0.0:
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+        raise ValueError(f"{name} must be positive and finite, got {_shown(value)}")
     return x
 
 
@@ -74,18 +75,18 @@ def non_negative(name: str, value: object, unit: str = "") -> float:
     """``value`` as a finite float ``>= 0``; ``ValueError`` naming ``name`` otherwise."""
     x = finite_number(name, value, unit)
     if x < 0.0:
-        raise ValueError(f"{name} must be non-negative, got {value!r}")
+        raise ValueError(f"{name} must be non-negative, got {_shown(value)}")
     return x
 
 
 def count(name: str, value: object, minimum: int = 1) -> int:
     """``value`` as an integer ``>= minimum`` (bools and floats rejected)."""
     if isinstance(value, bool):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {_shown(value)}")
     try:
         n = operator.index(value)  # type: ignore[arg-type]
     except TypeError:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}") from None
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {_shown(value)}") from None
     if n < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {n}")
     return n
@@ -95,21 +96,21 @@ def link(name: str, value: object) -> int:
     """A link index ``0, 1`` or ``2`` (0 is the link next to the base); bools rejected."""
     if isinstance(value, bool) or value not in (0, 1, 2):
         raise ValueError(f"{name} must be 0, 1 or 2 (0 is the link next to the base), "
-                         f"got {value!r}")
+                         f"got {_shown(value)}")
     return int(value)  # type: ignore[call-overload]
 
 
 def check_flag(name: str, value: object) -> bool:
     """``value`` if it is ``True`` or ``False``; ``ValueError`` otherwise (no truthy guesses)."""
     if not isinstance(value, bool):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
+        raise ValueError(f"{name} must be True or False, got {_shown(value)}")
     return value
 
 
 def check_callable(name: str, value: object, signature: str) -> Callable:
     """``value`` if it is callable; ``ValueError`` naming the expected ``signature`` otherwise."""
     if not callable(value):
-        raise ValueError(f"{name} must be callable {signature}, got {value!r}")
+        raise ValueError(f"{name} must be callable {signature}, got {_shown(value)}")
     return value
 
 
@@ -140,11 +141,11 @@ def finite_array(name: str, value: object, last: int | None = None,
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
         shape = "" if last is None else f" of shape ({last},) or (..., {last})"
-        raise ValueError(f"{name} must be {what}{shape}, got {value!r}") from None
+        raise ValueError(f"{name} must be {what}{shape}, got {_shown(value)}") from None
     if last is not None and (a.ndim == 0 or a.shape[-1] != last):
         raise ValueError(f"{name} must have shape ({last},) or (..., {last}), got shape {a.shape}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise ValueError(f"{name} must be finite, got {_shown(a)}")
     return a
 
 
@@ -153,11 +154,11 @@ def vector(name: str, value: object, size: int = 3, what: str = "real numbers") 
     try:
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {size} {what}, got {value!r}") from None
+        raise ValueError(f"{name} must be {size} {what}, got {_shown(value)}") from None
     if a.shape != (size,):
         raise ValueError(f"{name} must be {size} {what} (shape ({size},)), got shape {a.shape}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise ValueError(f"{name} must be finite, got {_shown(a)}")
     return a
 
 
@@ -179,7 +180,7 @@ def per_joint(name: str, value: object, what: str) -> np.ndarray:
         a = np.full(3, float(a))
     if a.shape != (3,) or not (a > 0.0).all():
         raise ValueError(f"{name} must be {what}, one positive number or three, got "
-                         f"{a.tolist()}")
+                         f"{_shown(a)}")
     return a
 
 
@@ -191,13 +192,13 @@ def torque(name: str, value: object) -> np.ndarray:
         try:
             tau = as_float(value)
         except (TypeError, ValueError):
-            raise ValueError(f"{name} returned {value!r}, expected joint torques of shape (3,) "
-                             "in N m") from None
+            raise ValueError(f"{name} returned {_shown(value)}, expected joint torques of "
+                             "shape (3,) in N m") from None
         if tau.shape != (3,):
             raise ValueError(f"{name} returned shape {tau.shape}, expected joint torques of "
                              "shape (3,)")
     if not math.isfinite(sum(tau.tolist())):
-        raise ValueError(f"{name} returned {tau.tolist()}: joint torques must be finite")
+        raise ValueError(f"{name} returned {_shown(tau)}: joint torques must be finite")
     return tau
 
 
@@ -225,7 +226,7 @@ def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = 
         K = as_float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
-                         f"got {value!r}") from None
+                         f"got {_shown(value)}") from None
     if K.ndim == 0:
         K = K * np.eye(size)
     elif K.shape == (size,):
@@ -234,7 +235,7 @@ def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = 
         raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
                          f"got shape {K.shape}")
     if not np.isfinite(K).all():
-        raise ValueError(f"{name} must be finite, got {K.tolist()}")
+        raise ValueError(f"{name} must be finite, got {_shown(K)}")
     if definite is None:
         return K
     if definite not in ("positive", "semi"):
@@ -261,13 +262,14 @@ def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.nd
     try:
         A = as_float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {expected} of real numbers, got {value!r}") from None
+        raise ValueError(f"{name} must be {expected} of real numbers, "
+                         f"got {_shown(value)}") from None
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0 or (
             size is not None and A.shape[0] != size):
         raise ValueError(f"{name} must be {expected}, got shape {A.shape}")
     scale = float(np.abs(A).max())  # NaN or inf if any entry is
     if not math.isfinite(scale):
-        raise ValueError(f"{name} must be finite, got {A.tolist()}")
+        raise ValueError(f"{name} must be finite, got {_shown(A)}")
     difference = A - A.T
     asymmetry = float(np.abs(difference).max())
     if asymmetry > SYMMETRY_RTOL * scale:
@@ -292,14 +294,15 @@ def strings(name: str, value: object, size: int) -> list[str]:
     """
     if isinstance(value, str):
         raise ValueError(f"{name} must be a sequence of {size} strings, not one string, "
-                         f"got {value!r}")
+                         f"got {_shown(value)}")
     try:
         out = [str(s) for s in value]  # type: ignore[attr-defined]
     except TypeError:
-        raise ValueError(f"{name} must be a sequence of {size} strings, got {value!r}") from None
+        raise ValueError(f"{name} must be a sequence of {size} strings, "
+                         f"got {_shown(value)}") from None
     if len(out) != size:
         raise ValueError(f"{name} must have {size} entries (one per column), got {len(out)}: "
-                         f"{out!r}")
+                         f"{_shown(out)}")
     return out
 
 
@@ -313,12 +316,12 @@ def position_or_pose(name: str, value: object) -> np.ndarray:
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a position [x, y] in m or a pose [x, y, phi] "
-                         f"(phi in rad), got {value!r}") from None
+                         f"(phi in rad), got {_shown(value)}") from None
     if a.shape not in ((2,), (3,)):
         raise ValueError(f"{name} must have shape (2,) for a position [x, y] in m or (3,) for a "
                          f"pose [x, y, phi] (phi in rad), got shape {a.shape}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise ValueError(f"{name} must be finite, got {_shown(a)}")
     return a
 
 
@@ -349,7 +352,7 @@ def time_samples(name: str, value: object, *, increasing: bool = False,
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be an array of real numbers (times in s), "
-                         f"got {value!r}") from None
+                         f"got {_shown(value)}") from None
     if a.ndim != 1 or a.size < minimum:
         what = ("a non-empty 1-D array of times in s" if minimum <= 1
                 else f"a 1-D array of at least {minimum} times in s")
@@ -391,7 +394,7 @@ def series(name: str, value: object, width: int | tuple[int, ...] | None,
     try:
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+        raise ValueError(f"{name} must be an array of real numbers, got {_shown(value)}") from None
     widths = None if width is None else (width,) if isinstance(width, int) else tuple(width)
     if a.ndim == 1 and widths in (None, (1,)):
         a = a[:, None]
@@ -418,7 +421,7 @@ def constant_or_series(name: str, value: object, n: int, width: int) -> np.ndarr
     try:
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
+        raise ValueError(f"{name} must be an array of real numbers, got {_shown(value)}") from None
     if width == 1 and a.ndim == 0:
         a = a.reshape(1)
     if width == 1 and a.ndim == 1 and a.size == n:
@@ -432,6 +435,29 @@ def constant_or_series(name: str, value: object, n: int, width: int) -> np.ndarr
     return a
 
 
+def _shown(value: object, limit: int = 240) -> str:
+    """``value`` for a message, short: an array rounded and elided (its shape and, if any,
+    the index of its first NaN or inf named), other values by a shortened ``repr``."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf" and value.size <= 8:
+        text = str(value.tolist())
+    elif isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+        text = " ".join(np.array2string(value, precision=4, threshold=8, edgeitems=2,
+                                        separator=", ").split())
+        if value.size > 8:
+            text += f" (shape {value.shape})"
+        if value.dtype.kind == "f" and value.size > 8 and not np.isfinite(value).all():
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(value))[0])
+            text += f", NaN or inf first at index {bad}"
+    else:
+        text = _REPR.repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlist = _REPR.maxtuple = 6
+_REPR.maxstring, _REPR.maxother, _REPR.maxlevel = 60, 60, 3
+
+
 def _finite_samples(name: str, a: np.ndarray, hint: str) -> None:
     """``ValueError`` naming the index of the first NaN or inf of ``a``, if there is one."""
     if not np.isfinite(a).all():
@@ -443,11 +469,11 @@ def _real(name: str, value: object, what: str, unit: str) -> float:
     """``value`` as a finite float, or a ``ValueError`` saying it must be ``what``."""
     what = f"{what} in {unit}" if unit else what
     if isinstance(value, bool):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
+        raise ValueError(f"{name} must be {what}, got {_shown(value)}")
     try:
         x = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+        raise ValueError(f"{name} must be {what}, got {_shown(value)}") from None
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be finite, got {_shown(value)}")
     return x

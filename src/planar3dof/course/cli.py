@@ -169,7 +169,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--timeout", metavar="S", type=_positive_float, default=None,
                        help="seconds each file may take (default: 120)")
     check.add_argument("--seed", metavar="N", type=int, default=0,
-                       help="seed of the random inputs (default: 0)")
+                       help="seed of the random inputs (default: 0, the students' seed)")
+    check.add_argument("--points", metavar="FILE", default=None,
+                       help="TOML file of points per task and check, and the hidden seed "
+                            "(default: 10 points per task, split equally over its checks)")
+    check.add_argument("--gradebook", metavar="FILE", default=None,
+                       help="write a CSV gradebook: one row per student, score, max_score and "
+                            "one column per task")
+    check.add_argument("--gradescope", metavar="PATH", default=None,
+                       help="write Gradescope results: the results.json file for one student, "
+                            "a folder with one <student>.json each for a class")
     commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
                         description="Print kinematics and dynamics of the default arm at the "
                                     "start pose of Task 2.")
@@ -398,7 +407,6 @@ def _check(args: argparse.Namespace) -> int:
         grade,
         is_registered,
         report,
-        summary,
         tasks_with_blanks,
     )
 
@@ -422,11 +430,67 @@ def _check(args: argparse.Namespace) -> int:
         print(f"no checks registered for task {number}: its functions are not checked one by "
               f"one, only its closed loop (the quick run of main) against the reference's; "
               f"register checks in planar3dof/course/grading/{module}")
-    by_student = any(s.student for s in submissions)
+    students = sorted({s.student for s in submissions})
+    by_student = len(students) > 1
+    table = _points_table(args, root)
+    gradescope_folder = _check_outputs(args, students)
     count = len(submissions)
     print(f"checking {count} task file{'s' if count != 1 else ''} "
           f"({args.jobs} at a time)...", flush=True)
     timeout = DEFAULT_TIMEOUT if args.timeout is None else args.timeout
+    progress = _class_progress(submissions, table, args.seed) if by_student else \
+        _file_progress(count)
+    results = grade(submissions, root, jobs=args.jobs, timeout=timeout, seed=args.seed,
+                    progress=progress if count > 1 else None, hidden_seed=table.seed,
+                    hidden_cases=table.cases)
+    # every worker has ended: only now are results files written
+    report(results, by_student=by_student)
+    _write_results(args, results, table, gradescope_folder, by_student)
+    return 0 if results and all(r.passed for r in results) else 1
+
+
+def _points_table(args: argparse.Namespace, root: Path):
+    """The points of the checks: the defaults, or those of ``--points FILE``."""
+    from .grading import tasks_with_blanks
+    from .grading.points import STUDENT_SEED, load_points, points_table
+
+    if args.points is None:
+        return points_table(tasks_with_blanks(root))
+    try:
+        table = load_points(args.points, root)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    if table.seed is not None and args.seed != STUDENT_SEED:
+        raise _UsageError(f"--seed {args.seed} and the hidden seed of --points {args.points}: "
+                          f"give one of them")
+    return table
+
+
+def _check_outputs(args: argparse.Namespace, students: Sequence[str]) -> bool:
+    """Refuse results paths that cannot be written, before grading; whether --gradescope is a
+    folder (one ``<student>.json`` each) rather than one results file."""
+    for option, value in (("--json", args.json), ("--gradebook", args.gradebook)):
+        if value is None:
+            continue
+        target = Path(value).expanduser()
+        if target.is_dir():
+            raise _UsageError(f"{option} {value} is a folder, expected a file name")
+        if not target.parent.is_dir():
+            raise _UsageError(f"{option} {value}: the folder {target.parent} does not exist")
+    if args.gradescope is None:
+        return False
+    target = Path(args.gradescope).expanduser()
+    folder = target.is_dir() or len(students) > 1
+    if folder and target.exists() and not target.is_dir():
+        raise _UsageError(f"--gradescope {args.gradescope} is a file, but {len(students)} "
+                          f"students are graded: give a folder (one <student>.json each)")
+    if not target.parent.is_dir():
+        raise _UsageError(f"--gradescope {args.gradescope}: the folder {target.parent} does "
+                          f"not exist")
+    return folder
+
+
+def _file_progress(count: int):
     done = []
 
     def progress(submission, results) -> None:  # one line per file, to stderr
@@ -436,15 +500,69 @@ def _check(args: argparse.Namespace) -> int:
         print(f"  [{len(done)}/{count}] {who}task {submission.task:02d}: {passed} of "
               f"{len(results)} checks passed", file=sys.stderr, flush=True)
 
-    results = grade(submissions, root, jobs=args.jobs, timeout=timeout, seed=args.seed,
-                    progress=progress if count > 1 else None)
-    report(results, by_student=by_student)
-    if args.json:
-        target = Path(args.json).expanduser()
-        target.write_text(json.dumps(summary(results, seed=args.seed), indent=1) + "\n",
-                          encoding="utf-8")
-        print(f"wrote {display_path(target)}")
-    return 0 if results and all(r.passed for r in results) else 1
+    return progress
+
+
+def _class_progress(submissions, table, seed: int):
+    """One line per student on stderr, as the last of the student's files is done."""
+    import threading
+
+    from .grading.points import task_scores
+
+    left: dict[str, int] = {}
+    for s in submissions:
+        left[s.student] = left.get(s.student, 0) + 1
+    collected: dict[str, list] = {name: [] for name in left}
+    finished: list[str] = []
+    lock = threading.Lock()
+
+    def progress(submission, results) -> None:
+        with lock:
+            name = submission.student
+            collected[name] += results
+            left[name] -= 1
+            if left[name]:
+                return
+            finished.append(name)
+            rows = collected[name]
+            score = sum(task_scores(rows, table, seed=seed).get(name, {}).values())
+            top = sum(table.task_points(t) for t in {r.task for r in rows})
+            print(f"  [{len(finished)}/{len(left)}] {name}: {score:.2f} of {top:g} points, "
+                  f"{sum(r.passed for r in rows)} of {len(rows)} checks passed",
+                  file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _write_results(args: argparse.Namespace, results, table, gradescope_folder: bool,
+                   by_student: bool) -> None:
+    from .grading import summary
+    from .grading.gradebook import (
+        atomic_write_text,
+        class_summary,
+        write_gradebook,
+        write_gradescope,
+    )
+
+    if by_student or args.gradebook:
+        print()
+        for line in class_summary(results, table, seed=args.seed):
+            print(line)
+    try:
+        if args.json:
+            text = json.dumps(summary(results, seed=args.seed, points=table), indent=1) + "\n"
+            print(f"wrote {display_path(atomic_write_text(args.json, text))}")
+        if args.gradebook:
+            target = write_gradebook(args.gradebook, results, table, seed=args.seed)
+            print(f"wrote {display_path(target)}")
+        if args.gradescope:
+            written = write_gradescope(args.gradescope, results, table, seed=args.seed,
+                                       folder=gradescope_folder)
+            where = display_path(written[0]) if not gradescope_folder else (
+                f"{len(written)} results files to {display_path(Path(args.gradescope))}")
+            print(f"wrote {where}")
+    except ValueError as exc:  # the folder went away while grading
+        raise _UsageError(str(exc)) from None
 
 
 def _task_filter(tokens: Sequence[str] | None, root: Path) -> list[int] | None:

@@ -145,8 +145,11 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     A ``RuntimeError`` raised by the script itself (its report of a failed
     simulation, e.g. ``raise RuntimeError(result.message)``), or the
     :class:`~planar3dof.errors.SimulationFailed` of ``result.ensure_success()``,
-    is printed the same way, with the place in the script that raised it. Any other error keeps its
-    traceback.
+    is printed the same way, with the place in the script that raised it. A ``ValueError``
+    raised outside the script (the library's report of a bad input, e.g. a controller
+    that returned the wrong shape) is printed in three lines: the message (shortened), where
+    it was raised and the line of the script that led there; ``--traceback`` prints the
+    full traceback instead. Any other error keeps its traceback.
 
     Parameters
     ----------
@@ -168,6 +171,8 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     parser.add_argument("--quick", action="store_true", help="short run (fewer cases, "
                         "shorter simulations)")
     parser.add_argument("--show", action="store_true", help="also show the figures on screen")
+    parser.add_argument("--traceback", action="store_true", help="print the full traceback of "
+                        "an error raised inside the library (default: a few lines)")
     if lenient:
         args, _kernel_arguments = parser.parse_known_args()
     else:
@@ -195,6 +200,13 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
         where = f"{display_path(Path(frame.filename))}:{frame.lineno}"
         _print_one_line(f"{script}: the run failed (reported at {where}): "
                         f"{' '.join(str(exc).split())}", sys.stderr)
+        return _failed(lenient)
+    except ValueError as exc:  # bad input to the library: what and where, in a few lines
+        lines = None if args.traceback else _library_error_lines(exc, script, script_file)
+        if lines is None:
+            raise
+        for line in lines:
+            _print_one_line(line, sys.stderr)
         return _failed(lenient)
     figures = figures_of(result, script)
     for path in figures:
@@ -254,6 +266,39 @@ def _not_implemented_line(exc: NotImplementedError, script_file: str | Path | No
     reference = f" ({blank['reference']})" if blank["reference"] else ""
     return (f"Task {blank['number']}: not implemented yet — fill in {place}{reference}: "
             f"{blank['description']}")
+
+
+#: Characters of an error message that :func:`run_script` prints at most.
+MESSAGE_LIMIT = 400
+
+
+def _library_error_lines(exc: BaseException, script: str,
+                         script_file: str | Path | None) -> list[str] | None:
+    """A few lines for an error raised outside the script (in the library, NumPy ...):
+    the message (at most :data:`MESSAGE_LIMIT` characters), where it was raised and the
+    innermost line of the script that led there. ``None`` if the script raised it itself
+    (then its traceback is short and to the point) or is not in the traceback."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    mine = _innermost_frame_in(exc, script_file)
+    if mine is None or not frames or frames[-1] == mine:
+        return None
+    message = " ".join(str(exc).split())
+    if len(message) > MESSAGE_LIMIT:
+        message = message[:MESSAGE_LIMIT - 3] + "..."
+    raised = frames[-1]
+    return [f"{script}: {type(exc).__name__}: {message}",
+            f"  raised in {raised.name}() at {_short_path(raised.filename)}:{raised.lineno}, "
+            f"reached from {mine.name}() at {display_path(Path(mine.filename))}:{mine.lineno}",
+            "  (add --traceback for the full traceback)"]
+
+
+def _short_path(filename: str) -> str:
+    """``planar3dof/validation.py`` for a file of an installed package, else the path shown."""
+    parts = Path(filename).parts
+    for i in range(len(parts) - 1, -1, -1):
+        if parts[i] in ("planar3dof", "numpy", "scipy", "matplotlib"):
+            return "/".join(parts[i:])
+    return display_path(Path(filename))
 
 
 def _innermost_frame_in(exc: BaseException, script_file: str | Path | None):

@@ -15,11 +15,16 @@ here never catch what the student's code does to the process (a hang, an
 
 from __future__ import annotations
 
+import ast
+import contextlib
+import inspect
 import sys
+import textwrap
+import time
 import traceback
 import zlib
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
 
@@ -27,14 +32,20 @@ import numpy as np
 
 from ..numbers import LABELS, is_records, walk_numbers
 
-__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "LOOP_LABEL", "compare",
-           "run_function_check", "run_loop_check", "loop_numbers"]
+__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "PATTERNS", "LOOP_LABEL",
+           "compare", "run_function_check", "run_function_checks", "blame_dependencies",
+           "calls_of", "output_names", "short_value", "run_loop_check", "loop_numbers"]
 
 #: Name of the loop check in the table.
 LOOP_LABEL = "closed loop (quick run of main)"
 #: Every status a check can end with; only ``"pass"`` passes.
-STATUSES = ("pass", "fail", "not implemented", "error", "timeout", "crashed", "flood",
-            "missing", "not run")
+STATUSES = ("pass", "fail", "depends", "not implemented", "error", "timeout", "crashed",
+            "flood", "missing", "not run")
+#: What :func:`compare` can recognise in a mismatch (the keys of ``FunctionCheck.hints_for``):
+#: ``sign`` (-1 times the expected value), ``factor`` (a constant factor, e.g. 2 or 1/2),
+#: ``degrees`` (180/pi or pi/180), ``transpose`` (the transposed matrix or shape), ``zero``
+#: (all zeros), ``shape`` (another shape), ``symmetry`` (not symmetric), ``none`` (no value).
+PATTERNS = ("sign", "factor", "degrees", "transpose", "zero", "shape", "symmetry", "none")
 
 
 @dataclass(frozen=True)
@@ -63,8 +74,19 @@ class FunctionCheck:
         Every square matrix returned must be symmetric (Problem 2.2.3 asks
         for a symmetric damping matrix, for instance).
     hint : str
-        What a failure most often means, in one sentence; the table adds the
-        lab problem of the function's solution block.
+        Where to look, in one sentence: the ingredients of a right answer, not
+        a guess at the cause (the evidence of a failure may rule a cause out);
+        the table adds the lab problem of the function's solution block.
+    hints_for : mapping of str to str
+        Hints shown only when :func:`compare` recognises that pattern in the
+        mismatch (keys from :data:`PATTERNS`), e.g. ``{"sign": "the spring pulls
+        towards x_d"}``; shown in place of ``hint``.
+    output : str or tuple of str, optional
+        Names of what the function returns, for the messages (``"tau"`` gives
+        ``tau[2] is ...``; a tuple names the entries of a returned tuple).
+        Default: the names in the "Returns" section of the reference
+        function's docstring, else those of its ``return`` statements; with a
+        ``call``, "the result".
     """
 
     function: str
@@ -76,6 +98,8 @@ class FunctionCheck:
     atol: float = 1e-9
     symmetric: bool = False
     hint: str = ""
+    hints_for: Mapping[str, str] = field(default_factory=dict)
+    output: str | tuple[str, ...] | None = None
 
     @property
     def label(self) -> str:
@@ -139,6 +163,12 @@ class CheckResult:
         The file checked.
     seconds : float
         Wall time of the check, in s.
+    depends_on : tuple of str
+        For status ``"depends"``: the functions of the same script that fail
+        their own checks and make this one fail (with the reference's versions
+        of them in their place, this check passes).
+    pattern : str
+        What the mismatch looks like (a key of :data:`PATTERNS`), or ``""``.
     """
 
     task: int
@@ -150,6 +180,8 @@ class CheckResult:
     student: str = ""
     file: str = ""
     seconds: float = 0.0
+    depends_on: tuple[str, ...] = ()
+    pattern: str = ""
 
     @property
     def passed(self) -> bool:
@@ -159,11 +191,20 @@ class CheckResult:
         return {"student": self.student, "task": self.task, "file": self.file,
                 "check": self.check, "status": self.status, "passed": self.passed,
                 "worst_error": self.worst_error, "detail": self.detail, "hint": self.hint,
-                "seconds": round(self.seconds, 3)}
+                "seconds": round(self.seconds, 3), "depends_on": list(self.depends_on),
+                "pattern": self.pattern}
 
 
 class _Mismatch(Exception):
-    """The student's output differs from the reference's (message says how)."""
+    """The student's output differs from the reference's (message says how).
+
+    ``args`` are the message and, where values were compared, the largest
+    deviation; ``pattern`` is what the mismatch looks like (see :data:`PATTERNS`).
+    """
+
+    def __init__(self, *args, pattern: str = ""):
+        super().__init__(*args)
+        self.pattern = pattern
 
 
 def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9,
@@ -235,15 +276,16 @@ def _numeric(value) -> bool:
 
 def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) -> float:
     if got is None or isinstance(got, (str, Mapping)):
-        raise _Mismatch(f"{where} is {_kind(got)}, expected {_shape_text(expected)}")
+        raise _Mismatch(f"{where} is {_kind(got)}, expected {_shape_text(expected)}",
+                        pattern="none" if got is None else "")
     try:
         value = np.asarray(got, dtype=float)
     except (TypeError, ValueError):
         raise _Mismatch(f"{where} is {_kind(got)}, expected {_shape_text(expected)}") from None
     if value.shape != expected.shape:
-        squeezed = value.squeeze().shape == expected.squeeze().shape
-        extra = " (the same numbers in another layout: reshape or flatten it)" if squeezed else ""
-        raise _Mismatch(f"{where} has shape {value.shape}, expected {expected.shape}{extra}")
+        extra, pattern = _shape_difference(value.shape, expected.shape)
+        raise _Mismatch(f"{where} has shape {value.shape}, expected {expected.shape}{extra}",
+                        pattern=pattern)
     same_nan = np.isnan(expected) == np.isnan(value)
     if not same_nan.all():
         raise _Mismatch(f"{where} contains NaN where the reference has a number"
@@ -261,15 +303,75 @@ def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) ->
         asymmetry = float(np.abs(value - np.swapaxes(value, -1, -2)).max())
         if asymmetry > atol + rtol * float(np.abs(value).max()):
             raise _Mismatch(f"{where} is not symmetric (largest |A - A^T| = {asymmetry:.3g})",
-                            worst)
+                            worst, pattern="symmetry")
     allowed = atol + rtol * np.abs(expected[finite & ~np.isnan(expected)])
     if deviation.size and (deviation > allowed).any():
         index = int(np.argmax(deviation - allowed))
         at = np.argwhere(finite & ~np.isnan(expected))[index]
         position = "" if expected.ndim == 0 else f"[{', '.join(str(int(i)) for i in at)}]"
+        pattern, seen = _value_pattern(expected, value, rtol, atol)
+        seen = f" ({where} {seen})" if seen else ""
         raise _Mismatch(f"{where}{position} is {value[tuple(at)]:.6g}, expected "
-                        f"{expected[tuple(at)]:.6g}", worst)
+                        f"{expected[tuple(at)]:.6g}{seen}", worst, pattern=pattern)
     return worst
+
+
+def _shape_difference(got: tuple, expected: tuple) -> tuple[str, str]:
+    """How a returned shape differs from the expected one: (text for the message, pattern)."""
+    if len(got) == len(expected) == 2 and got == expected[::-1]:
+        return " (the transposed shape: rows and columns swapped)", "transpose"
+    if int(np.prod(got)) == int(np.prod(expected)) and \
+            tuple(n for n in got if n != 1) == tuple(n for n in expected if n != 1):
+        return " (the same numbers in another layout: reshape or flatten it)", "shape"
+    if len(got) != len(expected):
+        return (f" ({len(got)} ax{'is' if len(got) == 1 else 'es'} where "
+                f"{len(expected)} {'is' if len(expected) == 1 else 'are'} expected)"), "shape"
+    axes = [f"axis {i} has length {g}, expected {e}" for i, (g, e) in
+            enumerate(zip(got, expected)) if g != e]
+    return f" ({'; '.join(axes)})", "shape"
+
+
+def _value_pattern(expected: np.ndarray, value: np.ndarray, rtol: float,
+                   atol: float) -> tuple[str, str]:
+    """What a mismatch of two arrays of the same shape looks like: (pattern, text) or ("", "").
+
+    Tested on the finite entries: ``value`` equal (to the check's tolerance, at
+    least a relative 1e-6) to -1, 2, 1/2, 180/pi or pi/180 times ``expected``,
+    to some other constant times it, to its transpose, or all zero.
+    """
+    finite = np.isfinite(expected) & np.isfinite(value)
+    e, v = expected[finite], value[finite]
+    scale = float(np.abs(e).max()) if e.size else 0.0
+    if scale <= 10.0 * atol:
+        return "", ""
+    tolerance = max(rtol, 1e-6)
+
+    def near(target: np.ndarray) -> bool:
+        return bool(np.all(np.abs(v - target) <= atol + tolerance * np.abs(target)
+                           + 1e-12 * scale))
+
+    if not np.any(v):
+        return "zero", "is zero" if v.size == 1 else "is all zeros"
+    if near(-e):
+        return "sign", "is -1 times the expected value: a sign"
+    if expected.ndim >= 2 and expected.shape[-1] == expected.shape[-2]:
+        transposed = np.swapaxes(expected, -1, -2)
+        if not np.allclose(transposed, expected, rtol=tolerance, atol=atol) and \
+                near(transposed[finite]):
+            return "transpose", "is the transpose of the expected matrix"
+    for factor, text, pattern in ((2.0, "2 times the expected value: a factor 2", "factor"),
+                                  (0.5, "1/2 times the expected value: a factor 1/2", "factor"),
+                                  (180.0 / np.pi, "180/pi times the expected value: degrees "
+                                   "where radians belong", "degrees"),
+                                  (np.pi / 180.0, "pi/180 times the expected value: radians "
+                                   "where degrees belong", "degrees")):
+        if near(factor * e):
+            return pattern, f"is {text}"
+    if e.size > 1:
+        factor = float(np.dot(v, e) / np.dot(e, e))
+        if abs(factor) > 1e-9 and near(factor * e):
+            return "factor", f"is {factor:.4g} times the expected value: a constant factor"
+    return "", ""
 
 
 def _kind(value) -> str:
@@ -286,41 +388,369 @@ def run_function_check(check: FunctionCheck, student: ModuleType, reference: Mod
                        task: int, seed: int = 0, hint: str = "") -> CheckResult:
     """Call ``check.function`` of both scripts on ``check.cases`` seeded random inputs.
 
+    ``hint`` is the lab problem and description of the function's blank
+    (:func:`~planar3dof.course.grading.registry.block_hints`). The first failing
+    case is reported with its inputs (shortened, :func:`short_value`) and the
+    output named as :func:`output_names` says, e.g. ``tau[2] is 1.5, expected
+    -1.5 (tau is -1 times the expected value: a sign)``.
+
     Never raises for what the student's code does (exceptions, ``SystemExit``);
     an error of the reference or of the inputs is the grader's own and raises.
     """
     label = check.label
     where = hint  # the lab problem and what the blank computes
-    hint = "; ".join(h for h in (hint, check.hint) if h)
     mine = getattr(student, check.function, None)
     if not callable(mine):
         return CheckResult(task, label, "missing", detail=f"the script has no function "
-                           f"{check.function}() (renamed or deleted?)", hint=hint)
+                           f"{check.function}() (renamed or deleted?)",
+                           hint=_joined(where, check.hint))
     theirs = getattr(reference, check.function)
+    names = output_names(check, reference)
     rng = np.random.default_rng([seed, task, _stable_hash(check.label)])
     worst = 0.0
     for case in range(check.cases):
         expected = _call(check, theirs, _draw(check, rng, again=True))
+        pristine = _draw(check, rng, again=True)  # for the message: the case as drawn
+        args = _draw(check, rng)
         try:
-            got = _call(check, mine, _draw(check, rng))
-        except NotImplementedError:
-            return CheckResult(task, label, "not implemented",
-                               detail="the blank still raises NotImplementedError", hint=where)
+            got = _call(check, mine, args)
+        except NotImplementedError as exc:
+            blank = _raising_function(exc, student) or check.function
+            if blank == check.function:
+                detail = f"{check.function}() still raises NotImplementedError: fill in its blank"
+            else:
+                detail = (f"{blank}(), which {check.function}() calls, still raises "
+                          f"NotImplementedError: fill in its blank")
+            return CheckResult(task, label, "not implemented", detail=detail, hint=where,
+                               depends_on=() if blank == check.function else (blank,))
         except SystemExit as exc:
             return CheckResult(task, label, "error", detail=f"called exit({exc.code!r}); "
-                               f"a function should return its result", hint=hint)
+                               f"a function should return its result",
+                               hint=_joined(where, check.hint))
         except Exception as exc:  # the student's code failed: report it, go on
-            return CheckResult(task, label, "error", detail=_error_line(exc, student),
-                               hint=hint)
+            shown = _inputs_text(check, theirs, pristine)
+            return CheckResult(task, label, "error",
+                               detail=f"case {case + 1} of {check.cases}: "
+                                      f"{_error_line(exc, student)}; {shown}",
+                               hint=_joined(where, check.hint))
         try:
-            worst = max(worst, compare(expected, got, rtol=check.rtol, atol=check.atol,
-                                       symmetric=check.symmetric, where="the result"))
+            worst = max(worst, _compare_output(expected, got, names, check))
         except _Mismatch as exc:
             error = exc.args[1] if len(exc.args) > 1 else None
+            shown = _inputs_text(check, theirs, pristine)
+            specific = check.hints_for.get(exc.pattern, "") if exc.pattern else ""
             return CheckResult(task, label, "fail", error,
-                               detail=f"case {case + 1} of {check.cases}: {exc.args[0]}",
-                               hint=hint)
+                               detail=f"case {case + 1} of {check.cases}: {exc.args[0]}; "
+                                      f"{shown}",
+                               hint=_joined(where, specific or check.hint), pattern=exc.pattern)
     return CheckResult(task, label, "pass", worst)
+
+
+def _joined(*parts: str) -> str:
+    return "; ".join(p for p in parts if p)
+
+
+def _compare_output(expected, got, names, check: FunctionCheck) -> float:
+    """:func:`compare`, with the output (or each entry of a returned tuple) named."""
+    options = {"rtol": check.rtol, "atol": check.atol, "symmetric": check.symmetric}
+    if isinstance(names, tuple) and isinstance(expected, tuple) and len(names) == len(expected) \
+            and isinstance(got, (tuple, list)) and len(got) == len(expected):
+        return max([compare(e, g, where=n, **options) for e, g, n in zip(expected, got, names)],
+                   default=0.0)
+    return compare(expected, got, where=names if isinstance(names, str) else "the result",
+                   **options)
+
+
+def output_names(check: FunctionCheck, reference: ModuleType) -> str | tuple[str, ...]:
+    """Names for what ``check`` compares: ``check.output``, or else found in the reference.
+
+    Without a ``call``, the names in the "Returns" section of the reference
+    function's numpydoc docstring (``p_hat, r : ndarray``) or else those of its
+    ``return`` statements, if all of those that return names return the same
+    name (``return tau``) or the same tuple of names (``return m, gradient``);
+    otherwise, and for a
+    check with a ``call``, ``"the result"``.
+    """
+    if check.output is not None:
+        return check.output
+    function = getattr(reference, check.function, None)
+    if check.call is not None or function is None:
+        return "the result"
+    return _docstring_returns(inspect.getdoc(function) or "") or _returned_names(function) \
+        or "the result"
+
+
+def _docstring_returns(doc: str) -> str | tuple[str, ...] | None:
+    lines = doc.splitlines()
+    for i, line in enumerate(lines[:-1]):
+        if line.strip() == "Returns" and set(lines[i + 1].strip()) == {"-"}:
+            names: list[str] = []
+            for entry in lines[i + 2:]:
+                if not entry.strip() or (entry.strip() and set(entry.strip()) == {"-"}):
+                    break
+                if entry.startswith((" ", "\t")):
+                    continue  # a description line
+                head = entry.split(":")[0] if ":" in entry else ""
+                parts = [n.strip() for n in head.split(",")]
+                if not head or not all(n.isidentifier() for n in parts):
+                    return None  # a type without a name: nothing to go by
+                names += parts
+            if names:
+                return names[0] if len(names) == 1 else tuple(names)
+    return None
+
+
+def _returned_names(function) -> str | tuple[str, ...] | None:
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(function)))
+    except (OSError, TypeError, SyntaxError):
+        return None
+    node = tree.body[0] if tree.body else None
+    if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+        return None
+    found = set()
+    stack = list(node.body)
+    while stack:  # the function's own returns, not those of nested functions
+        item = stack.pop()
+        if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)):
+            continue
+        if isinstance(item, ast.Return):
+            value = item.value
+            if isinstance(value, ast.Name):
+                found.add(value.id)
+            elif isinstance(value, ast.Tuple) and all(isinstance(e, ast.Name)
+                                                      for e in value.elts):
+                found.add(tuple(e.id for e in value.elts))
+        stack.extend(ast.iter_child_nodes(item))
+    return found.pop() if len(found) == 1 else None
+
+
+def _raising_function(exc: BaseException, module: ModuleType) -> str | None:
+    """The name of the innermost function of ``module``'s file that raised ``exc``."""
+    target = getattr(module, "__file__", None)
+    if not target:
+        return None
+    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+        try:
+            if Path(frame.filename).resolve() == Path(target).resolve():
+                return None if frame.name.startswith("<") else frame.name
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def _inputs_text(check: FunctionCheck, function, args: tuple) -> str:
+    """``inputs: J_t = [[0.1, ...]], F = [3.2, -1.1]``, each value shortened."""
+    names = _parameter_names(check, function, len(args))
+    text = ", ".join(f"{n} = {short_value(a)}" for n, a in zip(names, args))
+    if len(text) > 600:
+        text = text[:597] + "..."
+    return f"inputs: {text}" if text else "no inputs"
+
+
+def _parameter_names(check: FunctionCheck, function, n: int) -> list[str]:
+    """Names of the ``n`` inputs: the parameters of ``check.call`` after the function,
+    else of the function itself, else ``arg1``, ``arg2`` ..."""
+    def positional(target, skip: int) -> list[str] | None:
+        try:
+            parameters = list(inspect.signature(target).parameters.values())[skip:]
+        except (TypeError, ValueError):
+            return None
+        if any(p.kind is p.VAR_POSITIONAL for p in parameters):
+            return None
+        names = [p.name for p in parameters if p.kind in (p.POSITIONAL_ONLY,
+                                                           p.POSITIONAL_OR_KEYWORD)]
+        return names[:n] if len(names) >= n else None
+
+    found = positional(check.call, 1) if check.call is not None else None
+    if found is None:
+        found = positional(function, 0)
+    return found or [f"arg{i + 1}" for i in range(n)]
+
+
+def short_value(value, limit: int = 160) -> str:
+    """A short text for a value in a message: arrays rounded to 3 digits, long ones elided.
+
+    Numbers as ``%.4g``; arrays and lists of numbers with
+    :func:`numpy.array2string` (at most 10 entries shown, the shape given for
+    more); an arm state as its ``q`` and ``dq``; an arm as its link lengths and
+    masses; other objects by their type. At most ``limit`` characters.
+    """
+    text = _short(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _short(value) -> str:
+    if value is None or isinstance(value, (bool, np.bool_)):
+        return repr(bool(value)) if isinstance(value, np.bool_) else repr(value)
+    if isinstance(value, str):
+        return repr(value) if len(value) <= 40 else repr(value[:37]) + "..."
+    if isinstance(value, (int, float, np.number)):
+        return f"{float(value):.4g}" if isinstance(value, (float, np.floating)) else str(value)
+    if isinstance(value, (np.ndarray, list, tuple)) and _numeric(value):
+        array = np.asarray(value, dtype=float)
+        text = " ".join(np.array2string(array, precision=3, threshold=10, edgeitems=2, sign="-",
+                                        separator=", ", max_line_width=10**6).split())
+        return text if array.size <= 10 else f"{text} (shape {array.shape})"
+    if isinstance(value, (list, tuple)):
+        inner = ", ".join(_short(v) for v in value[:4]) + (", ..." if len(value) > 4 else "")
+        return f"({inner})" if isinstance(value, tuple) else f"[{inner}]"
+    if hasattr(value, "q") and hasattr(value, "dq"):
+        return f"state(q={_short(value.q)} rad, dq={_short(value.dq)} rad/s)"
+    params = getattr(value, "params", None)
+    if params is not None and hasattr(params, "l") and hasattr(params, "m"):
+        return (f"{type(value).__name__}(l={_short(tuple(params.l))} m, "
+                f"m={_short(tuple(params.m))} kg)")
+    if callable(value):
+        return f"a function {getattr(value, '__name__', '')}".rstrip()
+    return f"a {type(value).__name__}"
+
+
+def calls_of(function: str, module: ModuleType) -> set[str]:
+    """The top-level functions of ``module`` that ``function`` may call, directly or not.
+
+    Read from the compiled code: every global name used in the function, in
+    the functions and lambdas defined inside it, and so on through the
+    module's own functions it names. A name is no proof of a call; the
+    evidence comes from :func:`blame_dependencies`.
+    """
+    namespace = vars(module)
+    seen: set[str] = set()
+    todo = [function]
+    while todo:
+        name = todo.pop()
+        target = namespace.get(name)
+        code = getattr(target, "__code__", None)
+        if code is None or getattr(target, "__globals__", None) is not namespace:
+            continue
+        codes = [code]
+        while codes:
+            current = codes.pop()
+            for used in current.co_names:
+                if used not in seen and used != function and callable(namespace.get(used)):
+                    seen.add(used)
+                    todo.append(used)
+            codes += [c for c in current.co_consts if inspect.iscode(c)]
+    return {n for n in seen if getattr(namespace[n], "__globals__", None) is namespace}
+
+
+@contextlib.contextmanager
+def _patched(student: ModuleType, reference: ModuleType, names: Sequence[str]) -> Iterator[None]:
+    """The reference's versions of ``names`` in the student's module, for the time of the block."""
+    saved = {n: vars(student)[n] for n in names}
+    try:
+        for n in names:
+            setattr(student, n, getattr(reference, n))
+        yield
+    finally:
+        for n, value in saved.items():
+            setattr(student, n, value)
+
+
+#: Statuses of a check whose function may be right and only blocked by one it calls.
+_BLAMABLE = ("fail", "error", "not implemented")
+
+
+def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Sequence[str],
+                       student: ModuleType, reference: ModuleType, *, task: int, seed: int = 0,
+                       hint: str = "") -> CheckResult | None:
+    """Whether ``check`` fails only because a function it calls fails its own check.
+
+    ``failing`` names the functions of the script whose checks did not pass.
+    Those of them that ``check.function`` may call (:func:`calls_of`) are
+    replaced by the reference's versions in the student's module, and the
+    check runs again on the same cases. If it then passes, the student's
+    function is right: the result has status ``"depends"`` and names the
+    fewest of those functions that are needed to make it pass (dropping
+    first those that come first in ``failing``: list the functions whose
+    checks fail only because of others first, so that the one to blame is
+    where the mistake is). If it still
+    fails, the result is that of the run with the reference's functions in
+    place, which shows the function's own mistake. ``None`` if ``check``
+    passed, calls none of ``failing``, or raised in its own blank.
+    """
+    if result.passed or result.status not in _BLAMABLE:
+        return None
+    if result.status == "not implemented" and not result.depends_on:
+        return None  # its own blank is still empty
+    calls = calls_of(check.function, student)
+    suspects = [n for n in failing if n != check.function and n in calls
+                and hasattr(reference, n)]
+    if not suspects:
+        return None
+
+    def run(names: Sequence[str]) -> CheckResult:
+        with _patched(student, reference, names):
+            return run_function_check(check, student, reference, task=task, seed=seed,
+                                      hint=hint)
+
+    outcome = run(suspects)
+    listed = ", ".join(f"{n}()" for n in suspects)
+    if not outcome.passed:
+        if outcome.status == "not implemented" and not outcome.depends_on:
+            return None
+        note = (f"with the reference's {listed} in place of yours it still fails, so "
+                f"{check.function}() has a mistake of its own")
+        return replace(outcome, detail=f"{outcome.detail} ({note})")
+    needed = list(suspects)
+    for name in suspects:  # keep only those without which it fails
+        if len(needed) > 1 and run([n for n in needed if n != name]).passed:
+            needed.remove(name)
+    listed = ", ".join(f"{n}()" for n in needed)
+    which = "fails" if len(needed) == 1 else "fail"
+    return CheckResult(task, check.label, "depends",
+                       detail=f"depends on {listed}, which {which} its own check: with the "
+                              f"reference's {listed} in place of yours, {check.function}() "
+                              f"passes",
+                       hint=f"fix {listed} first; {check.function}() itself looks right",
+                       depends_on=tuple(needed))
+
+
+def run_function_checks(checks: Sequence[FunctionCheck], student: ModuleType,
+                        reference: ModuleType, *, task: int, seed: int = 0,
+                        hints: Mapping[str, str] | None = None,
+                        started: Callable[[str], None] | None = None,
+                        finished: Callable[[CheckResult], None] | None = None,
+                        ) -> list[CheckResult]:
+    """Run every function check of a task, then blame the right function.
+
+    Each check runs as :func:`run_function_check` does; then every failing
+    check whose function calls another one that fails is judged again by
+    :func:`blame_dependencies`, which replaces its result. ``started(label)``
+    and ``finished(result)`` are called around every run (a check judged
+    again is reported twice: the second result counts); ``hints`` maps a
+    function name to its lab reference.
+    """
+    hints = {} if hints is None else hints
+    started = started or (lambda label: None)
+    finished = finished or (lambda result: None)
+    results = []
+    for check in checks:
+        started(check.label)
+        start = time.perf_counter()
+        result = run_function_check(check, student, reference, task=task, seed=seed,
+                                    hint=hints.get(check.function, ""))
+        result.seconds = time.perf_counter() - start
+        finished(result)
+        results.append(result)
+    failing = list(dict.fromkeys(c.function for c, r in zip(checks, results) if not r.passed))
+    if len(failing) < 2:  # nothing else fails that could be to blame
+        return results
+    for i, (check, result) in enumerate(zip(checks, results)):
+        if result.passed or result.status not in _BLAMABLE or \
+                not calls_of(check.function, student) & set(failing):
+            continue
+        blocked = {c.function for c, r in zip(checks, results) if r.status == "depends"}
+        order = sorted(failing, key=lambda name: name not in blocked)  # blocked ones first
+        started(check.label)
+        start = time.perf_counter()
+        judged = blame_dependencies(check, result, order, student, reference, task=task,
+                                    seed=seed, hint=hints.get(check.function, ""))
+        if judged is not None:
+            judged.seconds = result.seconds + time.perf_counter() - start
+            results[i] = judged
+        finished(results[i])  # the same result again if nothing changed
+    return results
 
 
 def _draw(check: FunctionCheck, rng: np.random.Generator, *, again: bool = False) -> tuple:

@@ -21,7 +21,7 @@ import tempfile
 import threading
 import time
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +29,7 @@ from pathlib import Path
 from ..checkout import display_path, task_file_number
 from ..tasks import solution_path
 from .checks import LOOP_LABEL, CheckResult
+from .points import hidden_label, score_checks
 from .registry import checks_for, tasks_with_blanks
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
@@ -113,9 +114,10 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
     (graded for its task), a folder of task files (e.g. ``exercises/``: graded
     for every such task; a task without a file is reported missing), or a
     folder of student folders (each subfolder is one student; its task files
-    may also sit in the one folder below it that has any). With several
-    paths, each file's or folder's name stands for the student, so that their
-    rows stay apart.
+    may also sit in the one folder below it that has any). A folder of task
+    files is the student of its name; a file given alone has the student
+    ``""``, and with several paths the name of its folder, so that their rows
+    stay apart.
 
     Raises
     ------
@@ -142,9 +144,8 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
                 student = path.resolve().parent.name if several else ""
                 rows.append(Submission(student, number, path.resolve()))
             continue
-        if _task_files(path):
-            rows += _folder_submissions(path, path.resolve().name if several else "", wanted,
-                                        root)
+        if _task_files(path):  # one student's folder: named after it
+            rows += _folder_submissions(path, path.resolve().name, wanted, root)
             continue
         students = sorted(p for p in path.iterdir() if p.is_dir() and not p.name.startswith("."))
         if not students:
@@ -300,7 +301,9 @@ def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list
             result = CheckResult(task, fields["check"], fields["status"],
                                  fields["worst_error"], fields["detail"] or "",
                                  fields["hint"] or "", student, file,
-                                 float(event.get("seconds") or 0.0))
+                                 float(event.get("seconds") or 0.0),
+                                 tuple(event.get("depends_on") or ()),
+                                 event.get("pattern") or "")
             reported[result.check] = result
             running = None
     done = any(e.get("event") == "done" for e in run.events)
@@ -340,8 +343,25 @@ def _last_line(text: str) -> str:
     return lines[-1][:200] if lines else ""
 
 
+def _grade_hidden(submission: Submission, reference: tuple[Path | None, str], root: Path,
+                  timeout: float, seed: int, cases: dict[str, int]) -> list[CheckResult]:
+    """The function checks of one file run again with the instructor's hidden seed, each
+    labelled as its hidden run (the loop check takes no random inputs: not run again)."""
+    functions = {c.label for c in checks_for(submission.task).functions}
+    if not functions:
+        return []
+    rows = _grade_one(submission, reference, root, timeout, seed, cases=cases, loop=False)
+    hidden = []
+    for result in rows:
+        if result.check in functions:
+            result.check = hidden_label(result.check)
+            hidden.append(result)
+    return hidden
+
+
 def _grade_one(submission: Submission, reference: tuple[Path | None, str], root: Path,
-               timeout: float, seed: int) -> list[CheckResult]:
+               timeout: float, seed: int, *, cases: dict[str, int] | None = None,
+               loop: bool = True) -> list[CheckResult]:
     task, student = submission.task, submission.student
     if submission.path is None:
         return [CheckResult(task, label, "missing", None, submission.problem,
@@ -356,14 +376,21 @@ def _grade_one(submission: Submission, reference: tuple[Path | None, str], root:
     with tempfile.TemporaryDirectory(prefix="planar3dof-check-") as scratch:
         run = _run_worker({"task": task, "reference": str(solution_path(task, root)),
                            "student": str(submission.path), "expected": str(expected),
-                           "seed": seed}, timeout, Path(scratch))
+                           "seed": seed, "cases": cases or {}, "loop": loop}, timeout,
+                          Path(scratch))
     return _results_of(submission, run, timeout)
 
 
 def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
           timeout: float = DEFAULT_TIMEOUT, seed: int = 0,
-          progress=None) -> list[CheckResult]:
+          progress=None, hidden_seed: int | None = None,
+          hidden_cases: Mapping[int, Mapping[str, int]] | None = None) -> list[CheckResult]:
     """Grade every submission in its own process; results in submission order.
+
+    With ``hidden_seed``, every file's function checks run a second time, in
+    a process of their own, with that seed (and ``hidden_cases``): these
+    results follow the file's others, labelled
+    :func:`~planar3dof.course.grading.points.hidden_label`.
 
     Parameters
     ----------
@@ -379,6 +406,10 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
         Seed of the random inputs (the same for every student).
     progress : callable ``progress(submission, results)``, optional
         Called as each file is done (from worker threads, in any order).
+    hidden_seed : int, optional
+        The instructor's hidden seed (:class:`~planar3dof.course.grading.points.PointsTable`).
+    hidden_cases : dict ``{task: {check label: cases}}``, optional
+        Cases per function check in the hidden run.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
@@ -390,8 +421,12 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
                                               tasks)))
 
         def one(submission: Submission) -> list[CheckResult]:
-            results = _grade_one(submission, references.get(submission.task, (None, "")), root,
-                                 timeout, seed)
+            reference = references.get(submission.task, (None, ""))
+            results = _grade_one(submission, reference, root, timeout, seed)
+            if hidden_seed is not None:
+                cases = dict((hidden_cases or {}).get(submission.task, {}))
+                results += _grade_hidden(submission, reference, root, timeout, hidden_seed,
+                                         cases)
             if progress is not None:
                 progress(submission, results)
             return results
@@ -416,7 +451,8 @@ def _brief(results: list[CheckResult]) -> list[CheckResult]:
             groups.append([result])
     return [group[0] if len(group) == 1 else
             CheckResult(group[0].task, f"{len(group)} checks", group[0].status, None,
-                        group[0].detail, group[0].hint, group[0].student, group[0].file)
+                        "; ".join(dict.fromkeys(r.detail for r in group if r.detail)),
+                        group[0].hint, group[0].student, group[0].file)
             for group in groups]
 
 
@@ -444,7 +480,7 @@ def _status_text(result: CheckResult) -> str:
 
 def _report_checks(results: list[CheckResult], stream) -> None:
     rows = _brief(results)
-    check_width = min(max(len(r.check) for r in rows), 34)
+    check_width = max(len(r.check) for r in rows)  # names are never cut off
     print(f"{'task':>4}  {'check':<{check_width}}  {'result':<15}  {'worst error':>11}  detail",
           file=stream)
     indent = " " * (4 + 2 + check_width + 2 + 15 + 2 + 11 + 2)
@@ -472,19 +508,35 @@ def _report_by_student(results: list[CheckResult], stream) -> None:
               f"{problem[:140]}".rstrip(), file=stream)
 
 
-def summary(results: Iterable[CheckResult], *, seed: int = 0) -> dict:
-    """The results as a JSON-able dict: every check, and totals per student and task."""
+def summary(results: Iterable[CheckResult], *, seed: int = 0, points=None) -> dict:
+    """The results as a JSON-able dict: every check, and totals per student and task.
+
+    With ``points`` (a :class:`~planar3dof.course.grading.points.PointsTable`)
+    every result also has its ``score``, ``max_score`` and ``hidden``, and
+    every student and task its ``score`` and ``max_score``.
+    """
     from ... import __version__
 
     results = list(results)
+    scored = None if points is None else score_checks(results, points, seed=seed)
     students: dict[str, dict] = {}
-    for r in results:
+    rows = []
+    for i, r in enumerate(results):
         entry = students.setdefault(r.student, {"passed": 0, "checks": 0, "tasks": {}})
-        entry["checks"] += 1
-        entry["passed"] += r.passed
         task = entry["tasks"].setdefault(str(r.task), {"passed": 0, "checks": 0})
-        task["checks"] += 1
-        task["passed"] += r.passed
-    return {"planar3dof": __version__, "seed": seed,
+        row = r.as_dict()
+        for counts in (entry, task):
+            counts["checks"] += 1
+            counts["passed"] += r.passed
+            if scored is not None:
+                for key in ("score", "max_score"):
+                    counts[key] = round(counts.get(key, 0.0) + getattr(scored[i], key), 2)
+        if scored is not None:
+            row.update(score=scored[i].score, max_score=scored[i].max_score,
+                       hidden=scored[i].hidden)
+        rows.append(row)
+    extra = {} if points is None else {"points": points.source or "defaults",
+                                       "hidden_seed": points.seed is not None}
+    return {"planar3dof": __version__, "seed": seed, **extra,
             "passed": all(r.passed for r in results) and bool(results),
-            "students": students, "results": [r.as_dict() for r in results]}
+            "students": students, "results": rows}

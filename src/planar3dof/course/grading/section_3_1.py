@@ -27,8 +27,8 @@ def _kinematics_case(rng):
 CHECKS = {
     1: TaskChecks(functions=(
         FunctionCheck("joint_accelerations", _dynamics_case, cases=8,
-                      hint="every term of eq. (4) counts, friction included; solve with M, "
-                           "do not multiply by it"),
+                      hint="eq. (4) solved for ddq: the mass matrix, the Coriolis, gravity and "
+                           "friction terms and tau all count"),
     )),
     2: TaskChecks(
         functions=(

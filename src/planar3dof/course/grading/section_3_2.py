@@ -66,7 +66,9 @@ CHECKS = {
                            "with a damper for the gains; both are (3, 3) diagonal matrices"),
         FunctionCheck("pd_controller", _pd_case, call=_controller_at,
                       name="pd_controller(): torque at a state", cases=8,
-                      hint="the spring pulls towards q_d, the damper opposes the velocity"),
+                      hint="the spring pulls towards q_d, the damper opposes the velocity",
+                      hints_for={"sign": "both terms have the wrong sign: the spring pulls "
+                                         "towards q_d, the damper against dq"}),
     )),
     6: TaskChecks(functions=(
         FunctionCheck("predicted_rest_pose", _rest_pose_case, cases=5, rtol=1e-6, atol=1e-8,
@@ -82,8 +84,10 @@ CHECKS = {
     )),
     8: TaskChecks(functions=(
         FunctionCheck("factorization_damping", _damping_case, cases=8, symmetric=True,
-                      hint="M and Kp do not commute: the design needs both orders of the "
-                           "square roots to come out symmetric"),
+                      hint="the factorization design from the square roots of M and Kp",
+                      hints_for={"symmetry": "M and Kp do not commute: the design needs both "
+                                             "orders of the square roots to come out "
+                                             "symmetric"}),
         FunctionCheck("damped_pd_controller", _damped_pd_case, call=_controller_at,
                       name="damped_pd_controller(): torque at a state", cases=6,
                       hint="the damping matrix is redesigned from M(q) at the current state"),

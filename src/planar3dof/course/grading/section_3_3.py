@@ -79,8 +79,8 @@ CHECKS = {
         FunctionCheck("transpose_update", _update_case, cases=8,
                       hint="a step along the gradient of the squared error, scaled by the gain"),
         FunctionCheck("newton_update", _update_case, cases=8,
-                      hint="the step that solves the linearised equation J dq = e (use a solve, "
-                           "not a transpose)"),
+                      hint="the step that solves the linearised equation J dq = e, scaled by "
+                           "the gain"),
     )),
     11: TaskChecks(functions=(
         FunctionCheck("solve", _reachable_case, call=_solved,

@@ -25,10 +25,14 @@ def _impedance_case(rng):
 CHECKS = {
     13: TaskChecks(functions=(
         FunctionCheck("joint_torque", _force_case, cases=8,
-                      hint="a force at the TCP maps to the joints with the transposed Jacobian "
-                           "(not its inverse)"),
+                      hint="the joint torques whose power on dq equals the power of F on the "
+                           "TCP velocity J_t dq", output="tau",
+                      hints_for={"sign": "tau and F act the same way round: no minus sign",
+                                 "factor": "the mapping has no factor of its own"}),
         FunctionCheck("impedance_torque", _impedance_case, cases=8,
                       hint="a spring and a damper that both pull back towards x_d, as a force at "
-                           "the TCP mapped to the joints"),
+                           "the TCP mapped to the joints", output="tau",
+                      hints_for={"sign": "spring and damper both have the wrong sign: both "
+                                         "pull back towards x_d and against dx"}),
     )),
 }

@@ -60,12 +60,12 @@ _IN_THE_LOOP = "the parts of the controller, each under the name main() reads, a
 
 CHECKS = {
     15: TaskChecks(functions=(
-        FunctionCheck("nullspace_projector", _projector_case, cases=9,
+        FunctionCheck("nullspace_projector", _projector_case, cases=9, output="N",
                       hint="check J N^T = 0 (Moore-Penrose) or J M^-1 N^T = 0 (dynamically "
                            "consistent) on your result; 'none' means no projection"),
         FunctionCheck("nullspace_damping_torque", _damping_case, cases=9,
-                      hint="it is built on your projector: if nullspace_projector() fails, "
-                           "fix that first"),
+                      hint="the joint damping torque against dq, projected with the projector "
+                           "of the given kind"),
         FunctionCheck("closed_loop", _complete_case, call=_complete_torque,
                       name="closed_loop(): torque at a state", cases=8, hint=_IN_THE_LOOP),
     )),
@@ -76,8 +76,9 @@ CHECKS = {
                       atol=1e-9, hint="compare your gradient with central differences of "
                                       "m(q)"),
         FunctionCheck("avoidance_torque", _avoidance_case, cases=9,
-                      hint="minus the gradient of the potential, projected into the nullspace; "
-                           "zero for m >= m0"),
+                      hint="minus the gradient of the potential, projected into the nullspace",
+                      hints_for={"sign": "the torque pushes away from the singularity: down "
+                                         "the potential, towards larger m"}),
         FunctionCheck("avoidance_in_the_loop", _complete_case, call=_complete_torque,
                       name="avoidance_in_the_loop(): torque at a state", cases=8,
                       hint=_IN_THE_LOOP),

@@ -71,8 +71,11 @@ _NOISE = FunctionCheck("threshold_from_noise", _noise_case, cases=6,
 CHECKS = {
     22: TaskChecks(functions=(
         FunctionCheck("known_momentum_rate", _momentum_case, cases=8,
-                      hint="write out dp/dt from eq. (4) and keep what the model knows "
-                           "without tau and tau_ext; mind which way C is transposed"),
+                      hint="dp/dt written out with eq. (4) and dM/dt = C + C^T, without tau "
+                           "and tau_ext: its Coriolis, gravity and (if asked) friction terms, "
+                           "each with its sign",
+                      hints_for={"sign": "every term has the wrong sign: beta is what the model "
+                                         "adds to tau in dp/dt"}),
         FunctionCheck("observer_step", _observer_case, cases=8,
                       hint="integrate the predicted momentum rate with the residual fed back, "
                            "then compare with the measured momentum"),

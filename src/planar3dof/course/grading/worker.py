@@ -9,7 +9,9 @@ which check was running when the process hung, exited or flooded the
 terminal:
 
 * ``{"event": "start", "check": ...}`` before each check;
-* ``{"event": "result", ...}`` with a :class:`~planar3dof.course.grading.checks.CheckResult`;
+* ``{"event": "result", ...}`` with a :class:`~planar3dof.course.grading.checks.CheckResult`
+  (a function check judged again because a function it calls fails is reported twice:
+  the later result counts);
 * ``{"event": "numbers", "numbers": ...}`` the reference's quick-run numbers;
 * ``{"event": "done"}`` at the end.
 
@@ -47,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     from ..runner import load_task
-    from .checks import LOOP_LABEL, run_function_check, run_loop_check
+    from .checks import LOOP_LABEL, run_function_checks, run_loop_check
+    from .points import with_cases
     from .registry import block_hints, checks_for
 
     task = int(job["task"])
@@ -80,17 +83,15 @@ def main(argv: list[str] | None = None) -> int:
                     seconds=time.perf_counter() - start)
         events.send("done")
         return 0
-    functions_pass = True
-    for check in spec.functions:
-        events.send("start", check=check.label)
-        start = time.perf_counter()
-        outcome = run_function_check(check, student, reference, task=task,
-                                     seed=int(job.get("seed", 0)),
-                                     hint=hints.get(check.function, ""))
-        outcome.seconds = time.perf_counter() - start
-        functions_pass = functions_pass and outcome.passed
-        events.send("result", **outcome.as_dict())
-    if spec.loop:
+    # a check that fails only because a function it calls fails is reported again, as
+    # "depends" (the later result of a check counts)
+    functions = with_cases(spec.functions, job.get("cases"))  # a hidden run's extra cases
+    results = run_function_checks(
+        functions, student, reference, task=task, seed=int(job.get("seed", 0)),
+        hints=hints, started=lambda label: events.send("start", check=label),
+        finished=lambda outcome: events.send("result", **outcome.as_dict()))
+    functions_pass = all(r.passed for r in results)
+    if spec.loop and job.get("loop", True):  # a hidden run has no loop check of its own
         events.send("start", check=LOOP_LABEL)
         start = time.perf_counter()
         expected = json.loads(Path(job["expected"]).read_text(encoding="utf-8"))["numbers"]

@@ -1,0 +1,319 @@
+"""Tests of what the grader tells a student (issue 18, items 8-11).
+
+The right function is blamed (a right function that calls a wrong one is
+"depends"), a mismatch is described by what it looks like (a sign, a factor,
+the transpose, degrees, a shape), the first failing case shows its inputs and
+names the output, and a library error in a script run is a few lines.
+"""
+
+from __future__ import annotations
+
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planar3dof import validation
+from planar3dof.course.grading import CHECKS, FunctionCheck, block_hints, compare
+from planar3dof.course.grading.checks import (
+    _Mismatch,
+    calls_of,
+    output_names,
+    run_function_check,
+    run_function_checks,
+    short_value,
+)
+from planar3dof.course.grading.inputs import random_arm, random_state
+from planar3dof.course.runner import load_task, run_script
+from planar3dof.course.tasks import solution_path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _mismatch(expected, got, **options) -> _Mismatch:
+    with pytest.raises(_Mismatch) as info:
+        compare(expected, got, **options)
+    return info.value
+
+
+# ---------------------------------------------------------------- patterns in a mismatch
+
+
+@pytest.fixture
+def values():
+    rng = np.random.default_rng(18)
+    return rng.normal(size=(3, 3)) * rng.uniform(0.5, 5.0, 3)  # not symmetric
+
+
+@pytest.mark.parametrize("change, pattern, words", [
+    (lambda a: -a, "sign", ["-1 times", "a sign"]),
+    (lambda a: a + a, "factor", ["2 times", "factor 2"]),
+    (lambda a: a / 2.0, "factor", ["1/2 times"]),
+    (lambda a: a.T.copy(), "transpose", ["transpose"]),
+    (np.rad2deg, "degrees", ["180/pi", "degrees"]),
+    (np.deg2rad, "degrees", ["pi/180", "radians"]),
+    (lambda a: 3.7 * a, "factor", ["3.7 times"]),
+    (np.zeros_like, "zero", ["all zeros"]),
+])
+def test_a_mismatch_says_what_it_looks_like(values, change, pattern, words):
+    error = _mismatch(values, change(values), where="K")
+    assert error.pattern == pattern
+    for word in words:
+        assert word in error.args[0]
+    assert error.args[0].startswith("K[")  # the entry is named
+
+
+def test_an_unrelated_mismatch_claims_no_pattern(values):
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        got = values + rng.normal(scale=0.3, size=values.shape)
+        error = _mismatch(values, got)
+        assert error.pattern == ""
+        assert "times" not in error.args[0] and "transpose" not in error.args[0]
+    # a sign flipped in one term only (gravity in Task 22) is not "a sign" of the whole
+    first, second = np.array([1.0, -2.0, 0.5]), np.array([0.3, 4.0, -1.2])
+    assert _mismatch(first + second, first - second).pattern == ""
+
+
+@pytest.mark.parametrize("got, expected, pattern, words", [
+    ((3, 2), (2, 3), "transpose", ["transposed shape"]),
+    ((3,), (2,), "shape", ["axis 0 has length 3, expected 2"]),
+    ((2, 4), (2, 3), "shape", ["axis 1 has length 4, expected 3"]),
+    ((3, 3), (3,), "shape", ["2 axes where 1 is expected"]),
+    ((3, 1), (3,), "shape", ["reshape"]),
+])
+def test_a_wrong_shape_names_the_axis(got, expected, pattern, words):
+    error = _mismatch(np.ones(expected), np.ones(got), where="tau")
+    assert error.pattern == pattern
+    assert f"has shape {got}, expected {expected}" in error.args[0]
+    for word in words:
+        assert word in error.args[0]
+
+
+def test_a_pattern_chooses_the_hint_shown():
+    """``hints_for`` replaces the general hint only when the evidence fits it."""
+    reference = types.SimpleNamespace(f=lambda x: 2.0 * x)
+    check = FunctionCheck("f", lambda rng: (rng.normal(size=3),), hint="general",
+                          hints_for={"sign": "about the sign"})
+    for mine, hint in [(lambda x: -2.0 * x, "about the sign"), (lambda x: 2.0 * x + 1.0, "general"),
+                       (lambda x: 4.0 * x, "general")]:
+        result = run_function_check(check, types.SimpleNamespace(f=mine), reference, task=1)
+        assert result.status == "fail" and result.hint == hint
+
+
+# ---------------------------------------------------------------- the case and the output's name
+
+
+def _module(source: str, folder: Path) -> types.ModuleType:
+    """``source`` as a module from a file (so that ``inspect`` finds its source)."""
+    (folder / "made_up.py").write_text(source + "\n\ndef main(out_dir=None, quick=False):\n"
+                                       "    return {}\n", encoding="utf-8")
+    return load_task(folder / "made_up.py")
+
+
+def test_outputs_are_named_from_the_docstring_the_returns_or_the_check(tmp_path):
+    module = _module('''
+def documented(a):
+    """Two things.
+
+    Returns
+    -------
+    p_hat, r : ndarray, shape (3,)
+        The estimate and the residual.
+    """
+    return a, a
+
+def returned(a):
+    if a is None:
+        return 0.0, None
+    m, gradient = a, a
+    return m, gradient
+
+def single(a):
+    tau = a
+    return tau
+
+def unnamed(a):
+    return a + 1
+''', tmp_path)
+    def name(function, **options):
+        return output_names(FunctionCheck(function, lambda rng: (), **options), module)
+
+    assert name("documented") == ("p_hat", "r")
+    assert name("returned") == ("m", "gradient")
+    assert name("single") == "tau"
+    assert name("unnamed") == "the result"
+    assert name("unnamed", output="x") == "x"
+    assert name("single", call=lambda f, a: f(a)) == "the result"
+
+
+def test_the_first_failing_case_shows_its_inputs_and_names_the_output(tmp_path):
+    path = solution_path(16, ROOT)
+    wrong = tmp_path / path.name
+    wrong.write_text(path.read_text(encoding="utf-8").replace(
+        "        gradient = np.einsum(", "        gradient = 1.5 * np.einsum("), encoding="utf-8")
+    check = next(c for c in CHECKS[16].functions if c.function == "manipulability_and_gradient")
+    result = run_function_check(check, load_task(wrong), load_task(path), task=16)
+    assert result.status == "fail"
+    assert "gradient[" in result.detail and "result[" not in result.detail
+    assert "1.5 times the expected value" in result.detail
+    assert "inputs: arm = Arm(l=[" in result.detail and "q = [" in result.detail
+    assert len(result.detail) < 700
+
+
+def test_short_values_are_rounded_and_elided():
+    rng = np.random.default_rng(3)
+    text = short_value(rng.normal(size=(500, 3)))
+    assert "..." in text and "(shape (500, 3))" in text and len(text) <= 160
+    rounded = short_value(np.array([1.23456789, -2.0]))
+    assert "1.235" in rounded and "1.2346" not in rounded and "(shape" not in rounded
+    state = random_state(rng)
+    assert short_value(state).startswith("state(q=[")
+    assert short_value(random_arm(rng)).startswith("Arm(l=[")
+    assert short_value("x" * 100).endswith("...")
+    assert len(short_value(list(range(1000)))) <= 160
+
+
+def test_not_implemented_names_the_function_whose_blank_raises(tmp_path):
+    from planar3dof.course.exercises import generated_exercises
+
+    name = solution_path(13, ROOT).name
+    exercise = tmp_path / name
+    exercise.write_text(generated_exercises(ROOT / "solutions")[name], encoding="utf-8")
+    results = run_function_checks(CHECKS[13].functions, load_task(exercise),
+                                  load_task(solution_path(13, ROOT)), task=13)
+    assert [r.status for r in results] == ["not implemented"] * 2
+    assert results[0].detail.startswith("joint_torque() still raises NotImplementedError")
+    assert results[1].detail.startswith("impedance_torque() still raises")
+
+
+# ---------------------------------------------------------------- blame the right function
+
+
+JOINT_TORQUE = "    tau = J_t.T @ F\n"
+
+
+def _judged(task, tmp_path, *changes):
+    path = solution_path(task, ROOT)
+    source = path.read_text(encoding="utf-8")
+    for old, new in changes:
+        assert old in source, old
+        source = source.replace(old, new)
+    wrong = tmp_path / path.name
+    wrong.write_text(source, encoding="utf-8")
+    reference = load_task(path)
+    seen = []
+    results = run_function_checks(CHECKS[task].functions, load_task(wrong), reference,
+                                  task=task, hints=block_hints(path.read_text(encoding="utf-8")),
+                                  finished=seen.append)
+    return {r.check.split("(")[0]: r for r in results}, seen
+
+
+@pytest.mark.parametrize("wrong", ["    tau = np.linalg.pinv(J_t) @ F\n",
+                                   "    tau = -J_t.T @ F\n",
+                                   "    raise NotImplementedError('Task 13 (Problem 2.4.1): x')\n"])
+def test_a_right_caller_of_a_wrong_function_depends_on_it(wrong, tmp_path):
+    results, seen = _judged(13, tmp_path, (JOINT_TORQUE, wrong))
+    assert results["joint_torque"].status in ("fail", "not implemented")
+    caller = results["impedance_torque"]
+    assert caller.status == "depends" and caller.depends_on == ("joint_torque",)
+    assert "depends on joint_torque()" in caller.detail
+    assert "joint_torque() first" in caller.hint
+    assert seen[-1] is caller  # reported again, and the last report counts
+
+
+def test_a_wrong_caller_of_a_wrong_function_shows_its_own_mistake(tmp_path):
+    results, _ = _judged(13, tmp_path, (JOINT_TORQUE, "    tau = np.linalg.pinv(J_t) @ F\n"),
+                         ("F = -K @ (state.position.x - x_d)", "F = K @ (state.position.x - x_d)"))
+    caller = results["impedance_torque"]
+    assert caller.status == "fail"
+    assert "mistake of its own" in caller.detail and "tau[" in caller.detail
+
+
+def test_the_blame_goes_to_where_the_mistake_is(tmp_path):
+    """Task 15: closed_loop() -> nullspace_damping_torque() -> nullspace_projector()."""
+    results, _ = _judged(15, tmp_path, ("N = np.eye(3) - J.T @ X.T", "N = np.eye(3) - X @ J"))
+    assert results["nullspace_projector"].status == "fail"
+    assert results["nullspace_projector"].pattern == "transpose"
+    for caller in ("nullspace_damping_torque", "closed_loop"):
+        assert results[caller].status == "depends"
+        assert results[caller].depends_on == ("nullspace_projector",)
+
+
+def test_the_avoidance_in_the_loop_depends_on_a_wrong_avoidance_torque(tmp_path):
+    results, _ = _judged(16, tmp_path, ("tau = N @ (k_s * (m0 - m) * gradient)",
+                                        "tau = N @ (k_s * (m - m0) * gradient)"))
+    assert results["avoidance_torque"].status == "fail"
+    assert results["avoidance_torque"].pattern == "sign"
+    assert results["avoidance_in_the_loop"].status == "depends"
+    assert results["avoidance_in_the_loop"].depends_on == ("avoidance_torque",)
+
+
+def test_calls_are_found_through_lambdas_and_helpers(tmp_path):
+    module = _module('''
+def leaf(x):
+    return x
+
+def helper(x):
+    return (lambda y: leaf(y))(x)
+
+def top(x):
+    return helper(x)
+
+def alone(x):
+    return len(x)
+''', tmp_path)
+    assert calls_of("top", module) == {"helper", "leaf"}
+    assert calls_of("alone", module) == set()
+
+
+def test_a_hint_names_no_cause_the_evidence_rules_out(tmp_path):
+    """Task 22 with gravity of the wrong sign: no word about transposing C."""
+    results, _ = _judged(22, tmp_path, ("model.coriolis_matrix(q, dq).T @ dq - model.gravity(q)",
+                                        "model.coriolis_matrix(q, dq).T @ dq + model.gravity(q)"))
+    result = results["known_momentum_rate"]
+    assert result.status == "fail" and result.pattern == ""
+    assert "transposed" not in result.hint and "gravity" in result.hint
+    assert "beta[" in result.detail
+
+
+# ---------------------------------------------------------------- short errors in a script run
+
+
+def test_validation_messages_stay_short_for_big_arrays():
+    q = np.zeros((5000, 3))
+    q[1234, 2] = np.nan
+    with pytest.raises(ValueError) as info:
+        validation.finite_array("q", q)
+    message = str(info.value)
+    assert len(message) < 300 and message.startswith("q must be finite")
+    assert "(1234, 2)" in message and "(5000, 3)" in message
+    with pytest.raises(ValueError) as info:
+        validation.finite_array("x", [np.zeros(3), np.zeros(4000)])
+    assert len(str(info.value)) < 300 and str(info.value).startswith("x must be real numbers")
+
+
+def _script_with_library_error(tmp_path) -> types.ModuleType:
+    script = tmp_path / "task05_joint_pd.py"
+    script.write_text(
+        "import numpy as np\n"
+        "from planar3dof import validation\n\n"
+        "def main(out_dir=None, quick=False):\n"
+        "    return validation.finite_array('q', np.full((4000, 3), np.nan))\n", encoding="utf-8")
+    return load_task(script)
+
+
+def test_run_script_prints_a_library_error_in_a_few_lines(tmp_path, capsys):
+    module = _script_with_library_error(tmp_path)
+    with pytest.raises(SystemExit) as info:
+        run_script(module.main, [])
+    assert info.value.code == 1
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) <= 3 and len(err) < 1000
+    assert lines[0].startswith("task05_joint_pd.py: ValueError: q must be finite")
+    assert "validation.py" in lines[1] and "main() at" in lines[1] and ":5" in lines[1]
+    assert "--traceback" in lines[2]
+    with pytest.raises(ValueError, match="q must be finite"):  # the full traceback on request
+        run_script(module.main, ["--traceback"])
