@@ -37,20 +37,16 @@ from planar3dof.course.grading.points import (
     task_scores,
     with_cases,
 )
+from planar3dof.course.grading.registry import check_labels
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "solutions"
 TASKS = tasks_with_blanks(ROOT)
 
 
-def _labels(task):
-    spec = checks_for(task)
-    return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
-
-
 def _results(student, task, passed, *, hidden=False, seconds=0.5):
     """Made-up results of one student's task: ``passed`` is one flag per check."""
-    labels = _labels(task)
+    labels = check_labels(task)
     if hidden:
         labels = [hidden_label(label) for label in labels if label != LOOP_LABEL]
     return [CheckResult(task, label, "pass" if ok else "fail", None if ok else 0.3,
@@ -67,7 +63,7 @@ def test_by_default_every_task_has_the_same_points_split_equally_over_its_checks
     assert sorted(table.checks) == TASKS
     for task in TASKS:
         parts = np.array(list(table.checks[task].values()))
-        assert list(table.checks[task]) == _labels(task)
+        assert list(table.checks[task]) == check_labels(task)
         assert parts.sum() == round(DEFAULT_TASK_POINTS * 100)  # hundredths, exactly
         assert parts.max() - parts.min() <= 1  # equal, up to one hundredth
         assert table.task_points(task) == DEFAULT_TASK_POINTS
@@ -76,7 +72,7 @@ def test_by_default_every_task_has_the_same_points_split_equally_over_its_checks
 def test_weights_split_a_tasks_points_in_proportion():
     rng = np.random.default_rng(7)
     for task in (5, 13, 16):
-        labels = _labels(task)
+        labels = check_labels(task)
         weights = dict(zip(labels, rng.uniform(0.2, 3.0, len(labels))))
         points = round(float(rng.uniform(3.0, 40.0)), 2)
         table = points_table(TASKS, task_points={task: points}, weights={task: weights})
@@ -127,7 +123,7 @@ cases = {"impedance_torque()" = 9}
 """)
     table = load_points(path, ROOT)
     assert table.seed == 4711 and table.hidden_share == 0.25 and table.source == str(path)
-    labels = _labels(5)  # joint_gains() 2, pd_controller 1 (default), closed loop 1
+    labels = check_labels(5)  # joint_gains() 2, pd_controller 1 (default), closed loop 1
     assert [table.check_points(5, label) for label in labels] == [6.0, 3.0, 3.0]
     assert table.task_points(5) == 12 and table.task_points(1) == 5
     functions = [c.label for c in checks_for(5).functions]
@@ -199,7 +195,7 @@ def _class():
     return (_results("cleo", 5, [True, True, True]) + _results("cleo", 7, [True, False])
             + _results("ann", 5, [False, False, False]) + _results("ann", 7, [True, True])
             + [CheckResult(t, label, "missing", None, "no task file", "", "bo")
-               for t in (5, 7) for label in _labels(t)])
+               for t in (5, 7) for label in check_labels(t)])
 
 
 def test_the_gradebook_has_one_row_per_student_sorted_with_the_task_scores(tmp_path):
@@ -246,7 +242,7 @@ def test_gradescope_results_add_up_and_hide_the_hidden_checks():
     assert sum(t["max_score"] for t in tests) == pytest.approx(10.0)
     assert [t["visibility"] for t in tests] == ["visible"] * 3 + ["after_due_date"] * 2
     assert [t["status"] for t in tests] == ["passed", "failed", "passed", "passed", "passed"]
-    assert tests[1]["name"] == f"Task 05: {_labels(5)[1]}"
+    assert tests[1]["name"] == f"Task 05: {check_labels(5)[1]}"
     assert "FAIL" in tests[1]["output"] and "hint: mind the sign" in tests[1]["output"]
     assert data["execution_time"] == pytest.approx(1.25)
     for test in tests:
@@ -337,7 +333,7 @@ def test_check_of_one_student_folder_writes_its_results_file(tmp_path, capsys):
     capsys.readouterr()
     assert status == 1
     data = json.loads(target.read_text(encoding="utf-8"))
-    assert data["score"] == 0 and len(data["tests"]) == len(_labels(5))
+    assert data["score"] == 0 and len(data["tests"]) == len(check_labels(5))
     assert all(t["visibility"] == "visible" and t["max_score"] > 0 for t in data["tests"])
     summary = json.loads(report.read_text(encoding="utf-8"))
     assert set(summary["students"]) == {"dora"}

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .checks import LOOP_LABEL, CheckResult, FunctionCheck
-from .registry import checks_for, tasks_with_blanks
+from .registry import check_labels, checks_for, tasks_with_blanks
 
 __all__ = ["DEFAULT_TASK_POINTS", "STUDENT_SEED", "HIDDEN_SUFFIX", "PointsTable",
            "ScoredCheck", "load_points", "points_table", "hidden_label", "base_label",
@@ -82,11 +82,6 @@ def with_cases(functions: Iterable[FunctionCheck],
     cases = dict(cases or {})
     return tuple(replace(c, cases=int(cases[c.label])) if c.label in cases else c
                  for c in functions)
-
-
-def _labels(task: int) -> list[str]:
-    spec = checks_for(task)
-    return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
 
 
 def _split(total: int, weights: Sequence[float]) -> list[int]:
@@ -184,7 +179,7 @@ def points_table(tasks: Iterable[int], *, default: float = DEFAULT_TASK_POINTS,
         points = task_points.get(task, default)
         if not (math.isfinite(points) and points >= 0):
             raise ValueError(f"task {task}: points must be a number >= 0, got {points!r}")
-        labels = _labels(task)
+        labels = check_labels(task)
         given = weights.get(task, {})
         share = [float(given.get(label, 1.0)) for label in labels]
         if any(not (math.isfinite(w) and w >= 0) for w in share):
@@ -287,7 +282,7 @@ def _task_entry(task: int, key: str, entry: dict, task_points: dict, weights: di
                          f"{', '.join(_TASK_KEYS)}")
     if "points" in entry:
         task_points[task] = _number(entry["points"], f"[{key}] points")
-    labels = _labels(task)
+    labels = check_labels(task)
     functions = [c.label for c in checks_for(task).functions]
     if "checks" in entry:
         if not isinstance(entry["checks"], dict):

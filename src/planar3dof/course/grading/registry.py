@@ -23,10 +23,10 @@ from . import (
     section_3_6,
     section_3_7,
 )
-from .checks import TaskChecks
+from .checks import LOOP_LABEL, TaskChecks
 
-__all__ = ["CHECKS", "UNREGISTERED", "checks_for", "is_registered", "tasks_with_blanks",
-           "block_hints"]
+__all__ = ["CHECKS", "UNREGISTERED", "checks_for", "check_labels", "is_registered",
+           "tasks_with_blanks", "block_hints"]
 
 #: The checks of each task, by task number (each of the lab's tasks with a solution block has
 #: an entry; a test fails otherwise).
@@ -78,6 +78,12 @@ def tasks_with_blanks(root: str | Path) -> list[int]:
         if blocks:
             numbers.append(task.number)
     return numbers
+
+
+def check_labels(task: int) -> list[str]:
+    """The labels of ``task``'s checks in report order: its function checks, then the loop."""
+    spec = checks_for(task)
+    return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
 
 
 def block_hints(source_text: str) -> dict[str, str]:

@@ -28,9 +28,9 @@ from pathlib import Path
 
 from ..checkout import display_path, task_file_number
 from ..tasks import solution_path
-from .checks import LOOP_LABEL, CheckResult
+from .checks import CheckResult
 from .points import hidden_label, score_checks
-from .registry import checks_for, tasks_with_blanks
+from .registry import check_labels, checks_for, tasks_with_blanks
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
            "OUTPUT_LIMIT", "DEFAULT_TIMEOUT"]
@@ -281,11 +281,6 @@ def _reference_numbers(task: int, root: Path, timeout: float) -> tuple[Path | No
 # grading
 
 
-def _labels(task: int) -> list[str]:
-    spec = checks_for(task)
-    return [c.label for c in spec.functions] + ([LOOP_LABEL] if spec.loop else [])
-
-
 def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list[CheckResult]:
     """One result per check of the task, whatever the worker managed to report."""
     task, student = submission.task, submission.student
@@ -322,13 +317,13 @@ def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list
                                         "run the file with python to see what happens",
                                         student, file, run.seconds)
     if "import" in reported:  # import failed, hung, crashed or flooded: nothing else ran
-        first, *others = _labels(task)
+        first, *others = check_labels(task)
         failure = reported["import"]
         failure.check = first
         return [failure] + [CheckResult(task, label, "not run", None, "the file could not be "
                                         "imported", "", student, file) for label in others]
     rows = []
-    for label in _labels(task):
+    for label in check_labels(task):
         if label in reported:
             rows.append(reported[label])
         else:
@@ -366,13 +361,13 @@ def _grade_one(submission: Submission, reference: tuple[Path | None, str], root:
     if submission.path is None:
         return [CheckResult(task, label, "missing", None, submission.problem,
                             "name the file as in exercises/ (taskNN_<name>.py)", student)
-                for label in _labels(task)]
+                for label in check_labels(task)]
     expected, problem = reference
     if expected is None:
         file = display_path(submission.path)
         return [CheckResult(task, label, "error", None, f"cannot grade: {problem}",
                             "a problem of the grader's installation, not of the student",
-                            student, file) for label in _labels(task)]
+                            student, file) for label in check_labels(task)]
     with tempfile.TemporaryDirectory(prefix="planar3dof-check-") as scratch:
         run = _run_worker({"task": task, "reference": str(solution_path(task, root)),
                            "student": str(submission.path), "expected": str(expected),
