@@ -106,7 +106,7 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams(friction=FRICTION))
     q_i, q_d, Kp = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG), np.diag(KP_DIAG)
     t_final = 2.5 if quick else T_FINAL
-    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+    t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
 
     def design(M, method):  # Kd of either design for the inertia M, at ZETA
         return (factorization_damping(M, Kp, ZETA) if method == "factorization"

@@ -99,8 +99,8 @@ def main(out_dir=None, quick=False) -> dict:
     omegas, shapes = normal_modes(M_d, Kp)
     omega, v = float(omegas[0]), shapes[:, 0]
     a = np.deg2rad(SMALL_STEP_DEG) / np.abs(v).max()  # modal amplitude of the small step
-    t_final = 3.0 if quick else T_FINAL
-    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+    t_final = 1.4 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
 
     controllers = {zeta: ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method=METHOD),
                                        gravity=gravity_compensation) for zeta in ZETAS}

@@ -129,7 +129,7 @@ def main(out_dir=None, quick=False) -> dict:
     out, arm, q_i = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_I_DEG)
     waypoints = [[x, y, np.deg2rad(phi)] for x, y, phi in WAYPOINTS]
     poses = np.array([arm.forward_kinematics(q_i), *(waypoints[:1] if quick else waypoints)])
-    timing = (0.05, 0.7, 0.25) if quick else (T_START, MOVE, PAUSE)
+    timing = (0.05, 0.6, 0.2) if quick else (T_START, MOVE, PAUSE)
     cases = {k: v for k, v in CASES.items() if not quick or k != "minimum jerk, q_d only"}
     runs = {name: run_case(arm, poses, *timing, *flags) for name, flags in cases.items()}
     numbers = {name: summary(*run, poses) for name, run in runs.items()}

@@ -10,7 +10,7 @@ planar3dof.control.TranslationalImpedance is the law you wrote in Task 13
 (change CASES to try gains of your own):
 
 * stiffness: K = 100, 400, 1600 N/m, with D scaled as sqrt(K) (25, 50,
-  100 N s/m), so that the damping factor stays the same;
+  100 N s/m);
 * damping: K = 400 N/m with D = 10, 50, 150 N s/m;
 * anisotropic: K = diag(1600, 100) N/m, D = diag(100, 25) N s/m, stiff in x and
   soft in y, against the isotropic reference K = 400, D = 50.
@@ -18,53 +18,29 @@ planar3dof.control.TranslationalImpedance is the law you wrote in Task 13
 What the gains do. Close to x_d (arm at rest, gravity cancelled) the TCP
 moves like a mass held by the spring K and the damper D, except that the
 mass is the Cartesian inertia Lambda(q) of the arm (2x2, kg), which depends
-on the configuration. K sets how hard the spring pulls: the natural
-frequency of a direction grows with sqrt(K / Lambda), and so do the forces
-and joint torques a step demands. D sets how much of the motion is damped
-away: in a direction with inertia lambda the damping factor is about
-D / (2 sqrt(K lambda)); too little D rings and overshoots, too much makes
-the TCP crawl in with the time constant D / K. With D scaled as sqrt(K) the
-response keeps its shape and only its time scale changes, as 1 / sqrt(K).
+on the configuration. Work out first, with the one-joint result of Task 7
+for a direction of inertia lambda, how its natural frequency and its damping
+factor depend on K and D, what too little and too much D do, and why the
+stiffness cases scale D as sqrt(K).
 
-What the figures and numbers show:
+What do the figures and numbers show? Predict each row before you run it,
+then compare with the figures and the printed numbers:
 
-* Stiffness row: the same shape, twice as fast for every fourfold K (2 %
-  settling in 0.83, 0.41 and 0.21 s, ``cases.settling_time``). The peak
-  torque grows with K (19, 76 and 305 N m, ``cases.peak_torque``): at the
-  start of the step the spring pulls with K times the step.
-* Damping row: with D = 10 N s/m the TCP overshoots by about a third of the
-  step (measured along the step, ``cases.overshoot``) and rings for about
-  1.5 s; D = 50 arrives with less than 1 % overshoot in 0.4 s; D = 150 crawls
-  in and needs about 1.4 s.
-* Anisotropic row: the stiff x direction closes its error first (0.24 s),
-  the soft y direction lags (0.57 s; ``cases.settling_time_xy``), so the TCP
-  leaves the straight line to the target by about 7 cm
-  (``cases.max_path_deviation``; the isotropic reference: under 2 cm, because
-  the inertia is anisotropic too). At first y even moves the wrong way, up
-  by 4 mm: Lambda couples x and y, and the large x force accelerates the TCP
-  upwards as well.
-* The damping factors of the closed loop linearised at rest at the target
-  (second figure) show why one constant D cannot give one damping factor.
-  Lambda(q) is strongly anisotropic: about 0.3 kg in the direction the light
-  outer links can move alone (``light_inertia_range``) and 1.6 to 4.4 kg
-  across it (``heavy_inertia_range``). With the reference gains the slow mode
-  (heavy direction) is damped with zeta = 0.59 to 0.98
-  (``reference_slow_mode_damping_range``), the fast one (light direction) with
-  zeta of about 2.2 (``reference_fast_mode_damping_range``), i.e. overdamped.
-  And Lambda changes with the configuration, even at one and the same TCP
-  position: the arm can reach x_d with the TCP orientation phi anywhere
-  between about -50 and 120 deg (``sweep_phi_deg``; the nullspace motion of
-  Task 13 moves it along that range), elbow up or down, and the damping factor
-  of the slow mode changes with it. This is why lab 2.6 designs D from
-  Lambda(q) at every instant (Task 20). The linearised loop has a third mode:
-  the nullspace motion, with neither stiffness nor damping (two zero
-  eigenvalues); it is left out.
-* The step also sets the nullspace motion going (Task 13). For most cases it
-  stays slow here (below 0.1 rad/s at the end), but the lightly damped case
-  swings the arm about most and leaves the joints turning at up to 2 rad/s
-  (``cases.final_nullspace_speed``); by the end its configuration has moved
-  to phi = -36 deg, from 88 to 94 deg in the other runs; phi is the sum of
-  the angles of ``cases.rest_q_deg``.
+* Stiffness row: what does every fourfold K do to the settling time
+  (``cases.settling_time``) and to the peak torque (``cases.peak_torque``)?
+* Damping row: which D overshoots (``cases.overshoot``, measured along the
+  step), which arrives first, and which crawls in?
+* Anisotropic row: which coordinate closes its error first
+  (``cases.settling_time_xy``), does the TCP keep to the straight line to the
+  target (``cases.max_path_deviation``), and which way does y move at first?
+* The second figure shows the damping factors of the closed loop linearised
+  at rest at the target, for every configuration that puts the TCP there.
+  Why can one constant D not give one damping factor, and how far apart are
+  the two modes?
+  The linearised loop has a third mode, the nullspace motion, with neither
+  stiffness nor damping (two zero eigenvalues); it is left out.
+* The step also sets the nullspace motion going (Task 13). Which case leaves
+  the arm moving most at the end (``cases.final_nullspace_speed``)?
 """
 
 # Student version, generated from solutions/task14_cartesian_gains.py
@@ -164,7 +140,7 @@ def main(out_dir=None, quick=False) -> dict:
     q0 = np.deg2rad(Q0_DEG)
     x0 = arm.forward_kinematics(q0)[:2]
     x_d, t_final = x0 + np.asarray(STEP), 2.0 if quick else T_FINAL
-    t = np.linspace(0.0, t_final, int(round(400 * t_final)) + 1)
+    t = np.linspace(0.0, t_final, int(round((100 if quick else 400) * t_final)) + 1)
     gains = {name: (np.diag(k), np.diag(d)) for name, (k, d, _) in CASES.items()}  # K, D
     runs = simulate_cases(arm, {name: make_controller(x_d, K, D) for name, (K, D) in gains.items()},
                           q0, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)

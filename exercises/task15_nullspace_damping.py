@@ -168,12 +168,14 @@ def main(out_dir=None, quick=False) -> dict:
     x0 = arm.forward_kinematics(q0)[:2]
     n0 = analysis.self_motion_direction(arm.jacobian(q0)[:2])  # J_t n0 = 0, |n0| = 1
     rate = 100 if quick else 200  # Hz, logging
-    t, t2 = (np.linspace(0.0, T, int(rate * T) + 1) for T in ((1.5, 1.2) if quick else
+    t, t2 = (np.linspace(0.0, T, int(rate * T) + 1) for T in ((1.1, 0.7) if quick else
                                                               (T_FINAL, T_MOVE)))
     # scenario 1: pure self-motion at the start, the target fixed; scenario 2: from rest, the
     # target moves (how far is each TCP path from that of the arm without nullspace damping?)
     runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t)
-    x_d = trajectory.minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), MOVE_START, MOVE_DURATION)
+    # quick: a shorter, earlier move, logged until it ends (the paths differ most during it)
+    start, duration = (0.1, 0.6) if quick else (MOVE_START, MOVE_DURATION)
+    x_d = trajectory.minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), start, duration)
     moving = run(arm, x_d, q0, np.zeros(3), t2)
     # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
     A = {name: analysis.linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}

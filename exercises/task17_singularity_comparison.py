@@ -165,17 +165,19 @@ def main(out_dir=None, quick=False) -> dict:
     x0, rtol = arm.forward_kinematics(q0)[:2], 1e-7 if quick else 1e-8
     # scenario 1: into the shoulder and out, logged at 200 Hz (the dips of m are sharp)
     x_in = R_IN * x0 / np.linalg.norm(x0)
-    t_out = T_IN + MOVE + HOLD
+    hold = 0.3 if quick else HOLD  # s, each pause (shorter in the quick run)
+    t_out = T_IN + MOVE + hold
     x_d = sequence(minimum_jerk(x0, x_in, T_IN, MOVE), minimum_jerk(x_in, x0, t_out, MOVE))
-    t_final = t_out + MOVE + HOLD
-    fold = {name: summary(arm, run(arm, x_d, q0, t_final, avoidance, rate=100.0 if quick
+    t_final = t_out + MOVE + hold
+    fold = {name: summary(arm, run(arm, x_d, q0, t_final, avoidance, rate=50.0 if quick
                                    else 200.0, rtol=rtol), x_d,
                           {"in": (0.0, t_out), "out": (t_out, t_final)})
             for name, avoidance in (("avoidance off", None), ("avoidance on", PROJECTOR))}
     # scenario 2: to the workspace boundary (the projected avoidance in the full run only)
     x_b, t_b = minimum_jerk(x0, BOUNDARY_TARGET, T_IN, MOVE), 2.0 if quick else T_BOUNDARY
     cases = {"avoidance off": None, "avoidance on": PROJECTOR, "avoidance on, unprojected": "none"}
-    boundary = {name: summary(arm, run(arm, x_b, q0, t_b, avoidance, rtol=rtol), x_b,
+    boundary = {name: summary(arm, run(arm, x_b, q0, t_b, avoidance, rate=50.0 if quick
+                                       else 100.0, rtol=rtol), x_b,
                               {"after_arrival": (T_IN + MOVE, t_b)})
                 for name, avoidance in cases.items() if not (quick and name == "avoidance on")}
 

@@ -140,11 +140,12 @@ def impedance_controller(x_d, K_t, K_r, D) -> control.ControllerSum:
         gravity=control.gravity_compensation)
 
 
-def run(arm, x_d, q0, t_final, tau_ext=None):
-    """From rest at q0, with the gains of the parameters; a sample every 10 ms."""
+def run(arm, x_d, q0, t_final, tau_ext=None, every=None):
+    """From rest at q0, with the gains of the parameters; a sample every 10 ms (or every s)."""
     gains = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
+    t_eval = None if every is None else np.linspace(0.0, t_final, round(t_final / every) + 1)
     return simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final,
-                    tau_ext=tau_ext).ensure_success()
+                    tau_ext=tau_ext, t_eval=t_eval).ensure_success()
 
 
 def pose_errors(result, x_d) -> dict:
@@ -159,14 +160,15 @@ def pose_errors(result, x_d) -> dict:
 def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
-    t_final = 2.0 if quick else T_FINAL
+    # quick: shorter runs, a sample every 20 ms, the pushes one right after the other
+    t_final, t_turn, every = (2.0, 1.5, 0.02) if quick else (T_FINAL, T_FINAL, None)
     x_d = np.array([X_D[0], X_D[1], np.deg2rad(X_D[2])])
-    move = run(arm, x_d, np.deg2rad(Q_START_DEG), t_final)
+    move = run(arm, x_d, np.deg2rad(Q_START_DEG), t_final, every=every)
     numbers = {"move": {**pose_errors(move, x_d),
                         "orientation_change_deg": float(np.rad2deg(x_d[2] - move.x[0, 2]))}}
     x_turn = arm.forward_kinematics(np.deg2rad(Q_TURN_DEG))
     x_d_turn = x_turn + [0.0, 0.0, np.deg2rad(TURN_DEG)]  # the same pose as x_turn - 10 deg
-    turn = run(arm, x_d_turn, np.deg2rad(Q_TURN_DEG), t_final)
+    turn = run(arm, x_d_turn, np.deg2rad(Q_TURN_DEG), t_turn, every=every)
     turned = np.rad2deg(turn.x[:, 2] - x_turn[2])  # continuous: the turn actually made
     numbers["turn"] = {**pose_errors(turn, x_d_turn), "commanded_turn_deg": TURN_DEG,
                        "turn_made_deg": float(turned[-1]),
@@ -176,13 +178,13 @@ def main(out_dir=None, quick=False) -> dict:
     q_hold = np.deg2rad(Q_HOLD_DEG)
     x_hold = arm.forward_kinematics(q_hold)
     R_hold = orientation.rotation_z(x_hold[2])[:2, :2]
-    start, length, pause = (0.2, 1.2, 0.4) if quick else PUSH_TIMES
+    start, length, pause = (0.2, 1.0, 0.0) if quick else PUSH_TIMES
     names = list(PUSH_DIRECTIONS_DEG)[: 2 if quick else None]
     directions = np.deg2rad([PUSH_DIRECTIONS_DEG[name] for name in names])
     F_tcp = PUSH * np.column_stack([np.cos(directions), np.sin(directions)])  # one push per row
     pushes = Pulses(*[Pulse(start + i * (length + pause), length, R_hold @ F)  # base frame
                       for i, F in enumerate(F_tcp)])
-    hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes))
+    hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes), every)
     # the deflection p - p_d in the current TCP frame: [along, across] the tool
     R = orientation.rotation_z(hold.x[:, 2])[:, :2, :2]
     deflection = np.einsum("nji,nj->ni", R, hold.x[:, :2] - x_hold[:2])

@@ -134,13 +134,14 @@ def run(arm, q_hold, t_final, seed, tau_ext=None):
 def main(out_dir=None, quick=False) -> dict:
     out, arm, q_hold = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_HOLD_DEG)
     period = 1.0 / SAMPLE_RATE
-    t_cal, t_free = (0.4, 0.3) if quick else (T_CALIBRATION, T_FREE)
+    t_cal, t_free, push, tail = (0.4, 0.3, 0.3, 0.05) if quick else (T_CALIBRATION, T_FREE,
+                                                                     PUSH[0], 0.2)
     t_push = t_free + PUSH_AFTER
-    t_final = t_push + PUSH[0] + 0.2
+    t_final = t_push + push + tail
     # calibration and test run, each with one observer per gain (other noise seeds)
     calibration = run(arm, q_hold, t_cal, SEED_CALIBRATION)
     test = run(arm, q_hold, t_final, SEED_TEST, TcpForce(Pulses(
-        Pulse(t_free, IMPACT[0], IMPACT[1]), Pulse(t_push, PUSH[0], PUSH[1]))))
+        Pulse(t_free, IMPACT[0], IMPACT[1]), Pulse(t_push, push, PUSH[1]))))
     t, tau_ext, free = test.t, test.tau_ext, test.t < t_free
     k_impact, k_push = (int(np.searchsorted(t, s - 1e-9)) for s in (t_free, t_push))
     per_gain = {}

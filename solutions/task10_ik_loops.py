@@ -76,7 +76,8 @@ NEWTON_MAX_ITER = 1000
 def transpose_update(J, e, gain) -> np.ndarray:
     """Joint step dq (3,) in rad of the gradient method, for J (3, 3), e (3,) and the gain K."""
     # BEGIN SOLUTION (Problem 2.3.3) the gradient step that descends H = |e|^2 / 2
-    # HINT: the gradient of H(q) with respect to q is -J^T e
+    # HINT: e = x_d - f(q) and de/dq = -J(q); differentiate H by the chain rule, then step
+    # HINT: against the gradient, scaled by the gain
     dq = gain * (J.T @ e)
     # END SOLUTION
     return dq
@@ -85,10 +86,22 @@ def transpose_update(J, e, gain) -> np.ndarray:
 def newton_update(J, e, gain) -> np.ndarray:
     """Joint step dq (3,) in rad of Newton's method, for J (3, 3), e (3,) and the gain K."""
     # BEGIN SOLUTION (Problem 2.3.1) the Newton step that solves the linearised equation
-    # HINT: f(q + dq) ~ f(q) + J dq = x_d; solve J dq = e (np.linalg.solve), do not invert J
+    # HINT: ask for f(q + dq) = x_d with f linearised at q_k; use np.linalg.solve, do not invert J
     dq = gain * np.linalg.solve(J, e)
     # END SOLUTION
     return dq
+
+
+# The matrix of each update law, as the figures label it. It is the answer to the two blanks
+# above: the reference solution lists it in the string below, the student version leaves the
+# string empty and its figures show a question mark.
+LAW_MATRICES = {"gradient": "?", "newton": "?"}
+LAW_MATRICES.update(line.split(" = ") for line in r"""
+BEGIN SOLUTION
+gradient = J^T(q_k)
+newton = J^{-1}(q_k)
+END SOLUTION
+""".splitlines() if " = " in line)
 
 
 # %% The loop of Problem 2.3.6
@@ -148,10 +161,11 @@ def main(out_dir=None, quick=False) -> dict:
     # figure 1: the two loops
     fig, axes = task_figure(10, "The iterative inverse kinematics as a feedback loop",
                             nrows=2, figsize=(9.0, 7.6), sharex=False)
-    draw_ik_loop(axes[0], r"$J^T(q_k)$", title=r"gradient method: $q_{k+1} = q_k + K\,J^T(q_k)"
-                 r"\,(x_d - f(q_k))$   (stable for $0 < K < 2/\sigma_{max}^2(J)$)")
-    draw_ik_loop(axes[1], r"$J^{-1}(q_k)$", title=r"Newton's method: $q_{k+1} = q_k + K\,"
-                 r"J^{-1}(q_k)\,(x_d - f(q_k))$   (stable for $0 < K < 2$)")
+    law = r"$q_{k+1} = q_k + K\,%s\,(x_d - f(q_k))$   (stable for $0 < K < %s$)"
+    draw_ik_loop(axes[0], f"${LAW_MATRICES['gradient']}$", title="gradient method: " + law % (
+        LAW_MATRICES["gradient"], r"2/\sigma_{max}^2(J)"))
+    draw_ik_loop(axes[1], f"${LAW_MATRICES['newton']}$", title="Newton's method: " + law % (
+        LAW_MATRICES["newton"], "2"))
     fig.text(0.5, 0.01, r"$z^{-1}$: unit delay (one iteration). A Simulink integrator with a fixed "
              r"Euler step $h$ is the same loop with the gain $K h$.", ha="center", fontsize=10)
     figures = [save_figure(fig, out, "task10_loop_schemes.png")]
@@ -164,7 +178,8 @@ def main(out_dir=None, quick=False) -> dict:
         plot_sweep(ax, [r.gain for r in rs], [r.iterations for r in rs], [r.converged for r in rs],
                    cap=caps[name], marks=marks[name], xlabel="gain K [-]", ylabel="iterations [-]",
                    failed_label=f"not converged in {caps[name]} iterations")
-        method = "gradient method ($J^T$)" if name == "gradient" else "Newton's method ($J^{-1}$)"
+        method = ("gradient method" if name == "gradient" else "Newton's method") + (
+            f" (${LAW_MATRICES[name]}$)")
         ax.set_title(f"{method}: largest converging gain of the sweep "
                      f"{converged[name][-1].gain:.3g}", fontsize=10)
     figures.append(save_figure(fig, out, "task10_gain_sweep.png"))

@@ -23,17 +23,26 @@ What to take away:
   Which solution an iterative method returns depends on the guess and the
   method.
 * The second guess has q2 = 0: links 1 and 2 are aligned, det J = l1 l2 sin q2
-  = 0. Newton's step needs J^-1, which does not exist there. The solver
-  reports a singular Jacobian at iteration 0 (``cases.status``) and returns
+  = 0. Why can Newton's method take no step from there (think of the step
+  you wrote in Task 10), and what does the solver return instead
+  (``cases.status``)?
+BEGIN SOLUTION
+  Newton's step needs J^-1, which does not exist there. The solver
+  reports a singular Jacobian at iteration 0 and returns
   the guess unchanged. The curve is one point, the error of the guess (0.627).
   (Near q2 = 0 the step would exist but be huge.)
-* The gradient step J^T e needs no inverse. At q2 = 0 it only loses the part of
+END SOLUTION
+* Why does the gradient method still get away from this guess, and which
+  part of the error can its step not act on while q2 = 0? The script also
+  reports a damped least squares step (ik.damped_least_squares) from this
+  guess for comparison (``damped_least_squares_from_guess_2``).
+BEGIN SOLUTION
+  The gradient step J^T e needs no inverse. At q2 = 0 it only loses the part of
   e that the stretched elbow cannot produce: moving the wrist (joint 3) along
   the aligned links 1 and 2. The rest of e still gives a step, which moves q2
   off zero, and from then on the method converges as from the first guess.
-  A damped least squares step (ik.damped_least_squares) also gets through, in
-  8 iterations; the script reports it for comparison
-  (``damped_least_squares_from_guess_2``).
+  The damped least squares step also gets through, in 8 iterations.
+END SOLUTION
 """
 
 # %% Parameters a student may want to change

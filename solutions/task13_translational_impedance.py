@@ -142,7 +142,7 @@ def main(out_dir=None, quick=False) -> dict:
     jumps = T_FIRST + hold * np.arange(len(targets) - 1)
     x_d = sequence(*(step(a, b, t) for a, b, t in zip(targets[:-1], targets[1:], jumps)))
     t_final = jumps[-1] + hold_singular
-    t = np.linspace(0.0, t_final, int(round(200 * t_final)) + 1)
+    t = np.linspace(0.0, t_final, int(round((50 if quick else 200) * t_final)) + 1)
     r = simulate(arm, impedance_controller(x_d, K, D), q_i, t_final=t_final, t_eval=t,
                  rtol=1e-9, atol=1e-11)
     r.ensure_success()

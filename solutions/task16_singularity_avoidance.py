@@ -176,7 +176,7 @@ def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
     # figure 1: the two manipulability maps over (q2, q3), q1 = 0
-    angles = np.linspace(-np.pi, np.pi, int(round(360.0 / GRID_STEP_DEG / (1 + quick))) + 1)
+    angles = np.linspace(-np.pi, np.pi, int(round(360.0 / GRID_STEP_DEG / (1 + 2 * quick))) + 1)
     grid = np.stack(np.meshgrid(0.0, angles, angles, indexing="ij"), axis=-1)[0]  # (n, n, 3)
     m_map = np.reshape([manipulability_and_gradient(arm, q)[0] for q in grid.reshape(-1, 3)],
                        grid.shape[:2])
@@ -193,8 +193,8 @@ def main(out_dir=None, quick=False) -> dict:
     # figure 3: the avoidance in the loop, the TCP held on its target
     q0 = np.deg2rad(Q0_DEG)
     x_d = arm.forward_kinematics(q0)[:2]
-    t_final = 1.5 if quick else T_FINAL
-    t = np.linspace(0.0, t_final, int(100 * t_final) + 1)
+    t_final = 1.0 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((50 if quick else 100) * t_final) + 1)
     runs = simulate_cases(arm, {name: avoidance_in_the_loop(x_d, projector) for name, projector
                                 in list(CASES.items())[:2 if quick else 3]}, q0, None, t_final,
                           t_eval=t, rtol=1e-8, atol=1e-10)

@@ -55,8 +55,11 @@ What the figures and numbers show:
   Lambda, and it is one of K. Over 200 random draws of arms, poses
   (|q2| >= 20 deg), gains and zeta the factorization was never above zeta
   and at worst 18 % below it.
-* D = 2 zeta sqrt(K), the one-mass rule without the mass, is what the
-  factorization gives for Lambda = I, i.e. for a TCP of 1 kg and 1 kg m^2.
+* What does the factorization give if the inertia is left out, Lambda = I
+  (a TCP of 1 kg and 1 kg m^2; ``unit_mass_rule``)?
+BEGIN SOLUTION
+  D = 2 zeta sqrt(K), the one-mass rule without the mass.
+END SOLUTION
   Here the eigenvalues of Lambda (``lambda_pose``) range from 0.06 to 4.8
   (kg and kg m^2 mixed), so that rule leaves the slow mode with half the
   asked damping (0.35) and overdamps the fast mode, whose inertia is far
@@ -118,8 +121,9 @@ def cartesian_damping(Lam: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray
     (N s/m for x, y; N m s/rad for phi; N s/rad or N s for the couplings).
     """
     # BEGIN SOLUTION (Problem 2.6.6) the square-root-matrix design with Lambda in the place of M
-    # HINT: as in Task 8: control.symmetric_sqrt of the inertia and of the stiffness, and
-    # HINT: d = 2 zeta sqrt(m) sqrt(k) for one mass, written so that D stays symmetric
+    # HINT: as in Task 8: control.symmetric_sqrt of the inertia and of the stiffness; which
+    # HINT: damping gives one mass m on a spring k the factor zeta? Split it into the two square
+    # HINT: roots and zeta, then arrange the matrix product so that D stays symmetric
     L1 = control.symmetric_sqrt(Lam)
     K1 = control.symmetric_sqrt(K)
     D = zeta * (L1 @ K1 + K1 @ L1)
@@ -193,8 +197,8 @@ def main(out_dir=None, quick=False) -> dict:
     q_i = np.deg2rad(Q_I_DEG)
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)  # on the start's elbow branch
-    t_final = 2.0 if quick else T_FINAL
-    t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
+    t_final = 1.5 if quick else T_FINAL
+    t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
     runs = simulate_cases(arm, {m: closed_loop(x_d, ZETA, m) for m in ("factorization",
                                 "double_diagonalization")}, q_i, t_final=t_final, t_eval=t,
                           rtol=1e-9, atol=1e-11)  # a failure: check the signs and symmetry of D

@@ -115,7 +115,8 @@ def main(out_dir=None, quick=False) -> dict:
     out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     q_i, x_d = np.deg2rad(Q_I_DEG), np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     x_i, q_d = arm.forward_kinematics(q_i), ik.solution_on_branch(arm, x_d, q_i)
-    t_final = 1.5 if quick else T_FINAL
+    # quick: the large step for 1.4 s, the small step and the mode release for 0.9 s
+    t_final, t_short = (1.4, 0.9) if quick else (T_FINAL, T_FINAL)
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
     # the undamped modes at x_d (K v = omega^2 Lambda v, base coordinates, v^T Lambda v = 1)
@@ -136,8 +137,9 @@ def main(out_dir=None, quick=False) -> dict:
 
     # the large step, the same step scaled down (linear), and a release along the slowest mode
     large = runs(q_i, 1.0)
-    small = runs(ik.solution_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP)
-    mode_runs = runs(ik.solution_on_branch(arm, x_d + a * v, q_d), a, min(t_final, MODE_DURATION))
+    small = runs(ik.solution_on_branch(arm, x_d + SMALL_STEP * (x_i - x_d), q_d), SMALL_STEP,
+                 t_short)
+    mode_runs = runs(ik.solution_on_branch(arm, x_d + a * v, q_d), a, min(t_short, MODE_DURATION))
     z = np.column_stack([(r.x - x_d) @ (Lam @ v) / a for r in mode_runs])  # modal coordinate
     large_os = np.array([analysis.overshoot(r.t, r.x, x_d) for r in large])  # per zeta, x y phi
     large_ts = np.array([analysis.settling_time(r.t, r.x, x_d) for r in large])

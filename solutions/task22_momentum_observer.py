@@ -186,16 +186,18 @@ def step_response(arm, rate, gain=K_I, samples=60):
 
 def main(out_dir=None, quick=False) -> dict:
     out, arm = output_dir(__file__, out_dir), Arm()
-    impact, push, t_final = (((0.5, 0.03, IMPACT[2]), (*PUSH[:2], 1.2, 0.3, PUSH[4]), 1.5)
-                             if quick else (IMPACT, PUSH, T_FINAL))
-    result = run(arm, SAMPLE_RATE, t_final, impact, push)
+    # quick: the move sampled at half the rate, the push right after it
+    rate, impact, push, t_final = ((SAMPLE_RATE / 2, (0.5, 0.03, IMPACT[2]),
+                                    (*PUSH[:2], 1.15, 0.3, PUSH[4]), 1.45)
+                                   if quick else (SAMPLE_RATE, IMPACT, PUSH, T_FINAL))
+    result = run(arm, rate, t_final, impact, push)
     t, r, r_nf, ext = result.t, result.signals["r"], result.signals["r_nf"], result.tau_ext
     friction = arm.friction_torque(result.dq)
     free, hit = t < impact[0], (t >= impact[0]) & (t < impact[0] + 0.2)
     settled = (t >= push[2] + push[3] - 0.15) & (t < push[2] + push[3])
     step, n, r_step, expected = step_response(arm, SAMPLE_RATE)
     tc = int(round(SAMPLE_RATE / K_I))  # samples in the time constant 1/K_I
-    figures = [_figure_residual(out, t, r, r_nf, ext, friction, impact, push),
+    figures = [_figure_residual(out, t, r, r_nf, ext, friction, impact, push, rate),
                _figure_step(out, n, r_step, expected, tc)]
     return {
         "success": bool(result.success and step.success),
@@ -221,8 +223,8 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 # %% Figures
-def _figure_residual(out, t, r, r_nf, ext, friction, impact, push):
-    fig, axes = plotting.task_figure(22, f"Momentum observer ($K_I$ = {K_I:g} 1/s, {SAMPLE_RATE:g}"
+def _figure_residual(out, t, r, r_nf, ext, friction, impact, push, rate):
+    fig, axes = plotting.task_figure(22, f"Momentum observer ($K_I$ = {K_I:g} 1/s, {rate:g}"
                                      " Hz): residual r vs the true external torque", 4,
                                      figsize=(9.6, 10.0))
     for i in range(3):

@@ -160,52 +160,54 @@ def path():
     return minimum_jerk(np.deg2rad(Q_START_DEG), np.deg2rad(Q_END_DEG), *T_MOVE)
 
 
-def nominal():
-    return ControllerSum(pd=JointPD(KP, KD, path()), g=gravity_compensation)
+def nominal(hold=False):  # hold: the PD holds the arm at the end of the move
+    target = np.deg2rad(Q_END_DEG) if hold else path()
+    return ControllerSum(pd=JointPD(KP, KD, target), g=gravity_compensation)
 
 
-def observe(arm, contact, duration, t_final, noise_std=None):
-    """A run with the observer and one of the CONTACTS (residual in signals["r"])."""
+def observe(arm, contact, window, t_final, noise_std=None, rate=SAMPLE_RATE):
+    """A run with the observer and one of the CONTACTS, from window[0] to window[1] (s)."""
     link, distance, force = contact
-    pulse = Pulse(CONTACT_START, duration, force)
+    pulse = Pulse(window[0], window[1] - window[0], force)
     tau_ext = TcpForce(pulse) if link is None else LinkForce(link, distance, pulse)
     return simulate(arm, nominal(), np.deg2rad(Q_START_DEG), t_final=t_final,
-                    sample_rate=SAMPLE_RATE, tau_ext=tau_ext, noise_std=noise_std, seed=23,
+                    sample_rate=rate, tau_ext=tau_ext, noise_std=noise_std, seed=23,
                     blocks={"r": MomentumObserver(arm, K_I)}).ensure_success()
 
 
-def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT):
+def react(arm, strategy, t_final, contact_spec=REACTION_CONTACT, hold=False):
     """A run with the online detection (your isolate_link) and a reaction (None: none).
 
     The observer's block "r" runs first, then the detector "detection", which reads r; the
     reaction reads the detection in the same sample and uses your stop_torque for "stop".
+    hold: the run starts at rest at the end of the move instead of making it (quick mode).
     """
-    controller = nominal() if strategy is None else CollisionReaction(
-        nominal(), strategy, K_R=K_R, stop=lambda s, q_c: stop_torque(s, q_c, KP_STOP, KD_STOP))
+    controller = nominal(hold) if strategy is None else CollisionReaction(
+        nominal(hold), strategy, K_R=K_R, stop=lambda s, q_c: stop_torque(s, q_c, KP_STOP, KD_STOP))
     blocks = {"r": MomentumObserver(arm, K_I),
               "detection": CollisionDetector(THRESHOLD, settle=ISOLATE_AFTER, isolate=isolate_link)}
-    return simulate(arm, controller, np.deg2rad(Q_START_DEG), t_final=t_final,
-                    sample_rate=SAMPLE_RATE, tau_ext=TcpForce(Pulse(*contact_spec)),
-                    blocks=blocks).ensure_success()
+    return simulate(arm, controller, np.deg2rad(Q_END_DEG if hold else Q_START_DEG),
+                    t_final=t_final, sample_rate=SAMPLE_RATE, blocks=blocks,
+                    tau_ext=TcpForce(Pulse(*contact_spec))).ensure_success()
 
 
 # %% Evaluation
-def contact_numbers(arm, result, link, distance, force, end) -> dict:
-    """Detection, isolation and identification of one contact that lasts until ``end`` (s)."""
+def contact_numbers(arm, result, link, distance, force, start, end) -> dict:
+    """Detection, isolation and identification of one contact from ``start`` to ``end`` (s)."""
     t, r = result.t, result.signals["r"]
     k = first_above(t, r, THRESHOLD)
     hit, last = k is not None, np.flatnonzero(t < end)[-1]  # last: the last sample of the contact
-    later = k + round(ISOLATE_AFTER * SAMPLE_RATE) if hit else None
+    later = k + round(ISOLATE_AFTER * result.sample_rate) if hit else None
     q_m, q, tau_ext = result.q_measured[last], result.q[last], result.tau_ext[last]
     return {
         "success": bool(result.success), "detected": hit,
         "detection_time": float(t[k]) if hit else None,  # s
-        "detection_delay": float(t[k] - CONTACT_START) if hit else None,  # s
-        "false_alarm": bool(hit and t[k] < CONTACT_START),
+        "detection_delay": float(t[k] - start) if hit else None,  # s
+        "false_alarm": bool(hit and t[k] < start),
         "isolated_link_at_detection": isolate_link(r[k], THRESHOLD) if hit else None,
         "isolated_link": isolate_link(r[later], THRESHOLD) if hit else None,  # 0-based
         "true_link": 2 if link is None else link,
-        "max_free_residual": float(np.abs(r[t < CONTACT_START]).max()),  # N m
+        "max_free_residual": float(np.abs(r[t < start]).max()),  # N m
         "steady_error": float(np.abs(r[last] - tau_ext).max()),  # N m
         # the forces in N: true, identified from r, and the part of the true one the joints feel
         "force_true": list(map(float, force)),
@@ -224,21 +226,21 @@ def reaction_numbers(result, direction) -> dict:
         "isolated_link": hit.link,  # the most distal link seen within ISOLATE_AFTER
         "final_speed": float(speed[-1]),  # rad/s, |dq| at the end
         "tcp_shift_along_force": float(along[-1]),  # m, from the detection on
-        "mean_tcp_velocity_along_force": float(np.mean(result.dx[result.t > hit.time][:200, :2]
-                                                       @ direction)),  # m/s, over 0.2 s
+        "mean_tcp_velocity_along_force": float(np.mean(  # m/s, over 0.2 s
+            result.dx[result.t > hit.time][:round(0.2 * result.sample_rate), :2] @ direction)),
     }, (result.t, along, speed)
 
 
 def main(out_dir=None, quick=False) -> dict:
     out, arm = output_dir(__file__, out_dir), Arm()
-    duration = 0.3 if quick else CONTACT_DURATION
-    end = CONTACT_START + duration  # of each contact
-    t_final = end + 0.1 if quick else T_FINAL
-    runs = {name: observe(arm, spec, duration, t_final) for name, spec in CONTACTS.items()}
-    cases = {name: contact_numbers(arm, runs[name], *CONTACTS[name], end) for name in runs}
+    # quick: contacts shorter, earlier in the move and sampled at half the rate; reactions from rest
+    rate, window, t_final = ((SAMPLE_RATE / 2, (0.3, 0.4), 0.42) if quick else (
+        SAMPLE_RATE, (CONTACT_START, CONTACT_START + CONTACT_DURATION), T_FINAL))
+    runs = {name: observe(arm, spec, window, t_final, rate=rate) for name, spec in CONTACTS.items()}
+    cases = {name: contact_numbers(arm, runs[name], *CONTACTS[name], *window) for name in runs}
     # the observer against the naive estimators, with measurement noise
-    noisy = observe(arm, CONTACTS["TCP"], duration, t_final, NOISE_STD)
-    t, free = noisy.t, noisy.t < CONTACT_START
+    noisy = observe(arm, CONTACTS["TCP"], window, t_final, NOISE_STD, rate)
+    t, free = noisy.t, noisy.t < window[0]
     estimates = {"eq. 18a (measurements)": torque_from_measurements(
                      arm, t, noisy.q_measured, noisy.dq_measured, noisy.tau),
                  "eq. 18b (desired trajectory)": torque_from_trajectory(arm, *path()(t), noisy.tau),
@@ -247,11 +249,12 @@ def main(out_dir=None, quick=False) -> dict:
            estimates.items()}
     # the reactions to one TCP contact
     direction = np.asarray(REACTION_CONTACT[2]) / np.linalg.norm(REACTION_CONTACT[2])
-    t_react = REACTION_CONTACT[0] + (0.5 if quick else T_REACTION)
-    reacted = {"none" if s is None else s: reaction_numbers(react(arm, s, t_react), direction)
-               for s in (None, "stop", "float", "reflex")}
-    figures = [_figure_detection(out, runs, cases, duration),
-               _figure_naive(out, noisy, estimates, rms), _figure_reactions(out, reacted)]
+    contact = (0.02, *REACTION_CONTACT[1:]) if quick else REACTION_CONTACT
+    t_react = contact[0] + (0.22 if quick else T_REACTION)  # quick: 0.2 s after the detection
+    reacted = {s or "none": reaction_numbers(react(arm, s, t_react, contact, quick),
+                                             direction) for s in (None, "stop", "float", "reflex")}
+    figures = [_figure_detection(out, runs, cases, window),
+               _figure_naive(out, noisy, estimates, rms), _figure_reactions(out, reacted, contact)]
     # in N m: the thresholds, the rms error of each estimator and the largest |r| before the contact
     return {"threshold": THRESHOLD, "cases": cases, "noise_rms_free": rms,
             "noise_max_observer": float(np.abs(noisy.signals["r"][free]).max()),
@@ -259,14 +262,14 @@ def main(out_dir=None, quick=False) -> dict:
 
 
 # %% Figures
-def _figure_detection(out, runs, cases, duration):
+def _figure_detection(out, runs, cases, window):
     fig, axes = plotting.task_figure(23, f"Detection and isolation (thresholds {THRESHOLD} N m, "
                                      f"$K_I$ = {K_I:g} 1/s)", nrows=3, figsize=(9.6, 8.6))
     later = round(1e3 * ISOLATE_AFTER)  # ms
     for ax, (name, c) in zip(axes, cases.items()):
         plotting.plot_residuals(ax, runs[name].t, runs[name].signals["r"], true=runs[name].tau_ext,
                                 threshold=THRESHOLD, detection=c["detection_time"],
-                                contact=(CONTACT_START, CONTACT_START + duration),
+                                contact=window,
                                 title=f"contact on the {name} (shaded): detected after "
                                 f"{1e3 * c['detection_delay']:.0f} ms; {later} ms later isolated: "
                                 f"link {c['isolated_link'] + 1} (true: {c['true_link'] + 1})")
@@ -290,8 +293,8 @@ def _figure_naive(out, noisy, estimates, rms):
     return plotting.save_figure(fig, out, "task23_naive_estimators.png")
 
 
-def _figure_reactions(out, reacted):
-    start, length, force = REACTION_CONTACT
+def _figure_reactions(out, reacted, contact):
+    start, length, force = contact
     fig, axes = plotting.task_figure(23, f"Reactions to a TCP contact ({np.linalg.norm(force):.0f}"
                                      f" N for {1e3 * length:.0f} ms)", nrows=2, figsize=(8.6, 6.8))
     plotting.mark_intervals(axes, [[start, start + length]], labels=["contact force on"],

@@ -170,11 +170,12 @@ def run(arm, q_hold, blocks, t_final, seed, tau_ext=None):
 def main(out_dir=None, quick=False) -> dict:
     out, arm, q_hold = output_dir(__file__, out_dir), Arm(), np.deg2rad(Q_HOLD_DEG)
     period = 1.0 / SAMPLE_RATE
-    t_cal, t_free = (0.5, 0.4) if quick else (T_CALIBRATION, T_FREE)
-    t_final = t_free + 3 * IMPACT_DURATION
+    t_cal, t_free = (0.4, 0.3) if quick else (T_CALIBRATION, T_FREE)
+    t_final = t_free + (1.5 if quick else 3.0) * IMPACT_DURATION
     # 1. calibration: one observer per candidate gain in one collision-free run (the same noise)
     blocks = {f"K_I = {k:g}": MomentumObserver(arm, k) for k in CANDIDATE_GAINS}
-    residuals = [run(arm, q_hold, blocks, t_cal, SEED_CALIBRATION).signals[name] for name in blocks]
+    calibration = run(arm, q_hold, blocks, t_cal, SEED_CALIBRATION)
+    residuals = [calibration.signals[name] for name in blocks]
     stds = np.array([r_free.std(axis=0) for r_free in residuals])
     thresholds = np.array([threshold_from_noise(r_free, FACTOR) for r_free in residuals])
     # 2. the choice, and how the noise grows with the gain (slope of log std over log K_I)

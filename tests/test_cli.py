@@ -226,4 +226,5 @@ def test_python_m_planar3dof_lists_and_demo_prints_the_model(checkout):
 def test_without_a_command_the_demo_and_a_pointer_to_the_commands_are_printed(capsys):
     assert main([]) == 0
     out = capsys.readouterr().out
-    assert "M(q) [kg m^2]" in out and "Commands: list, run, make-exercises, check, demo" in out
+    assert "M(q) [kg m^2]" in out
+    assert "Commands: list, run, make-exercises, check, autograder, demo" in out

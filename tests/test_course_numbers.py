@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planar3dof.course import numbers as numbers_module
 from planar3dof.course.numbers import (
     NUMBERS_FILE,
     jsonable,
@@ -97,12 +96,12 @@ def test_record_numbers_adds_to_the_record_and_replaces_it_in_one_step(tmp_path,
     def broken_replace(source, destination):
         raise OSError("disk full")
 
-    monkeypatch.setattr(numbers_module.os, "replace", broken_replace)
+    monkeypatch.setattr(os, "replace", broken_replace)
     with pytest.raises(OSError, match="disk full"):
         record_numbers(tmp_path, {7: {"d": 1.0}})
     assert target.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == [NUMBERS_FILE]
-    monkeypatch.setattr(numbers_module.os, "replace", os.replace)
+    monkeypatch.undo()
     for bad in ({0: {}}, {"5": {}}, {True: {}}, {5: {"x": object()}}):
         with pytest.raises(ValueError):
             record_numbers(tmp_path, bad)

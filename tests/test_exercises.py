@@ -436,6 +436,74 @@ def test_no_exercise_contains_the_code_of_any_blank():
     assert not leaks, "\n".join(leaks)
 
 
+#: Prose that tells what a blank (or, in a study task without blanks, the student's own
+#: analysis) should find, per task script: in the exercise these must be asked, not told.
+#: Matched in the whole generated file (docstrings, comments and hints, figure titles and
+#: other strings), ignoring case and whitespace.
+TELLING_PHRASES = {
+    "task10_ik_loops.py": [  # the two update laws: hints, block labels and figure titles
+        "J^T e", "-J^T e", "J^T(q_k)", "J^{-1}", "J^-1", "($J^T$)", "solve J dq = e",
+    ],
+    "task11_ik_two_guesses.py": [  # the steps of Task 10's blanks, named in the discussion
+        "J^T e", "J^-1", "J^{-1}", "needs no inverse",
+    ],
+    "task14_cartesian_gains.py": [  # Task 7's result, and the results of the study itself
+        "D / (2 sqrt(K lambda))", "2 sqrt(K lambda)", "damping factor stays the same",
+        "twice as fast for every fourfold K", "0.83, 0.41 and 0.21 s", "19, 76 and 305 N m",
+        "overshoots by about a third", "the stiff x direction closes its error first",
+        "by about 7 cm", "zeta = 0.59 to 0.98", "zeta of about 2.2",
+        "the lightly damped case swings the arm about most",
+    ],
+    "task20_cartesian_damping.py": [  # the one-mass damping rule and its matrix form
+        "2 zeta sqrt(m) sqrt(k)", "2 zeta sqrt(m k)", "D = 2 zeta sqrt(K)",
+        "Lambda takes the place of M",
+    ],
+}
+
+
+def _squeezed(text: str) -> str:
+    return "".join(text.split()).lower()
+
+
+@pytest.mark.parametrize("script", sorted(TELLING_PHRASES))
+def test_exercise_prose_asks_instead_of_telling(script):
+    """No exercise states what its blanks should find: not in the docstring, not in a comment
+    or hint, not in a figure title; the reference keeps the answers inside its markers."""
+    solution = (ROOT / "solutions" / script).read_text(encoding="utf-8")
+    exercise = generated_exercises(ROOT / "solutions")[script]
+    told = [phrase for phrase in TELLING_PHRASES[script]
+            if _squeezed(phrase) in _squeezed(exercise)]
+    assert not told, f"exercises/{script} tells instead of asking: {told}"
+    hidden = [phrase for phrase in TELLING_PHRASES[script]
+              if _squeezed(phrase) in _squeezed(solution)]
+    assert hidden, f"none of the phrases of {script} is in the solution any more: update the list"
+    docstring = ast.get_docstring(ast.parse(exercise)) or ""
+    assert "?" in docstring, f"exercises/{script}: the docstring asks no question"
+
+
+def test_the_prose_leak_check_reads_titles_hints_and_docstrings():
+    """The check above sees a telling phrase wherever it stands in a file."""
+    places = {
+        "docstring": '"""Task 5 - T (lab 3.2).\n\nThe step is J^T e.\n"""\n',
+        "hint": '"""Task 5 - T (lab 3.2)."""\n\n\ndef f(J, e):\n'
+                '    # BEGIN SOLUTION (Task 5) the step\n    # HINT: use J^T  e\n'
+                '    return J.T @ e\n    # END SOLUTION\n',
+        "title": '"""Task 5 - T (lab 3.2)."""\nTITLE = "gradient: $J^T e$"\n',
+        "comment": '"""Task 5 - T (lab 3.2)."""\nX = 1  # the step is J^T e\n',
+    }
+    for where, source in places.items():
+        assert _squeezed("J^T e") in _squeezed(make_exercise(source, 5)), where
+    hidden = ('"""Task 5 - T (lab 3.2).\n\nWhich step?\nBEGIN SOLUTION\nThe step is J^T e.\n'
+              'END SOLUTION\n"""\nTITLE = dict(line.split(" = ") for line in """\n'
+              'BEGIN SOLUTION\ngradient = $J^T e$\nEND SOLUTION\n"""'
+              '.splitlines() if " = " in line)\n')
+    exercise = make_exercise(hidden, 5)
+    assert _squeezed("J^T e") not in _squeezed(exercise)
+    namespace: dict = {}
+    exec(compile(exercise, "exercise", "exec"), namespace)  # still runs, with an empty title
+    assert namespace["TITLE"] == {}
+
+
 def test_marked_docstring_passages_are_left_out_of_the_exercise():
     source = textwrap.dedent('''\
         """Task 5: gains.

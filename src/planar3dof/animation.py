@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from . import validation
+from .files import atomic_write
 from .plotting import PATH_COLOR, draw_arm, update_arm
 
 __all__ = ["animate_motion", "frame_times"]
@@ -113,6 +114,9 @@ def animate_motion(
     ValueError
         For a ``path`` without ``.gif``, mismatched or non-finite ``t`` and ``q``,
         a bad ``target``, ``fps`` or ``max_frames``.
+    planar3dof.files.WriteError
+        If the GIF could not be written (a full disk), naming it; the GIF is
+        written whole or not at all, so an older file of that name stays as it was.
     """
     limit = _MARGIN * float(sum(validation.check_arm(arm).params.l))  # the reach, plus margin
     try:
@@ -206,8 +210,9 @@ class _CanvasPillowWriter(PillowWriter):
             sample.paste(image, (0, k * height))
         palette = sample.quantize(colors=256)
         frames = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
-        frames[0].save(self.outfile, save_all=True, append_images=frames[1:],
-                       duration=round(1000 / self.fps), loop=0)
+        atomic_write(self.outfile, lambda stream: frames[0].save(
+            stream, format="GIF", save_all=True, append_images=frames[1:],
+            duration=round(1000 / self.fps), loop=0))  # whole or not at all
 
 
 def _rates(fps, max_frames) -> tuple[float, int]:

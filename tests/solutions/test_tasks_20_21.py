@@ -276,15 +276,16 @@ def check_task21_numbers(r, module):
     np.testing.assert_allclose(r["slow_mode_share"], share, rtol=1e-8)
     assert share[2] < -0.1 and np.all(share[:2] > 0.0)  # phi's slow part beyond the goal
     # the 1 % step is linear: its overshoot is that of Lam ddx + D dx + K x = 0 from rest,
-    # stepped exactly with the matrix exponential, sampled like the quick run (1.5 s, every
-    # 10 ms: the early peaks of zeta = 0.2 are sharp, and finer sampling finds them 0.006 higher)
+    # stepped exactly with the matrix exponential, sampled like the quick run's small step (0.9 s,
+    # every 10 ms: the early peaks of zeta = 0.2 are sharp, and finer sampling finds them 0.006
+    # higher)
     for zeta, measured in zip(zetas, r["overshoot_small_step"]):
         D = damping_matrix(Lam, K, zeta, method=r["method"])
         A = np.block([[np.zeros((3, 3)), np.eye(3)],
                       [-np.linalg.solve(Lam, K), -np.linalg.solve(Lam, D)]])
         Phi = scipy.linalg.expm(A * 0.01)
         y, beyond = np.concatenate((step, np.zeros(3))), np.zeros(3)
-        for _ in range(150):
+        for _ in range(90):
             y = Phi @ y
             beyond = np.maximum(beyond, -y[:3] / step)
         np.testing.assert_allclose(measured, beyond, atol=5e-3)

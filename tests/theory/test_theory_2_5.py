@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from planar3dof import RobotState, SingularityError, simulate
+from planar3dof import Arm, RobotState, SingularityError, simulate
 from planar3dof.control import (
     ControllerSum,
     NullspaceDamping,
@@ -90,6 +90,40 @@ def test_2_5_1_what_each_projector_guarantees(seed):
     # ... which the Moore-Penrose projection does not give
     a_mp = _tcp_acceleration(arm, q, dq, tau_i + task.N_mp @ tau_0)
     assert np.abs(a_mp - a_without).max() > 1e-4
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_2_5_1_dynamically_consistent_torque_moves_only_the_self_motion_yet_has_a_static_force(
+        seed):
+    """N_dyn tau_0 = (n^T tau_0 / n^T M n) M n: no TCP acceleration, but (J^+)^T N_dyn != 0."""
+    rng, arm, q, dq = _random_state(seed)
+    task = RobotState(arm, q, dq).position
+    J, M, n = task.J, arm.mass_matrix(q), _kernel(task.J)
+    np.testing.assert_allclose(task.N_mp, np.outer(n, n), atol=1e-10)
+    np.testing.assert_allclose(task.N_dyn, np.outer(M @ n, n) / (n @ M @ n), atol=1e-10)
+    tau_0 = rng.normal(size=3) * 5.0
+    tau_n = task.N_dyn @ tau_0
+    # through the forward dynamics: the extra joint acceleration is pure self-motion
+    extra = arm.forward_dynamics(q, dq, tau_n) - arm.forward_dynamics(q, dq, np.zeros(3))
+    np.testing.assert_allclose(np.cross(extra, n), 0.0, atol=1e-9 * (1 + np.abs(extra).max()))
+    # ... while the Cartesian force read from the torque (SVD pseudo-inverse) is not zero
+    static_force = np.linalg.pinv(J).T @ tau_n
+    assert np.linalg.norm(static_force) > 1e-3 * np.linalg.norm(tau_n)
+    assert np.linalg.norm(np.linalg.pinv(J).T @ (task.N_mp @ tau_0)) < 1e-9 * np.abs(tau_0).max()
+
+
+def test_2_5_1_static_force_of_the_dynamically_consistent_projector_on_the_default_arm():
+    """The number the answer quotes: Task 15's start pose on the library's default arm."""
+    arm = Arm()
+    q = np.deg2rad([20.0, 60.0, 45.0])
+    J, M = arm.jacobian(q)[:2], arm.mass_matrix(q)
+    Minv_Jt = np.linalg.solve(M, J.T)
+    N_dyn = np.eye(3) - J.T @ (Minv_Jt @ np.linalg.inv(J @ Minv_Jt)).T
+    A = np.linalg.pinv(J).T @ N_dyn  # 1/m: TCP force in N per N m of tau_0
+    assert np.abs(A).max() == pytest.approx(2.6, abs=0.05)
+    assert np.linalg.norm(A[:, 2]) == pytest.approx(2.6, abs=0.05)  # 1 N m at joint 3
+    assert np.linalg.norm(A, 2) == pytest.approx(3.6, abs=0.05)
+    np.testing.assert_allclose(J @ np.linalg.solve(M, N_dyn), 0.0, atol=1e-12)
 
 
 # -- Problem 2.5.2: Moore-Penrose pseudo-inverse ----------------------------------------
@@ -305,6 +339,60 @@ def test_2_5_6_pose_manipulability_gradient_is_the_elbow_only():
     q = np.array([0.4, -0.8, 1.3])
     expected = [0.0, l1 * l2 * math.cos(q[1]) * np.sign(math.sin(q[1])), 0.0]
     np.testing.assert_allclose(manipulability_gradient(arm, q, POSE), expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_2_5_5_eq_14_potential_and_its_elbow_torque(seed):
+    """V = k_s (l1 l2 |sin q2| - m0)^2 / 2 below m0; tau_0 = -grad V by central differences."""
+    rng, arm, q, _ = _random_state(seed)
+    l1, l2, _ = arm.params.l
+    q[1] = rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.4) + rng.choice([0.0, math.pi])
+    k_s, m_kin = rng.uniform(200.0, 2000.0), l1 * l2 * abs(math.sin(q[1]))
+    m0 = rng.uniform(1.2, 3.0) * m_kin
+
+    def V(x):  # written out, without the library
+        m = l1 * l2 * abs(math.sin(x[1]))
+        return np.atleast_1d(0.5 * k_s * (m - m0) ** 2 if m < m0 else 0.0)
+
+    avoidance = SingularityAvoidance(k_s, m0, projector="none", task="pose")
+    state = RobotState(arm, q, np.zeros(3))
+    assert avoidance.potential(state) == pytest.approx(V(q)[0], rel=1e-10)
+    tau_0 = avoidance(0.0, state)
+    np.testing.assert_allclose(tau_0, -central_difference(V, q)[0], rtol=1e-6, atol=1e-8)
+    expected = [0.0, k_s * (m0 - m_kin) * l1 * l2 * math.cos(q[1]) * np.sign(math.sin(q[1])), 0.0]
+    np.testing.assert_allclose(tau_0, expected, rtol=1e-10, atol=1e-12)
+    # it turns q2 away from the line it is near: a small step along tau_0 raises m_kin
+    step = 1e-4 * tau_0 / np.abs(tau_0).max()
+    assert l1 * l2 * abs(math.sin(q[1] + step[1])) > m_kin
+    far = SingularityAvoidance(k_s, 0.9 * m_kin, projector="none", task="pose")
+    np.testing.assert_array_equal(far(0.0, state), 0.0)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_2_5_5_eq_14_index_is_a_signed_sum_of_the_position_minors(seed):
+    """l1 l2 sin q2 = det J (3x3) = d12 - d13 + d23, hence m_kin <= sqrt(3) m (position)."""
+    rng = np.random.default_rng(300 + seed)
+    arm = random_arm(seed)
+    l1, l2, _ = arm.params.l
+    for q in rng.uniform(-np.pi, np.pi, (20, 3)):
+        J = arm.jacobian(q)
+        minor = {cols: np.linalg.det(J[:2, list(cols)]) for cols in ((0, 1), (0, 2), (1, 2))}
+        assert np.linalg.det(J) == pytest.approx(l1 * l2 * math.sin(q[1]), abs=1e-12)
+        assert minor[0, 1] - minor[0, 2] + minor[1, 2] == pytest.approx(np.linalg.det(J),
+                                                                        abs=1e-12)
+        assert manipulability(arm, q, POSE) <= math.sqrt(3.0) * _m_position(arm, q) + 1e-12
+
+
+def test_2_5_5_eq_14_potential_acts_where_the_position_task_is_regular():
+    """The answer's example: q2 = 0.05 rad, q3 = 1.2 rad on the default arm."""
+    arm = Arm()
+    q = np.array([0.0, 0.05, 1.2])
+    assert manipulability(arm, q, POSE) == pytest.approx(0.012, abs=5e-4)
+    assert _m_position(arm, q) == pytest.approx(0.58, abs=5e-3)
+    state = RobotState(arm, q, np.zeros(3))
+    m0 = 0.1
+    assert SingularityAvoidance(500.0, m0, projector="none", task="pose").potential(state) > 0.0
+    assert SingularityAvoidance(500.0, m0, projector="none").potential(state) == 0.0
 
 
 # -- Problem 2.5.7: the complete law ----------------------------------------------------

@@ -137,8 +137,19 @@ def test_2_6_4_quaternion_moment_is_minus_k_sin_theta_bounded_periodic_sign_free
     # an error of 350 deg acts like -10 deg; the linear spring pulls 35 times harder the long way
     m350 = rotational_spring([np.cos(np.radians(175)), 0, 0, np.sin(np.radians(175))], k)[2]
     m_10 = rotational_spring([np.cos(np.radians(-5)), 0, 0, np.sin(np.radians(-5))], k)[2]
-    assert m350 == pytest.approx(m_10) and m350 > 0  # turns back by 10 deg
+    assert m350 == pytest.approx(m_10) and m350 > 0  # turns on by 10 deg, the positive sense
     assert -k * np.radians(350) / m350 == pytest.approx(-35.0, rel=0.01)
+    # followed as a gradient flow from theta = 350 deg: the quaternion spring ends at 360 deg
+    # (the short way), the linear one at 0 (back the long way)
+    ends = {}
+    for name, moment in (("quaternion", lambda a: rotational_spring(
+            [np.cos(a / 2), 0, 0, np.sin(a / 2)], k)[2]), ("linear", lambda a: -k * a)):
+        a = np.radians(350.0)
+        for _ in range(3000):
+            a += 1e-3 * moment(a)
+        ends[name] = np.degrees(a)
+    assert ends["quaternion"] == pytest.approx(360.0, abs=0.1)
+    assert ends["linear"] == pytest.approx(0.0, abs=0.1)
     # theta = pi is an equilibrium, and unstable: d m / d theta = +k there
     slope = (-k * np.sin(np.pi + 1e-6) + k * np.sin(np.pi - 1e-6)) / 2e-6
     assert slope == pytest.approx(k)

@@ -58,6 +58,37 @@ def test_2_7_2_differentiating_noisy_velocities_amplifies_noise_by_1_over_sqrt2_
     assert (est.std(axis=0) > 100 * sigma * np.abs(M).max()).all()  # far above the noise
 
 
+def test_2_7_2_the_causal_backward_difference_amplifies_noise_by_sqrt2_over_T():
+    """Online: (dq_k - dq_{k-1}) / T, noise sqrt(2) sigma / T (1414 sigma at 1 kHz), twice
+    the central difference's; the central one (the library's, offline) needs a later sample."""
+    arm = random_arm(4)
+    rng = np.random.default_rng(1)
+    T, n, sigma = 1e-3, 20000, 1e-3
+    assert np.sqrt(2) / T == pytest.approx(1414.2, abs=0.05)
+    assert 1 / (np.sqrt(2) * T) == pytest.approx(707.1, abs=0.05)
+    q0 = np.array([-0.4, 0.9, 1.3])
+    M = arm.mass_matrix(q0)
+    dq = sigma * rng.normal(size=(n, 3))  # at rest, measured with noise
+    ddq_backward = np.diff(dq, axis=0) / T  # sample k uses k and k - 1 only
+    est = ddq_backward @ M.T  # M ddq; C dq is second order in the noise, g - tau cancels
+    predicted = np.sqrt(2) * sigma / T * np.linalg.norm(M, axis=1)
+    np.testing.assert_allclose(est.std(axis=0), predicted, rtol=0.03)
+    ddq_central = (dq[2:] - dq[:-2]) / (2 * T)
+    ratio = ddq_backward.std(axis=0) / ddq_central.std(axis=0)
+    np.testing.assert_allclose(ratio, 2.0, rtol=0.05)
+    # causality: change the velocity at sample k + 1 and look at the estimate at sample k
+    k, m = 50, 200
+    t = T * np.arange(m)
+    q = np.tile(q0, (m, 1))
+    tau = np.tile(arm.gravity(q0), (m, 1))
+    later = dq[:m].copy()
+    later[k + 1] += 0.1
+    central_before = torque_from_measurements(arm, t, q, dq[:m], tau)[k]
+    central_after = torque_from_measurements(arm, t, q, later, tau)[k]
+    assert np.abs(central_after - central_before).max() > 1.0  # sees the future sample
+    np.testing.assert_array_equal(np.diff(later, axis=0)[k - 1], np.diff(dq[:m], axis=0)[k - 1])
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 def test_2_7_2_from_the_trajectory_a_tracking_error_looks_like_an_external_torque(seed):
     rng = np.random.default_rng(seed)
@@ -149,6 +180,35 @@ def test_2_7_6_isolation_and_identification_of_a_force_on_a_link(seed):
     assert abs(tau_ext[2]) < 1e-8  # joints beyond the contact feel nothing
     assert isolate(tau_ext, 1e-3) == link
     np.testing.assert_allclose(identify_force(arm, q, tau_ext, link, d), F, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_2_7_6_on_link_1_only_the_normal_force_is_identified_and_the_point_must_be_known(seed):
+    rng = np.random.default_rng(40 + seed)
+    arm = random_arm(seed)
+    q = rng.uniform(-np.pi, np.pi, 3)
+    q[1] = rng.uniform(0.5, 2.5) * rng.choice([-1.0, 1.0])
+    F = rng.normal(scale=10.0, size=2)
+    s = rng.uniform(0.2, 0.9) * arm.params.l[0]
+    h = 1e-6
+    J_c = np.column_stack([(arm.link_point(q + h * e, 0, s) - arm.link_point(q - h * e, 0, s))
+                           / (2 * h) for e in np.eye(3)])
+    assert np.linalg.matrix_rank(J_c, tol=1e-8) == 1
+    along = np.array([np.cos(q[0]), np.sin(q[0])])  # the direction of link 1
+    normal = np.array([-along[1], along[0]])
+    r = J_c.T @ F
+    np.testing.assert_allclose(r, [s * normal @ F, 0.0, 0.0], atol=1e-8)
+    np.testing.assert_allclose(identify_force(arm, q, r, 0, s), (normal @ F) * normal, atol=1e-6)
+    np.testing.assert_allclose(J_c.T @ along, 0.0, atol=1e-8)  # a push along the link: no residual
+    # a contact on link 2 (rank 2 there) is identified, but only at the right point
+    d = 0.6 * arm.params.l[1]
+    J_2 = np.column_stack([(arm.link_point(q + h * e, 1, d) - arm.link_point(q - h * e, 1, d))
+                           / (2 * h) for e in np.eye(3)])
+    assert np.linalg.matrix_rank(J_2, tol=1e-8) == 2
+    r = J_2.T @ F
+    np.testing.assert_allclose(identify_force(arm, q, r, 1, d), F, atol=1e-6)
+    wrong = identify_force(arm, q, r, 1, 0.3 * arm.params.l[1])
+    assert np.linalg.norm(wrong - F) > 0.05 * np.linalg.norm(F)
 
 
 def test_2_7_6_reactions_stop_float_reflex():

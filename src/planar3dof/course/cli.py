@@ -7,6 +7,7 @@
     planar3dof run all [--jobs 2]          every task, in parallel
     planar3dof make-exercises              regenerate exercises/ from solutions/
     planar3dof check [PATH ...]            grade exercise files against the solutions
+    planar3dof autograder --out DIR        the Gradescope autograder zip (DIR/autograder.zip)
     planar3dof demo                        the model at the start pose of Task 2
 
 ``--root DIR`` names the project checkout (default: found from the working
@@ -18,13 +19,23 @@ in the ``--out`` folder), see :func:`planar3dof.course.numbers.record_numbers`.
 Without a command the model printout of ``demo`` is shown. Exit status: 0 on
 success, 1 if a task or the generation failed, 2 for a usage error (unknown
 task, a script with a bad header, no checkout).
+
+Every file is written whole or not at all (:mod:`planar3dof.files`). A write
+that fails (a full disk, a file-size limit) is reported in one line naming the
+file, e.g. ``make-exercises: could not write exercises/task05_joint_pd.py:
+[Errno 27] File too large; nothing was changed (...)``, with exit status 1;
+the old file is as it was. ``make-exercises`` puts its files in place only
+once all of them are written, the record last, so a failed or interrupted run
+(Ctrl-C or SIGTERM: exit status 130) leaves ``exercises/`` exactly as it was.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
 import time
 import traceback
@@ -35,6 +46,7 @@ from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 
+from ..files import WriteError
 from .checkout import QUICK_FIGURES, checkout_root, display_path
 from .numbers import NUMBERS_FILE, numbers_table, record_numbers, result_numbers
 from .runner import figures_of, load_task, use_agg
@@ -155,8 +167,9 @@ def build_parser() -> argparse.ArgumentParser:
         "check", parents=[common], help="grade exercise files against the reference solutions",
         description="Check task files against the reference solutions: each function with a "
                     "blank on seeded random inputs, then the task's quick closed-loop run. "
-                    "Each file runs in its own process with a time limit; the files are only "
-                    "read. Exit status 0 only if every check passed.",
+                    "Each file runs in its own confined process with a time limit (no programs, "
+                    "network or writes outside its scratch folder); the files are only read. Exit "
+                    "status 0 only if every check passed.",
         epilog="PATH is a task file (taskNN_<name>.py), a folder of them (default: exercises/ "
                "of the checkout), or a folder of student folders (one row per student and "
                "task).")
@@ -179,6 +192,17 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--gradescope", metavar="PATH", default=None,
                        help="write Gradescope results: the results.json file for one student, "
                             "a folder with one <student>.json each for a class")
+    autograder = commands.add_parser(
+        "autograder", parents=[common], help="write the Gradescope autograder zip",
+        description="Write DIR/autograder.zip for a Gradescope programming assignment: "
+                    "setup.sh installs planar3dof from the wheel in the zip, run_autograder "
+                    "grades a submission with 'planar3dof check' against the reference "
+                    "solutions in the zip.")
+    autograder.add_argument("--out", metavar="DIR", required=True,
+                            help="folder for autograder.zip (created if its parent exists)")
+    autograder.add_argument("--points", metavar="FILE", default=None,
+                            help="TOML file of points and the hidden seed, as for 'check "
+                                 "--points' (default: 10 points per task)")
     commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
                         description="Print kinematics and dynamics of the default arm at the "
                                     "start pose of Task 2.")
@@ -191,7 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 success, 1 a task or the generation failed, 2 usage error.
+        Exit status: 0 success, 1 a task or the generation failed or a file could not be
+        written, 2 usage error, 130 interrupted.
     """
     args = build_parser().parse_args(argv)
     try:
@@ -203,10 +228,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _make_exercises(args)
         if args.command == "check":
             return _check(args)
+        if args.command == "autograder":
+            return _autograder(args)
         _demo()
         if args.command is None:
-            print(f"\nCommands: list, run, make-exercises, check, demo (see '{_PROG} --help').")
+            print(f"\nCommands: list, run, make-exercises, check, autograder, demo "
+                  f"(see '{_PROG} --help').")
         return 0
+    except WriteError as exc:  # a full disk, say: one line, and the old file is as it was
+        print(_write_failure(args.command, exc), file=sys.stderr)
+        return 1
     except (_UsageError, FileNotFoundError, TaskScriptError) as exc:
         _error(str(exc))
         return 2
@@ -345,13 +376,21 @@ def _make_exercises(args: argparse.Namespace) -> int:
 
     root = checkout_root(args.root)
     solutions, exercises = root / "solutions", root / "exercises"
+    unchanged = "nothing was changed (the old files and the record are as they were)"
     try:
-        update = make_exercises(solutions, exercises, force=args.force)
+        with _terminate_as_interrupt():
+            update = make_exercises(solutions, exercises, force=args.force)
     except TaskScriptError:  # the registry's rules: reported like a usage error
         raise
     except ValueError as exc:  # a marker error: the generation failed
         _error(str(exc))
         return 1
+    except WriteError as exc:  # a full disk: every file is as it was, none half-written
+        print(_write_failure("make-exercises", exc, unchanged), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as exc:  # before the files were put in place, or just after
+        print(f"make-exercises: interrupted; {exc if exc.args else unchanged}", file=sys.stderr)
+        return 130
     for path in update.written:
         count = len(solution_blocks((solutions / path.name).read_text(encoding="utf-8")))
         print(f"wrote {display_path(path)}: {count} place{'s' if count != 1 else ''} to fill in")
@@ -367,6 +406,37 @@ def _make_exercises(args: argparse.Namespace) -> int:
     if not update.exercises:
         print(f"no task scripts in {display_path(solutions)} yet: no exercises to write")
     return 0
+
+
+def _write_failure(command: str | None, exc: WriteError, unchanged: str = "") -> str:
+    """One line for a failed write: the command, the file, the reason, and what became of it."""
+    line = f"{command or _PROG}: could not write {display_path(exc.path)}: {exc.reason}"
+    if exc.replaced:
+        count = len(exc.replaced)
+        return (f"{line}; {count} file{'s were' if count != 1 else ' was'} already replaced "
+                f"and the rest are as they were: run it again to finish")
+    return f"{line}; {unchanged}" if unchanged else line
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """Within the block, SIGTERM raises KeyboardInterrupt, so that a run stopped by a signal
+    cleans up like one stopped by Ctrl-C (in the main thread, where signals can be set)."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    number = getattr(signal, "SIGTERM", None)
+    previous = None if number is None else signal.getsignal(number)
+    try:
+        if previous is not None:  # None: a handler not set from Python, left alone
+            signal.signal(number, interrupt)
+    except (ValueError, OSError):  # not the main thread
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(number, previous)
 
 
 def _demo() -> None:
@@ -409,6 +479,7 @@ def _check(args: argparse.Namespace) -> int:
         report,
         tasks_with_blanks,
     )
+    from .grading.sandbox import unprivileged_user
 
     root = checkout_root(args.root)
     paths = args.paths or [root / "exercises"]
@@ -437,6 +508,10 @@ def _check(args: argparse.Namespace) -> int:
     count = len(submissions)
     print(f"checking {count} task file{'s' if count != 1 else ''} "
           f"({args.jobs} at a time)...", flush=True)
+    _, why = unprivileged_user()
+    if why:  # as root, but the switch to an unprivileged user is not possible here
+        print(f"note: the students' code runs as root, confined by the grader alone: {why}",
+              file=sys.stderr)
     timeout = DEFAULT_TIMEOUT if args.timeout is None else args.timeout
     progress = _class_progress(submissions, table, args.seed) if by_student else \
         _file_progress(count)
@@ -536,13 +611,9 @@ def _class_progress(submissions, table, seed: int):
 
 def _write_results(args: argparse.Namespace, results, table, gradescope_folder: bool,
                    by_student: bool) -> None:
+    from ..files import atomic_write_text
     from .grading import summary
-    from .grading.gradebook import (
-        atomic_write_text,
-        class_summary,
-        write_gradebook,
-        write_gradescope,
-    )
+    from .grading.gradebook import class_summary, write_gradebook, write_gradescope
 
     if by_student or args.gradebook:
         print()
@@ -563,6 +634,45 @@ def _write_results(args: argparse.Namespace, results, table, gradescope_folder: 
             print(f"wrote {where}")
     except ValueError as exc:  # the folder went away while grading
         raise _UsageError(str(exc)) from None
+
+
+def _autograder(args: argparse.Namespace) -> int:
+    import zipfile
+
+    from .grading.autograder import build_autograder
+
+    root = checkout_root(args.root)
+    out = Path(args.out).expanduser()
+    if out.exists() and not out.is_dir():
+        raise _UsageError(f"--out {args.out} is a file, expected a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise _UsageError(f"--out {args.out}: the folder {out.parent} does not exist")
+    print(f"building the autograder of {display_path(root)} (pip builds the wheel)...",
+          flush=True)
+    try:
+        target = build_autograder(root, out, points=args.points)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        _error(str(exc))
+        return 1
+    with zipfile.ZipFile(target) as archive:
+        names = archive.namelist()
+    size = target.stat().st_size
+    wheel = next(n for n in names if n.endswith(".whl"))
+    count = {folder: sum(n.startswith(f"{folder}/") for n in names)
+             for folder in ("solutions", "exercises")}
+    points = f"from {args.points}" if args.points else "the defaults, 10 per task"
+    print(f"wrote {display_path(target)} ({size / 1e6:.1f} MB): setup.sh, run_autograder, "
+          f"{wheel}, {count['solutions']} solutions, {count['exercises']} exercises, "
+          f"points.toml ({points})")
+    print('1. Gradescope: create a Programming Assignment; under "Configure Autograder" choose '
+          '"Zip file upload" and the Ubuntu base image')
+    print(f"2. upload {target.name} and let Gradescope build the image (setup.sh runs once); "
+          f"test it with a solution's files")
+    print("3. students upload their task files (taskNN_<name>.py, as in exercises/), in any "
+          "one folder: one test per check")
+    return 0
 
 
 def _task_filter(tokens: Sequence[str] | None, root: Path) -> list[int] | None:

@@ -39,6 +39,7 @@ The exercise keeps the question and drops the marked lines with the markers
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import io
 import json
@@ -47,6 +48,7 @@ import tokenize
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..files import FileBatch, remove_leftovers
 from .tasks import tasks_in
 
 __all__ = ["SolutionBlock", "solution_blocks", "text_solutions", "make_exercise", "make_exercises",
@@ -345,6 +347,14 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
     touched. All scripts are converted before anything is written, so a marker
     error leaves ``exercises_dir`` as it was.
 
+    Nothing is ever half-written (:class:`planar3dof.files.FileBatch`): every
+    new file goes to a temporary file in ``exercises_dir`` first; only when all
+    of them are complete do they replace the old files, and the record comes
+    last, so it never lists a file that is not in place. A failed write (a full
+    disk) or an interrupt before that point removes the temporary files and
+    leaves the folder exactly as it was; temporary files of a run that was
+    killed are removed by the next run.
+
     Parameters
     ----------
     solutions_dir, exercises_dir : str or Path
@@ -360,10 +370,29 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
     ------
     FileNotFoundError, ValueError
         As :func:`generated_exercises`.
+    planar3dof.files.WriteError
+        If a file could not be written, naming it; nothing was changed then
+        (unless its ``replaced`` lists files already put in place).
     """
     generated = generated_exercises(solutions_dir)
     exercises_dir = Path(exercises_dir)
+    created = not exercises_dir.exists()
     exercises_dir.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(exercises_dir)  # of a run that was killed while it wrote
+    try:
+        with FileBatch() as batch:  # every file written first, then all put in place
+            update = _stage_exercises(batch, generated, exercises_dir, force)
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                exercises_dir.rmdir()  # made for this run, and still empty
+        raise
+    return update
+
+
+def _stage_exercises(batch: FileBatch, generated: dict[str, str], exercises_dir: Path,
+                     force: bool) -> ExerciseUpdate:
+    """Stage the files of :func:`make_exercises` in ``batch``; the record is staged last."""
     record = read_record(exercises_dir)
     new_record: dict[str, str] = {}
     update = ExerciseUpdate([], [], [], [], [], [])
@@ -375,12 +404,12 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
             if current == data:
                 update.unchanged.append(target)
             elif record.get(name) == digest(current):
-                target.write_bytes(data)
+                batch.write_bytes(target, data)
                 update.written.append(target)
             elif force:
                 backup = _free_backup(target)
-                backup.write_bytes(current)
-                target.write_bytes(data)
+                batch.write_bytes(backup, current)  # put in place before the new version
+                batch.write_bytes(target, data)
                 update.replaced.append((target, backup))
             else:
                 update.kept.append(target)
@@ -388,14 +417,14 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
                     new_record[name] = record[name]
                 continue
         else:
-            target.write_bytes(data)
+            batch.write_bytes(target, data)
             update.written.append(target)
         new_record[name] = digest(data)
     for stale in sorted(exercises_dir.glob("task*.py")):
         if stale.name in generated:
             continue
         if record.get(stale.name) == digest(stale.read_bytes()):
-            stale.unlink()
+            batch.remove(stale)
             update.removed.append(stale)
         else:
             update.kept_stale.append(stale)
@@ -404,7 +433,7 @@ def make_exercises(solutions_dir: str | Path, exercises_dir: str | Path, *,
                        "files": dict(sorted(new_record.items()))}, indent=1) + "\n"
     record_path = exercises_dir / RECORD_NAME
     if not record_path.is_file() or record_path.read_text(encoding="utf-8") != text:
-        record_path.write_text(text, encoding="utf-8")
+        batch.write_text(record_path, text)  # last: it never names a file not yet in place
     return update
 
 

@@ -19,11 +19,10 @@ list or dict of records per case). This module
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+from ..files import atomic_write_text
 from .checkout import display_path
 from .units import units_of
 
@@ -239,7 +238,8 @@ def record_numbers(folder: str | Path, numbers: Mapping[int, Mapping]) -> Path:
     (:func:`result_numbers`). Tasks already in the file keep their entry unless
     ``numbers`` has a new one. The new content goes to a temporary file in the
     same folder first, which then replaces the record in one step
-    (:func:`os.replace`), so a reader never sees a half-written file.
+    (:func:`planar3dof.files.atomic_write_text`), so a reader never sees a
+    half-written file and a failed write leaves the old record as it was.
 
     Parameters
     ----------
@@ -258,13 +258,14 @@ def record_numbers(folder: str | Path, numbers: Mapping[int, Mapping]) -> Path:
     ValueError
         If a task number is not a positive integer, or the numbers are not
         JSON data.
+    planar3dof.files.WriteError
+        If the record could not be written (a full disk), naming it.
     """
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     target = folder / NUMBERS_FILE
     try:
         tasks = {str(n): v for n, v in read_numbers(target).items()}
-    except (FileNotFoundError, ValueError):  # no record yet, or an unreadable one: start anew
+    except (FileNotFoundError, NotADirectoryError, ValueError):  # none yet, or unreadable: anew
         tasks = {}
     for number, values in numbers.items():
         if isinstance(number, bool) or not isinstance(number, int) or number < 1:
@@ -276,22 +277,7 @@ def record_numbers(folder: str | Path, numbers: Mapping[int, Mapping]) -> Path:
                           indent=1) + "\n"
     except (TypeError, ValueError) as exc:
         raise ValueError(f"numbers must be JSON data (see jsonable): {exc}") from None
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=".numbers-", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp's file is private; a record is not
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    return atomic_write_text(target, text, parents=True)
 
 
 def read_numbers(path: str | Path) -> dict[int, dict]:

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..files import atomic_savefig
 from ..validation import count
 
 __all__ = ["task_figure", "save_figure", "format_numbers"]
@@ -82,6 +83,10 @@ def task_figure(
 def save_figure(fig: Figure, out_dir, name: str) -> Path:
     """Save ``fig`` as ``out_dir/name`` (PNG, 120 dpi) and close it.
 
+    The file is written whole or not at all (:func:`planar3dof.files.atomic_savefig`):
+    if the write fails, an older file of that name stays as it was and the
+    figure is left open.
+
     Parameters
     ----------
     fig : Figure
@@ -100,6 +105,8 @@ def save_figure(fig: Figure, out_dir, name: str) -> Path:
     ValueError
         For a ``name`` without ``.png`` or with a directory part, or a ``fig``
         that is not a Matplotlib figure.
+    planar3dof.files.WriteError
+        If the file could not be written (a full disk), naming it.
     """
     if not isinstance(fig, Figure):
         raise ValueError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
@@ -108,10 +115,7 @@ def save_figure(fig: Figure, out_dir, name: str) -> Path:
     if Path(name).name != name:
         raise ValueError(f"name must be a plain file name without directories, got {name!r}; "
                          "put the directory in out_dir")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / name
-    fig.savefig(path, dpi=_DPI, format="png")
+    path = atomic_savefig(fig, Path(out_dir) / name, parents=True, dpi=_DPI, format="png")
     plt.close(fig)
     return path
 

@@ -8,9 +8,14 @@ A task's checks (:class:`TaskChecks`) are of two kinds:
 * the loop check runs the student's ``main(quick=True)`` and compares the
   numbers it returns with those of the reference's quick run.
 
-Both run in the process of :mod:`planar3dof.course.grading.worker`; the functions
-here never catch what the student's code does to the process (a hang, an
-``os._exit``), only exceptions, including ``SystemExit``.
+The checks reach a student's script only through the methods of
+:class:`LocalStudent`: a module loaded in this process (as in the tests), or,
+when grading, :class:`~planar3dof.course.grading.worker.RemoteStudent`, a
+script that runs in a confined process of its own
+(:mod:`~planar3dof.course.grading.sandbox`) and returns plain values. The
+reference's functions, the comparison and the verdict stay on this side.
+The functions here never catch what the student's code does to a process
+(a hang, an ``os._exit``), only exceptions, including ``SystemExit``.
 """
 
 from __future__ import annotations
@@ -31,9 +36,11 @@ from types import ModuleType
 import numpy as np
 
 from ..numbers import LABELS, is_records, walk_numbers
+from .wire import Opaque
 
 __all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "PATTERNS", "LOOP_LABEL",
-           "compare", "run_function_check", "run_function_checks", "blame_dependencies",
+           "StudentRaised", "LocalStudent", "student_of", "compare", "run_function_check",
+           "run_function_checks", "blame_dependencies",
            "calls_of", "output_names", "short_value", "run_loop_check", "loop_numbers"]
 
 #: Name of the loop check in the table.
@@ -229,14 +236,14 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9,
     if isinstance(expected, (str, bool, type(None))):
         if type(got) is not type(expected) and not (isinstance(expected, bool)
                                                     and isinstance(got, np.bool_)):
-            raise _Mismatch(f"{where} is a {type(got).__name__}, expected a "
+            raise _Mismatch(f"{where} is a {_type_name(got)}, expected a "
                             f"{type(expected).__name__} ({expected!r})")
         if got != expected:
             raise _Mismatch(f"{where} is {got!r}, expected {expected!r}")
         return 0.0
     if isinstance(expected, Mapping):
         if not isinstance(got, Mapping):
-            raise _Mismatch(f"{where} is a {type(got).__name__}, expected a dict")
+            raise _Mismatch(f"{where} is a {_type_name(got)}, expected a dict")
         missing = [k for k in expected if k not in got]
         if missing:
             raise _Mismatch(f"{where} has no entry {missing[0]!r}")
@@ -244,7 +251,7 @@ def compare(expected, got, *, rtol: float = 1e-6, atol: float = 1e-9,
                             where=f"{where}[{k!r}]") for k in expected], default=0.0)
     if isinstance(expected, (tuple, list)) and not _numeric(expected):
         if not isinstance(got, (tuple, list)):
-            raise _Mismatch(f"{where} is a {type(got).__name__}, expected a "
+            raise _Mismatch(f"{where} is a {_type_name(got)}, expected a "
                             f"{type(expected).__name__} of {len(expected)}")
         if len(got) != len(expected):
             raise _Mismatch(f"{where} has {len(got)} entr{'y' if len(got) == 1 else 'ies'}, "
@@ -377,15 +384,118 @@ def _value_pattern(expected: np.ndarray, value: np.ndarray, rtol: float,
 def _kind(value) -> str:
     if value is None:
         return "None (did the function return anything?)"
-    return f"a {type(value).__name__}"
+    return f"a {_type_name(value)}"
+
+
+def _type_name(value) -> str:
+    return value.name if isinstance(value, Opaque) else type(value).__name__
 
 
 def _shape_text(expected: np.ndarray) -> str:
     return "a number" if expected.ndim == 0 else f"an array of shape {expected.shape}"
 
 
-def run_function_check(check: FunctionCheck, student: ModuleType, reference: ModuleType, *,
-                       task: int, seed: int = 0, hint: str = "") -> CheckResult:
+class StudentRaised(Exception):
+    """The student's code raised or exited, as the grader reports it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"not implemented"`` (``text``: the function whose blank raised),
+        ``"exit"`` (``text``: the exit code), ``"error"`` (``text``: the error
+        and the line of the student's file, :func:`_error_line`), ``"wrong
+        type"`` (``main()`` returned no dict; ``text``: what it returned) or
+        ``"unavailable"`` (the reference's functions could not stand in for the
+        student's; see :func:`blame_dependencies`).
+    text : str
+    """
+
+    def __init__(self, kind: str, text: str = ""):
+        super().__init__(kind, text)
+        self.kind, self.text = kind, text
+
+
+class LocalStudent:
+    """A student's script loaded in this process, seen as the checks see it.
+
+    The checks use only these methods, which return plain values and turn
+    whatever the student's code raises into :class:`StudentRaised`; the
+    grader's remote view of a script in another process has the same ones.
+
+    Parameters
+    ----------
+    module : module or namespace
+        The student's script.
+    reference : module or namespace, optional
+        Where the functions named by ``reference_for`` come from. It may flag
+        a stand-in that could not work by setting its ``unavailable`` to a
+        text.
+    """
+
+    def __init__(self, module, reference=None):
+        self.module, self.reference = module, reference
+
+    def has(self, name: str) -> bool:
+        """Whether the script has a function ``name``."""
+        return callable(getattr(self.module, name, None))
+
+    def call(self, check: FunctionCheck, args: tuple, reference_for: Sequence[str] = ()):
+        """``check.function`` called as the check calls it, on ``args``; with the
+        reference's versions of the functions ``reference_for`` in the script."""
+        with _patched(self.module, self.reference, reference_for):
+            try:
+                value = _call(check, getattr(self.module, check.function), args)
+            except NotImplementedError as exc:
+                raise StudentRaised("not implemented",
+                                    _raising_function(exc, self.module) or check.function) from None
+            except SystemExit as exc:
+                raise StudentRaised("exit", repr(exc.code)) from None
+            except Exception as exc:  # noqa: BLE001 - whatever the student's code raises
+                unavailable = getattr(self.reference, "unavailable", "")
+                if reference_for and unavailable:
+                    raise StudentRaised("unavailable", unavailable) from None
+                raise StudentRaised("error", _error_line(exc, self.module)) from None
+            unavailable = getattr(self.reference, "unavailable", "")
+            if reference_for and unavailable:  # the student's code caught the stand-in's error
+                raise StudentRaised("unavailable", unavailable)
+            return value
+
+    def calls_of(self, name: str) -> set[str]:
+        """:func:`calls_of` in the script."""
+        return calls_of(name, self.module)
+
+    def main_numbers(self, out_dir: str | Path) -> dict:
+        """:func:`loop_numbers` of the script's ``main(out_dir=out_dir, quick=True)``."""
+        try:
+            result = self.module.main(out_dir=str(out_dir), quick=True)
+        except NotImplementedError:
+            raise StudentRaised("not implemented", "main") from None
+        except SystemExit as exc:
+            raise StudentRaised("exit", repr(exc.code)) from None
+        except Exception as exc:  # noqa: BLE001 - whatever the student's code raises
+            raise StudentRaised("error", _error_line(exc, self.module)) from None
+        finally:
+            pyplot = sys.modules.get("matplotlib.pyplot")
+            if pyplot is not None:
+                pyplot.close("all")
+        if not isinstance(result, Mapping):
+            raise StudentRaised("wrong type", _kind(result))
+        return loop_numbers(result)
+
+
+def student_of(student, reference=None):
+    """``student`` as the checks use it: a view with ``has``, ``call``, ``calls_of`` and
+    ``main_numbers`` (given one, it is returned as it is), or a module wrapped in a
+    :class:`LocalStudent`."""
+    if all(callable(getattr(student, n, None)) for n in ("has", "call", "calls_of",
+                                                          "main_numbers")):
+        return student
+    return LocalStudent(student, reference)
+
+
+def run_function_check(check: FunctionCheck, student, reference: ModuleType, *,
+                       task: int, seed: int = 0, hint: str = "",
+                       reference_for: Sequence[str] = ()) -> CheckResult:
     """Call ``check.function`` of both scripts on ``check.cases`` seeded random inputs.
 
     ``hint`` is the lab problem and description of the function's blank
@@ -394,13 +504,18 @@ def run_function_check(check: FunctionCheck, student: ModuleType, reference: Mod
     output named as :func:`output_names` says, e.g. ``tau[2] is 1.5, expected
     -1.5 (tau is -1 times the expected value: a sign)``.
 
+    ``student`` is a module or a :class:`LocalStudent`-like view of one;
+    ``reference_for`` names functions of the student's script that the
+    reference's versions replace for the time of the check (see
+    :func:`blame_dependencies`).
+
     Never raises for what the student's code does (exceptions, ``SystemExit``);
     an error of the reference or of the inputs is the grader's own and raises.
     """
     label = check.label
     where = hint  # the lab problem and what the blank computes
-    mine = getattr(student, check.function, None)
-    if not callable(mine):
+    student = student_of(student, reference)
+    if not student.has(check.function):
         return CheckResult(task, label, "missing", detail=f"the script has no function "
                            f"{check.function}() (renamed or deleted?)",
                            hint=_joined(where, check.hint))
@@ -413,25 +528,28 @@ def run_function_check(check: FunctionCheck, student: ModuleType, reference: Mod
         pristine = _draw(check, rng, again=True)  # for the message: the case as drawn
         args = _draw(check, rng)
         try:
-            got = _call(check, mine, args)
-        except NotImplementedError as exc:
-            blank = _raising_function(exc, student) or check.function
-            if blank == check.function:
-                detail = f"{check.function}() still raises NotImplementedError: fill in its blank"
-            else:
-                detail = (f"{blank}(), which {check.function}() calls, still raises "
-                          f"NotImplementedError: fill in its blank")
-            return CheckResult(task, label, "not implemented", detail=detail, hint=where,
-                               depends_on=() if blank == check.function else (blank,))
-        except SystemExit as exc:
-            return CheckResult(task, label, "error", detail=f"called exit({exc.code!r}); "
-                               f"a function should return its result",
-                               hint=_joined(where, check.hint))
-        except Exception as exc:  # the student's code failed: report it, go on
-            shown = _inputs_text(check, theirs, pristine)
+            got = student.call(check, args, reference_for)
+        except StudentRaised as raised:
+            if raised.kind == "unavailable":
+                raise
+            if raised.kind == "not implemented":
+                blank = raised.text or check.function
+                if blank == check.function:
+                    detail = (f"{check.function}() still raises NotImplementedError: fill in "
+                              f"its blank")
+                else:
+                    detail = (f"{blank}(), which {check.function}() calls, still raises "
+                              f"NotImplementedError: fill in its blank")
+                return CheckResult(task, label, "not implemented", detail=detail, hint=where,
+                                   depends_on=() if blank == check.function else (blank,))
+            if raised.kind == "exit":
+                return CheckResult(task, label, "error", detail=f"called exit({raised.text}); "
+                                   f"a function should return its result",
+                                   hint=_joined(where, check.hint))
+            shown = _inputs_text(check, theirs, pristine)  # the student's code failed: go on
             return CheckResult(task, label, "error",
-                               detail=f"case {case + 1} of {check.cases}: "
-                                      f"{_error_line(exc, student)}; {shown}",
+                               detail=f"case {case + 1} of {check.cases}: {raised.text}; "
+                                      f"{shown}",
                                hint=_joined(where, check.hint))
         try:
             worst = max(worst, _compare_output(expected, got, names, check))
@@ -652,7 +770,7 @@ _BLAMABLE = ("fail", "error", "not implemented")
 
 
 def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Sequence[str],
-                       student: ModuleType, reference: ModuleType, *, task: int, seed: int = 0,
+                       student, reference: ModuleType, *, task: int, seed: int = 0,
                        hint: str = "") -> CheckResult | None:
     """Whether ``check`` fails only because a function it calls fails its own check.
 
@@ -667,24 +785,32 @@ def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Seque
     where the mistake is). If it still
     fails, the result is that of the run with the reference's functions in
     place, which shows the function's own mistake. ``None`` if ``check``
-    passed, calls none of ``failing``, or raised in its own blank.
+    passed, calls none of ``failing``, or raised in its own blank. If the
+    reference's functions cannot stand in (a value they take or return cannot
+    be sent to the student's process), the result says that the function
+    calls ones that fail, without a verdict on its own code.
     """
     if result.passed or result.status not in _BLAMABLE:
         return None
     if result.status == "not implemented" and not result.depends_on:
         return None  # its own blank is still empty
-    calls = calls_of(check.function, student)
+    student = student_of(student, reference)
+    calls = student.calls_of(check.function)
     suspects = [n for n in failing if n != check.function and n in calls
                 and hasattr(reference, n)]
     if not suspects:
         return None
 
     def run(names: Sequence[str]) -> CheckResult:
-        with _patched(student, reference, names):
-            return run_function_check(check, student, reference, task=task, seed=seed,
-                                      hint=hint)
+        return run_function_check(check, student, reference, task=task, seed=seed, hint=hint,
+                                  reference_for=names)
 
-    outcome = run(suspects)
+    try:
+        outcome = run(suspects)
+    except StudentRaised:  # the reference's functions cannot stand in for the student's
+        listed = ", ".join(f"{n}()" for n in suspects)
+        return replace(result, hint=f"it calls {listed}, which fail{'s' * (len(suspects) == 1)} "
+                                    f"its own check: fix that first; {result.hint}")
     listed = ", ".join(f"{n}()" for n in suspects)
     if not outcome.passed:
         if outcome.status == "not implemented" and not outcome.depends_on:
@@ -694,7 +820,7 @@ def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Seque
         return replace(outcome, detail=f"{outcome.detail} ({note})")
     needed = list(suspects)
     for name in suspects:  # keep only those without which it fails
-        if len(needed) > 1 and run([n for n in needed if n != name]).passed:
+        if len(needed) > 1 and _passes(run, [n for n in needed if n != name]):
             needed.remove(name)
     listed = ", ".join(f"{n}()" for n in needed)
     which = "fails" if len(needed) == 1 else "fail"
@@ -706,7 +832,14 @@ def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Seque
                        depends_on=tuple(needed))
 
 
-def run_function_checks(checks: Sequence[FunctionCheck], student: ModuleType,
+def _passes(run: Callable[[Sequence[str]], CheckResult], names: Sequence[str]) -> bool:
+    try:
+        return run(names).passed
+    except StudentRaised:
+        return False
+
+
+def run_function_checks(checks: Sequence[FunctionCheck], student,
                         reference: ModuleType, *, task: int, seed: int = 0,
                         hints: Mapping[str, str] | None = None,
                         started: Callable[[str], None] | None = None,
@@ -722,6 +855,7 @@ def run_function_checks(checks: Sequence[FunctionCheck], student: ModuleType,
     function name to its lab reference.
     """
     hints = {} if hints is None else hints
+    student = student_of(student, reference)
     started = started or (lambda label: None)
     finished = finished or (lambda result: None)
     results = []
@@ -738,7 +872,7 @@ def run_function_checks(checks: Sequence[FunctionCheck], student: ModuleType,
         return results
     for i, (check, result) in enumerate(zip(checks, results)):
         if result.passed or result.status not in _BLAMABLE or \
-                not calls_of(check.function, student) & set(failing):
+                not student.calls_of(check.function) & set(failing):
             continue
         blocked = {c.function for c, r in zip(checks, results) if r.status == "depends"}
         order = sorted(failing, key=lambda name: name not in blocked)  # blocked ones first
@@ -816,33 +950,29 @@ def loop_numbers(result: Mapping) -> dict[str, object]:
     return numbers
 
 
-def run_loop_check(spec: TaskChecks, student: ModuleType, expected: Mapping, out_dir: str | Path,
+def run_loop_check(spec: TaskChecks, student, expected: Mapping, out_dir: str | Path,
                    *, task: int) -> CheckResult:
     """Run the student's ``main(out_dir=..., quick=True)`` and compare its numbers.
 
+    ``student`` is a module or a :class:`LocalStudent`-like view of one;
     ``expected`` is :func:`loop_numbers` of the reference's quick run.
     """
     label = LOOP_LABEL
     hint = spec.loop_hint
     try:
-        result = student.main(out_dir=str(out_dir), quick=True)
-    except NotImplementedError:
-        return CheckResult(task, label, "not implemented",
-                           detail="main() reached a blank that still raises NotImplementedError",
-                           hint="fill in the blanks above first")
-    except SystemExit as exc:
-        return CheckResult(task, label, "error", detail=f"main() called exit({exc.code!r})",
-                           hint=hint)
-    except Exception as exc:
-        return CheckResult(task, label, "error", detail=_error_line(exc, student), hint=hint)
-    finally:
-        pyplot = sys.modules.get("matplotlib.pyplot")
-        if pyplot is not None:
-            pyplot.close("all")
-    if not isinstance(result, Mapping):
-        return CheckResult(task, label, "fail", detail=f"main() returned {_kind(result)}, "
-                           f"expected the dict of the task's numbers", hint=hint)
-    got = loop_numbers(result)
+        got = student_of(student, None).main_numbers(out_dir)
+    except StudentRaised as raised:
+        if raised.kind == "not implemented":
+            return CheckResult(task, label, "not implemented",
+                               detail="main() reached a blank that still raises "
+                                      "NotImplementedError", hint="fill in the blanks above first")
+        if raised.kind == "exit":
+            return CheckResult(task, label, "error", detail=f"main() called exit({raised.text})",
+                               hint=hint)
+        if raised.kind == "wrong type":
+            return CheckResult(task, label, "fail", detail=f"main() returned {raised.text}, "
+                               f"expected the dict of the task's numbers", hint=hint)
+        return CheckResult(task, label, "error", detail=raised.text, hint=hint)
     worst = 0.0
     for path, value in expected.items():
         if spec.loop_keys is not None and not _matches(path, spec.loop_keys):

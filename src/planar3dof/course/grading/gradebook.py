@@ -23,42 +23,16 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import statistics
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
+from ...files import atomic_write_text
 from .checks import CheckResult
 from .points import STUDENT_SEED, PointsTable, ScoredCheck, score_checks
 
 __all__ = ["atomic_write_text", "gradebook_rows", "write_gradebook", "gradescope_results",
            "write_gradescope", "class_summary"]
-
-
-def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in its folder and :func:`os.replace`.
-
-    Raises
-    ------
-    ValueError
-        If the folder of ``path`` does not exist or ``path`` is a folder.
-    """
-    path = Path(path).expanduser()
-    if path.is_dir():
-        raise ValueError(f"{path} is a folder, expected a file name")
-    if not path.parent.is_dir():
-        raise ValueError(f"the folder {path.parent} of {path.name} does not exist")
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                         suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def _text(points: float) -> str:

@@ -13,7 +13,29 @@ from ...arm import Arm
 from ...params import ArmParams
 from ...state import RobotState
 
-__all__ = ["random_arm", "random_angles", "random_spd", "random_state", "regular_angles"]
+__all__ = ["Ramp", "random_arm", "random_angles", "random_spd", "random_state", "regular_angles"]
+
+
+class Ramp:
+    """A desired pose moving on a straight line from ``start`` to ``goal`` in ``duration`` s.
+
+    ``ramp(t)`` returns ``(x_d, dx_d, ddx_d)``, each of shape ``(n,)``: the pose,
+    its constant rate ``(goal - start) / duration`` while it moves (zero after)
+    and zero acceleration. A value, not a closure, so that a check's inputs can
+    be sent to the process that runs a student's code.
+    """
+
+    def __init__(self, start, goal, duration: float):
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        self.duration = float(duration)
+        if self.start.shape != self.goal.shape or not self.duration > 0:
+            raise ValueError("start and goal need the same shape, and duration must be > 0")
+
+    def __call__(self, t: float):
+        s = np.clip(t / self.duration, 0.0, 1.0)
+        rate = (self.goal - self.start) / self.duration * (t < self.duration)
+        return self.start + s * (self.goal - self.start), rate, np.zeros_like(self.start)
 
 
 def random_arm(rng: np.random.Generator, *, friction: bool = True) -> Arm:

@@ -1,28 +1,23 @@
-"""Find the files to grade, run each in a guarded worker process, and report.
+"""Find the files to grade, grade each in a worker process of its own, and report.
 
 :func:`find_submissions` turns the paths of ``planar3dof check`` into
-(student, task, file) triples; :func:`grade` runs every file in its own
-process (:mod:`planar3dof.course.grading.worker`) with a time limit and a limit on
-what it may print, and turns whatever happened into one
+(student, task, file) triples; :func:`grade` runs every file as a job of a
+:class:`~planar3dof.course.grading.pool.Pool` (a fresh worker, whose checks
+call the student's code in a confined process with a time limit and a limit
+on what it may print) and turns whatever happened into one
 :class:`~planar3dof.course.grading.checks.CheckResult` per check; :func:`report`
 prints the table and :func:`summary` gives the JSON for a learning-management
-system.
-"""
+system."""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import os
-import signal
-import subprocess
 import sys
 import tempfile
-import threading
 import time
-from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,15 +25,15 @@ from ..checkout import display_path, task_file_number
 from ..tasks import solution_path
 from .checks import CheckResult
 from .points import hidden_label, score_checks
+from .pool import Job, Pool
 from .registry import check_labels, checks_for, tasks_with_blanks
+from .sandbox import OUTPUT_LIMIT
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
            "OUTPUT_LIMIT", "DEFAULT_TIMEOUT"]
 
 #: Seconds one file may take for all its checks (``--timeout``).
 DEFAULT_TIMEOUT = 120.0
-#: Bytes a file may print to stdout and stderr before its process is stopped.
-OUTPUT_LIMIT = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -157,123 +152,93 @@ def find_submissions(paths: Sequence[str | Path], root: Path,
 
 
 # --------------------------------------------------------------------------------------
-# one guarded process
+# what a job reported
 
 
 @dataclass
 class _WorkerRun:
-    """What one worker process reported, and how it ended."""
+    """What one job's worker reported, and how the student's process ended."""
 
     events: list[dict] = field(default_factory=list)
     returncode: int | None = None
     timed_out: bool = False
     flooded: bool = False
+    garbled: str = ""
     output_tail: str = ""
     seconds: float = 0.0
 
 
-def _worker_env() -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1", PYTHONIOENCODING="utf-8",
-               OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    return env
-
-
-def _run_worker(job: dict, timeout: float, scratch: Path) -> _WorkerRun:
-    """Run one worker process; stop it on timeout or when it prints more than OUTPUT_LIMIT."""
-    job_file = scratch / "job.json"
-    events_file = scratch / "events.jsonl"
-    job = {**job, "events": str(events_file), "scratch": str(scratch)}
-    job_file.write_text(json.dumps(job), encoding="utf-8")
-    run = _WorkerRun()
-    start = time.perf_counter()
-    process = subprocess.Popen(
-        [sys.executable, "-m", "planar3dof.course.grading.worker", str(job_file)],
-        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        cwd=scratch, env=_worker_env(), start_new_session=(os.name == "posix"))
-    tail: deque[bytes] = deque(maxlen=8)
-    total = 0
-
-    def read() -> None:
-        nonlocal total
-        assert process.stdout is not None
-        while chunk := process.stdout.read1(65536):
-            total += len(chunk)
-            tail.append(chunk[-1000:])
-            if total > OUTPUT_LIMIT:
-                run.flooded = True
-                _kill(process)
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    try:
-        process.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        run.timed_out = not run.flooded
-        _kill(process)
-        process.wait()
-    reader.join(timeout=5)
-    run.seconds = time.perf_counter() - start
-    run.returncode = process.returncode
-    run.output_tail = b"".join(tail).decode("utf-8", "replace")[-1000:]
+def _read_run(folder: Path, report: Mapping, seconds: float) -> _WorkerRun:
+    """The events of the job in ``folder``; ``report`` is the pool's word on its worker."""
+    run = _WorkerRun(seconds=seconds)
+    events_file = folder / "events.jsonl"
     if events_file.is_file():
         for line in events_file.read_text(encoding="utf-8", errors="replace").splitlines():
             try:
                 run.events.append(json.loads(line))
             except ValueError:
                 break  # a line cut short by a kill
+    ended = next((e for e in run.events if e.get("event") == "ended"), None)
+    if ended is not None:
+        how = ended.get("how")
+        run.timed_out, run.flooded = how == "timeout", how == "flood"
+        run.garbled = str(ended.get("detail") or "the process sent what the grader cannot read"
+                          ) if how == "garbled" else ""
+        run.returncode = ended.get("returncode")
+        detail = str(ended.get("detail") or "")
+        run.output_tail = str(ended.get("output_tail") or "") + (
+            f"\n{detail}" if how == "crashed" and detail else "")
+    elif not any(e.get("event") == "done" for e in run.events):  # the worker itself died
+        run.timed_out = bool(report.get("killed"))
+        run.returncode = report.get("status")
+        log = folder / "worker.log"
+        run.output_tail = log.read_text(encoding="utf-8", errors="replace")[-1000:] \
+            if log.is_file() else ""
     return run
-
-
-def _kill(process: subprocess.Popen) -> None:
-    try:
-        if os.name == "posix":
-            os.killpg(process.pid, signal.SIGKILL)
-        else:
-            process.kill()
-    except (ProcessLookupError, PermissionError):
-        pass
 
 
 # --------------------------------------------------------------------------------------
 # reference numbers, computed once per task and cached under build/
 
 
-def _reference_key(script: Path) -> str:
-    """Digest of the reference script and the package sources it runs on."""
+def _package_digest() -> str:
+    """Digest of the package sources (the library included) and the versions they run on."""
     import numpy
     import scipy
 
-    package = Path(__file__).resolve().parents[2]  # all of planar3dof, the library included
-    digest = hashlib.sha256(script.read_bytes())
+    package = Path(__file__).resolve().parents[2]  # all of planar3dof
+    digest = hashlib.sha256()
     for source in sorted(package.rglob("*.py")):
         digest.update(source.read_bytes())
     digest.update(f"{numpy.__version__} {scipy.__version__} {sys.version}".encode())
     return digest.hexdigest()
 
 
-def _reference_numbers(task: int, root: Path, timeout: float) -> tuple[Path | None, str]:
-    """The file with the reference's quick-run numbers of ``task`` (or None and why not)."""
+def _cached_reference(task: int, root: Path, package: str) -> tuple[Path | None, str, str]:
+    """``(cache file or None, problem, key)`` of the reference numbers of ``task``."""
     script = solution_path(task, root)
     if script is None:
-        return None, f"there is no reference script for task {task} in {root / 'solutions'}"
-    cache = root / "build" / "grader"
-    key = _reference_key(script)
-    target = cache / f"task{task:02d}-reference.json"
+        return None, f"there is no reference script for task {task} in {root / 'solutions'}", ""
+    key = hashlib.sha256(script.read_bytes() + package.encode()).hexdigest()
+    target = root / "build" / "grader" / f"task{task:02d}-reference.json"
     try:
         if json.loads(target.read_text(encoding="utf-8"))["key"] == key:
-            return target, ""
+            return target, "", key
     except (OSError, ValueError, KeyError, TypeError):
         pass
-    with tempfile.TemporaryDirectory(prefix="planar3dof-reference-") as scratch:
-        run = _run_worker({"task": task, "reference": str(script), "student": None},
-                          max(timeout, 300.0), Path(scratch))
+    return None, "", key
+
+
+def _store_reference(task: int, root: Path, key: str, run: _WorkerRun) -> tuple[Path | None, str]:
     numbers = next((e["numbers"] for e in run.events if e.get("event") == "numbers"), None)
     if numbers is None:
         why = "timed out" if run.timed_out else f"failed: {run.output_tail.strip()[-300:]}"
         return None, f"the reference run of task {task} {why}"
-    cache.mkdir(parents=True, exist_ok=True)
-    target.write_text(json.dumps({"key": key, "numbers": numbers}), encoding="utf-8")
+    target = root / "build" / "grader" / f"task{task:02d}-reference.json"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    temporary = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    temporary.write_text(json.dumps({"key": key, "numbers": numbers}), encoding="utf-8")
+    os.replace(temporary, target)
     return target, ""
 
 
@@ -281,8 +246,9 @@ def _reference_numbers(task: int, root: Path, timeout: float) -> tuple[Path | No
 # grading
 
 
-def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list[CheckResult]:
-    """One result per check of the task, whatever the worker managed to report."""
+def _results_of(submission: Submission, run: _WorkerRun, timeout: float,
+                labels: Sequence[str]) -> list[CheckResult]:
+    """One result per check of ``labels``, whatever the worker managed to report."""
     task, student = submission.task, submission.student
     file = display_path(submission.path) if submission.path else ""
     reported: dict[str, CheckResult] = {}
@@ -310,20 +276,24 @@ def _results_of(submission: Submission, run: _WorkerRun, timeout: float) -> list
         elif run.flooded:
             status, detail = "flood", (f"printed more than {OUTPUT_LIMIT // 1000} kB, so it was "
                                        f"stopped: is there a print() in a loop?")
+        elif run.garbled:
+            status, detail = "crashed", (f"the file's process sent the grader something it "
+                                         f"cannot read ({run.garbled[:200]})")
         else:
-            status, detail = "crashed", (f"the process ended (exit status {run.returncode}) "
-                                         f"during this check{': ' + excerpt if excerpt else ''}")
+            code = "" if run.returncode is None else f" (exit status {run.returncode})"
+            status, detail = "crashed", (f"the process ended{code} during this check"
+                                         f"{': ' + excerpt if excerpt else ''}")
         reported[running] = CheckResult(task, running, status, None, detail,
                                         "run the file with python to see what happens",
                                         student, file, run.seconds)
     if "import" in reported:  # import failed, hung, crashed or flooded: nothing else ran
-        first, *others = check_labels(task)
+        first, *others = labels
         failure = reported["import"]
         failure.check = first
         return [failure] + [CheckResult(task, label, "not run", None, "the file could not be "
                                         "imported", "", student, file) for label in others]
     rows = []
-    for label in check_labels(task):
+    for label in labels:
         if label in reported:
             rows.append(reported[label])
         else:
@@ -338,54 +308,59 @@ def _last_line(text: str) -> str:
     return lines[-1][:200] if lines else ""
 
 
-def _grade_hidden(submission: Submission, reference: tuple[Path | None, str], root: Path,
-                  timeout: float, seed: int, cases: dict[str, int]) -> list[CheckResult]:
-    """The function checks of one file run again with the instructor's hidden seed, each
-    labelled as its hidden run (the loop check takes no random inputs: not run again)."""
-    functions = {c.label for c in checks_for(submission.task).functions}
-    if not functions:
-        return []
-    rows = _grade_one(submission, reference, root, timeout, seed, cases=cases, loop=False)
-    hidden = []
-    for result in rows:
-        if result.check in functions:
-            result.check = hidden_label(result.check)
-            hidden.append(result)
-    return hidden
+def _labels(task: int, hidden: bool) -> list[str]:
+    """The checks of a task file, the hidden runs of its function checks last."""
+    labels = check_labels(task)
+    if hidden:
+        labels += [hidden_label(c.label) for c in checks_for(task).functions]
+    return labels
 
 
-def _grade_one(submission: Submission, reference: tuple[Path | None, str], root: Path,
-               timeout: float, seed: int, *, cases: dict[str, int] | None = None,
-               loop: bool = True) -> list[CheckResult]:
-    task, student = submission.task, submission.student
-    if submission.path is None:
-        return [CheckResult(task, label, "missing", None, submission.problem,
-                            "name the file as in exercises/ (taskNN_<name>.py)", student)
-                for label in check_labels(task)]
-    expected, problem = reference
-    if expected is None:
-        file = display_path(submission.path)
-        return [CheckResult(task, label, "error", None, f"cannot grade: {problem}",
-                            "a problem of the grader's installation, not of the student",
-                            student, file) for label in check_labels(task)]
-    with tempfile.TemporaryDirectory(prefix="planar3dof-check-") as scratch:
-        run = _run_worker({"task": task, "reference": str(solution_path(task, root)),
-                           "student": str(submission.path), "expected": str(expected),
-                           "seed": seed, "cases": cases or {}, "loop": loop}, timeout,
-                          Path(scratch))
-    return _results_of(submission, run, timeout)
+def _script_imports(root: Path, tasks: Sequence[int]) -> list[str]:
+    """The modules the reference scripts of ``tasks`` import (for the pool to pre-import)."""
+    import ast
+
+    modules: set[str] = set()
+    for task in tasks:
+        script = solution_path(task, root)
+        if script is None:
+            continue
+        for node in ast.walk(ast.parse(script.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                modules.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                modules.add(node.module)
+                modules.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return sorted(m for m in modules if m.split(".")[0] != "__future__")
+
+
+def _job_folder(base: Path, number: int, job: dict, secret: dict | None = None) -> Path:
+    """A job's folder: ``job.json`` (what the student's process may know: it is a copy of
+    the worker as it was when reading it) and ``secret.json`` (the reference, the
+    expected numbers, the seeds), both readable by the grader only."""
+    folder = base / f"job{number:05d}"
+    folder.mkdir(mode=0o711)  # the student's scratch folder inside it, nothing else, is theirs
+    for name, content in (("job.json", job), ("secret.json", secret or {})):
+        (folder / name).write_text(json.dumps(content), encoding="utf-8")
+        os.chmod(folder / name, 0o600)
+    return folder
 
 
 def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
           timeout: float = DEFAULT_TIMEOUT, seed: int = 0,
           progress=None, hidden_seed: int | None = None,
-          hidden_cases: Mapping[int, Mapping[str, int]] | None = None) -> list[CheckResult]:
-    """Grade every submission in its own process; results in submission order.
+          hidden_cases: Mapping[int, Mapping[str, int]] | None = None,
+          fork: bool | None = None) -> list[CheckResult]:
+    """Grade every submission; results in submission order.
 
-    With ``hidden_seed``, every file's function checks run a second time, in
-    a process of their own, with that seed (and ``hidden_cases``): these
-    results follow the file's others, labelled
-    :func:`~planar3dof.course.grading.points.hidden_label`.
+    Each file is graded by a fresh worker process (:mod:`~planar3dof.course.grading.pool`)
+    whose checks call the student's code in a confined process of its own
+    (:mod:`~planar3dof.course.grading.sandbox`) with a time limit and a limit
+    on what it may print. Every process has ended when this returns.
+
+    With ``hidden_seed``, every file's function checks run a second time with
+    that seed (and ``hidden_cases``): these results follow the file's others,
+    labelled :func:`~planar3dof.course.grading.points.hidden_label`.
 
     Parameters
     ----------
@@ -394,39 +369,94 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
     root : Path
         The checkout (its ``solutions/`` holds the reference scripts).
     jobs : int
-        Worker processes run at the same time.
+        Files graded at the same time.
     timeout : float
         Seconds each file may take for all its checks.
     seed : int
         Seed of the random inputs (the same for every student).
     progress : callable ``progress(submission, results)``, optional
-        Called as each file is done (from worker threads, in any order).
+        Called as each file is done, in the order they finish.
     hidden_seed : int, optional
         The instructor's hidden seed (:class:`~planar3dof.course.grading.points.PointsTable`).
     hidden_cases : dict ``{task: {check label: cases}}``, optional
         Cases per function check in the hidden run.
+    fork : bool, optional
+        Fork workers from a pre-imported process (default where the platform
+        can); ``False`` starts a fresh interpreter per process.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
     if not timeout > 0:
         raise ValueError(f"timeout must be a positive number of seconds, got {timeout}")
     tasks = sorted({s.task for s in submissions if s.path is not None})
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        references = dict(zip(tasks, pool.map(lambda n: _reference_numbers(n, root, timeout),
-                                              tasks)))
+    results: dict[int, list[CheckResult]] = {}
+    with tempfile.TemporaryDirectory(prefix="planar3dof-grade-") as base:
+        base = Path(base)
+        os.chmod(base, 0o711)
+        pool = Pool(jobs, _script_imports(root, tasks), base, fork=fork)
+        references = _references(tasks, root, timeout, pool, base)
+        work = []
+        for i, submission in enumerate(submissions):
+            labels = _labels(submission.task, hidden_seed is not None)
+            expected, problem = references.get(submission.task, (None, ""))
+            if submission.path is None or expected is None:
+                results[i] = _not_graded(submission, labels, problem)
+                continue
+            job = {"task": submission.task, "student": str(submission.path),
+                   "timeout": timeout, "fork": pool.fork, "modules": pool.modules}
+            secret = {"reference": str(solution_path(submission.task, root)),
+                      "expected": str(expected), "seed": seed, "hidden_seed": hidden_seed,
+                      "cases": dict((hidden_cases or {}).get(submission.task, {}))}
+            folder = _job_folder(base, i, job, secret)
+            work.append(Job(folder / "job.json", timeout + 60.0, (i, labels, time.monotonic())))
 
-        def one(submission: Submission) -> list[CheckResult]:
-            reference = references.get(submission.task, (None, ""))
-            results = _grade_one(submission, reference, root, timeout, seed)
-            if hidden_seed is not None:
-                cases = dict((hidden_cases or {}).get(submission.task, {}))
-                results += _grade_hidden(submission, reference, root, timeout, hidden_seed,
-                                         cases)
+        def finished(job: Job, report: Mapping) -> None:
+            i, labels, started = job.tag
+            run = _read_run(job.file.parent, report, time.monotonic() - started)
+            results[i] = _results_of(submissions[i], run, timeout, labels)
             if progress is not None:
-                progress(submission, results)
-            return results
+                progress(submissions[i], results[i])
 
-        return [r for results in pool.map(one, submissions) for r in results]
+        for i, rows in list(results.items()):  # nothing to run: reported first
+            if progress is not None:
+                progress(submissions[i], rows)
+        pool.run(work, finished)
+    return [r for i in range(len(submissions)) for r in results[i]]
+
+
+def _not_graded(submission: Submission, labels: Sequence[str], problem: str) -> list[CheckResult]:
+    task, student = submission.task, submission.student
+    if submission.path is None:
+        return [CheckResult(task, label, "missing", None, submission.problem,
+                            "name the file as in exercises/ (taskNN_<name>.py)", student)
+                for label in labels]
+    return [CheckResult(task, label, "error", None, f"cannot grade: {problem}",
+                        "a problem of the grader's installation, not of the student", student,
+                        display_path(submission.path)) for label in labels]
+
+
+def _references(tasks: Sequence[int], root: Path, timeout: float, pool: Pool,
+                base: Path) -> dict[int, tuple[Path | None, str]]:
+    """The file of every task's reference numbers: from the cache, or run now (in parallel)."""
+    package = _package_digest()
+    found: dict[int, tuple[Path | None, str]] = {}
+    work = []
+    for task in tasks:
+        target, problem, key = _cached_reference(task, root, package)
+        if target is not None or problem:
+            found[task] = (target, problem)
+            continue
+        folder = _job_folder(base, 90000 + task, {"task": task, "student": None,
+                                                  "reference": str(solution_path(task, root))})
+        work.append(Job(folder / "job.json", max(timeout, 300.0), (task, key, time.monotonic())))
+
+    def finished(job: Job, report: Mapping) -> None:
+        task, key, started = job.tag
+        run = _read_run(job.file.parent, report, time.monotonic() - started)
+        found[task] = _store_reference(task, root, key, run)
+
+    pool.run(work, finished)
+    return found
 
 
 # --------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ import numpy as np
 
 from ...simulate import simulate
 from .checks import FunctionCheck, TaskChecks
-from .inputs import random_arm, regular_angles
+from .inputs import Ramp, random_arm, regular_angles
 
 __all__ = ["CHECKS"]
 
@@ -60,12 +60,7 @@ def _controller_case(rng):
     q0 = regular_angles(rng, margin=0.6)
     x0 = arm.forward_kinematics(q0)
     goal = x0 + np.array([0.05, -0.04, 0.1]) * rng.uniform(0.5, 1.0, 3)
-
-    def x_d(t):
-        s = np.clip(t / 0.1, 0.0, 1.0)
-        return x0 + s * (goal - x0), (goal - x0) / 0.1 * (t < 0.1), np.zeros(3)
-
-    return arm, q0, x_d, bool(rng.uniform() < 0.5)
+    return arm, q0, Ramp(x0, goal, 0.1), bool(rng.uniform() < 0.5)
 
 
 def _controlled_motion(make_controller, arm, q0, x_d, feedforward):

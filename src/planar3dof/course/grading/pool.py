@@ -1,0 +1,219 @@
+"""Pre-imported grader processes: one fresh process per job, forked, not started.
+
+Starting an interpreter that imports NumPy, SciPy and Matplotlib costs about
+a second; a task file's checks often cost less. :class:`Pool` therefore
+starts one process (``python -m planar3dof.course.grading.pool MODULES``)
+that imports the library, the grader and the modules the task scripts use,
+draws one figure (so that fonts and the Agg renderer are loaded), and then
+forks a fresh worker (:func:`~planar3dof.course.grading.worker.run_job`)
+for every job it is sent. That process never reads a reference solution,
+so neither do the copies of it that run students' code.
+
+Each worker runs in a process group of its own and is killed with it when
+it overruns its job's limit. Where the platform cannot fork, each job
+runs in a fresh interpreter instead (slower, the same results).
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["Job", "Pool"]
+
+
+@dataclass
+class Job:
+    """One job: the worker's job file and the seconds after which it is killed."""
+
+    file: Path
+    limit: float
+    tag: object = None
+
+
+def worker_env() -> dict[str, str]:
+    """The environment of the grader's processes: one thread per numerical library."""
+    env = dict(os.environ)
+    env.update(MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1", PYTHONIOENCODING="utf-8",
+               OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    return env
+
+
+class Pool:
+    """Run jobs, ``jobs`` at a time, each in a fresh process of a pre-imported one.
+
+    Parameters
+    ----------
+    jobs : int
+        Jobs running at the same time.
+    modules : sequence of str
+        Modules to import before forking (those the task scripts import).
+    workdir : Path
+        The working folder of the processes (not the checkout).
+    fork : bool, optional
+        Fork from a pre-imported process (default where the platform can).
+    """
+
+    def __init__(self, jobs: int, modules: Sequence[str], workdir: Path, *,
+                 fork: bool | None = None):
+        self.jobs, self.modules, self.workdir = jobs, list(modules), Path(workdir)
+        self.fork = hasattr(os, "fork") if fork is None else fork
+
+    def run(self, jobs: Sequence[Job], done: Callable[[Job, dict], None]) -> None:
+        """Run every job; ``done(job, report)`` as each ends, with ``report`` holding
+        ``status`` (the exit status, negative for a signal) and ``killed`` (overran)."""
+        if not jobs:
+            return
+        if self.fork:
+            self._run_forked(list(jobs), done)
+        else:
+            self._run_spawned(list(jobs), done)
+
+    def _run_forked(self, jobs: list[Job], done) -> None:
+        log = self.workdir / "pool.log"
+        with open(log, "wb") as errors, subprocess.Popen(
+                [sys.executable, "-m", __name__, *self.modules], stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, stderr=errors, cwd=self.workdir,
+                env=worker_env()) as server:
+            pending, active = deque(enumerate(jobs)), {}
+            try:
+                while pending or active:
+                    while pending and len(active) < self.jobs:
+                        number, job = pending.popleft()
+                        line = json.dumps({"id": number, "job": str(job.file),
+                                           "limit": job.limit})
+                        server.stdin.write(line.encode() + b"\n")
+                        server.stdin.flush()
+                        active[number] = job
+                    answer = server.stdout.readline()
+                    if not answer:
+                        tail = log.read_text(encoding="utf-8", errors="replace")[-2000:]
+                        raise RuntimeError(f"the grader's process pool ended unexpectedly:"
+                                           f"\n{tail}")
+                    report = json.loads(answer)
+                    done(active.pop(report["id"]), report)
+            except BaseException:  # Ctrl-C or an error here: stop every worker now
+                server.terminate()
+                raise
+            server.stdin.close()
+            server.wait()
+
+    def _run_spawned(self, jobs: list[Job], done) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        def one(job: Job) -> tuple[Job, dict]:
+            command = [sys.executable, "-m", "planar3dof.course.grading.worker", str(job.file)]
+            with open(job.file.parent / "worker.log", "wb") as log:
+                try:
+                    status = subprocess.run(command, stdin=subprocess.DEVNULL, stdout=log,
+                                            stderr=log, cwd=self.workdir, env=worker_env(),
+                                            timeout=job.limit).returncode
+                    return job, {"status": status, "killed": False}
+                except subprocess.TimeoutExpired:
+                    return job, {"status": -9, "killed": True}
+
+        with ThreadPoolExecutor(max_workers=self.jobs) as pool:
+            for job, report in pool.map(one, jobs):
+                done(job, report)
+
+
+def _fork_worker(job_file: str) -> int:
+    pid = os.fork()
+    if pid:
+        try:
+            os.setpgid(pid, pid)
+        except OSError:
+            pass
+        return pid
+    code = 70
+    try:
+        os.setpgid(0, 0)
+        log = os.open(Path(job_file).parent / "worker.log", os.O_WRONLY | os.O_CREAT | os.O_TRUNC,
+                      0o600)
+        devnull = os.open(os.devnull, os.O_RDONLY)
+        for target, source in ((0, devnull), (1, log), (2, log)):
+            os.dup2(source, target)  # the pool's pipes are gone from this process
+        os.close(log)
+        os.close(devnull)
+        for which in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(which, signal.SIG_DFL)
+        from .worker import run_job
+
+        code = run_job(job_file)
+    except BaseException:  # noqa: BLE001 - reported in the job's log
+        import traceback
+
+        traceback.print_exc()
+        code = 1
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+
+
+def _serve(modules: Sequence[str]) -> None:
+    """The pre-imported process: fork a worker per job line on stdin, report each end."""
+    from .sandbox import preload
+
+    preload(modules)
+    gc.freeze()  # the forked copies' garbage collector leaves the pre-imported objects alone
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the grader in front stops it by EOF
+    running: dict[int, list] = {}
+
+    def stop(signum, frame) -> None:  # SIGTERM: the grader gives up, and so do the workers
+        for pid in running:
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except OSError:
+                pass
+        os._exit(1)
+
+    signal.signal(signal.SIGTERM, stop)
+    buffer = b""
+    reading = True
+    while reading or running:
+        if reading and select.select([0], [], [], 0.02)[0]:
+            data = os.read(0, 65536)
+            reading = bool(data)
+            buffer += data
+            while b"\n" in buffer:
+                line, buffer = buffer.split(b"\n", 1)
+                request = json.loads(line)
+                pid = _fork_worker(request["job"])
+                running[pid] = [request["id"], time.monotonic() + float(request["limit"]),
+                                False]
+        elif not reading:
+            time.sleep(0.02)
+        now = time.monotonic()
+        for pid, entry in running.items():
+            if not entry[2] and now > entry[1]:
+                entry[2] = True
+                try:
+                    os.killpg(pid, signal.SIGKILL)
+                except OSError:
+                    pass
+        while running:
+            pid, status = os.waitpid(-1, os.WNOHANG)
+            if not pid:
+                break
+            number, _, killed = running.pop(pid)
+            report = {"id": number, "status": os.waitstatus_to_exitcode(status),
+                      "killed": killed}
+            os.write(1, json.dumps(report).encode() + b"\n")
+
+
+if __name__ == "__main__":
+    _serve(sys.argv[1:])
