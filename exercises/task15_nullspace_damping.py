@@ -195,7 +195,7 @@ def main(out_dir=None, quick=False) -> dict:
             "self_motion_speed_end": float(speed[-1]),  # rad/s
             "speed_ratio_end_start": float(abs(speed[-1] / speed[0])),
             "kinetic_energy_ratio_end_start": float(r.kinetic_energy[-1] / r.kinetic_energy[0]),
-            "decay_time": analysis.decay_time(t, speed, DECAY_LEVEL),  # s, None if not reached
+            "decay_time": analysis.decay_time(t, speed, DECAY_LEVEL),  # s, inf if not reached
             "max_tcp_acceleration_from_tau_n": float(acc.max()),  # m/s^2
             "max_static_force_of_tau_n": float(force.max()),  # N
             "linearised_rate": rate_n, "joint_travel_deg": np.rad2deg(np.ptp(r.q, axis=0)).tolist(),

@@ -180,7 +180,7 @@ def _delay_text(numbers: dict, event: str) -> str:
     """'3 ms (lag: 3)': measured delay of an event and the noise-free prediction, in ms."""
     delay, lag = numbers[f"{event}_delay"], numbers[f"{event}_predicted"]
     lag = "never" if lag == math.inf else f"{1e3 * lag:.0f}"
-    return ("missed" if delay is None else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
+    return ("missed" if math.isinf(delay) else f"{1e3 * delay:.0f} ms") + f" (lag: {lag})"
 
 
 def _figure_residuals(out, test, per_gain):

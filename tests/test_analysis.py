@@ -308,7 +308,8 @@ def test_state_matrix_expands_gains_and_has_the_pencil_eigenvalues():
 
 @pytest.mark.parametrize(("args", "message"), [
     ((np.ones((2, 3)), 1.0, 1.0), "M must be a square matrix"),
-    ((np.diag([1.0, 0.0]), 1.0, 1.0), "M must be invertible"),
+    ((np.diag([1.0, 0.0]), 1.0, 1.0), "M must be positive definite"),
+    ((-np.eye(2), 1.0, 1.0), "M must be positive definite, but its smallest eigenvalue is -1"),
     ((np.eye(2) + np.triu(np.ones((2, 2)), 1), 1.0, 1.0), "M must be symmetric"),
     ((np.eye(2), np.ones(3), 1.0), "D must be a number, 2 numbers or a 2x2 matrix"),
     ((np.eye(2), 1.0, np.nan), "K must be finite"),
@@ -627,7 +628,7 @@ def test_decay_time_of_an_exponential():
     t = np.linspace(0.0, 2.0, 20001)
     y = -0.8 * np.exp(rate * t)
     assert decay_time(t, y, 0.05) == pytest.approx(math.log(0.05) / rate, abs=2e-4)
-    assert decay_time(t, np.ones_like(t), 0.05) is None
+    assert decay_time(t, np.ones_like(t), 0.05) == math.inf  # never: inf, as settling_time
     for bad in (0.0, 1.0, -0.1):
         with pytest.raises(ValueError, match="^fraction"):
             decay_time(t, y, bad)
@@ -947,18 +948,18 @@ def test_detection_delay_finds_the_first_crossing_of_an_event_and_refuses_an_una
         window = [k for k in range(len(t)) if start - 1e-9 <= t[k] < stop]
         above = [bool((np.abs(r[k]) > threshold).any()) for k in window]
         if not window or above[0] or not any(above):
-            return None
+            return math.inf
         return t[window[above.index(True)]] - start
 
     assert detection_delay(t, r, threshold, 0.4) == pytest.approx(0.001) == brute(0.4)
     ramp = detection_delay(t, r, threshold, 0.7)
     assert ramp == pytest.approx(brute(0.7)) and 0.05 < ramp < 0.12  # 0.3 of the ramp's 1.0
-    assert detection_delay(t, r, threshold, 0.7, stop=0.75) is None  # missed before stop
-    assert detection_delay(t, r, threshold, 0.42) is None  # still above: not re-armed
+    assert detection_delay(t, r, threshold, 0.7, stop=0.75) == math.inf  # missed before stop
+    assert detection_delay(t, r, threshold, 0.42) == math.inf  # still above: not re-armed
     assert detection_delay(t, r, threshold, 0.39) == pytest.approx(0.011)
     # a start a rounding error after a sample time counts that sample (below, so armed)
     assert detection_delay(t, r, threshold, t[400] + 1e-12) == pytest.approx(0.001)
-    assert detection_delay(t, r, threshold, 5.0) is None  # after the record
+    assert detection_delay(t, r, threshold, 5.0) == math.inf  # after the record
     for start in (0.1, 0.35, 0.55, 0.69):
         assert detection_delay(t, r, threshold, start) == pytest.approx(brute(start)), start
     with pytest.raises(ValueError, match="^stop"):

@@ -227,4 +227,4 @@ def test_without_a_command_the_demo_and_a_pointer_to_the_commands_are_printed(ca
     assert main([]) == 0
     out = capsys.readouterr().out
     assert "M(q) [kg m^2]" in out
-    assert "Commands: list, run, make-exercises, check, autograder, demo" in out
+    assert "Commands: list, run, make-exercises, check, autograder, site, demo" in out

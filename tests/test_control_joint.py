@@ -281,7 +281,8 @@ class _JumpyArm(Arm):
 
 
 def test_non_convergence_is_reported_with_a_hint():
-    with pytest.raises(RuntimeError, match="no equilibrium .* Try another initial guess"):
+    with pytest.raises(ValueError, match="no equilibrium .* check Kp, q_d and q0, e.g. try "
+                                         "another initial guess"):
         pd_equilibrium(_JumpyArm(), 1.0, [0.1, 0.1, 0.1])
 
 

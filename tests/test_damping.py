@@ -262,7 +262,7 @@ GOOD = np.diag([2.0, 1.0, 0.5])
     (GOOD, np.diag([1.0, -2.0, 1.0]), 0.7, "K must be positive definite"),
     (GOOD, np.zeros((3, 3)), 0.7, "K must be positive definite"),
     (GOOD, GOOD, -0.1, "zeta must be finite and non-negative"),
-    (GOOD, GOOD, np.nan, "zeta must be finite and non-negative"),
+    (GOOD, GOOD, np.nan, "zeta must be finite"),
     (GOOD, GOOD, [0.7, 0.7], "zeta must be a number or 3 numbers"),
     (GOOD, GOOD, "high", "zeta must be a number or 3 numbers"),
 ])

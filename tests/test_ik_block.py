@@ -278,10 +278,17 @@ def test_bad_arguments(kwargs, name):
         IKController(args.pop("x_d"), args.pop("Kp"), args.pop("Kd"), **args)
 
 
-def test_bad_ik_option_values_are_the_solvers_business():
-    block = IKController(TARGET, KP, KD, max_iter=0)
-    with pytest.raises(ValueError, match="max_iter"):
-        drive(block, [RobotState(Arm(), Q_START, np.zeros(3), 0.0)])
+@pytest.mark.parametrize(("options", "message"), [
+    ({"max_iter": 0}, "max_iter must be an integer >= 1"),
+    ({"tol": -1e-9}, "tol must be positive"),
+    ({"gain": "fast"}, "gain must be a positive number"),
+    ({"weights": [1.0, 0.0, 1.0]}, "weights must be positive"),
+])
+def test_bad_ik_option_values_are_refused_when_the_block_is_built(options, message):
+    with pytest.raises(ValueError, match=message):  # not at the first sample of a run
+        IKController(TARGET, KP, KD, **options)
+    block = IKController(TARGET, KP, KD, method="gradient", gain=None)  # gradient's default
+    assert block.solver.ik_options == {"gain": None}
 
 
 def test_trajectory_returning_nan_is_rejected():

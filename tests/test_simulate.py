@@ -114,7 +114,7 @@ def test_divergent_run_is_reported_not_hidden():
     assert r.t[-1] < 2.0
     assert np.isfinite(r.q).all() and np.isfinite(r.tau).all()
     # an unstable continuous loop (negative stiffness) is caught as well
-    r = simulate(arm, JointPD(-200, 0, [0, 0, 0]), Q_I, t_final=5.0)
+    r = simulate(arm, lambda t, s: 200.0 * s.q, Q_I, t_final=5.0)
     assert not r.success and "max_speed" in r.message and r.status is SimStatus.DIVERGED
     # a completed run says so in its status, and success follows the status
     r = simulate(arm, gravity_compensation, Q_I, t_final=0.1)

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg
 from scipy.spatial.transform import Rotation
 
-from .angles import wrap_angle
+from .angles import _wrap
 from .state import RobotState
 from .taskspace import POSITION
 from .taskspace import manipulability as _manipulability
@@ -52,6 +52,7 @@ from .validation import (
     positive,
     series,
     symmetric_matrix,
+    time_limit,
     time_samples,
     torque,
     unit_interval,
@@ -155,7 +156,7 @@ def linearize(model, controller, q_eq, dq_eq=None, t: float = 0.0, *,
     t : float
         Time in s at which the controller is evaluated.
     step : float
-        Relative finite-difference step, positive.
+        Relative finite-difference step, in [machine epsilon, 1).
     check_equilibrium : bool
         Warn if :math:`x_0` is not an equilibrium (see Warns).
 
@@ -200,11 +201,14 @@ def linearize(model, controller, q_eq, dq_eq=None, t: float = 0.0, *,
     dq_eq = np.zeros(3) if dq_eq is None else joint_vector("dq_eq", dq_eq)
     t = finite_number("t", t, "s")
     step = positive("step", step)
+    if not np.finfo(float).eps <= step < 1.0:
+        raise ValueError(f"step must be a relative step in [{np.finfo(float).eps:.3g}, 1): a "
+                         f"smaller one does not change the state, got {step:g}")
     check_flag("check_equilibrium", check_equilibrium)
 
     def f(x):
         q, dq = x[:3], x[3:]
-        tau = torque("controller", controller(t, RobotState(arm, q, dq, t)))
+        tau = torque("controller", controller(t, RobotState._trusted(arm, q, dq, t)))
         return np.concatenate((dq, arm.forward_dynamics(q, dq, tau)))
 
     x0 = np.concatenate((q_eq, dq_eq))
@@ -241,7 +245,7 @@ def state_matrix(M, D, K) -> np.ndarray:
     Parameters
     ----------
     M : array_like, shape (n, n)
-        Symmetric, invertible inertia (kg m^2 for joints).
+        Symmetric positive definite inertia (kg m^2 for joints).
     D : float or array_like, shape (n,) or (n, n)
         Damping (N m s/rad); a number or ``n`` numbers mean a diagonal matrix.
     K : float or array_like, shape (n,) or (n, n)
@@ -252,13 +256,11 @@ def state_matrix(M, D, K) -> np.ndarray:
     A : ndarray, shape (2n, 2n)
         For the state :math:`[x, \dot x]`.
     """
-    M = symmetric_matrix("M", M)
+    M = _square("M", M)
     n = len(M)
-    D, K = gain_matrix("D", D, n), gain_matrix("K", K, n)
-    try:
-        lower = [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]
-    except np.linalg.LinAlgError:
-        raise ValueError("M must be invertible (an inertia matrix)") from None
+    M = gain_matrix("M", M, n, definite="positive")
+    D, K = gain_matrix("D", D, n, like="M"), gain_matrix("K", K, n, like="M")
+    lower = [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]
     return np.block([[np.zeros((n, n)), np.eye(n)], lower])
 
 
@@ -299,7 +301,7 @@ def normal_modes(M, K) -> tuple[np.ndarray, np.ndarray]:
         positive semi-definite of the same size.
     """
     M = symmetric_matrix("M", M)
-    K = symmetric_matrix("K", K, len(M))
+    K = symmetric_matrix("K", K, len(M), like="M")
     try:
         lam, V = scipy.linalg.eigh(K, M)
     except np.linalg.LinAlgError:
@@ -396,7 +398,7 @@ def modes(A, zero_tol: float = 0.0) -> Modes:
     A : array_like, shape (2n, 2n)
         Finite state matrix for the state :math:`[x, \dot x]`.
     zero_tol : float, optional
-        Relative size below which an eigenvalue counts as zero (default 0: none).
+        Relative size below which an eigenvalue counts as zero (default 0: none), in [0, 1).
 
     Returns
     -------
@@ -414,7 +416,7 @@ def modes(A, zero_tol: float = 0.0) -> Modes:
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] % 2 or A.shape[0] == 0:
         raise ValueError(f"A must be a square matrix of even size 2n (the state [x, dx]), "
                          f"got shape {A.shape}")
-    zero_tol = non_negative("zero_tol", zero_tol)
+    zero_tol = _relative_tolerance(zero_tol)
     n = A.shape[0] // 2
     s, vectors = np.linalg.eig(A)
     magnitude = np.abs(s)
@@ -462,7 +464,14 @@ def overshoot(t, y, y_final) -> float | np.ndarray:
     Returns
     -------
     float or ndarray, shape (k,)
-        Overshoot per response, dimensionless.
+        Overshoot per response, dimensionless, finite (never NaN).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, for times that are not strictly increasing, shapes
+        that do not match, non-finite values, or no step (``y_final`` equal to
+        ``y[0]``, or a step below the rounding error of ``y``).
     """
     _, y, y_final, step = _step_response(t, y, y_final)
     beyond = (y - y_final) * np.sign(step) / np.abs(step)
@@ -500,7 +509,8 @@ def settling_time(t, y, y_final, band: float = 0.02) -> float | np.ndarray:
     Returns
     -------
     float or ndarray, shape (k,)
-        Settling time(s) in s (``inf`` if not settled).
+        Settling time(s) in s; ``inf`` ("never") if the response has not
+        settled by the end of the record. Never NaN.
     """
     band = finite_number("band", band)
     if not 0.0 < band < 1.0:
@@ -542,7 +552,8 @@ def rise_time(t, y, y_final, low: float = 0.1, high: float = 0.9) -> float | np.
     Returns
     -------
     float or ndarray, shape (k,)
-        Rise time(s) in s (``inf`` if ``high`` is not reached).
+        Rise time(s) in s; ``inf`` ("never") if ``high`` is not reached within
+        the record. Never NaN.
     """
     low, high = finite_number("low", low), finite_number("high", high)
     if not 0.0 <= low < high <= 1.0:
@@ -583,6 +594,9 @@ def step_info(t, y, y_final) -> StepInfo:
     Returns
     -------
     StepInfo
+        ``rise_time`` and ``settling_time`` in s, ``inf`` for "never" (not
+        reached, not settled within the record), and ``overshoot``; never NaN.
+        Errors as for :func:`overshoot`.
     """
     return StepInfo(rise_time(t, y, y_final), settling_time(t, y, y_final),
                     overshoot(t, y, y_final))
@@ -726,7 +740,7 @@ def tcp_disturbance(arm, q, tau) -> tuple[np.ndarray, np.ndarray]:
     return np.linalg.norm(acceleration, axis=1), np.linalg.norm(force, axis=1)
 
 
-def decay_time(t, y, fraction: float) -> float | None:
+def decay_time(t, y, fraction: float) -> float:
     r"""First sample time at which :math:`|y|` falls below ``fraction`` of :math:`|y_0|`.
 
     .. math:: t_d = \min\{t_k : |y_k| < \text{fraction}\cdot|y_0|\}
@@ -745,8 +759,9 @@ def decay_time(t, y, fraction: float) -> float | None:
 
     Returns
     -------
-    float or None
-        :math:`t_d` in s, or None if :math:`|y|` never falls below the level.
+    float
+        :math:`t_d` in s; ``inf`` ("never", as :func:`settling_time`) if :math:`|y|`
+        does not fall below the level within the record. Never NaN.
     """
     t = time_samples("t", t)
     y = finite_array("y", y, what="an array of real numbers")
@@ -759,7 +774,7 @@ def decay_time(t, y, fraction: float) -> float | None:
     if y[0] == 0.0:
         raise ValueError("y[0] must not be zero: the level is a fraction of |y[0]|")
     below = np.flatnonzero(np.abs(y) < fraction * abs(y[0]))
-    return float(t[below[0]]) if below.size else None
+    return float(t[below[0]]) if below.size else math.inf
 
 
 def eigenvalue_along(A, direction, zero_tol: float = 1e-6) -> float:
@@ -780,7 +795,7 @@ def eigenvalue_along(A, direction, zero_tol: float = 1e-6) -> float:
     direction : array_like, shape (n,)
         Unit vector of the mode shape looked for (e.g. :func:`self_motion_direction`).
     zero_tol : float, default 1e-6
-        Relative size below which an eigenvalue counts as zero.
+        Relative size below which an eigenvalue counts as zero, in [0, 1).
 
     Returns
     -------
@@ -790,7 +805,7 @@ def eigenvalue_along(A, direction, zero_tol: float = 1e-6) -> float:
     A = _state_matrix_argument(A)
     n = A.shape[0] // 2
     direction = vector("direction", direction, n)
-    zero_tol = non_negative("zero_tol", zero_tol)
+    zero_tol = _relative_tolerance(zero_tol)
     w, V = np.linalg.eig(A)
     size = np.linalg.norm(V[:n], axis=0)
     candidate = (np.abs(w) > zero_tol * np.abs(w).max()) & (size > 0.0)  # as documented
@@ -816,7 +831,7 @@ def eigenvalue_shift(A, A_ref, zero_tol: float = 1e-6) -> float:
         Square state matrices of the same size (e.g. from :func:`linearize`).
     zero_tol : float, default 1e-6
         Eigenvalues of ``A_ref`` with :math:`|s| \le` ``zero_tol`` :math:`\max|s|`
-        are left out (they have no relative distance).
+        are left out (they have no relative distance); in [0, 1).
 
     Returns
     -------
@@ -827,7 +842,7 @@ def eigenvalue_shift(A, A_ref, zero_tol: float = 1e-6) -> float:
     if A.shape != A_ref.shape:
         raise ValueError(f"A and A_ref must have the same shape, got {A.shape} and "
                          f"{A_ref.shape}")
-    zero_tol = non_negative("zero_tol", zero_tol)
+    zero_tol = _relative_tolerance(zero_tol)
     w, w_ref = np.linalg.eigvals(A), np.linalg.eigvals(A_ref)
     w_ref = w_ref[np.abs(w_ref) > zero_tol * np.abs(w_ref).max()]
     if w_ref.size == 0:
@@ -1204,7 +1219,7 @@ def branch_changes(q) -> int:
         samples that are on a branch.
     """
     q = series("q", q, 3)
-    q2 = wrap_angle(q[:, 1])
+    q2 = _wrap(q[:, 1])
     on_branch = (np.abs(q2) > _BRANCH_TOL) & (np.pi - np.abs(q2) > _BRANCH_TOL)
     sign = np.sign(q2[on_branch])
     return int(np.count_nonzero(sign[1:] != sign[:-1]))
@@ -1233,7 +1248,7 @@ def samples_above(r, threshold) -> int:
     return int(np.count_nonzero((np.abs(r) > level).any(axis=1)))
 
 
-def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> float | None:
+def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> float:
     r"""Delay in s from an event's start to the first sample above the threshold.
 
     .. math:: \Delta = t_k - t_s, \qquad
@@ -1241,10 +1256,10 @@ def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> fl
 
     The search starts at the first sample at or after ``start``
     (:math:`t_s`, to 1 ns) and ends before ``stop`` (for one event of
-    several: the start of the next). It returns ``None`` if no sample in that
-    window is above the threshold (the event is missed), and also if the first
-    sample is already above it: a detector that has not fallen back below its
-    threshold since the previous event cannot tell this one apart.
+    several: the start of the next). It returns ``inf`` ("never") if no sample in
+    that window is above the threshold (the event is missed), and also if the
+    first sample is already above it: a detector that has not fallen back below
+    its threshold since the previous event cannot tell this one apart.
 
     Parameters
     ----------
@@ -1261,8 +1276,9 @@ def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> fl
 
     Returns
     -------
-    float or None
-        :math:`\Delta` in s.
+    float
+        :math:`\Delta` in s; ``inf`` if the event is not detected (see above).
+        Never NaN.
     """
     t = time_samples("t", t)
     r = series("r", r, 3, len(t))
@@ -1271,10 +1287,10 @@ def detection_delay(t, r, threshold, start: float, stop: float = math.inf) -> fl
     stop = _time_after("stop", stop, "start", start)
     window = np.flatnonzero((t >= start - _TIME_TOL) & (t < stop))
     if not window.size:
-        return None
+        return math.inf
     above = (np.abs(r[window]) > level).any(axis=1)
     if above[0] or not above.any():
-        return None
+        return math.inf
     return float(t[window[int(np.argmax(above))]] - start)
 
 
@@ -1288,10 +1304,19 @@ def _square(name: str, value) -> np.ndarray:
     return a
 
 
+def _relative_tolerance(value) -> float:
+    """``zero_tol`` as a fraction in [0, 1): relative to the largest eigenvalue, 1 or more
+    would count every eigenvalue as zero."""
+    tol = non_negative("zero_tol", value)
+    if tol >= 1.0:
+        raise ValueError(f"zero_tol must be below 1 (a fraction of the largest |s|), got {tol:g}")
+    return tol
+
+
 def _time_after(name: str, value, start_name: str, start: float) -> float:
     """``value`` as a time in s after ``start`` (or inf); bools, NaN and other types refused."""
-    end = float(value) if isinstance(value, (int, float, np.number)) else math.nan
-    if isinstance(value, bool) or not end > start:  # NaN fails too
+    end = time_limit(name, value)
+    if not end > start:
         raise ValueError(f"{name} must be a time in s after {start_name} = {start}, or inf; "
                          f"got {value!r}")
     return end
@@ -1336,10 +1361,16 @@ def _step_response(t, y, y_final):
     columns = () if y.ndim == 1 else (y.shape[1],)
     if y_final.shape not in ((), columns):
         raise ValueError(f"y_final must be a number{' or shape ' + str(columns) if columns else ''}"
-                         f", got shape {y_final.shape}")
+                         f" (one value per column of y), got shape {y_final.shape}")
     step = np.broadcast_to(y_final - y[0], y[0].shape)
     if (step == 0.0).any():
         raise ValueError("y_final equals the first sample y[0]: there is no step to measure")
+    # in units of the step, the response must stay representable (no overflow to inf or NaN)
+    excursion = np.abs(y - y_final).max(axis=0)
+    if (np.abs(step) <= np.finfo(float).eps * excursion).any():
+        raise ValueError("y_final - y[0], the step, is below the rounding error of y "
+                         f"(|y - y_final| reaches {float(np.max(excursion)):.3g}): there is no "
+                         "step to measure against that response")
     return t, y, y_final, step
 
 

@@ -38,10 +38,13 @@ from .validation import (
     check_arm,
     check_callable,
     finite_array,
-    finite_number,
     link,
     non_negative,
     per_joint,
+    series,
+    signal_of,
+    time_limit,
+    time_samples,
 )
 
 __all__ = ["Detection", "CollisionDetector", "contact_pose", "detect", "detection_of",
@@ -106,21 +109,22 @@ def detect(t, r, threshold, start: float = -np.inf, settle: float = 0.0) -> Dete
     threshold : float or array_like, shape (3,)
         In N m.
     start : float
-        Ignore samples before this time in s.
+        Ignore samples before this time in s (``-inf``, the default: none ignored).
     settle : float
-        Time in s after the detection during which the isolation is updated.
+        Time in s after the detection during which the isolation is updated, ``>= 0``.
     """
-    t = finite_array("t", t, what="times in s")
-    r = finite_array("r", r, last=3, what="residual torques in N m")
-    if t.ndim != 1 or r.shape != (t.size, 3):
-        raise ValueError(f"t must have shape (N,) and r shape (N, 3), got {t.shape} and "
-                         f"{r.shape}")
+    t = time_samples("t", t)
+    r = series("r", r, 3, len(t))
     level = thresholds(threshold)
+    start = time_limit("start", start)
+    if start == np.inf:
+        raise ValueError("start must be a time in s, or -inf for no start: with inf no sample "
+                         "would count")
+    settle = non_negative("settle", settle, "s")
     hits = np.flatnonzero((t >= start) & (np.abs(r) > level).any(axis=1))
     if not hits.size:
         return Detection(False, None, None, None)
     k = int(hits[0])
-    settle = finite_number("settle", settle, "s")
     window = (t >= t[k]) & (t <= t[k] + settle)
     links = [isolate(row, level) for row in r[window]]
     return Detection(True, float(t[k]), k, max(i for i in links if i is not None))
@@ -147,7 +151,7 @@ def identify_force(arm, q, r, link_index: int | None = None, distance: float | N
     link_index : {0, 1, 2}, optional
         The link hit; with ``distance``. Omit both for a contact at the TCP.
     distance : float, optional
-        In m from that link's joint.
+        In m from that link's joint, ``>= 0``.
     """
     arm = check_arm(arm)
     q = finite_array("q", q, last=3, what="joint angles in rad")
@@ -159,8 +163,8 @@ def identify_force(arm, q, r, link_index: int | None = None, distance: float | N
     if link_index is None:
         J_c = arm.jacobian(q)[:2]
     else:
-        J_c = arm.link_point_jacobian(q, link(link_index, link_index),
-                                      finite_number("distance", distance, "m"))
+        J_c = arm.link_point_jacobian(q, link("link_index", link_index),
+                                      non_negative("distance", distance, "m"))
     return np.linalg.lstsq(J_c.T, r, rcond=None)[0]
 
 
@@ -260,10 +264,10 @@ def detection_of(result, name: str = "detection") -> Detection:
         ``time`` and ``index`` of the detection sample and the settled link, or
         ``Detection(False, None, None, None)``.
     """
-    signal = getattr(result, "signals", {}).get(name)
-    if signal is None:
-        raise ValueError(f"the result has no block {name!r}; its blocks are "
-                         f"{sorted(getattr(result, 'signals', {}))}")
+    signal = signal_of(result, name)
+    if signal.size and (signal.ndim != 2 or signal.shape[1] != 6):
+        raise ValueError(f"name must be the name of a collision detector (6 outputs per "
+                         f"sample), but block {name!r} logged shape {signal.shape}")
     if signal.size == 0 or signal[-1, 0] < 0.5:
         return Detection(False, None, None, None)
     time = float(signal[-1, 2])

@@ -94,10 +94,12 @@ def _as_function(name: str, value, size: tuple[int, ...]) -> Callable[[float], n
     """A function of time from a constant or a callable, checked for shape ``size``."""
     if callable(value):
         return value
-    constant = np.asarray(value, dtype=float)
-    if constant.shape not in size or not np.isfinite(constant).all():
+    lengths = " or ".join(str(s[0]) for s in size)
+    constant = validation.finite_array(name, value, what=f"a function of t or {lengths} "
+                                                         "real numbers")
+    if constant.shape not in size:
         raise ValueError(f"{name} must be a function of t or finite values of length "
-                         f"{' or '.join(str(s[0]) for s in size)}, got {constant.tolist()}")
+                         f"{lengths}, got shape {constant.shape}")
     return lambda t: constant
 
 
@@ -153,14 +155,14 @@ class LinkForce(_Disturbance):
     link : {0, 1, 2}
         The link that is hit (0 is next to the base).
     distance : float
-        Where, in m from that link's joint.
+        Where, in m from that link's joint (``>= 0``).
     force : callable ``t -> (2,)`` or array_like, shape (2,)
         ``[F_x, F_y]`` in N, in the base frame.
     """
 
     def __init__(self, link: int, distance: float, force) -> None:
         self.link = validation.link("link", link)
-        self.distance = validation.finite_number("distance", distance, "m")
+        self.distance = validation.non_negative("distance", distance, "m")
         self._function = _as_function("force", force, ((2,),))
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:

@@ -105,13 +105,14 @@ True
 from __future__ import annotations
 
 import enum
+import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from .angles import wrap_angle
+from .angles import _wrap
 from .arm import Arm
 from .orientation import _planar_pose_error, planar_pose_error
 from .validation import check_arm, count, finite_array, positive, vector
@@ -390,6 +391,9 @@ def gradient(arm: Arm, x_d, q0, *, gain: float | None = None, tol: float = 1e-10
 
     def slow(q: np.ndarray, e: np.ndarray, norm: float) -> str:
         rate = _linear_rate(arm, q, w, gain)
+        if not 0.0 < rate < 1.0:  # 1: a direction the step does not reduce (a tiny weight)
+            return (f" The linear rate at the best iterate is {rate:.4g} per step: the error "
+                    "does not shrink along every direction there (check weights and gain).")
         more = math.ceil(math.log(tol / norm) / math.log(rate))
         return (f" The linear rate at the best iterate is {rate:.4g} per step, so about "
                 f"{more} more iterations are needed.")
@@ -502,7 +506,7 @@ def solutions(arm: Arm, x_d) -> list[np.ndarray]:
     for sin_q2 in (-math.sqrt(1.0 - cos_q2 * cos_q2), math.sqrt(1.0 - cos_q2 * cos_q2)):
         q2 = math.atan2(sin_q2, cos_q2)
         q1 = math.atan2(wy, wx) - math.atan2(l2 * sin_q2, l1 + l2 * cos_q2)
-        out.append(wrap_angle(np.array([q1, q2, x_d[2] - q1 - q2])))
+        out.append(_wrap(np.array([q1, q2, x_d[2] - q1 - q2])))
     return out
 
 
@@ -614,7 +618,7 @@ def elbow_configuration(q) -> str:
     q : array_like, shape (3,)
         Joint angles in rad.
     """
-    q2 = float(wrap_angle(vector("q", q, 3, "joint angles in rad")[1]))
+    q2 = float(_wrap(vector("q", q, 3, "joint angles in rad")[1]))
     if abs(q2) <= 1e-9:
         return "stretched"
     if math.pi - abs(q2) <= 1e-9:
@@ -641,7 +645,7 @@ def nearest_equivalent(q, reference) -> np.ndarray:
     """
     q = finite_array("q", q, last=3, what="joint angles in rad")
     reference = finite_array("reference", reference, last=3, what="joint angles in rad")
-    return reference + wrap_angle(q - reference)
+    return reference + _wrap(q - reference)
 
 
 def solution_on_branch(arm: Arm, x_d, reference) -> np.ndarray:
@@ -678,7 +682,7 @@ def solution_on_branch(arm: Arm, x_d, reference) -> np.ndarray:
         raise ValueError(f"x_d = {np.asarray(x_d).tolist()} is out of reach: no configuration "
                          "puts the TCP there")
     up, down = found
-    return nearest_equivalent(up if wrap_angle(reference[1]) < 0.0 else down, reference)
+    return nearest_equivalent(up if _wrap(reference[1]) < 0.0 else down, reference)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -702,7 +706,7 @@ def _iterate(method: str, arm: Arm, x_d, q0, tol, max_iter, weights, step: Step,
     """The loop shared by the solvers: error, stopping test, step, diagnosis."""
     check_arm(arm)
     x_d = vector("x_d", x_d, 3, "pose coordinates [x, y, phi] in m, m, rad")
-    q = wrap_angle(vector("q0", q0, 3, "joint angles in rad"))
+    q = _wrap(vector("q0", q0, 3, "joint angles in rad"))
     tol = positive("tol", tol)
     max_iter = count("max_iter", max_iter)
     w = _weights(weights)
@@ -737,7 +741,7 @@ def _iterate(method: str, arm: Arm, x_d, q0, tol, max_iter, weights, step: Step,
                 f"diverged: the step at iteration {k} is not finite; "
                 f"{hints.unstable(best_q) or hints.wander}")
             break
-        q_next = wrap_angle(q + dq)
+        q_next = _wrap(q + dq)
         if np.array_equal(q_next, q):
             status, reason = IKStatus.STALLED, (
                 f"stalled at iteration {k}: the step no longer changes q although the "
@@ -856,3 +860,20 @@ def _weights(weights: object) -> np.ndarray:
     if not (w > 0.0).all():
         raise ValueError(f"weights must be positive, got {w.tolist()}")
     return w
+
+
+def _check_options(solver: Callable, options: dict) -> None:
+    """Check the options for ``solver`` once (as it would), e.g. when a block is built.
+
+    ``None`` passes where it is the solver's default (``gain`` of :func:`gradient`).
+    """
+    defaults = {n: p.default for n, p in inspect.signature(solver).parameters.items()}
+    for name, value in options.items():
+        if value is None and defaults.get(name, 0) is None:
+            continue
+        if name == "max_iter":
+            count(name, value)
+        elif name == "weights":
+            _weights(value)
+        else:  # gain, tol, damping, max_condition
+            positive(name, value)

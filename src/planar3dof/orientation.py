@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .angles import wrap_angle
-from .validation import finite_array
+from .angles import _wrap
+from .validation import finite_array, label
 
 __all__ = [
     "rotation_z",
@@ -384,7 +384,7 @@ def check_rotation_matrix(R, name: str = "R") -> np.ndarray:
         Naming ``name``, for another shape, a non-finite entry, a non-orthonormal
         matrix or a reflection.
     """
-    R = finite_array(name, R, what="a rotation matrix")
+    R = finite_array(label("name", name), R, what="a rotation matrix")
     if R.shape[-2:] != (3, 3):
         raise ValueError(f"{name} must be a rotation matrix of shape (3, 3) or (..., 3, 3), "
                          f"got shape {R.shape}")
@@ -418,7 +418,8 @@ def check_quaternion(q, name: str = "q") -> np.ndarray:
     ValueError
         Naming ``name``, for another shape, a non-finite entry or a norm off 1.
     """
-    q = finite_array(name, q, last=4, what="a unit quaternion [eta, eps1, eps2, eps3]")
+    q = finite_array(label("name", name), q, last=4,
+                     what="a unit quaternion [eta, eps1, eps2, eps3]")
     norm = np.linalg.norm(q, axis=-1, keepdims=True)
     off = float(np.abs(norm - 1.0).max(initial=0.0))
     if off > UNIT_TOL:
@@ -433,7 +434,7 @@ def check_quaternion(q, name: str = "q") -> np.ndarray:
 def _planar_pose_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
     """``planar_pose_error`` on checked float arrays (the IK's inner loop calls it)."""
     e = x_d - x
-    e[..., 2] = wrap_angle(e[..., 2])
+    e[..., 2] = _wrap(e[..., 2])
     return e
 
 

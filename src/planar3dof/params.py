@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import NamedTuple
 
+from .validation import non_negative, vector
+
 __all__ = ["ArmParams"]
 
 Triple = tuple[float, float, float]
@@ -55,10 +57,11 @@ class ArmParams:
     Raises
     ------
     ValueError
-        Naming the field, for a wrong number of values, a non-finite value, a
-        non-positive length or mass, a negative centre-of-mass distance, an
-        inertia below ``m lc^2``, a negative ``g0`` or friction, or an ``e_g``
-        that is not a unit vector.
+        Naming the field, for a wrong number of values, a value that is not a
+        real number (text, complex, None), a non-finite value or one beyond
+        :data:`~planar3dof.validation.MAGNITUDE_LIMIT`, a non-positive length or
+        mass, a negative centre-of-mass distance, an inertia below ``m lc^2``, a
+        negative ``g0`` or friction, or an ``e_g`` that is not a unit vector.
 
     Examples
     --------
@@ -85,10 +88,7 @@ class ArmParams:
             inertia = _triple("I", self.I)
         e_g = _triple("e_g", self.e_g)
         friction = _triple("friction", self.friction)
-        try:
-            g0 = float(self.g0)
-        except (TypeError, ValueError):
-            raise ValueError(f"g0 must be a real number, got {self.g0!r}") from None
+        g0 = non_negative("g0", self.g0, "m/s^2")
 
         for name, values in (("l", l), ("m", m)):
             if min(values) <= 0.0:
@@ -101,8 +101,6 @@ class ArmParams:
                     f"I[{i}] = {Ii} is below m[{i}]*lc[{i}]**2 = {mi * lci * lci}: I is taken "
                     "about the joint axis, so it must include the parallel-axis term"
                 )
-        if not math.isfinite(g0) or g0 < 0.0:
-            raise ValueError(f"g0 must be finite and non-negative, got {g0}")
         if abs(math.hypot(*e_g) - 1.0) > 1e-9:
             raise ValueError(f"e_g must be a unit vector, got {e_g} (norm {math.hypot(*e_g)})")
         if min(friction) < 0.0:
@@ -140,13 +138,5 @@ class ArmParams:
 
 
 def _triple(name: str, value: object) -> Triple:
-    """Return ``value`` as three finite floats or raise ``ValueError`` naming ``name``."""
-    try:
-        values = tuple(float(v) for v in value)  # type: ignore[attr-defined]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be three real numbers, got {value!r}") from None
-    if len(values) != 3:
-        raise ValueError(f"{name} must have exactly 3 values, got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{name} must be finite, got {values}")
-    return values  # type: ignore[return-value]
+    """``value`` as three finite real floats (:func:`~planar3dof.validation.vector`)."""
+    return tuple(vector(name, value, 3).tolist())  # type: ignore[return-value]

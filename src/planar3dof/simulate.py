@@ -31,11 +31,20 @@ Who sees what: the controller and the blocks see states built on the online
 ``model`` (the plant unless another is given), measured with noise in
 sampled-data mode; the disturbance, the integration and the logged energies
 use the plant and the true state.
+
+What a run costs: before it starts, :func:`simulate` estimates the size of the
+arrays it would log (samples x values x 8 bytes) and refuses a run past
+:data:`MAX_LOG_BYTES` (250 MB) with a ``ValueError`` that gives the size and the
+ways out; ``progress=True`` shows how far a long run got on stderr (see
+:func:`simulate`), as ``planar3dof run`` does for a single task on a terminal.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import sys
+import time
 from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
@@ -49,11 +58,39 @@ from .errors import SimulationFailed, SingularityError
 from .result import SimStatus, SimulationResult
 from .state import RobotState
 from .stepper import StepFailure, dp45_interval
-from .validation import check_arm, check_callable, check_flag, joint_vector, positive, torque
+from .validation import (
+    check_arm,
+    check_callable,
+    check_flag,
+    count,
+    finite_array,
+    joint_vector,
+    positive,
+    time_samples,
+    torque,
+)
 
 __all__ = ["simulate", "simulate_cases", "SimulationResult", "SimStatus"]
 
 LOG_RATE = 100.0  # Hz: default output grid of continuous simulations
+
+#: Largest estimated size, in bytes, of the arrays a run logs that :func:`simulate` (and
+#: :func:`simulate_cases`, summed over its cases) starts; a longer run is refused before it
+#: starts. 250 MB: while a run goes, the loop keeps its samples as Python objects, which
+#: measured about six times the final arrays (1.6 to 1.8 kB a sample against 288 bytes,
+#: continuous and sampled-data mode), so the limit stands for about 1.5 GB of memory at the
+#: peak, what a laptop with 8 GB can spare. It allows about 870 000 samples of a
+#: two-part controller: 2.4 hours of simulated time at the default 100 Hz log of continuous
+#: mode, 14 minutes at a sample rate of 1 kHz; the course's longest run logs about 10 000.
+#: A run with the memory for more passes ``max_log_bytes=`` to :func:`simulate`.
+MAX_LOG_BYTES = 250e6
+#: Environment variable read when ``simulate(progress=None)``: ``1`` shows the progress line
+#: (as ``progress=True``), anything else or unset shows none. ``planar3dof run`` sets it.
+PROGRESS_ENV = "PLANAR3DOF_PROGRESS"
+PROGRESS_DELAY = 2.0  # s of wall time after which progress=True shows its line
+PROGRESS_INTERVAL = 0.25  # s of wall time at least between two progress reports
+_PLAIN_INTERVAL = 10.0  # s between two progress lines on a stream that is not a terminal
+_CHECK_EVERY = 64  # samples, or right-hand side evaluations, between two looks at the clock
 
 # solve_ivp options simulate passes on, by method; anything else is refused with its name
 _STEP_OPTIONS = ("max_step", "first_step")
@@ -114,6 +151,8 @@ def simulate(
     rtol: float = 1e-7,
     atol: float = 1e-9,
     max_speed: float = 100.0,
+    progress: bool | Callable | None = None,
+    max_log_bytes: float | None = None,
     **solver_options,
 ) -> SimulationResult:
     """Simulate the arm under a controller from ``(q0, dq0)`` for ``t_final`` seconds.
@@ -173,6 +212,25 @@ def simulate(
         Relative and absolute tolerances, with ``solve_ivp``'s meaning.
     max_speed : float
         Joint speed in rad/s above which the run counts as diverged and stops.
+    progress : bool or callable ``(t, t_final)``, optional
+        ``True``: a one-line progress indicator on stderr (the simulated time
+        reached out of ``t_final``, the wall time so far and an estimate of the
+        time left), shown once the run has taken :data:`PROGRESS_DELAY` (2 s) of
+        wall time, so that short runs stay silent; on a terminal the line is
+        rewritten in place at most every :data:`PROGRESS_INTERVAL` (0.25 s), on
+        another stream one line is written every 10 s; it ends with a line saying
+        how the run ended. A callable ``progress(t, t_final)`` is called instead,
+        with the simulated time reached in s (never decreasing), at most every
+        :data:`PROGRESS_INTERVAL` of wall time and once more when the run ends
+        (then ``t == t_final`` if it completed). ``False``: nothing. ``None``
+        (the default): nothing, unless the environment variable
+        :data:`PROGRESS_ENV` (``PLANAR3DOF_PROGRESS``) is ``1``, as ``planar3dof
+        run`` sets it for a single task on a terminal. The clock is read once
+        every 64 samples or right-hand side evaluations, and not at all without
+        progress.
+    max_log_bytes : float, optional
+        Largest estimated size in bytes of the logged arrays (see Raises) for
+        which the run starts; default :data:`MAX_LOG_BYTES` (250 MB).
     **solver_options
         ``solve_ivp`` options of the chosen method: ``max_step`` and
         ``first_step`` for all; ``jac`` and ``jac_sparsity`` for Radau and BDF;
@@ -191,6 +249,20 @@ def simulate(
         (between switch times) is first retried with steps no longer than the
         output spacing: a long trial step that the solver would have rejected
         may have left the valid region although the solution never does.
+
+    Raises
+    ------
+    ValueError
+        For a bad argument, naming it; and before starting a run whose logged
+        arrays would exceed :data:`MAX_LOG_BYTES` (250 MB): about
+        ``samples x (30 + 3 per controller part + 3 per block) x 8`` bytes (the
+        result's arrays, each block counted with three outputs), where
+        ``samples`` is ``t_final * 100 + 1`` in continuous mode without
+        ``t_eval``, ``len(t_eval)`` with it, and ``t_final * sample_rate + 1`` in
+        sampled-data mode (which logs every sample). The message gives the size
+        and the ways out: a shorter ``t_final``, fewer output times with
+        ``t_eval`` (continuous mode), a lower ``sample_rate`` (sampled-data mode),
+        or a larger ``max_log_bytes``.
     """
     check_arm(arm)
     model = arm if model is None else check_arm(model, "model")
@@ -201,7 +273,8 @@ def simulate(
     if unknown:
         raise ValueError(f"simulate() got unknown keyword argument(s) {unknown}; its options are "
                          "model, blocks, t_eval, tau_ext, sample_rate, noise_std, seed, method, "
-                         f"rtol, atol, max_speed and the solve_ivp options {list(_SOLVER_OPTIONS)}")
+                         "rtol, atol, max_speed, progress, max_log_bytes and the solve_ivp "
+                         f"options {list(_SOLVER_OPTIONS)}")
     method = method or ("LSODA" if sample_rate is None else "RK45")
     if method not in _METHOD_OPTIONS:
         raise ValueError(f"method must be one of {list(_METHOD_OPTIONS)}, got {method!r}")
@@ -216,6 +289,9 @@ def simulate(
     rtol = positive("rtol", rtol)
     atol = positive("atol", atol)
     blocks = _blocks(blocks, controller, sample_rate)
+    target = _progress_target(progress)
+    limit = _log_limit(max_log_bytes)
+    values = _logged_values(controller, blocks)
     switches = _switch_times(controller, tau_ext, t_final)
     run = _Run(arm, model, controller, tau_ext, blocks, max_speed, method,
                dict(rtol=rtol, atol=atol, **solver_options))
@@ -223,17 +299,26 @@ def simulate(
     if sample_rate is None:
         if noise_std is not None:
             raise ValueError("noise_std needs sample_rate: noise is drawn at the sample times")
-        return run.continuous(y0, t_final, _output_times(t_eval, t_final), switches)
+        t_out = None if t_eval is None else _output_times(t_eval, t_final)
+        samples = _continuous_samples(t_final) if t_out is None else t_out.size
+        _check_log_size("simulate()", samples, values, limit, sampled=False)
+        if t_out is None:
+            t_out = _output_times(t_eval, t_final)
+        return run.reported(target, t_final, run.continuous, y0, t_final, t_out, switches)
     sample_rate = positive("sample_rate", sample_rate, "Hz")
     if t_eval is not None:
         raise ValueError("t_eval is not used with sample_rate: the output is at the samples")
     sigma_q, sigma_dq = _noise(noise_std)
-    return run.sampled(y0, t_final, sample_rate, switches, sigma_q, sigma_dq,
-                       np.random.default_rng(seed))
+    _check_log_size("simulate()", _sampled_samples(t_final, sample_rate), values, limit,
+                    sampled=True)
+    return run.reported(target, t_final, run.sampled, y0, t_final, sample_rate, switches,
+                        sigma_q, sigma_dq,
+                        np.random.default_rng(count("seed", seed, minimum=0)))
 
 
 def simulate_cases(arm: Arm, controllers: Mapping, q0, dq0=None, t_final: float = 5.0, *,
-                   check: bool = True, **options) -> dict:
+                   check: bool = True, progress: bool | Callable | None = None,
+                   **options) -> dict:
     """Simulate several controllers from the same start, one :func:`simulate` run per case.
 
     For a study of gains or variants: every case starts at ``(q0, dq0)`` and runs
@@ -253,14 +338,27 @@ def simulate_cases(arm: Arm, controllers: Mapping, q0, dq0=None, t_final: float 
         naming the case and saying why, at the first run
         that does not succeed (``False``: return it as it ended, e.g. to report
         a run that stopped at a singularity).
+    progress : bool or callable ``(t, t_final)``, optional
+        As in :func:`simulate`, for the whole study: one line for all the cases
+        (``True``), or ``progress(t, t_final)`` called with the simulated time
+        summed over the cases so far, ``i * t_final + t`` during case ``i``
+        (counted from 0), out of ``len(controllers) * t_final``.
     **options
         Any other keyword argument of :func:`simulate` (``t_eval``, ``rtol``,
-        ``atol``, ``tau_ext``, ``sample_rate``, ...), the same for every case.
+        ``atol``, ``tau_ext``, ``sample_rate``, ``max_log_bytes``, ...), the same
+        for every case.
 
     Returns
     -------
     dict of case -> SimulationResult
         In the order of ``controllers``.
+
+    Raises
+    ------
+    ValueError
+        For a bad argument; and before the first run if the logged arrays of all
+        the cases together would exceed ``max_log_bytes`` (default
+        :data:`MAX_LOG_BYTES`, see :func:`simulate`).
 
     Examples
     --------
@@ -276,12 +374,41 @@ def simulate_cases(arm: Arm, controllers: Mapping, q0, dq0=None, t_final: float 
         raise ValueError(f"controllers must be a non-empty mapping case -> controller, got "
                          f"{controllers!r}")
     check = check_flag("check", check)
+    target = _progress_target(progress)
+    _check_cases_size(controllers, t_final, options)
+    line = _Line(f"simulate_cases ({len(controllers)} cases)") if target is True else None
     runs = {}
-    for case, controller in controllers.items():
-        runs[case] = simulate(arm, controller, q0, dq0, t_final, **options)
-        if check and not runs[case].success:
-            raise SimulationFailed(f"case {case!r}: {runs[case].message}", runs[case].status)
+    try:
+        for i, (case, controller) in enumerate(controllers.items()):
+            share = False if target is None else _Share(line or target, i, len(controllers))
+            runs[case] = simulate(arm, controller, q0, dq0, t_final, progress=share, **options)
+            if check and not runs[case].success:
+                raise SimulationFailed(f"case {case!r}: {runs[case].message}", runs[case].status)
+    except BaseException:
+        if line is not None:
+            line.finish("stopped")
+        raise
+    if line is not None:
+        done = sum(r.success for r in runs.values())
+        line.finish(f"{done} of {len(runs)} cases completed")
     return runs
+
+
+def _check_cases_size(controllers: Mapping, t_final, options: dict) -> None:
+    """Refuse a study whose logged arrays, summed over the cases, exceed the limit."""
+    t_final = positive("t_final", t_final, "s")
+    limit = _log_limit(options.get("max_log_bytes"))
+    rate, t_eval = options.get("sample_rate"), options.get("t_eval")
+    if rate is not None:
+        samples = _sampled_samples(t_final, positive("sample_rate", rate, "Hz"))
+    elif t_eval is not None:
+        samples = _output_times(t_eval, t_final).size
+    else:
+        samples = _continuous_samples(t_final)
+    values = sum(_logged_values(c, _blocks(options.get("blocks"), c, rate))
+                 for c in controllers.values())
+    _check_log_size("simulate_cases()", samples, values, limit, sampled=rate is not None,
+                    cases=len(controllers))
 
 
 class _Run:
@@ -298,6 +425,7 @@ class _Run:
         self.max_speed, self.method, self.options = max_speed, method, options
         self.nfev = 0
         self.slices: dict[str, slice] = {}  # continuous block states within y
+        self.report: _Progress | None = None  # where the run says how far it got
 
     # -- the plant ------------------------------------------------------------------
 
@@ -307,7 +435,7 @@ class _Run:
         Only for runs with a disturbance, which sees the true state on the plant.
         """
         if state is None:
-            state = RobotState(self.plant, np.array(y[:3]), np.array(y[3:6]), t)
+            state = RobotState._trusted(self.plant, np.array(y[:3]), np.array(y[3:6]), t)
         e = torque("tau_ext", self.tau_ext(t, state)).tolist()
         return self.plant.single_state_dynamics(*y[:6], tau[0] + e[0], tau[1] + e[1],
                                                 tau[2] + e[2])
@@ -326,7 +454,7 @@ class _Run:
         ``b`` belongs to the next segment, so the right-hand side stays smooth here.
         """
         if self.blocks:
-            return self._controlled_with_blocks(a, b)
+            return self._watched(self._controlled_with_blocks(a, b))
         t_hold = math.nextafter(b, a)
         model, controller, check = self.model, self.controller, self._check
         fd = self.plant.single_state_dynamics
@@ -341,7 +469,7 @@ class _Run:
                 check(t, yl)
             if t > t_hold:
                 t = t_hold
-            state = RobotState(model, y[:3], y[3:], t)
+            state = RobotState._trusted(model, y[:3], y[3:], t)
             try:
                 tau = controller(t, state)
             except SingularityError as err:
@@ -355,7 +483,45 @@ class _Run:
                 a = fd(*yl, *tau)
             return array((yl[3], yl[4], yl[5], a[0], a[1], a[2]))
 
-        return rhs
+        return self._watched(rhs)
+
+    def _watched(self, rhs):
+        """``rhs``, telling the run's progress its time every ``_CHECK_EVERY`` evaluations
+        (``rhs`` itself without progress: nothing is added to the evaluations then)."""
+        report = self.report
+        if report is None:
+            return rhs
+        count = 0
+
+        def watched(t, y):
+            nonlocal count
+            count += 1
+            if count >= _CHECK_EVERY:
+                count = 0
+                report.at(t)
+            return rhs(t, y)
+
+        return watched
+
+    def reported(self, target, t_final: float, mode: Callable, *args) -> SimulationResult:
+        """The run ``mode(*args)`` (:meth:`continuous` or :meth:`sampled`), telling
+        ``target`` how far it got: ``None`` (nothing), ``True`` (the line on stderr) or a
+        callable ``target(t, t_final)`` (see the ``progress`` option of :func:`simulate`)."""
+        if target is None:
+            return mode(*args)
+        line = _Line("simulate") if target is True else None
+        self.report = report = _Progress(target if line is None else line, t_final)
+        try:
+            result = mode(*args)
+        except BaseException:
+            if line is not None:
+                line.finish("stopped by an error")
+            raise
+        report.end(t_final if result.success else float(result.t[-1]) if result.t.size else 0.0)
+        if line is not None:
+            line.finish("completed" if result.success else
+                        f"stopped ({result.status.name.lower().replace('_', ' ')})")
+        return result
 
     def _controlled_with_blocks(self, a: float, b: float):
         """Right-hand side of plant and continuous blocks, ``y = [q, dq, x_1, x_2, ...]``."""
@@ -386,7 +552,7 @@ class _Run:
     def _continuous_state(self, t: float, y: np.ndarray) -> RobotState:
         """The controller's state at ``y``, with the continuous blocks' outputs as signals."""
         signals: dict[str, np.ndarray] = {}
-        state = RobotState(self.model, y[:3], y[3:6], t, signals)
+        state = RobotState._trusted(self.model, y[:3], y[3:6], t, signals)
         for name, block in self.blocks.items():
             signals[name] = _output(name, block.output(t, state, y[self.slices[name]]))
         return state
@@ -464,7 +630,12 @@ class _Run:
         t, first = np.unique(np.concatenate(ts), return_index=True)
         states = np.concatenate(ys)[first]
         logged = []
+        report, count = self.report, len(t)
+        if report is not None and count:
+            report.reached(float(t[-1]))
         for tk, yk in zip(t, states):
+            if report is not None and not len(logged) % _CHECK_EVERY:
+                report.logging(len(logged), count)
             state = self._continuous_state(tk, yk)
             try:
                 logged.append(_Sample(self._command(tk, state, None), dict(state.signals)))
@@ -477,7 +648,7 @@ class _Run:
     def _start_continuous(self, y0: np.ndarray) -> np.ndarray:
         """Start the continuous blocks at ``t = 0``; the initial ``[q, dq, x_1, ...]``."""
         parts, end = [y0], 6
-        state = RobotState(self.model, y0[:3], y0[3:], 0.0, {})
+        state = RobotState._trusted(self.model, y0[:3], y0[3:], 0.0, {})
         for name, block in self.blocks.items():
             try:
                 x0, y_out = block.start(0.0, state, None)
@@ -526,13 +697,16 @@ class _Run:
         memory: dict[str, Any] = {}
         y = y0.tolist()
         applied = np.zeros(3)
+        report = self.report
         for k, t_k in enumerate(times.tolist()):
+            if report is not None and not k % _CHECK_EVERY:
+                report.at(t_k)
             q, dq = np.array(y[:3]), np.array(y[3:])
             if noisy:
                 q = q + sigma_q * rng.standard_normal(3)
                 dq = dq + sigma_dq * rng.standard_normal(3)
             signals: dict[str, np.ndarray] = {}
-            measured = RobotState(self.model, q, dq, t_k, signals)
+            measured = RobotState._trusted(self.model, q, dq, t_k, signals)
             try:
                 for name, block in self.blocks.items():
                     if k == 0:
@@ -614,7 +788,7 @@ class _Run:
         else:
             y = (np.concatenate((measured.q, measured.dq)) if y_true is None
                  else np.asarray(y_true))
-            true = RobotState(self.plant, y[:3], y[3:], t)
+            true = RobotState._trusted(self.plant, y[:3], y[3:], t)
         return _Command(tau, parts, torque("tau_ext", self.tau_ext(t, true)))
 
     def _result(self, t, states, measured, logged: list[_Sample], failure: _Failure | None,
@@ -746,9 +920,7 @@ def _singular(t: float, err: SingularityError) -> _Stop:
 def _output_times(t_eval, t_final: float) -> np.ndarray:
     if t_eval is None:
         return np.linspace(0.0, t_final, int(round(t_final * LOG_RATE)) + 1)
-    t = np.asarray(t_eval, dtype=float)
-    if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
-        raise ValueError("t_eval must be a non-empty, strictly increasing 1-D array of times")
+    t = time_samples("t_eval", t_eval, increasing=True)
     if t[0] < 0.0 or t[-1] > t_final:
         raise ValueError(f"t_eval must lie within [0, t_final] = [0, {t_final}]")
     return t
@@ -768,8 +940,205 @@ def _noise(noise_std):
         raise ValueError("noise_std must be a pair (std of q in rad, std of dq in rad/s)") from None
     out = []
     for name, s in (("noise_std[0]", sigma_q), ("noise_std[1]", sigma_dq)):
-        s = np.broadcast_to(np.asarray(s, dtype=float), (3,)).copy()
-        if not np.isfinite(s).all() or np.any(s < 0):
+        s = finite_array(name, s)
+        try:
+            s = np.broadcast_to(s, (3,)).copy()
+        except ValueError:
+            raise ValueError(f"{name} must be a number or 3 numbers, got shape {s.shape}") from None
+        if np.any(s < 0):
             raise ValueError(f"{name} must be non-negative and finite, got {s.tolist()}")
         out.append(s)
     return tuple(out)
+
+
+# -- what a run costs: the size of its log, its progress -----------------------------------
+
+
+def _log_limit(max_log_bytes) -> float:
+    """The run's limit on the logged size in bytes: ``max_log_bytes`` or :data:`MAX_LOG_BYTES`."""
+    if max_log_bytes is None:
+        return MAX_LOG_BYTES
+    return positive("max_log_bytes", max_log_bytes, "bytes")
+
+
+def _logged_values(controller, blocks: Mapping) -> int:
+    """Values the result holds per sample: ``t`` and the two energies; ``q``, ``dq``, ``ddq``,
+    ``tau``, ``tau_ext``, ``x``, ``dx``, ``q_measured`` and ``dq_measured`` (3 each); 3 per
+    controller part (a :class:`ControllerSum`'s parts, else one) and 3 per block (its output
+    size is known only once it has started)."""
+    parts = len(controller.parts) if isinstance(controller, ControllerSum) else 1
+    return 3 + 9 * 3 + 3 * parts + 3 * len(blocks)
+
+
+def _continuous_samples(t_final: float) -> int:
+    """Samples of the default output grid of a continuous run (every ``1 / LOG_RATE`` s)."""
+    return int(round(t_final * LOG_RATE)) + 1
+
+
+def _sampled_samples(t_final: float, rate: float) -> int:
+    """Samples of a sampled-data run: ``t = 0, 1/rate, ...`` up to ``t_final``."""
+    return int(math.floor(t_final * rate + 1e-9)) + 1
+
+
+def _check_log_size(who: str, samples: int, values: int, limit: float, *, sampled: bool,
+                    cases: int = 1) -> None:
+    """``ValueError`` if ``samples`` (per case) of ``values`` floats (summed over the cases)
+    exceed ``limit`` bytes, with the size and the ways out."""
+    size = float(samples) * values * 8.0
+    if size <= limit:
+        return
+    each = f" in each of {cases} cases" if cases > 1 else ""
+    if sampled:
+        ways = ("a shorter t_final, or a lower sample_rate: sampled-data mode logs every "
+                "sample and has no log rate of its own (t_eval, the output times, is for "
+                "continuous mode)")
+    else:
+        ways = (f"a shorter t_final, or fewer output times with t_eval (by default a sample "
+                f"every {1e3 / LOG_RATE:g} ms; t_eval=np.linspace(0.0, t_final, 10001) logs "
+                f"10001)")
+    raise ValueError(f"{who} would log {samples:.3g} samples{each}, {values} values of 8 "
+                     f"bytes per sample{' over the cases' if cases > 1 else ''}: about "
+                     f"{_bytes(size)} of result arrays (and several times that in memory "
+                     f"while it runs), more than the limit of {_bytes(limit)}. Ways out: "
+                     f"{ways}; or, with the memory for it, a larger max_log_bytes "
+                     f"(default {_bytes(MAX_LOG_BYTES)})")
+
+
+def _bytes(size: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if size >= scale:
+            return f"{size / scale:.3g} {unit}"
+    return f"{size:.0f} bytes"
+
+
+def _progress_target(progress):
+    """``None`` (no progress), ``True`` (the line on stderr) or the callable ``progress``."""
+    if progress is None:
+        return True if os.environ.get(PROGRESS_ENV, "").strip() == "1" else None
+    if isinstance(progress, (bool, np.bool_)):
+        return True if progress else None
+    if not callable(progress) or isinstance(progress, type):
+        raise ValueError(f"progress must be True, False, None or a callable progress(t, "
+                         f"t_final), got {progress!r:.80}")
+    return progress
+
+
+class _Progress:
+    """How far a run got, told to ``target(t, t_final)`` at most every
+    :data:`PROGRESS_INTERVAL` s of wall time; ``t`` never decreases."""
+
+    def __init__(self, target: Callable, t_final: float) -> None:
+        self.target, self.t_final, self.t = target, t_final, 0.0
+        self.due = time.perf_counter() + PROGRESS_INTERVAL
+
+    def _due(self) -> bool:
+        now = time.perf_counter()
+        if now < self.due:
+            return False
+        self.due = now + PROGRESS_INTERVAL
+        return True
+
+    def at(self, t: float) -> None:
+        """The run reached the time ``t`` (s)."""
+        if t > self.t:
+            self.t = min(t, self.t_final)
+        if self._due():
+            self.target(self.t, self.t_final)
+
+    def reached(self, t: float) -> None:
+        """The run reached ``t`` (s); reported with the next report."""
+        self.t = max(self.t, min(t, self.t_final))
+
+    def logging(self, k: int, n: int) -> None:
+        """A continuous run logs its ``k``-th sample of ``n`` (shown by the line only)."""
+        if isinstance(self.target, (_Line, _Share)) and self._due():
+            self.target.logging(self.t, self.t_final, k, n)
+
+    def end(self, t: float) -> None:
+        """The run ended at ``t``: the last report."""
+        self.t = max(self.t, min(t, self.t_final))
+        self.target(self.t, self.t_final)
+
+
+class _Share:
+    """Case ``i`` of ``n`` of :func:`simulate_cases`: its time as part of the study's,
+    ``i * t_final + t`` out of ``n * t_final``."""
+
+    def __init__(self, target: Callable, i: int, n: int) -> None:
+        self.target, self.i, self.n = target, i, n
+
+    def __call__(self, t: float, t_final: float) -> None:
+        self.target(self.i * t_final + t, self.n * t_final)
+
+    def logging(self, t: float, t_final: float, k: int, n: int) -> None:
+        if isinstance(self.target, _Line):
+            self.target.logging(self.i * t_final + t, self.n * t_final, k, n)
+
+
+class _Line:
+    """``progress=True``: one line on stderr, shown once :data:`PROGRESS_DELAY` s of wall time
+    have passed; rewritten in place on a terminal, else one line every ``_PLAIN_INTERVAL`` s."""
+
+    def __init__(self, label: str) -> None:
+        self.label, self.stream = label, sys.stderr
+        try:
+            self.tty = bool(self.stream.isatty())
+        except (AttributeError, OSError, ValueError):
+            self.tty = False
+        self.start = time.perf_counter()
+        self.shown, self.width, self.plain_due = False, 0, 0.0
+        self.t, self.t_final, self.note = 0.0, 1.0, ""
+
+    def __call__(self, t: float, t_final: float) -> None:
+        self.t, self.t_final, self.note = t, t_final, ""
+        self._draw()
+
+    def logging(self, t: float, t_final: float, k: int, n: int) -> None:
+        self.t, self.t_final, self.note = t, t_final, f"logging sample {k} of {n}"
+        self._draw()
+
+    def _draw(self) -> None:
+        elapsed = time.perf_counter() - self.start
+        if elapsed < PROGRESS_DELAY:
+            return
+        if not self.tty:
+            if self.shown and elapsed < self.plain_due:
+                return
+            self.plain_due = elapsed + _PLAIN_INTERVAL
+        fraction = self.t / self.t_final
+        text = (f"{self.label}: t = {self.t:.4g} s of {self.t_final:.4g} s "
+                f"({100.0 * fraction:.0f}%), {_duration(elapsed)} elapsed")
+        if self.note:
+            text += f", {self.note}"
+        elif 0.0 < fraction < 1.0:
+            text += f", about {_duration(elapsed * (1.0 - fraction) / fraction)} left"
+        self._write(text)
+
+    def _write(self, text: str, end: str = "") -> None:
+        if self.tty:
+            text, self.width = "\r" + text + " " * max(0, self.width - len(text)), len(text)
+        else:
+            end = "\n"
+        try:
+            self.stream.write(text + end)
+            self.stream.flush()
+        except (OSError, ValueError):  # a closed or broken stderr: no more progress
+            self.tty, self.plain_due = False, math.inf
+        self.shown = True
+
+    def finish(self, how: str) -> None:
+        """The last line, if the line was shown: how the run ended and what it cost."""
+        if self.shown:
+            self._write(f"{self.label}: {how}, t = {self.t:.4g} s of {self.t_final:.4g} s in "
+                        f"{_duration(time.perf_counter() - self.start)}", "\n")
+
+
+def _duration(seconds: float) -> str:
+    """A wall time for people: ``0.4 s``, ``12 s``, ``3.5 min``, ``2.1 h``."""
+    if seconds < 10.0:
+        return f"{seconds:.1f} s"
+    if seconds < 120.0:
+        return f"{seconds:.0f} s"
+    if seconds < 7200.0:
+        return f"{seconds / 60.0:.1f} min"
+    return f"{seconds / 3600.0:.1f} h"

@@ -67,7 +67,7 @@ import numpy as np
 
 from ._arrays import State, checked, split, vector
 from .errors import SingularityError
-from .validation import check_arm
+from .validation import check_arm, check_state
 
 if TYPE_CHECKING:
     from .arm import Arm
@@ -251,14 +251,25 @@ class TaskState:
 
     Raises
     ------
+    ValueError
+        Naming the argument, for a ``state`` that is not a
+        :class:`~planar3dof.RobotState` or a ``task`` that is not a task.
     SingularityError
         On access to ``Lambda``, ``Jbar``, ``N_dyn`` (or ``J_pinv``, ``N_mp``) where
         the task Jacobian is singular (see :data:`CONDITION_LIMIT`).
     """
 
     def __init__(self, state, task: Task | str) -> None:
-        self._state = state
+        self._state = check_state(state)
         self.task = as_task(task)
+
+    @classmethod
+    def _trusted(cls, state, task: Task) -> TaskState:
+        """The task quantities of a :class:`~planar3dof.RobotState` for a :class:`Task`
+        member, unchecked: how a state builds its own (:attr:`RobotState.position`)."""
+        out = object.__new__(cls)
+        out._state, out.task = state, task
+        return out
 
     @property
     def q(self) -> np.ndarray:

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .validation import finite_number, positive, vector
+from .validation import count, finite_array, finite_number, label, positive, vector
 
 __all__ = ["Trajectory", "MinimumJerk", "Step", "Sequence", "Reference", "minimum_jerk", "step",
            "sequence"]
@@ -153,12 +153,33 @@ class Sequence:
     ----------
     pieces : tuple
         The :class:`MinimumJerk` and :class:`Step` pieces in time order.
+
+    Raises
+    ------
+    ValueError
+        Naming ``pieces``, as :func:`sequence` does.
     """
 
     def __init__(self, pieces) -> None:
+        if isinstance(pieces, (str, bytes)) or not hasattr(pieces, "__iter__"):
+            raise ValueError(f"pieces must be a sequence of minimum_jerk(...) or step(...) "
+                             f"pieces, got {type(pieces).__name__}")
         self.pieces = tuple(pieces)
-        starts = np.array([p.t_start for p in self.pieces])
-        self._starts = starts
+        if not self.pieces:
+            raise ValueError("sequence needs at least one piece")
+        for i, piece in enumerate(self.pieces):
+            if not isinstance(piece, (MinimumJerk, Step)):
+                raise ValueError(f"pieces[{i}] must be a minimum_jerk(...) or step(...), "
+                                 f"got {piece!r}")
+        for i, (before, after) in enumerate(zip(self.pieces[:-1], self.pieces[1:]), start=1):
+            if after.t_start < before.t_end:
+                raise ValueError(f"pieces[{i}] starts at t = {after.t_start:g} s, before "
+                                 f"pieces[{i - 1}] ends at t = {before.t_end:g} s")
+            if before.x_end.shape != after.x_start.shape or not np.allclose(
+                    before.x_end, after.x_start, rtol=1e-12, atol=1e-12):
+                raise ValueError(f"pieces[{i}] starts at {after.x_start.tolist()}, not where "
+                                 f"pieces[{i - 1}] ends ({before.x_end.tolist()})")
+        self._starts = np.array([p.t_start for p in self.pieces])
 
     @property
     def x_start(self) -> np.ndarray:
@@ -225,8 +246,12 @@ def minimum_jerk(x_start, x_end, t_start: float, duration: float) -> MinimumJerk
     Raises
     ------
     ValueError
-        If the values are not finite vectors of the same length, or ``t_start``
-        or ``duration`` are not finite (``duration`` positive).
+        Naming the argument: if the values are not finite real vectors of the
+        same length (complex and text refused), or ``t_start`` or ``duration``
+        are not finite real numbers; every value at most
+        :data:`~planar3dof.validation.MAGNITUDE_LIMIT` (1e100) in magnitude and
+        ``duration`` at least its inverse, so that the velocity and acceleration
+        (divided by ``T`` and ``T**2``) stay finite.
 
     Examples
     --------
@@ -294,20 +319,6 @@ def sequence(*pieces) -> Sequence:
     >>> [float(path(t)[0][0]) for t in (0.0, 1.2, 2.5, 9.0)]
     [0.0, 1.0, 2.0, 3.0]
     """
-    if not pieces:
-        raise ValueError("sequence needs at least one piece")
-    for i, piece in enumerate(pieces):
-        if not isinstance(piece, (MinimumJerk, Step)):
-            raise ValueError(f"pieces[{i}] must be a minimum_jerk(...) or step(...), "
-                             f"got {piece!r}")
-    for i, (before, after) in enumerate(zip(pieces[:-1], pieces[1:]), start=1):
-        if after.t_start < before.t_end:
-            raise ValueError(f"pieces[{i}] starts at t = {after.t_start:g} s, before "
-                             f"pieces[{i - 1}] ends at t = {before.t_end:g} s")
-        if before.x_end.shape != after.x_start.shape or not np.allclose(
-                before.x_end, after.x_start, rtol=1e-12, atol=1e-12):
-            raise ValueError(f"pieces[{i}] starts at {after.x_start.tolist()}, not where "
-                             f"pieces[{i - 1}] ends ({before.x_end.tolist()})")
     return Sequence(pieces)
 
 
@@ -346,7 +357,8 @@ class Reference:
     """
 
     def __init__(self, name: str, value, size: int, what: str = "real numbers") -> None:
-        self.name, self.size, self.what = name, size, what
+        self.name, self.size = label("name", name), count("size", size)
+        self.what = label("what", what)
         if callable(value):
             self.function = value
             self._constant = None
@@ -397,15 +409,10 @@ class Reference:
 def _endpoints(x_start, x_end) -> tuple[np.ndarray, np.ndarray]:
     out = []
     for name, value in (("x_start", x_start), ("x_end", x_end)):
-        try:
-            a = np.array(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a vector of real numbers, got {value!r}") from None
+        a = finite_array(name, value, what="a vector of real numbers")
         if a.ndim != 1 or a.size == 0:
             raise ValueError(f"{name} must be a non-empty vector of shape (k,), got shape "
                              f"{a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"{name} must be finite, got {a.tolist()}")
         out.append(a)
     if out[0].shape != out[1].shape:
         raise ValueError(f"x_start and x_end must have the same length, got {out[0].size} "
@@ -414,12 +421,7 @@ def _endpoints(x_start, x_end) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _times(t) -> float | np.ndarray:
-    try:
-        a = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"t must be a time in s or an array of times, got {t!r}") from None
+    a = finite_array("t", t, what="a time in s or an array of times")
     if a.ndim > 1:
         raise ValueError(f"t must be a float or a 1-D array of times, got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"t must be finite, got {t!r}")
     return float(a) if a.ndim == 0 else a

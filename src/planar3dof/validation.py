@@ -11,6 +11,13 @@ times, :func:`series` for values with one row per sample and
 messages give the index of the first NaN or inf, which is where a failed
 simulation went wrong.
 
+What counts as a real number here: an ``int``, a ``float`` or a NumPy array of
+them (bools as numbers are refused); strings and complex values are refused
+instead of being parsed or losing their imaginary part, and so is every value
+beyond :data:`MAGNITUDE_LIMIT` in magnitude. :func:`positive` also refuses a
+value below ``1 / MAGNITUDE_LIMIT``, so that dividing by a checked duration or
+rate cannot overflow either.
+
 The model's hot path (:mod:`planar3dof._arrays`) keeps its own float-tuple
 check for speed; :func:`joint_vector` builds on it.
 """
@@ -20,36 +27,41 @@ from __future__ import annotations
 import math
 import operator
 import reprlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from ._arrays import as_float, checked
-from .params import ArmParams
+from ._arrays import MAGNITUDE_LIMIT, as_float, checked
 
 __all__ = [
     "check_arm",
     "check_callable",
     "check_flag",
+    "check_state",
     "constant_or_series",
     "count",
     "finite_array",
     "finite_number",
     "gain_matrix",
     "joint_vector",
+    "label",
     "per_joint",
     "link",
     "non_negative",
     "position_or_pose",
     "positive",
     "series",
+    "signal_of",
     "strings",
     "symmetric_matrix",
+    "time_limit",
     "time_samples",
     "torque",
     "unit_interval",
     "vector",
+    "MAGNITUDE_LIMIT",
 ]
+
 
 # Relative tolerance of the symmetry test: matrices assembled in floating point
 # (e.g. Lambda = J^-T M J^-1) are symmetric only to rounding.
@@ -64,10 +76,19 @@ def finite_number(name: str, value: object, unit: str = "") -> float:
 
 
 def positive(name: str, value: object, unit: str = "") -> float:
-    """``value`` as a positive finite float; ``ValueError`` naming ``name`` otherwise."""
+    """``value`` as a positive finite float; ``ValueError`` naming ``name`` otherwise.
+
+    The value must lie in ``[1 / MAGNITUDE_LIMIT, MAGNITUDE_LIMIT]`` (1e-100 to
+    1e100), so that its inverse and its square are finite too: a duration, a
+    rate or a tolerance that something divides by.
+    """
     x = _real(name, value, "a positive number", unit)
     if not x > 0.0:
         raise ValueError(f"{name} must be positive and finite, got {_shown(value)}")
+    if x < 1.0 / MAGNITUDE_LIMIT:
+        raise ValueError(f"{name} must be at least {1.0 / MAGNITUDE_LIMIT:g}"
+                         f"{' ' + unit if unit else ''} (dividing by a smaller value overflows), "
+                         f"got {x:g}")
     return x
 
 
@@ -80,7 +101,8 @@ def non_negative(name: str, value: object, unit: str = "") -> float:
 
 
 def count(name: str, value: object, minimum: int = 1) -> int:
-    """``value`` as an integer ``>= minimum`` (bools and floats rejected)."""
+    """``value`` as an integer ``>= minimum`` and at most MAGNITUDE_LIMIT (bools and floats
+    rejected)."""
     if isinstance(value, bool):
         raise ValueError(f"{name} must be an integer >= {minimum}, got {_shown(value)}")
     try:
@@ -89,6 +111,8 @@ def count(name: str, value: object, minimum: int = 1) -> int:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {_shown(value)}") from None
     if n < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {n}")
+    if n > MAGNITUDE_LIMIT:
+        raise ValueError(f"{name} must be at most {MAGNITUDE_LIMIT:g}, got {_shown(value)}")
     return n
 
 
@@ -98,6 +122,28 @@ def link(name: str, value: object) -> int:
         raise ValueError(f"{name} must be 0, 1 or 2 (0 is the link next to the base), "
                          f"got {_shown(value)}")
     return int(value)  # type: ignore[call-overload]
+
+
+def time_limit(name: str, value: object, unit: str = "s") -> float:
+    """``value`` as a float that may also be ``inf`` or ``-inf`` (no limit): a time bound.
+
+    Finite values as for :func:`finite_number`; NaN, bools, text and complex
+    values refused with a ``ValueError`` naming ``name``.
+    """
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+            value, (bool, np.bool_)) and math.isinf(value):
+        return float(value)
+    try:
+        return _real(name, value, "a number", unit)
+    except ValueError as error:
+        raise ValueError(f"{error} (or inf for no limit)") from None
+
+
+def label(name: str, value: object) -> str:
+    """``value`` if it is a non-empty string (a block's name, an argument's name for a message)."""
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{name} must be a non-empty string, got {_shown(value)}")
+    return value
 
 
 def check_flag(name: str, value: object) -> bool:
@@ -118,18 +164,65 @@ def check_arm(value: object, name: str = "arm"):
     """``value`` if it is an arm model; ``ValueError`` otherwise.
 
     An arm model is a :class:`planar3dof.Arm` or anything built like one: an
-    :class:`~planar3dof.ArmParams` in ``params`` and the model's evaluation
-    methods. The check looks at that shape rather than at the class, so that this
-    module (the bottom layer, which every model module uses) never imports the
-    model built on top of it.
+    :class:`~planar3dof.ArmParams` in ``params`` (anything with its fields and its
+    lumped ``constants``) and the model's evaluation methods. The check looks at
+    that shape rather than at the class, so that this module (the bottom layer,
+    which every model module and :class:`~planar3dof.ArmParams` itself use) never
+    imports the modules built on top of it.
     """
-    if not (isinstance(getattr(value, "params", None), ArmParams)
+    params = getattr(value, "params", None)
+    kinds = (type(value), type(params))
+    if kinds in _ARM_KINDS:  # a class of arm (and of parameters) that passed before
+        return value
+    if not (all(hasattr(params, f) for f in _PARAMS_FIELDS)
             and all(callable(getattr(value, m, None)) for m in _ARM_METHODS)):
         raise ValueError(f"{name} must be a planar3dof.Arm, got {type(value).__name__}")
+    if len(_ARM_KINDS) < 64:
+        _ARM_KINDS.add(kinds)
     return value
 
 
-# what check_arm requires of an arm model besides its ArmParams
+def check_state(value: object, name: str = "state"):
+    """``value`` if it is a :class:`planar3dof.RobotState` (or built like one); ``ValueError``.
+
+    As :func:`check_arm`, the check looks at the shape (an arm model in ``arm``,
+    the joint state and its derived quantities) rather than at the class.
+    """
+    # the derived quantities are looked up on the class: on the instance they would be computed
+    if not (all(hasattr(value, a) for a in _STATE_INPUTS)
+            and all(hasattr(type(value), a) for a in _STATE_QUANTITIES)
+            and hasattr(getattr(value, "arm", None), "params")):
+        raise ValueError(f"{name} must be a planar3dof.RobotState, got {type(value).__name__}")
+    return value
+
+
+def signal_of(result: object, name: object) -> np.ndarray:
+    """The logged output of the block ``name`` in a simulation ``result``, one row per sample.
+
+    Raises ``ValueError`` naming ``result`` if it is not a
+    :class:`~planar3dof.SimulationResult` (anything with sample times ``t`` and
+    a mapping ``signals``), and naming ``name`` if the run has no such block.
+    """
+    signals = getattr(result, "signals", None)
+    if not (isinstance(signals, Mapping) and hasattr(result, "t")):
+        raise ValueError(f"result must be a planar3dof.SimulationResult, got "
+                         f"{type(result).__name__}")
+    label("name", name)
+    if name not in signals:
+        raise ValueError(f"name must be the name of a block of the run, but the result has no "
+                         f"block {name!r}; its blocks are {sorted(signals)}")
+    return np.asarray(signals[name], dtype=float)
+
+
+_STATE_INPUTS = ("arm", "q", "dq", "t", "signals")
+_STATE_QUANTITIES = ("x", "dx", "J", "dJ", "M")
+
+# the (arm class, parameter class) pairs check_arm has passed: their methods and fields are
+# those of the classes (an Arm's params are set in its constructor, an ArmParams' fields in its)
+_ARM_KINDS: set[tuple[type, type]] = set()
+
+# what check_arm requires of an arm model: the fields of its ArmParams and its methods
+_PARAMS_FIELDS = ("l", "lc", "m", "I", "g0", "e_g", "friction", "constants")
 _ARM_METHODS = ("forward_kinematics", "jacobian", "mass_matrix", "coriolis_matrix", "gravity",
                 "single_state_dynamics")
 
@@ -144,8 +237,7 @@ def finite_array(name: str, value: object, last: int | None = None,
         raise ValueError(f"{name} must be {what}{shape}, got {_shown(value)}") from None
     if last is not None and (a.ndim == 0 or a.shape[-1] != last):
         raise ValueError(f"{name} must have shape ({last},) or (..., {last}), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {_shown(a)}")
+    _check_range(name, a)
     return a
 
 
@@ -157,8 +249,7 @@ def vector(name: str, value: object, size: int = 3, what: str = "real numbers") 
         raise ValueError(f"{name} must be {size} {what}, got {_shown(value)}") from None
     if a.shape != (size,):
         raise ValueError(f"{name} must be {size} {what} (shape ({size},)), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {_shown(a)}")
+    _check_range(name, a)
     return a
 
 
@@ -178,9 +269,9 @@ def per_joint(name: str, value: object, what: str) -> np.ndarray:
     a = finite_array(name, value, what=what)
     if a.ndim == 0:
         a = np.full(3, float(a))
-    if a.shape != (3,) or not (a > 0.0).all():
-        raise ValueError(f"{name} must be {what}, one positive number or three, got "
-                         f"{_shown(a)}")
+    if a.shape != (3,) or not (a >= 1.0 / MAGNITUDE_LIMIT).all():
+        raise ValueError(f"{name} must be {what}, one positive number or three (each at least "
+                         f"{1.0 / MAGNITUDE_LIMIT:g}), got {_shown(a)}")
     return a
 
 
@@ -202,8 +293,8 @@ def torque(name: str, value: object) -> np.ndarray:
     return tau
 
 
-def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = None
-                ) -> np.ndarray:
+def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = None, *,
+                like: str | None = None) -> np.ndarray:
     """A gain given as a scalar, ``size`` diagonal values or a ``size x size`` matrix.
 
     Parameters
@@ -216,33 +307,44 @@ def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = 
     definite : {None, "positive", "semi"}
         ``None`` checks only shape and finiteness. ``"positive"`` also requires a
         symmetric positive definite matrix (a stiffness), ``"semi"`` a symmetric
-        positive semidefinite one (a damping; zero allowed).
+        positive semidefinite one (a damping; zero allowed); a message then
+        gives the smallest eigenvalue.
+    like : str, optional
+        The argument whose size ``size`` is, named in the message for another size.
 
     Returns
     -------
     K : ndarray, shape (size, size)
     """
+    label("name", name)
+    size = count("size", size)
+    if definite not in (None, "positive", "semi"):
+        raise ValueError(f"definite must be None, 'positive' or 'semi', got {_shown(definite)}")
+    expected = f"a number, {size} numbers or a {size}x{size} matrix"
+    if like is not None:
+        expected += f" (the size of {like})"
     try:
         K = as_float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
-                         f"got {_shown(value)}") from None
+        raise ValueError(f"{name} must be {expected}, got {_shown(value)}") from None
+    if K.ndim == 0 or K.shape == (size,) or K.shape == (size, size):
+        _check_range(name, K)
+    else:
+        raise ValueError(f"{name} must be {expected}, got shape {K.shape}")
+    diagonal = K.ndim < 2  # given as a number or the diagonal: its eigenvalues are those values
+    if definite is not None and diagonal:
+        values = K.ravel().tolist()
+        smallest, largest = min(values), max(abs(v) for v in values)
     if K.ndim == 0:
         K = K * np.eye(size)
-    elif K.shape == (size,):
+    elif K.ndim == 1:
         K = np.diag(K)
-    elif K.shape != (size, size):
-        raise ValueError(f"{name} must be a number, {size} numbers or a {size}x{size} matrix, "
-                         f"got shape {K.shape}")
-    if not np.isfinite(K).all():
-        raise ValueError(f"{name} must be finite, got {_shown(K)}")
     if definite is None:
         return K
-    if definite not in ("positive", "semi"):
-        raise ValueError(f"definite must be None, 'positive' or 'semi', got {definite!r}")
-    K = symmetric_matrix(name, K, size)
-    smallest = float(np.linalg.eigvalsh(K)[0])
-    level = size * np.finfo(float).eps * max(float(np.abs(K).max()), 1e-300)
+    if not diagonal:
+        K = symmetric_matrix(name, K, size)
+        smallest, largest = float(np.linalg.eigvalsh(K)[0]), float(np.abs(K).max())
+    level = size * np.finfo(float).eps * max(largest, 1e-300)
     if definite == "positive" and smallest <= level:
         raise ValueError(f"{name} must be positive definite, but its smallest eigenvalue is "
                          f"{smallest:.3g}")
@@ -252,13 +354,18 @@ def gain_matrix(name: str, value: object, size: int = 3, definite: str | None = 
     return K
 
 
-def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.ndarray:
+def symmetric_matrix(name: str, value: object, size: int | None = None, *,
+                     like: str | None = None) -> np.ndarray:
     """A finite, square, symmetric float matrix (symmetrised to rounding).
 
-    Raises ``ValueError`` naming ``name`` for another shape, a non-finite entry or
-    an asymmetry beyond rounding (relative tolerance ``SYMMETRY_RTOL``).
+    Raises ``ValueError`` naming ``name`` for another shape (``size`` if given: the
+    size of the argument ``like``, if given, which the message names too), a
+    non-finite entry or an asymmetry beyond rounding (relative tolerance
+    ``SYMMETRY_RTOL``).
     """
     expected = "a square matrix" if size is None else f"a {size}x{size} matrix"
+    if like is not None:
+        expected += f" (the size of {like})"
     try:
         A = as_float(value)
     except (TypeError, ValueError):
@@ -267,9 +374,8 @@ def symmetric_matrix(name: str, value: object, size: int | None = None) -> np.nd
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0 or (
             size is not None and A.shape[0] != size):
         raise ValueError(f"{name} must be {expected}, got shape {A.shape}")
-    scale = float(np.abs(A).max())  # NaN or inf if any entry is
-    if not math.isfinite(scale):
-        raise ValueError(f"{name} must be finite, got {_shown(A)}")
+    _check_range(name, A)
+    scale = float(np.abs(A).max())
     difference = A - A.T
     asymmetry = float(np.abs(difference).max())
     if asymmetry > SYMMETRY_RTOL * scale:
@@ -320,8 +426,7 @@ def position_or_pose(name: str, value: object) -> np.ndarray:
     if a.shape not in ((2,), (3,)):
         raise ValueError(f"{name} must have shape (2,) for a position [x, y] in m or (3,) for a "
                          f"pose [x, y, phi] (phi in rad), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {_shown(a)}")
+    _check_range(name, a)
     return a
 
 
@@ -459,21 +564,49 @@ _REPR.maxstring, _REPR.maxother, _REPR.maxlevel = 60, 60, 3
 
 
 def _finite_samples(name: str, a: np.ndarray, hint: str) -> None:
-    """``ValueError`` naming the index of the first NaN or inf of ``a``, if there is one."""
-    if not np.isfinite(a).all():
-        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+    """``ValueError`` naming the index of the first NaN or inf of ``a``, if there is one
+    (or of the first entry beyond :data:`MAGNITUDE_LIMIT`)."""
+    _check_range(name, a, hint)
+
+
+def _check_range(name: str, a: np.ndarray, hint: str | None = None) -> None:
+    """``ValueError`` naming ``name`` unless every entry is finite and within MAGNITUDE_LIMIT.
+
+    ``hint=None`` shows the value in the message (a short argument), a string
+    names the index of the first bad entry and appends the hint (a logged series).
+    """
+    if a.size <= 16:  # a few entries (a vector, a gain): plain floats cost less than ufuncs
+        if all(-MAGNITUDE_LIMIT <= x <= MAGNITUDE_LIMIT for x in a.ravel().tolist()):
+            return
+    elif (np.abs(a) <= MAGNITUDE_LIMIT).all():  # False for NaN as well
+        return
+    inside = np.abs(a) <= MAGNITUDE_LIMIT
+    finite = np.isfinite(a)
+    if not finite.all():
+        if hint is None:
+            raise ValueError(f"{name} must be finite, got {_shown(a)}")
+        bad = tuple(int(i) for i in np.argwhere(~finite)[0])
         raise ValueError(f"{name} must be finite; found NaN or inf at index {bad}{hint}")
+    bad = tuple(int(i) for i in np.argwhere(~inside)[0])
+    where = f" at index {bad}" if bad else ""
+    raise ValueError(f"{name} must be at most {MAGNITUDE_LIMIT:g} in magnitude (beyond any "
+                     f"physical value in SI units), got {float(a[bad]):g}{where}")
 
 
 def _real(name: str, value: object, what: str, unit: str) -> float:
     """``value`` as a finite float, or a ``ValueError`` saying it must be ``what``."""
     what = f"{what} in {unit}" if unit else what
-    if isinstance(value, bool):
+    # no bools, no text to parse, no complex numbers (float() would drop the imaginary part)
+    kind = getattr(getattr(value, "dtype", None), "kind", "f")
+    if isinstance(value, (bool, str, bytes, complex)) or kind not in "iuf":
         raise ValueError(f"{name} must be {what}, got {_shown(value)}")
     try:
         x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"{name} must be {what}, got {_shown(value)}") from None
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {_shown(value)}")
+    if abs(x) > MAGNITUDE_LIMIT:
+        raise ValueError(f"{name} must be at most {MAGNITUDE_LIMIT:g} in magnitude (beyond any "
+                         f"physical value in SI units), got {x:g}")
     return x

@@ -111,7 +111,7 @@ def test_task15_self_motion_decays_with_damping_and_the_tcp_is_left_alone(run_ta
     off, mp, dc = cases["no nullspace damping"], cases["Moore-Penrose"], \
         cases["dynamically consistent"]
     # without nullspace damping the self-motion persists: its kinetic energy stays
-    assert off["decay_time"] is None and off["speed_ratio_end_start"] > 0.5
+    assert off["decay_time"] == np.inf and off["speed_ratio_end_start"] > 0.5
     assert off["kinetic_energy_ratio_end_start"] > 0.99
     assert max(off["joint_travel_deg"]) > 30.0 and off["max_tcp_deviation"] < 1e-3
     # with it, every projected variant brakes the self-motion to nearly nothing

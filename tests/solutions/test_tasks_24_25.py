@@ -227,7 +227,7 @@ def test_task25_detection_delays_follow_the_first_order_lag(run_task):
                 assert row[f"{event}_predicted"] == math.inf
                 continue
             assert row[f"{event}_predicted"] == pytest.approx(predicted, abs=2 * T)
-            assert measured is not None, (g, event)
+            assert math.isfinite(measured), (g, event)
             slack = 2 * T + noise_shift(row["residual_std"], row["threshold"], torque, g)
             assert abs(measured - predicted) <= slack, (g, event)
     # the largest gain's threshold exceeds the push on every joint: no detection by design

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..blocks import declared_blocks
 from ..state import RobotState
-from ..validation import check_callable, torque
+from ..validation import check_callable, time_limit, torque
 
 __all__ = ["Controller", "ControllerSum", "Switched", "zero_torque", "switch_times"]
 
@@ -49,15 +49,16 @@ class Switched:
     controller : callable ``(t, state) -> tau``
         The sub-controller to switch.
     on_at, off_at : float
-        Switching times in s. The defaults keep it on for the whole run;
-        ``off_at=2.0`` switches it off at 2 s, ``on_at=math.inf`` disables it.
+        Switching times in s, or ``inf`` and ``-inf``. The defaults keep it on for
+        the whole run; ``off_at=2.0`` switches it off at 2 s, ``on_at=math.inf``
+        disables it.
     """
 
     def __init__(self, controller: Controller, on_at: float = 0.0,
                  off_at: float = math.inf) -> None:
         check_callable("controller", controller, "(t, state) -> tau")
-        on_at, off_at = float(on_at), float(off_at)
-        if math.isnan(on_at) or math.isnan(off_at) or off_at < on_at:
+        on_at, off_at = time_limit("on_at", on_at), time_limit("off_at", off_at)
+        if off_at < on_at:
             raise ValueError(f"need on_at <= off_at, got on_at={on_at}, off_at={off_at}")
         self.controller = controller
         self.on_at = on_at
@@ -149,6 +150,13 @@ class ControllerSum:
 
 
 def switch_times(controller) -> tuple[float, ...]:
-    """The times in s at which a controller's output jumps; ``()`` if it declares none."""
+    """The times in s at which a controller's output jumps; ``()`` if it declares none.
+
+    ``controller`` is a callable (a controller, a disturbance) or ``None`` (none
+    given: no jumps); anything else is refused with a ``ValueError``.
+    """
+    if controller is None:
+        return ()
+    check_callable("controller", controller, "(t, state) -> tau")
     return tuple(getattr(controller, "switch_times", ()))
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from ..validation import symmetric_matrix
+from ..validation import count, finite_array, label, symmetric_matrix
 
 __all__ = ["damping_matrix", "DampingDesign", "damping_factors", "symmetric_sqrt",
            "DAMPING_METHODS"]
@@ -112,6 +112,7 @@ def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
     6.0
     """
     M = symmetric_matrix("M", M)
+    K = symmetric_matrix("K", K, M.shape[0], like="M")
     return DampingDesign(K, zeta, method, size=M.shape[0])(M)
 
 
@@ -149,7 +150,8 @@ class DampingDesign:
                  size: int | None = None) -> None:
         if method not in DAMPING_METHODS:
             raise ValueError(f"method must be one of {DAMPING_METHODS}, got {method!r}")
-        K = symmetric_matrix(name, K, size=size)
+        name = label("name", name)
+        K = symmetric_matrix(name, K, size=None if size is None else count("size", size))
         self.K = K
         self.zeta = damping_factors(zeta, K.shape[0])
         self.method = method
@@ -172,15 +174,13 @@ def damping_factors(zeta, n: int) -> np.ndarray:
 
     Raises ``ValueError`` naming ``zeta`` otherwise.
     """
-    try:
-        z = np.asarray(zeta, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"zeta must be a number or {n} numbers, got {zeta!r}") from None
+    n = count("n", n)
+    z = finite_array("zeta", zeta, what=f"a number or {n} numbers")
     if z.ndim == 0:
         z = np.full(n, float(z))
     elif z.shape != (n,):
         raise ValueError(f"zeta must be a number or {n} numbers, got shape {z.shape}")
-    if not np.isfinite(z).all() or (z < 0.0).any():
+    if (z < 0.0).any():
         raise ValueError(f"zeta must be finite and non-negative, got {z.tolist()}")
     return z
 
@@ -226,7 +226,7 @@ def symmetric_sqrt(A, name: str = "A") -> np.ndarray:
         Naming ``name``, if ``A`` is not a finite, square, symmetric, positive
         definite matrix.
     """
-    return _spd_sqrt(name, symmetric_matrix(name, A))
+    return _spd_sqrt(name, symmetric_matrix(label("name", name), A))
 
 
 def _spd_sqrt(name: str, A: np.ndarray) -> np.ndarray:

@@ -58,7 +58,7 @@ from .. import ik
 from ..ik import IKStatus
 from ..state import RobotState
 from ..trajectory import Reference
-from ..validation import check_flag, gain_matrix
+from ..validation import check_flag, gain_matrix, signal_of
 from .joint import gravity_compensation
 
 __all__ = ["IKBlock", "IKController", "IKLog", "IK_METHODS", "ik_log"]
@@ -117,6 +117,7 @@ class IKBlock:
             allowed = [n for n in inspect.signature(self._solver).parameters][3:]
             raise ValueError(f"ik_options {sorted(ik_options)} are not all options of "
                              f"ik.{method}; it takes {allowed}") from None
+        ik._check_options(self._solver, ik_options)  # now, not at the first sample of a run
         self.ik_options = dict(ik_options)
 
     @property
@@ -176,9 +177,9 @@ class IKController:
     x_d, method, velocity_feedforward, **ik_options
         As for :class:`IKBlock`.
     Kp : float, array_like (3,) or (3, 3)
-        Joint stiffness in N m/rad.
+        Joint stiffness in N m/rad, symmetric positive semidefinite.
     Kd : float, array_like (3,) or (3, 3)
-        Joint damping in N m s/rad.
+        Joint damping in N m s/rad, symmetric positive semidefinite.
     gravity : bool, default True
         Add :math:`g(q)` (Task 4). Without it the arm sags below ``q_d``.
     name : str, default "ik"
@@ -202,8 +203,8 @@ class IKController:
                  velocity_feedforward: bool = False, name: str = "ik", **ik_options) -> None:
         self.solver = IKBlock(x_d, method=method, velocity_feedforward=velocity_feedforward,
                               **ik_options)
-        self.Kp = gain_matrix("Kp", Kp)
-        self.Kd = gain_matrix("Kd", Kd)
+        self.Kp = gain_matrix("Kp", Kp, definite="semi")
+        self.Kd = gain_matrix("Kd", Kd, definite="semi")
         self.gravity = check_flag("gravity", gravity)
         if not isinstance(name, str) or not name:
             raise ValueError(f"name must be a non-empty block name, got {name!r}")
@@ -294,11 +295,10 @@ class IKLog:
 
 def ik_log(result, name: str = "ik") -> IKLog:
     """The :class:`IKLog` of the IK block ``name`` in a simulation result."""
-    signal = getattr(result, "signals", {}).get(name)
-    if signal is None:
-        raise ValueError(f"the result has no block {name!r}; its blocks are "
-                         f"{sorted(getattr(result, 'signals', {}))}")
-    signal = np.asarray(signal, dtype=float).reshape(-1, 8)
+    signal = signal_of(result, name)
+    if signal.ndim != 2 or signal.shape[1:] != (8,):
+        raise ValueError(f"name must be the name of an IK block (8 outputs per sample), but "
+                         f"block {name!r} logged shape {signal.shape}")
     return IKLog(t=np.asarray(result.t, dtype=float), q_d=signal[:, :3], dq_d=signal[:, 3:6],
                  statuses=tuple(IKStatus(int(s)) for s in signal[:, 6]),
                  iterations=signal[:, 7].astype(int))

@@ -15,7 +15,7 @@ import scipy.optimize
 
 from ..state import RobotState
 from ..trajectory import Reference
-from ..validation import check_arm, gain_matrix, vector
+from ..validation import MAGNITUDE_LIMIT, check_arm, gain_matrix, vector
 from .damping import DampingDesign
 
 __all__ = ["gravity_compensation", "JointPD", "DampedJointPD", "pd_equilibrium",
@@ -37,18 +37,29 @@ class JointPD:
     Parameters
     ----------
     Kp : float, array_like (3,) or (3, 3)
-        Stiffness in N m/rad (scalar or diagonal values are expanded).
+        Stiffness in N m/rad (scalar or diagonal values are expanded), symmetric
+        positive semidefinite (zero allowed: a joint without a spring).
     Kd : float, array_like (3,) or (3, 3)
-        Damping in N m s/rad.
+        Damping in N m s/rad, symmetric positive semidefinite.
     q_d : array_like, shape (3,), or callable
         Desired joint angles in rad: constant, a function ``t -> q_d``, or a
         trajectory ``t -> (q_d, dq_d, ddq_d)`` (see
         :class:`~planar3dof.trajectory.Reference`).
+
+    Raises
+    ------
+    ValueError
+        Naming the gain, for a non-symmetric ``Kp`` or ``Kd`` (beyond rounding)
+        and for one that is not positive semidefinite, with its smallest
+        eigenvalue, as :class:`DampedJointPD` and the Cartesian controllers do: a
+        negative stiffness or damping pushes the arm away instead of back. To
+        study such a loop on purpose (a destabilising gain), write the law as a
+        function ``(t, state) -> tau``.
     """
 
     def __init__(self, Kp, Kd, q_d) -> None:
-        self._Kp = gain_matrix("Kp", Kp)
-        self._Kd = gain_matrix("Kd", Kd)
+        self._Kp = gain_matrix("Kp", Kp, definite="semi")
+        self._Kd = gain_matrix("Kd", Kd, definite="semi")
         self.reference = Reference("q_d", q_d, 3, "joint angles in rad")
         # diagonal gains (the usual case) act element by element: cheaper than a matrix product
         diagonal = all(np.count_nonzero(K - np.diag(np.diag(K))) == 0
@@ -170,7 +181,7 @@ def pd_equilibrium(arm, Kp, q_d, q0=None) -> np.ndarray:
     arm : Arm
         The model (its gravity torques :math:`g(q)`).
     Kp : float, array_like (3,) or (3, 3)
-        Stiffness in N m/rad.
+        Stiffness in N m/rad, symmetric positive semidefinite (as for :class:`JointPD`).
     q_d : array_like, shape (3,)
         Desired joint angles in rad.
     q0 : array_like, shape (3,), optional
@@ -185,12 +196,11 @@ def pd_equilibrium(arm, Kp, q_d, q0=None) -> np.ndarray:
     ------
     ValueError
         For an ``arm`` that is not an :class:`~planar3dof.Arm`, or bad ``Kp``,
-        ``q_d`` or ``q0``.
-    RuntimeError
-        If the solver does not converge.
+        ``q_d`` or ``q0``; also if the solver does not converge (no equilibrium
+        found from ``q0``: the message names the inputs to check).
     """
     check_arm(arm)
-    Kp = gain_matrix("Kp", Kp)
+    Kp = gain_matrix("Kp", Kp, definite="semi")
     q_d = vector("q_d", q_d, 3, "joint angles in rad")
     start = q_d if q0 is None else vector("q0", q0, 3, "joint angles in rad")
 
@@ -206,13 +216,16 @@ def pd_equilibrium(arm, Kp, q_d, q0=None) -> np.ndarray:
     q = start + solution.x
     # Judge convergence by the residual torque: with so tight a step tolerance the solver
     # may report "no progress" at a point that solves the equation to rounding.
-    error = float(np.abs(residual(q)).max()) if np.isfinite(q).all() else math.inf
-    torque_scale = 1.0 + np.abs(Kp @ (q_d - q)).max() + np.abs(arm.gravity(q)).max()
+    finite = bool(np.isfinite(q).all()) and bool((np.abs(q) <= MAGNITUDE_LIMIT).all())
+    error = float(np.abs(residual(q)).max()) if finite else math.inf
+    # the size of the terms: Kp (q_d - q) is computed to the rounding of Kp times the angles
+    torque_scale = (1.0 + np.abs(Kp).max() * (np.abs(q_d).max() + np.abs(start).max())
+                    + np.abs(arm.gravity(q)).max()) if finite else math.inf
     if not error <= 1e-9 * torque_scale:
         message = " ".join(solution.message.split())
-        raise RuntimeError(f"no equilibrium of Kp (q_d - q) = g(q) found from q0={start.tolist()} "
-                           f"(solver: {message}; residual {error:.3g} N m). "
-                           "Try another initial guess q0 or a larger Kp.")
+        raise ValueError(f"no equilibrium of Kp (q_d - q) = g(q) found from q0={start.tolist()} "
+                         f"(solver: {message}; residual {error:.3g} N m): check Kp, q_d and "
+                         "q0, e.g. try another initial guess q0 or a larger Kp.")
     stiffness = Kp + _gravity_jacobian(arm, q)
     if np.linalg.eigvalsh(0.5 * (stiffness + stiffness.T)).min() <= 0.0:
         warnings.warn(f"the equilibrium q={q.tolist()} is unstable: Kp + dg/dq is not positive "

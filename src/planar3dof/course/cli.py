@@ -8,6 +8,7 @@
     planar3dof make-exercises              regenerate exercises/ from solutions/
     planar3dof check [PATH ...]            grade exercise files against the solutions
     planar3dof autograder --out DIR        the Gradescope autograder zip (DIR/autograder.zip)
+    planar3dof site --out DIR              the course site (HTML; --audience student|instructor)
     planar3dof demo                        the model at the start pose of Task 2
 
 ``--root DIR`` names the project checkout (default: found from the working
@@ -16,6 +17,11 @@ the scripts ``solutions/taskNN_<name>.py`` (:mod:`planar3dof.course.tasks`).
 A full run (without ``--quick``) also records the numbers each task returned
 in ``numbers.json`` next to the figures (``<root>/figures/numbers.json``, or
 in the ``--out`` folder), see :func:`planar3dof.course.numbers.record_numbers`.
+Tasks run in this process (one task, or ``--jobs 1``) show on a terminal the progress of
+every simulation that takes more than 2 s, one line on stderr (simulated time, elapsed
+time, time left); tasks run side by side in worker processes show none, and neither does
+output that is not a terminal. ``PLANAR3DOF_PROGRESS=0`` (or ``1``) in the environment
+turns it off (or on, also off a terminal) for tasks run in this process.
 Without a command the model printout of ``demo`` is shown. Exit status: 0 on
 success, 1 if a task or the generation failed, 2 for a usage error (unknown
 task, a script with a bad header, no checkout).
@@ -49,7 +55,7 @@ from pathlib import Path
 from ..files import WriteError
 from .checkout import QUICK_FIGURES, checkout_root, display_path
 from .numbers import NUMBERS_FILE, numbers_table, record_numbers, result_numbers
-from .runner import figures_of, load_task, use_agg
+from .runner import figures_of, load_task, no_progress, progress_on_terminal, use_agg
 from .tasks import TaskScriptError, find_tasks, get_task
 
 __all__ = ["main", "build_parser", "TaskOutcome", "run_task"]
@@ -142,7 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run the solution scripts of the given tasks (or of 'all'); independent "
                     "tasks run in parallel worker processes. A full run (without --quick) also "
                     f"records the numbers each task returned in {NUMBERS_FILE} in the folder of "
-                    "the figures.")
+                    "the figures. Tasks run in this process (one task, or --jobs 1) show the "
+                    "progress of their long simulations on a terminal (stderr).")
     run.add_argument("tasks", nargs="+", metavar="N",
                      help="task numbers (see 'planar3dof list'), or 'all'")
     run.add_argument("--out", metavar="DIR", default=None,
@@ -203,6 +210,20 @@ def build_parser() -> argparse.ArgumentParser:
     autograder.add_argument("--points", metavar="FILE", default=None,
                             help="TOML file of points and the hidden seed, as for 'check "
                                  "--points' (default: 10 points per task)")
+    site = commands.add_parser(
+        "site", parents=[common], help="build the course site (static HTML)",
+        description="Build the course site from the checkout: a page per task (its text, "
+                    "figures, numbers, theory links and script, with a notebook to download), "
+                    "the theory answers and the API reference. The scripts are not run: the "
+                    "figures and numbers are those of the last 'planar3dof run all'. Needs the "
+                    "docs extra: pip install -e \".[docs]\".")
+    site.add_argument("--out", metavar="DIR", required=True,
+                      help="folder of the site (open DIR/index.html)")
+    site.add_argument("--audience", choices=("student", "instructor"), default="student",
+                      help="student: the exercises with their blanks, no solution code "
+                           "(default); instructor: the reference solutions")
+    site.add_argument("--jobs", "-j", metavar="J", type=_positive_int, default=2,
+                      help="Sphinx worker processes (default: 2)")
     commands.add_parser("demo", parents=[common], help="print the model at the Task 2 start pose",
                         description="Print kinematics and dynamics of the default arm at the "
                                     "start pose of Task 2.")
@@ -230,9 +251,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _check(args)
         if args.command == "autograder":
             return _autograder(args)
+        if args.command == "site":
+            return _site(args)
         _demo()
         if args.command is None:
-            print(f"\nCommands: list, run, make-exercises, check, autograder, demo "
+            print(f"\nCommands: list, run, make-exercises, check, autograder, site, demo "
                   f"(see '{_PROG} --help').")
         return 0
     except WriteError as exc:  # a full disk, say: one line, and the old file is as it was
@@ -339,14 +362,20 @@ def _known_task(number: int, root: Path) -> int:
 
 
 def _outcomes(numbers: list[int], scripts: dict, out_dir: Path, quick: bool, jobs: int):
-    """Outcomes in task order; with ``jobs > 1`` the tasks run in parallel processes."""
+    """Outcomes in task order; with ``jobs > 1`` the tasks run in parallel processes.
+
+    Tasks run here one after the other show the progress of their long simulations on a
+    terminal (:func:`~planar3dof.course.runner.progress_on_terminal`); tasks run side by
+    side in worker processes show none, so that their lines do not interleave.
+    """
     if jobs == 1 or len(numbers) == 1:
-        for n in numbers:
-            yield run_task(n, scripts[n], out_dir, quick)
+        with progress_on_terminal():
+            for n in numbers:
+                yield run_task(n, scripts[n], out_dir, quick)
         return
     workers = min(jobs, len(numbers))
     executor = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                   initializer=use_agg)
+                                   initializer=_start_worker)
     try:
         futures: list[tuple[int, Future]] = [
             (n, executor.submit(run_task, n, str(scripts[n]), str(out_dir), quick))
@@ -359,6 +388,12 @@ def _outcomes(numbers: list[int], scripts: dict, out_dir: Path, quick: bool, job
                                   f"try '--jobs 1' to see the error")
     finally:
         executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _start_worker() -> None:
+    """Start a worker process of ``run``: Agg backend, no progress lines of simulations."""
+    use_agg()
+    no_progress()
 
 
 def _progress_line(outcome: TaskOutcome) -> str:
@@ -672,6 +707,35 @@ def _autograder(args: argparse.Namespace) -> int:
           f"test it with a solution's files")
     print("3. students upload their task files (taskNN_<name>.py, as in exercises/), in any "
           "one folder: one test per check")
+    return 0
+
+
+def _site(args: argparse.Namespace) -> int:
+    from .site import build_site
+
+    root = checkout_root(args.root)
+    out = Path(args.out).expanduser()
+    if out.exists() and not out.is_dir():
+        raise _UsageError(f"--out {args.out} is a file, expected a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise _UsageError(f"--out {args.out}: the folder {out.parent} does not exist")
+    try:
+        built = build_site(root, out, args.audience, jobs=args.jobs,
+                           progress=lambda line: print(line, flush=True))
+    except ModuleNotFoundError as exc:
+        raise _UsageError(str(exc)) from None
+    except TaskScriptError:
+        raise
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    except RuntimeError as exc:
+        _error(str(exc))
+        return 1
+    for line in built.warnings:
+        print(line, file=sys.stderr)
+    warned = f", {len(built.warnings)} warnings" if built.warnings else ""
+    print(f"wrote {display_path(built.out / 'index.html')}: the {built.audience} edition, "
+          f"{built.pages} pages ({built.seconds:.1f} s{warned})")
     return 0
 
 

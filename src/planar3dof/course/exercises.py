@@ -4,9 +4,9 @@ One source, no drift (the nbgrader idea): the code a student has to write
 stands in the reference script ``solutions/taskNN_<name>.py`` between two
 marker comments, indented like the code around them::
 
-    # BEGIN SOLUTION (Problem 2.2.1) the PD law: torque from joint error and joint velocity
-    # HINT: the error is q_d - q; damping acts on dq
-    tau = Kp @ (q_d - state.q) - Kd @ state.dq
+    # BEGIN SOLUTION (Problem 1.2.3) an example: the force of a linear spring
+    # HINT: the force pulls the end back, in proportion to the stretch
+    force = -stiffness * stretch
     # END SOLUTION
 
 After ``BEGIN SOLUTION`` come an optional reference in parentheses,
@@ -14,10 +14,10 @@ After ``BEGIN SOLUTION`` come an optional reference in parentheses,
 implement. :func:`make_exercise` replaces each block by its ``# HINT:`` lines
 (those directly after the ``BEGIN`` line) and a ``raise NotImplementedError``
 whose message names the task, the reference and the description, e.g.
-``Task 5 (Problem 2.2.1): the PD law: torque from joint error and joint
-velocity``. :func:`make_exercises` does this for every script in
-``solutions/`` and writes ``exercises/`` (``planar3dof make-exercises``),
-never over a file a student has edited: it records the digest of every file it
+``Task 5 (Problem 1.2.3): an example: the force of a linear spring``.
+:func:`make_exercises` does this for every script in ``solutions/`` and writes
+``exercises/`` (``planar3dof make-exercises``), never over a file a student has
+edited: it records the digest of every file it
 writes in ``exercises/.generated.json`` and rewrites only files that still match.
 
 Markers are recognised only as comments on a line of their own (never inside

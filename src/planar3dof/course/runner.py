@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import argparse
 import builtins
+import contextlib
 import importlib.util
 import itertools
+import os
 import re
 import sys
 import traceback
@@ -31,10 +33,12 @@ from pathlib import Path
 from types import ModuleType
 
 from ..errors import SimulationFailed
+from ..simulate import PROGRESS_ENV
 from .checkout import QUICK_FIGURES, display_path, is_reference_script, task_file_number
 from .numbers import numbers_table
 
-__all__ = ["load_task", "figures_of", "run_script", "use_agg", "BLANK_MESSAGE"]
+__all__ = ["load_task", "figures_of", "run_script", "use_agg", "progress_on_terminal",
+           "no_progress", "BLANK_MESSAGE"]
 
 _module_counter = itertools.count(1)
 #: The message :mod:`planar3dof.course.exercises` gives the ``NotImplementedError`` of a blank:
@@ -125,6 +129,9 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     :mod:`planar3dof.course.units`), and
     for a student's script the command that checks it (``planar3dof check``).
 
+    While ``main`` runs on a terminal, a simulation that takes more than 2 s
+    shows its progress on stderr (:func:`progress_on_terminal`).
+
     A ``--quick`` run of a reference script (in ``solutions/``) without
     ``--out`` writes to ``<root>/build/quick-figures/`` (git-ignored) and says
     so: only a full run writes the reference figures in ``<root>/figures/``.
@@ -188,7 +195,8 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
     if not args.show and not lenient:  # a notebook keeps its backend: figures show inline
         use_agg()
     try:
-        result = main(out_dir=out_dir, quick=args.quick)
+        with progress_on_terminal():
+            result = main(out_dir=out_dir, quick=args.quick)
     except NotImplementedError as exc:
         _print_one_line(_not_implemented_line(exc, script_file), sys.stderr)
         return _failed(lenient)
@@ -322,6 +330,41 @@ def _print_one_line(line: str, stream) -> None:
     except UnicodeEncodeError:
         encoding = getattr(stream, "encoding", None) or "ascii"
         print(line.replace("—", "-").encode(encoding, "replace").decode(encoding), file=stream)
+
+
+@contextlib.contextmanager
+def progress_on_terminal():
+    """Within the block, a long simulation shows its progress line if stderr is a terminal.
+
+    Sets the environment variable ``PLANAR3DOF_PROGRESS``
+    (:data:`planar3dof.simulate.PROGRESS_ENV`) to ``1`` for the block, which
+    :func:`~planar3dof.simulate` reads when it is called without ``progress=``: a run
+    that has taken 2 s of wall time then shows one line on stderr with the simulated
+    time, the elapsed time and the time left. Nothing changes if stderr is not a
+    terminal (a log file, a notebook, a grader) or if the variable is set already (the
+    user's own choice, ``0`` or ``1``, wins).
+    """
+    try:
+        terminal = sys.stderr.isatty()
+    except (AttributeError, OSError, ValueError):
+        terminal = False
+    if not terminal or PROGRESS_ENV in os.environ:
+        yield
+        return
+    os.environ[PROGRESS_ENV] = "1"
+    try:
+        yield
+    finally:
+        os.environ.pop(PROGRESS_ENV, None)
+
+
+def no_progress() -> None:
+    """Turn the progress line of :func:`~planar3dof.simulate` off in this process.
+
+    For worker processes that run tasks side by side, whose lines on the one
+    terminal would interleave (``planar3dof run`` with several jobs).
+    """
+    os.environ[PROGRESS_ENV] = "0"
 
 
 def use_agg() -> None:
