@@ -259,7 +259,7 @@ def test_api_modules_are_the_public_modules_without_the_grader():
     assert "planar3dof" in modules and "planar3dof.control.joint" in modules
     assert not [m for m in modules if "grading" in m or ".cli" in m or "._" in m]
     assert "planar3dof.course.exercises" in modules
-    assert "planar3dof.course.exercises" not in api_modules("student")  # its example: a blank
+    assert api_modules("student") == modules  # no docstring shows a task's solution
 
 
 def test_bad_requests_are_refused_before_anything_is_built(tmp_path, monkeypatch, capsys):

@@ -27,9 +27,9 @@ Prose that gives an answer away (the explanation of what a blank computes, its
 formula) is marked the same way inside a docstring or another string, with the
 markers as lines of their own and without ``#``::
 
-    How the gains are chosen: ask every joint for the same frequency omega.
+    How stiff is the spring of the example? Work it out from its period T.
     BEGIN SOLUTION
-    Kp_i = omega^2 M_ii(q_d), Kd_i = 2 zeta omega M_ii(q_d).
+    k = 4 pi^2 m / T^2, from T = 2 pi sqrt(m / k).
     END SOLUTION
 
 The exercise keeps the question and drops the marked lines with the markers

@@ -44,7 +44,6 @@ import inspect
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -52,6 +51,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..files import atomic_write, atomic_write_bytes
 from .checkout import checkout_root
 from .exercises import generated_exercises, solution_blocks
 from .numbers import NUMBERS_FILE, is_records, read_numbers, walk_numbers
@@ -85,7 +85,6 @@ _GUIDE_SECTIONS = ("Example", "The model", "Simulation", "Task space and orienta
 _FALLBACK_SECTION_NAMES = {"3.1": "The arm and its model"}
 # modules of the package without an API page: the command line, the grader, the site itself
 _NOT_IN_API = re.compile(r"planar3dof\.(?:__main__|course\.(?:cli|grading|site|site_sphinx))\b")
-_INSTRUCTOR_ONLY: set[str] = set()  # modules whose API page would show solution code
 _PACKAGE = Path(__file__).resolve().parents[1]  # src/planar3dof
 # sphinx-gallery's outputs beside each task page
 _GALLERY_OUTPUTS = (".rst", ".py", ".ipynb", ".zip", ".codeobj.json", ".py.md5", ".rst.md5")
@@ -388,9 +387,9 @@ def api_modules(audience: str = "instructor") -> list[str]:
     """The modules with an API page: the library's and the course wing's public modules.
 
     Every module of :mod:`planar3dof` whose name has no part starting with
-    ``_``, except the command line, the grader and the site itself; the
-    student edition also leaves out the exercise generator, whose docstring
-    shows a solution block as its example.
+    ``_``, except the command line, the grader and the site itself, the same
+    in both editions (no docstring shows a task's solution: the leak test of
+    the student site reads the API pages too).
     """
     if audience not in AUDIENCES:
         raise ValueError(f"audience must be one of {', '.join(AUDIENCES)}, got {audience!r}")
@@ -400,8 +399,7 @@ def api_modules(audience: str = "instructor") -> list[str]:
         if parts[-1] == "__init__":
             parts = parts[:-1]
         name = ".".join(parts)
-        if any(part.startswith("_") for part in parts) or _NOT_IN_API.match(name) or (
-                audience == "student" and name in _INSTRUCTOR_ONLY):
+        if any(part.startswith("_") for part in parts) or _NOT_IN_API.match(name):
             continue
         names.append(name)
     return sorted(names)
@@ -503,10 +501,7 @@ class _Tree:
         self.written.add(target)
         if target.is_file() and target.read_bytes() == data:
             return
-        target.parent.mkdir(parents=True, exist_ok=True)
-        temporary = target.with_name(f".{target.name}.tmp")
-        temporary.write_bytes(data)
-        os.replace(temporary, target)
+        atomic_write_bytes(target, data, parents=True)
 
     def copy(self, source: Path, relative: str | Path) -> None:
         target = self.base / relative
@@ -514,8 +509,7 @@ class _Tree:
         if target.is_file() and target.stat().st_size == source.stat().st_size and \
                 target.read_bytes() == source.read_bytes():
             return
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source, target)
+        atomic_write_bytes(target, source.read_bytes(), parents=True)
 
     def thumbnail(self, figure: Path, relative: str | Path) -> None:
         """A 400 x 280 px thumbnail of ``figure`` (remade only when the figure is newer)."""
@@ -549,7 +543,8 @@ def _draw_thumbnail(figure: Path, target: Path) -> None:
         pixels.thumbnail((400, 280))
         canvas = Image.new("RGB", (400, 280), "white")
         canvas.paste(pixels, ((400 - pixels.width) // 2, (280 - pixels.height) // 2))
-        canvas.save(target, format="PNG", optimize=True)
+        atomic_write(target, lambda stream: canvas.save(stream, format="PNG", optimize=True),
+                     parents=True)
 
 
 def _prune_gallery(gallery: Path, stems: set[str]) -> None:
