@@ -343,6 +343,7 @@ def test_run_script_ignores_the_kernel_arguments_inside_jupyter(tmp_path, monkey
     kernel_argv = ["ipykernel_launcher.py", "-f", "/run/user/1000/jupyter/kernel-1a2b.json",
                    "--HistoryManager.hist_file=:memory:", "--s=1"]
     monkeypatch.setattr(sys, "argv", kernel_argv)
+    monkeypatch.delitem(sys.modules, "ipykernel", raising=False)  # another test may import it
     with pytest.raises(SystemExit) as exit_info:  # a real command line: refused
         run_script(main)
     assert exit_info.value.code == 2
