@@ -671,17 +671,23 @@ def _write_results(args: argparse.Namespace, results, table, gradescope_folder: 
         raise _UsageError(str(exc)) from None
 
 
+def _out_folder(value: str) -> Path:
+    """``--out``: a folder, or a new one in a folder that exists."""
+    out = Path(value).expanduser()
+    if out.exists() and not out.is_dir():
+        raise _UsageError(f"--out {value} is a file, expected a folder")
+    if not out.exists() and not out.parent.is_dir():
+        raise _UsageError(f"--out {value}: the folder {out.parent} does not exist")
+    return out
+
+
 def _autograder(args: argparse.Namespace) -> int:
     import zipfile
 
     from .grading.autograder import build_autograder
 
     root = checkout_root(args.root)
-    out = Path(args.out).expanduser()
-    if out.exists() and not out.is_dir():
-        raise _UsageError(f"--out {args.out} is a file, expected a folder")
-    if not out.exists() and not out.parent.is_dir():
-        raise _UsageError(f"--out {args.out}: the folder {out.parent} does not exist")
+    out = _out_folder(args.out)
     print(f"building the autograder of {display_path(root)} (pip builds the wheel)...",
           flush=True)
     try:
@@ -714,11 +720,7 @@ def _site(args: argparse.Namespace) -> int:
     from .site import build_site
 
     root = checkout_root(args.root)
-    out = Path(args.out).expanduser()
-    if out.exists() and not out.is_dir():
-        raise _UsageError(f"--out {args.out} is a file, expected a folder")
-    if not out.exists() and not out.parent.is_dir():
-        raise _UsageError(f"--out {args.out}: the folder {out.parent} does not exist")
+    out = _out_folder(args.out)
     try:
         built = build_site(root, out, args.audience, jobs=args.jobs,
                            progress=lambda line: print(line, flush=True))

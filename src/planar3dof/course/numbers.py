@@ -26,7 +26,8 @@ from ..files import atomic_write_text
 from .checkout import display_path
 from .units import units_of
 
-__all__ = ["numbers_table", "number_paths", "walk_numbers", "is_records", "values_at",
+__all__ = ["format_value", "record_columns", "numbers_table", "number_paths", "walk_numbers",
+           "is_records", "values_at",
            "jsonable", "result_numbers", "record_numbers", "read_numbers", "LABELS",
            "NUMBERS_FILE"]
 
@@ -84,7 +85,7 @@ def numbers_table(result: Mapping, units: Mapping[str, str] | None = None, *,
         if isinstance(value, list) and is_records(value):
             tables.append(_records_table(path, value, units))
         else:
-            rows.append((path, _format_value(value), units.get(path, "")))
+            rows.append((path, format_value(value), units.get(path, "")))
     lines = [title] if title else []
     if rows:
         name_width = max(len(r[0]) for r in rows)
@@ -305,7 +306,9 @@ def read_numbers(path: str | Path) -> dict[int, dict]:
     return {int(k): v for k, v in tasks.items()}
 
 
-def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
+def record_columns(records) -> tuple[list[str], list[str]]:
+    """``(heads, fields)`` of a sub-table: a head per record (its label, see
+    :data:`LABELS`, else ``[index]``) and the other keys of all records, in order."""
     heads = []
     for index, record in enumerate(records):
         label = next((record[k] for k in LABELS if k in record), None)
@@ -313,7 +316,12 @@ def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
     fields: list[str] = []
     for record in records:
         fields += [k for k in record if k not in fields and k not in LABELS]
-    cells = [[_format_value(r.get(f), digits=3) if f in r else "" for r in records]
+    return heads, fields
+
+
+def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
+    heads, fields = record_columns(records)
+    cells = [[format_value(r.get(f), digits=3) if f in r else "" for r in records]
              for f in fields]
     field_units = [units.get(f"{name}.{f}", "") for f in fields]
     first = max([len(f) + 2 for f in fields] + [len(name) + 1])  # rows indent 2 more
@@ -327,7 +335,7 @@ def _records_table(name: str, records, units: Mapping[str, str]) -> list[str]:
     return lines
 
 
-def _format_value(value, digits: int = 4) -> str:
+def format_value(value, digits: int = 4) -> str:
     """A compact text for one returned value (number, string, flag, array)."""
     if value is None:
         return "-"

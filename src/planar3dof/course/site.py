@@ -54,7 +54,14 @@ from pathlib import Path
 from ..files import atomic_write, atomic_write_bytes
 from .checkout import checkout_root
 from .exercises import generated_exercises, solution_blocks
-from .numbers import NUMBERS_FILE, is_records, read_numbers, walk_numbers
+from .numbers import (
+    NUMBERS_FILE,
+    format_value,
+    is_records,
+    read_numbers,
+    record_columns,
+    walk_numbers,
+)
 from .tasks import Task, tasks_in
 from .units import unit_of
 
@@ -376,7 +383,7 @@ def numbers_rst(values: Mapping, task: int | None = None) -> str:
         if isinstance(value, list) and is_records(value):
             tables.append(_records_rst(path, value, task))
         else:
-            rows.append([_literal(path), _literal(_format(value)), unit_of(path, task) or ""])
+            rows.append([_literal(path), _literal(format_value(value)), unit_of(path, task) or ""])
     out = []
     if rows:
         out.append(_list_table(["quantity", "value", "unit"], rows, "task-numbers"))
@@ -785,17 +792,9 @@ def _heading(title: str) -> str:
 
 
 def _records_rst(name: str, records: list, task: int | None) -> str:
-    from .numbers import LABELS
-
-    heads = []
-    for index, record in enumerate(records):
-        label = next((record[k] for k in LABELS if k in record), None)
-        heads.append(str(label) if label is not None else f"[{index}]")
-    fields: list[str] = []
-    for record in records:
-        fields += [k for k in record if k not in fields and k not in LABELS]
+    heads, fields = record_columns(records)
     rows = [[_literal(f), unit_of(f"{name}.{f}", task) or ""]
-            + [_literal(_format(r.get(f), digits=3)) if f in r else "" for r in records]
+            + [_literal(format_value(r.get(f), digits=3)) if f in r else "" for r in records]
             for f in fields]
     return f"``{name}``:\n\n" + _list_table(["quantity", "unit"] + [_escape(h) for h in heads],
                                            rows, "task-numbers")
@@ -809,10 +808,7 @@ def _list_table(head: list[str], rows: list[list[str]], css: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _format(value, digits: int = 4) -> str:
-    from .numbers import _format_value
 
-    return _format_value(value, digits=digits)
 
 
 def _literal(text: str) -> str:
