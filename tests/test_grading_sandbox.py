@@ -297,3 +297,18 @@ def test_the_scratch_copy_keeps_the_file_name_in_error_lines(tmp_path):
     assert f"(at {REFERENCE.name}:" in results[0].detail
     shutil.rmtree(tmp_path / "typo")
     assert sys.modules.get("planar3dof")  # the grader never unloads the library
+
+
+def test_the_pool_preloads_without_the_optional_site_packages():
+    """An installation without the docs extra (as on Gradescope) still grades: the modules
+    that need docutils or sphinx are left out of the pre-import."""
+    import subprocess
+
+    code = ("import sys; sys.modules.update(docutils=None, sphinx=None)\n"
+            "from planar3dof.course.grading.sandbox import preload\n"
+            "preload(['no_such_module'])\n"
+            "assert 'planar3dof.simulate' in sys.modules and 'planar3dof.course.site_sphinx' "
+            "not in sys.modules\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "MPLBACKEND": "Agg"}, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]

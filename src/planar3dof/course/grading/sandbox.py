@@ -191,7 +191,12 @@ def _not_world_readable(path: str) -> str:
 
 
 def preload(modules: Sequence[str] = ()) -> None:
-    """Import the library, the grader and ``modules``, and draw one figure."""
+    """Import the library, the grader and ``modules``, and draw one figure.
+
+    A module whose optional dependencies are not installed (the course site
+    without the ``docs`` extra, say) is left out, as is one of ``modules``
+    that is not there.
+    """
     import io
     import pkgutil
 
@@ -202,13 +207,12 @@ def preload(modules: Sequence[str] = ()) -> None:
 
     import planar3dof
 
-    for info in pkgutil.walk_packages(planar3dof.__path__, "planar3dof."):
-        if not info.name.endswith("__main__"):
-            importlib.import_module(info.name)
-    for name in modules:
+    library = [i.name for i in pkgutil.walk_packages(planar3dof.__path__, "planar3dof.")
+               if not i.name.endswith("__main__")]
+    for name in [*library, *modules]:
         try:
             importlib.import_module(name)
-        except Exception:  # noqa: BLE001 - a module the scripts import that is not here
+        except ImportError:  # an optional dependency, or a module that is not here
             pass
     figure, axes = plt.subplots()
     axes.plot([0.0, 1.0], [0.0, 1.0], label="$q_1$")
