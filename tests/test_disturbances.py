@@ -47,3 +47,30 @@ def test_a_push_sequence_acts_in_each_window_of_a_simulation():
 def test_pulses_refuse_what_is_not_a_set_of_pulses_of_one_shape(pulses, words):
     with pytest.raises(ValueError, match=rf"^pulses must .*{words}"):
         Pulses(*pulses)
+
+
+def test_a_force_maps_through_the_transposed_jacobian_and_no_force_gives_zero_torque():
+    """tau_ext = J^T F checked against the virtual work of a small joint motion (finite
+    differences of the point's position), on an unequal arm; a zero force gives zeros."""
+    from planar3dof import Arm, ArmParams
+    from planar3dof.disturbances import LinkForce, TcpForce
+    from planar3dof.state import RobotState
+
+    arm = Arm(ArmParams(l=(0.7, 0.45, 0.3), lc=(0.3, 0.2, 0.1), m=(2.1, 1.3, 0.6),
+                        I=(0.3, 0.1, 0.02)))
+    q = np.array([0.4, -1.1, 0.7])
+    state = RobotState(arm, q, np.array([0.2, -0.3, 0.1]))
+    F = np.array([3.0, -1.5])
+    h = 1e-6
+
+    def virtual_work(point):
+        return np.array([(point(q + h * e) - point(q - h * e)) @ F / (2 * h)
+                         for e in np.eye(3)])
+
+    np.testing.assert_allclose(TcpForce(F)(0.0, state),
+                               virtual_work(lambda u: arm.forward_kinematics(u)[:2]), atol=1e-7)
+    np.testing.assert_allclose(LinkForce(1, 0.2, F)(0.0, state),
+                               virtual_work(lambda u: arm.link_point(u, 1, 0.2)), atol=1e-7)
+    for disturbance in (TcpForce([0.0, 0.0, 0.0]), LinkForce(2, 0.1, [0.0, 0.0])):
+        tau = disturbance(0.0, state)
+        assert tau.shape == (3,) and not tau.any()

@@ -383,6 +383,8 @@ def test_an_unknown_keyword_is_refused_with_its_name(option):
     ({"sample_rate": 100.0, "min_step": 1e-6}, r"method 'RK45' does not use .*'min_step'"),
     ({"method": "DOP853", "jac": None}, r"method 'DOP853' does not use .*'jac'"),
     ({"method": "Euler"}, "method must be one of"),
+    ({"rtol": 1e-15}, r"rtol must be at least 2.22e-14 .*got 1e-15"),
+    ({"rtol": 1e-15, "sample_rate": 100.0}, r"rtol must be at least 2.22e-14"),
 ])
 def test_an_option_the_method_does_not_use_is_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -534,6 +536,39 @@ def test_the_built_in_pair_takes_the_steps_of_scipys_rk45(rtol, atol):
     assert np.abs(np.array(ours) - exact).max() < 1e3 * rtol  # and it is accurate
 
 
+@pytest.mark.parametrize(("rtol", "atol"), [(1e-7, 1e-9), (1e-11, 1e-13)])
+def test_the_pair_written_out_for_the_arm_gives_the_same_floats_as_the_general_one(rtol, atol):
+    """dp45_held (the sampled loop's stepper without a disturbance) against dp45_interval
+    on the same forward dynamics and held torque, on an unequal arm with friction, over an
+    interval of many steps with rejections among them: the same state to the last bit, the
+    same evaluations and the same accepted states seen by the check."""
+    from planar3dof.stepper import dp45_held, dp45_interval
+
+    fd = random_arm(5, friction=(0.3, 0.1, 0.2)).single_state_dynamics
+    tau = [4.0, -2.5, 0.7]
+
+    def rhs(t, y):
+        return [y[3], y[4], y[5], *fd(*y, *tau)]
+
+    y0 = [0.9, -1.7, 0.4, 2.0, -1.0, 3.0]
+    seen_held, seen_general = [], []
+    held, n_held = dp45_held(fd, tau, 0.0, 1.5, y0, 1.5, rtol, atol,
+                             check=lambda t, y: seen_held.append((t, *y)))
+    general, n_general = dp45_interval(rhs, 0.0, 1.5, y0, 1.5, rtol, atol,
+                                       check=lambda t, y: seen_general.append((t, *y)))
+    assert held == general and n_held == n_general > 100
+    assert seen_held == seen_general
+
+
+def test_a_blow_up_in_a_held_interval_is_reported_as_divergence():
+    from planar3dof.stepper import StepFailure, dp45_held
+
+    with pytest.raises(StepFailure) as failure:
+        dp45_held(Arm().single_state_dynamics, [1e200, 0.0, 0.0], 0.0, 1.0,
+                  [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1.0, 1e-7, 1e-9)
+    assert failure.value.diverged
+
+
 @pytest.mark.parametrize("method", ["LSODA", "RK45"])
 def test_a_fast_trial_step_after_rest_is_not_reported_as_divergence(method):
     """At rest before a move the step grows; the first trial step into the move overshoots.
@@ -647,3 +682,80 @@ def test_simulate_cases_runs_each_controller_as_simulate_would_and_names_a_faile
         simulate_cases(arm, cases, q0, check="yes")
     with pytest.raises(ValueError, match="unknown keyword"):
         simulate_cases(arm, cases, q0, t_final=0.1, tfinal=0.1)
+
+
+# -- the default LSODA segment (planar3dof.stepper.lsoda_segment) -----------------------
+
+
+def test_the_default_run_agrees_with_solve_ivp_on_the_same_closed_loop():
+    """The default continuous run (LSODA through ODEPACK's driver) against the same loop
+    written out here from Arm.forward_dynamics and integrated by solve_ivp's DOP853 at far
+    tighter tolerances, on an unequal arm with friction and a set point that jumps (two
+    segments); the evaluation count is the number of times the controller was called in the
+    integration."""
+    from scipy.integrate import solve_ivp
+
+    from planar3dof.trajectory import step
+
+    arm = random_arm(11, friction=(0.21, 0.07, 0.13))
+    pd = JointPD([80.0, 45.0, 12.0], [9.0, 4.0, 1.1],
+                 step(np.array([0.4, -0.9, 0.6]), np.array([-0.2, 0.5, 1.1]), 0.73))
+    calls = []
+
+    def controller(t, state):
+        calls.append(t)
+        return pd(t, state) + state.g
+
+    controller.switch_times = pd.switch_times
+    q0, dq0 = np.array([0.3, -1.1, 0.8]), np.array([0.5, -0.2, 0.1])
+    result = simulate(arm, controller, q0, dq0, t_final=1.5, rtol=1e-10, atol=1e-12)
+    assert result.success, result.message
+    logged = len(result.t) + 1  # simulate evaluates once at the start, then at every sample
+    assert result.nfev == len(calls) - logged
+
+    def closed_loop(t, y):
+        state = RobotState(arm, y[:3], y[3:], t)
+        return np.concatenate((y[3:], arm.forward_dynamics(y[:3], y[3:], pd(t, state)
+                                                           + arm.gravity(y[:3]))))
+
+    parts = [solve_ivp(closed_loop, (a, b), y, method="DOP853", rtol=1e-12, atol=1e-13,
+                       dense_output=True)
+             for a, b, y in [(0.0, 0.73, np.concatenate((q0, dq0)))]]
+    parts.append(solve_ivp(closed_loop, (0.73, 1.5), parts[0].y[:, -1], method="DOP853",
+                           rtol=1e-12, atol=1e-13, dense_output=True))
+    expected = np.array([(parts[0] if t <= 0.73 else parts[1]).sol(t) for t in result.t])
+    np.testing.assert_allclose(result.q, expected[:, :3], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(result.dq, expected[:, 3:], rtol=0, atol=1e-6)
+
+
+def test_an_output_time_a_rounding_error_after_the_start_gets_the_initial_state():
+    from planar3dof.stepper import lsoda_segment
+
+    start = 0.2 + 1.2  # 1.4 up to rounding, as a switch time computed so may be
+    t_out = np.array([start, np.nextafter(start, 2.0), 1.5, 1.9])
+    states, nfev = lsoda_segment(lambda t, y: (y[1], -4.0 * y[0]), t_out, [1.0, 0.0],
+                                 1e-10, 1e-12)
+    assert states.shape == (4, 2) and nfev > 10
+    np.testing.assert_array_equal(states[1], [1.0, 0.0])
+    exact = np.cos(2.0 * (t_out - start))
+    np.testing.assert_allclose(states[:, 0], exact, atol=1e-8)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the overflow, the point of the test
+@pytest.mark.filterwarnings("ignore::scipy.integrate.ODEintWarning")  # pytest resets filters
+def test_an_integrator_failure_is_a_step_failure_at_the_time_reached():
+    """y' = y^2 from y(0) = 1 is 1 / (1 - t): it blows up at t = 1, where LSODA must stop."""
+    from planar3dof.stepper import StepFailure, lsoda_segment
+
+    with pytest.raises(StepFailure) as failure:
+        lsoda_segment(lambda t, y: (y[0] * y[0],), np.array([0.0, 0.5, 0.9, 1.5, 2.0]), [1.0],
+                      1e-7, 1e-9)
+    assert 0.99 < failure.value.t <= 1.0 and failure.value.reason
+
+
+def test_a_first_step_longer_than_a_segment_is_shortened_to_it():
+    controller = ControllerSum(pd=Switched(JointPD(50.0, 10.0, np.zeros(3)), off_at=0.05),
+                               g=gravity_compensation)
+    result = simulate(Arm(), controller, np.array([0.5, -0.5, 0.5]), t_final=1.0,
+                      first_step=0.5)
+    assert result.success, result.message

@@ -144,6 +144,8 @@ class TcpForce(_Disturbance):
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         F = np.asarray(self._function(t), dtype=float)
+        if not F.any():  # no force (a pulse before or after it acts): no Jacobian needed
+            return np.zeros(3)
         return state.J[: F.shape[0]].T @ F
 
 
@@ -167,4 +169,6 @@ class LinkForce(_Disturbance):
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         F = np.asarray(self._function(t), dtype=float)
+        if not F.any():  # no force (a pulse before or after it acts): no Jacobian needed
+            return np.zeros(3)
         return state.arm.link_point_jacobian(state.q, self.link, self.distance).T @ F

@@ -117,9 +117,10 @@ def _single_state_dynamics(p: ArmParams):
             g2 = k2 * (ey * cos(a12)) + g3
             g1 = k1 * (ey * cos(q1)) + g2
         # b = tau - K_f dq - C dq - g
-        b1 = t1 - kf1 * d1 - (h5 * d2 * (d1 + d12) + h6 * w) - g1
+        v = d2 * (d1 + d12)
+        b1 = t1 - kf1 * d1 - (h5 * v + h6 * w) - g1
         b2 = t2 - kf2 * d2 - (h4 * w - h5 * dd) - g2
-        b3 = t3 - kf3 * d3 + (h6 * dd + h4 * d2 * (d1 + d12)) - g3
+        b3 = t3 - kf3 * d3 + (h6 * dd + h4 * v) - g3
         # M(q) = L D L^T
         u2, u3, u23 = z37 * c2, z6 * c3, z5 * c23
         m23 = z9 + u3
@@ -236,7 +237,7 @@ class DynamicsMixin:
             except (TypeError, ValueError):  # not real numbers, or inf: checked below
                 g = (math.nan,)
             if math.isfinite(sum(g)):
-                return np.array(g)
+                return np.array(g, dtype=float)
         q = checked("q", q)
         return vector(_gravity_entries(p.constants.gravity, p.g0, p.e_g, _absolute_trig(q)),
                       _shape(q))
@@ -283,15 +284,17 @@ class DynamicsMixin:
         ddq : ndarray, shape (3,) or (..., 3)
             In rad/s^2.
         """
-        if (tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY
-                and q.size == dq.size == tau.size == 3):
+        if tau_ext is None and type(q) is type(dq) is type(tau) is _ARRAY:
             # the common case, one state as three arrays: no per-argument checks. A NaN or
             # inf input cannot give a finite result, and another shape (nested lists) or
             # dtype raises here; both go to the checked path below, which names the argument.
             try:
-                r = self.single_state_dynamics(*q.tolist(), *dq.tolist(), *tau.tolist())
+                q1, q2, q3 = q.tolist()
+                d1, d2, d3 = dq.tolist()
+                t1, t2, t3 = tau.tolist()
+                r = self.single_state_dynamics(q1, q2, q3, d1, d2, d3, t1, t2, t3)
                 if math.isfinite(r[0] + r[1] + r[2]):
-                    return np.array(r)
+                    return np.array(r, dtype=float)
             except (TypeError, ValueError):
                 pass
         q, dq, tau = checked("q", q), checked("dq", dq), checked("tau", tau)

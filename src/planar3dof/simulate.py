@@ -10,8 +10,11 @@ and returns a :class:`~planar3dof.result.SimulationResult` of arrays over time,
 with a :class:`~planar3dof.result.SimStatus` saying how the run ended. Two modes:
 
 * **continuous** (default): the controller is evaluated inside the
-  right-hand side of :func:`scipy.integrate.solve_ivp`, as an analogue
-  controller would act. Blocks with a continuous state (:mod:`planar3dof.blocks`)
+  right-hand side of the integrator, as an analogue controller would act: the
+  default LSODA through ODEPACK's driver
+  (:func:`~planar3dof.stepper.lsoda_segment`, the solver of ``solve_ivp``'s
+  LSODA without its Python step loop), any other method through
+  :func:`scipy.integrate.solve_ivp`. Blocks with a continuous state (:mod:`planar3dof.blocks`)
   are integrated with the plant.
 * **sampled-data** (``sample_rate=...``): the controller runs at a fixed rate
   and its torque is held between samples (zero-order hold); it sees the state
@@ -57,7 +60,7 @@ from .control.base import ControllerSum, switch_times
 from .errors import SimulationFailed, SingularityError
 from .result import SimStatus, SimulationResult
 from .state import RobotState
-from .stepper import StepFailure, dp45_interval
+from .stepper import StepFailure, dp45_held, dp45_interval, lsoda_segment
 from .validation import (
     check_arm,
     check_callable,
@@ -100,6 +103,7 @@ _METHOD_OPTIONS = {
     "BDF": (*_STEP_OPTIONS, "jac", "jac_sparsity"),
     "LSODA": (*_STEP_OPTIONS, "min_step", "jac", "lband", "uband"),
 }
+_MIN_RTOL = 100.0 * np.finfo(float).eps  # no integrator meets a tighter relative tolerance
 _SOLVER_OPTIONS = tuple(dict.fromkeys(o for opts in _METHOD_OPTIONS.values() for o in opts))
 
 
@@ -287,6 +291,9 @@ def simulate(
     t_final = positive("t_final", t_final, "s")
     max_speed = positive("max_speed", max_speed, "rad/s")
     rtol = positive("rtol", rtol)
+    if rtol < _MIN_RTOL:
+        raise ValueError(f"rtol must be at least {_MIN_RTOL:.3g} (100 times the resolution of "
+                         f"a float, as solve_ivp demands), got {rtol:g}")
     atol = positive("atol", atol)
     blocks = _blocks(blocks, controller, sample_rate)
     target = _progress_target(progress)
@@ -460,7 +467,7 @@ class _Run:
         fd = self.plant.single_state_dynamics
         disturbed = self.tau_ext is not None
         same = model is self.plant
-        array, isfinite, ndarray = np.array, math.isfinite, np.ndarray
+        isfinite, ndarray = math.isfinite, np.ndarray
         max_speed = self.max_speed
 
         def rhs(t, y):
@@ -481,7 +488,7 @@ class _Run:
                 a = self._accelerations(t, yl, tau, state if same else None)
             else:
                 a = fd(*yl, *tau)
-            return array((yl[3], yl[4], yl[5], a[0], a[1], a[2]))
+            return yl[3], yl[4], yl[5], a[0], a[1], a[2]
 
         return self._watched(rhs)
 
@@ -582,12 +589,27 @@ class _Run:
     # -- integration ----------------------------------------------------------------
 
     def _solve_ivp(self, rhs, a, b, y, t_out, first_step=False, max_step=math.inf):
-        """Integrate over [a, b] with solve_ivp; returns (times, states)."""
+        """Integrate over [a, b] with the run's method; returns (times, states).
+
+        LSODA runs through :func:`~planar3dof.stepper.lsoda_segment` (the solver of
+        ``solve_ivp``'s LSODA, without its Python step loop), the other methods
+        through ``solve_ivp``.
+        """
         options = self.options
         if first_step:  # one step per hold interval to start with, as the built-in pair
             options = {**options, "first_step": min(options.get("first_step", math.inf), b - a)}
         if max_step < options.get("max_step", math.inf):
             options = {**options, "max_step": max_step}
+        if self.method == "LSODA":
+            times = t_out if t_out[0] == a else np.concatenate(([a], t_out))
+            try:
+                states, nfev = lsoda_segment(rhs, times, y, **options)
+            except StepFailure as failure:
+                raise _Stop(failure.t, SimStatus.SOLVER_FAILED,
+                            f"the integrator failed after t = {failure.t:.4g} s: "
+                            f"{failure.reason}") from None
+            self.nfev += nfev
+            return times, states
         sol = solve_ivp(rhs, (a, b), y, method=self.method, t_eval=t_out, **options)
         self.nfev += sol.nfev
         if sol.status < 0:
@@ -735,8 +757,8 @@ class _Run:
             try:
                 for a, b in zip([t_k, *inner], [*inner, t_next]):
                     if fast:
-                        y, nfev = self._dp45(self._held(held, b), a, b, y, min(first_step, b - a),
-                                             rtol, atol, max_step)
+                        y, nfev = self._dp45(held, a, b, y, min(first_step, b - a), rtol, atol,
+                                             max_step)
                         self.nfev += nfev
                     else:
                         rhs = self._held(held, b)
@@ -751,10 +773,16 @@ class _Run:
         return self._result(np.array(t_log), np.array(true_log).reshape(-1, 6),
                             np.array(measured_log).reshape(-1, 6), logged, failure, rate)
 
-    def _dp45(self, rhs, a, b, y, h, rtol, atol, max_step):
-        """:func:`~planar3dof.stepper.dp45_interval` with its failures as the run's stops."""
+    def _dp45(self, held, a, b, y, h, rtol, atol, max_step):
+        """One hold interval of the built-in pair, with its failures as the run's stops:
+        :func:`~planar3dof.stepper.dp45_held` on the plant's dynamics, or
+        :func:`~planar3dof.stepper.dp45_interval` when a disturbance acts."""
         try:
-            return dp45_interval(rhs, a, b, y, h, rtol, atol, max_step, self._check)
+            if self.tau_ext is None:
+                return dp45_held(self.plant.single_state_dynamics, held, a, b, y, h, rtol, atol,
+                                 max_step, self._check)
+            return dp45_interval(self._held(held, b), a, b, y, h, rtol, atol, max_step,
+                                 self._check)
         except StepFailure as failure:
             if failure.diverged:
                 raise _diverged(failure.t, failure.reason) from None

@@ -230,6 +230,11 @@ _ARM_METHODS = ("forward_kinematics", "jacobian", "mass_matrix", "coriolis_matri
 def finite_array(name: str, value: object, last: int | None = None,
                  what: str = "real numbers") -> np.ndarray:
     """A finite float array (a copy), optionally with last axis of length ``last``."""
+    if type(value) is np.ndarray and value.dtype is _FLOAT and value.ndim == 1 and (
+            last is None or value.shape[0] == last):
+        a = value.copy()  # the common case, one vector: no conversion
+        _check_range(name, a)
+        return a
     try:
         a = as_float(value, copy=True)
     except (TypeError, ValueError):
@@ -576,7 +581,10 @@ def _check_range(name: str, a: np.ndarray, hint: str | None = None) -> None:
     names the index of the first bad entry and appends the hint (a logged series).
     """
     if a.size <= 16:  # a few entries (a vector, a gain): plain floats cost less than ufuncs
-        if all(-MAGNITUDE_LIMIT <= x <= MAGNITUDE_LIMIT for x in a.ravel().tolist()):
+        v = a.ravel().tolist()
+        # a finite sum rules out NaN and inf, and then min and max compare every entry
+        if not v or (math.isfinite(sum(v)) and -MAGNITUDE_LIMIT <= min(v)
+                     and max(v) <= MAGNITUDE_LIMIT):
             return
     elif (np.abs(a) <= MAGNITUDE_LIMIT).all():  # False for NaN as well
         return
