@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .taskspace import POSE, POSITION, Task, TaskState, as_task
+from .taskspace import POSE, POSITION, Task, TaskState, _cached, as_task
 from .validation import check_arm, finite_array, finite_number
 
 if TYPE_CHECKING:
@@ -17,29 +17,6 @@ if TYPE_CHECKING:
 __all__ = ["RobotState"]
 
 _NO_SIGNALS: Mapping[str, np.ndarray] = MappingProxyType({})
-
-
-class _cached:  # noqa: N801 (used like functools.cached_property)
-    """Compute an attribute on first access and store it on the instance.
-
-    Like :func:`functools.cached_property`, without the lock that Python 3.11's
-    version takes on every first access: a state is built at every evaluation
-    of the simulation's right-hand side, so its first accesses are the hot path.
-    """
-
-    def __init__(self, function) -> None:
-        self.function = function
-        self.name = function.__name__
-        self.__doc__ = function.__doc__
-
-    def __set_name__(self, owner, name) -> None:
-        self.name = name
-
-    def __get__(self, instance, owner=None):
-        if instance is None:
-            return self
-        value = instance.__dict__[self.name] = self.function(instance)
-        return value
 
 
 class RobotState:

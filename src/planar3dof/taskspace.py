@@ -60,7 +60,6 @@ from __future__ import annotations
 
 import math
 from enum import Enum
-from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -89,6 +88,30 @@ CONDITION_LIMIT = 1.0 / math.sqrt(np.finfo(float).eps)
 
 _IDENTITY = np.eye(3)
 _IDENTITY.flags.writeable = False
+
+
+class _cached:  # noqa: N801 (used like functools.cached_property)
+    """Compute an attribute on first access and store it on the instance.
+
+    Like :func:`functools.cached_property`, without the lock that Python 3.11's
+    version takes on every first access: a state (and its task states) is built at
+    every evaluation of the simulation's right-hand side, so their first accesses are
+    the hot path.
+    """
+
+    def __init__(self, function) -> None:
+        self.function = function
+        self.name = function.__name__
+        self.__doc__ = function.__doc__
+
+    def __set_name__(self, owner, name) -> None:
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.function(instance)
+        return value
 
 
 class Task(Enum):
@@ -275,55 +298,55 @@ class TaskState:
     def q(self) -> np.ndarray:
         return self._state.q
 
-    @cached_property
+    @_cached
     def J(self) -> np.ndarray:  # noqa: N802 (the lab's symbol)
         return self.task.rows(self._state.J)
 
-    @cached_property
+    @_cached
     def dJ(self) -> np.ndarray:  # noqa: N802
         return self.task.rows(self._state.dJ)
 
-    @cached_property
+    @_cached
     def x(self) -> np.ndarray:
         return self.task.coordinates(self._state.x)
 
-    @cached_property
+    @_cached
     def dx(self) -> np.ndarray:
         return self.task.coordinates(self._state.dx)
 
-    @cached_property
+    @_cached
     def _inertia_and_inverse(self) -> tuple[np.ndarray, np.ndarray]:
         s = self._state
         return _operational_space(self.J, s.M, s.arm, s.q, self.task)
 
-    @cached_property
+    @_cached
     def Lambda(self) -> np.ndarray:  # noqa: N802
         return self._inertia_and_inverse[0]
 
-    @cached_property
+    @_cached
     def Jbar(self) -> np.ndarray:  # noqa: N802
         return self._inertia_and_inverse[1]
 
-    @cached_property
+    @_cached
     def J_pinv(self) -> np.ndarray:  # noqa: N802
         J = self.J
         Jt = np.swapaxes(J, -1, -2)
         return Jt @ _checked_inverse(J @ Jt, "the pseudo-inverse", self._state.arm, self.q,
                                      self.task)
 
-    @cached_property
+    @_cached
     def N_mp(self) -> np.ndarray:  # noqa: N802
         return _projector(self.J, self.J_pinv)
 
-    @cached_property
+    @_cached
     def N_dyn(self) -> np.ndarray:  # noqa: N802
         return _projector(self.J, self.Jbar)
 
-    @cached_property
+    @_cached
     def manipulability(self) -> np.ndarray | float:
         return manipulability(self._state.arm, self.q, self.task)
 
-    @cached_property
+    @_cached
     def manipulability_gradient(self) -> np.ndarray:
         return manipulability_gradient(self._state.arm, self.q, self.task)
 
