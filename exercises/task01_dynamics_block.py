@@ -7,8 +7,8 @@ joint friction tau_f = -K_f dq of the Task 1 hint acting besides the motors.
 
 The script drives the block with a torque step at joint 1, starting from the
 hanging arm. Two checks tell whether the block is right: the motion agrees
-with the library's own simulation of the same step (``block_error``, about
-6e-10 rad), and the energy balance closes, i.e. the change of mechanical
+with the library's own simulation of the same step (``block_error``, below
+1e-9 rad), and the energy balance closes, i.e. the change of mechanical
 energy equals the work of the motors minus what friction turned into heat
 (``energy_balance_error``, about 4e-5 J; a sign error or a missing term in
 the block breaks it). The motor leaves the arm about 0.8 J richer after 8 s

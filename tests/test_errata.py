@@ -101,9 +101,10 @@ def _c11_misprint(monkeypatch):
 def _gravity_misprint(monkeypatch):
     original = dynamics._gravity_entries
 
-    def printed(k, g0, e_g, trig):  # (m2 lc2 m3 l2) read as a product in G11 and G12
+    def printed(weights, trig):  # (m2 lc2 m3 l2) read as a product in G11 and G12
         p = _arm().params
-        g1, g2, g3 = original(k, g0, e_g, trig)
+        k, g0, e_g = p.constants.gravity, p.g0, p.e_g
+        g1, g2, g3 = original(weights, trig)
         _, _, c12, s12, _, _ = trig
         wrong = p.m[1] * p.lc[1] * p.m[2] * p.l[1]
         g1 = g1 + (wrong - k[1]) * g0 * (e_g[1] * c12 - e_g[0] * s12)

@@ -28,6 +28,7 @@ from .taskspace import POSE, Task, _operational_space, as_task
 __all__ = ["DynamicsMixin"]
 
 _ARRAY = np.ndarray
+_array, _isfinite = np.array, math.isfinite  # bound once: forward_dynamics of one state is hot
 
 
 def _relative_trig(q: State):
@@ -61,14 +62,18 @@ def _coriolis_entries(z, s2, s3, s23, dq1, dq2, dq3):
             (-h6 * dq1 - h4 * dq2, -h4 * d12, 0.0))
 
 
-def _gravity_entries(k, g0, e_g, trig):
-    """Gravity torques from the first moments ``k`` of the links beyond each joint."""
+def _gravity_entries(weights, trig):
+    """Gravity torques from the weights ``(k_i g_y, k_i g_x)`` and the absolute trig.
+
+    ``k_i`` is the first moment of the links beyond joint ``i`` (``ArmParams.constants``);
+    link ``i`` and those beyond it contribute ``k_i (g_y cos a_i - g_x sin a_i)``, with
+    ``a_i`` the absolute angle of link ``i``.
+    """
+    (w1, w2, w3), (v1, v2, v3) = weights
     c1, s1, c12, s12, c123, s123 = trig
-    ex, ey = g0 * e_g[0], g0 * e_g[1]
-    k1, k2, k3 = k
-    t3 = k3 * (ey * c123 - ex * s123)
-    t2 = k2 * (ey * c12 - ex * s12) + t3
-    return k1 * (ey * c1 - ex * s1) + t2, t2, t3
+    t3 = w3 * c123 - v3 * s123
+    t2 = w2 * c12 - v2 * s12 + t3
+    return w1 * c1 - v1 * s1 + t2, t2, t3
 
 
 def _single_state_dynamics(p: ArmParams):
@@ -84,10 +89,11 @@ def _single_state_dynamics(p: ArmParams):
     Cholesky (L D L^T) factorization.
     """
     z1, z2, z3, z4, z5, z6, z7, z8, z9 = p.constants.zeta
-    k1, k2, k3 = p.constants.gravity
-    ex, ey = p.g0 * p.e_g[0], p.g0 * p.e_g[1]
+    (w1, w2, w3), (v1, v2, v3) = p.constants.weights
+    sideways = any((v1, v2, v3))  # a gravity component along x (not the default)
     kf1, kf2, kf3 = p.friction
     z37 = z3 + z7
+    n5, n6, n37 = -z5, -z6, -z37
     m22_const = z2 + z8
     m11_const = z1 + z2 + z4
     cos, sin = math.cos, math.sin
@@ -97,9 +103,9 @@ def _single_state_dynamics(p: ArmParams):
         c23 = c2 * c3 - s2 * s3
         s23 = s2 * c3 + c2 * s3
         # C(q, dq) dq
-        h3 = -z5 * s23
-        h4 = -z6 * s3
-        h5 = -z37 * s2 + h3
+        h3 = n5 * s23
+        h4 = n6 * s3
+        h5 = n37 * s2 + h3
         h6 = h3 + h4
         d12 = d1 + d2
         w = d3 * (d12 + d12 + d3)
@@ -108,14 +114,14 @@ def _single_state_dynamics(p: ArmParams):
         # Arm.gravity then cancels it exactly
         a12 = q1 + q2
         a123 = a12 + q3
-        if ex:
-            g3 = k3 * (ey * cos(a123) - ex * sin(a123))
-            g2 = k2 * (ey * cos(a12) - ex * sin(a12)) + g3
-            g1 = k1 * (ey * cos(q1) - ex * sin(q1)) + g2
+        if sideways:
+            g3 = w3 * cos(a123) - v3 * sin(a123)
+            g2 = w2 * cos(a12) - v2 * sin(a12) + g3
+            g1 = w1 * cos(q1) - v1 * sin(q1) + g2
         else:  # gravity along -y (the default): the same numbers, without the sines
-            g3 = k3 * (ey * cos(a123))
-            g2 = k2 * (ey * cos(a12)) + g3
-            g1 = k1 * (ey * cos(q1)) + g2
+            g3 = w3 * cos(a123)
+            g2 = w2 * cos(a12) + g3
+            g1 = w1 * cos(q1) + g2
         # b = tau - K_f dq - C dq - g
         v = d2 * (d1 + d12)
         b1 = t1 - kf1 * d1 - (h5 * v + h6 * w) - g1
@@ -131,8 +137,9 @@ def _single_state_dynamics(p: ArmParams):
         l21 = m12 / m11
         l31 = m13 / m11
         D2 = m22 - l21 * m12
-        l32 = (m23 - l31 * m12) / D2
-        D3 = z9 - l31 * m13 - l32 * l32 * D2
+        e = m23 - l31 * m12
+        l32 = e / D2
+        D3 = z9 - l31 * m13 - l32 * e
         y2 = b2 - l21 * b1
         x3 = (b3 - l31 * b1 - l32 * y2) / D3
         x2 = y2 / D2 - l32 * x3
@@ -148,6 +155,35 @@ def _shape(v: State):
 def _symmetric(u, shape):
     m11, m12, m13, m22, m23, m33 = u
     return matrix(((m11, m12, m13), (m12, m22, m23), (m13, m23, m33)), shape)
+
+
+def _checked_forward_dynamics(arm, q, dq, tau, tau_ext) -> np.ndarray:
+    """:meth:`DynamicsMixin.forward_dynamics` with every argument checked: a batch, lists,
+    an external torque, or whatever the fast path of one state did not take."""
+    q, dq, tau = checked("q", q), checked("dq", dq), checked("tau", tau)
+    values = [q, dq, tau] if tau_ext is None else [q, dq, tau, checked("tau_ext", tau_ext)]
+    if type(q) is tuple and type(dq) is tuple and type(tau) is tuple:
+        if tau_ext is None:
+            return np.array(arm.single_state_dynamics(*q, *dq, *tau))
+        e = values[3]
+        if type(e) is tuple:
+            return np.array(arm.single_state_dynamics(
+                *q, *dq, tau[0] + e[0], tau[1] + e[1], tau[2] + e[2]))
+    p = arm.params
+    values, shape = combine(*values)
+    q, dq, tau = values[:3]
+    const = p.constants
+    c2, s2, c3, s3, c23, s23 = _relative_trig(q)
+    d1, d2, d3 = split(dq)
+    C = _coriolis_entries(const.zeta, s2, s3, s23, d1, d2, d3)
+    g = _gravity_entries(p.constants.weights, _absolute_trig(q))
+    kf = p.friction
+    t = split(tau)
+    e = split(values[3]) if len(values) == 4 else (0.0, 0.0, 0.0)
+    b = [t[i] + e[i] - kf[i] * dq_i - (C[i][0] * d1 + C[i][1] * d2 + C[i][2] * d3) - g[i]
+         for i, dq_i in enumerate((d1, d2, d3))]
+    M = _symmetric(_mass_entries(const.zeta, c2, c3, c23), shape)
+    return np.linalg.solve(M, vector(b, shape)[..., None])[..., 0]
 
 
 class DynamicsMixin:
@@ -231,7 +267,7 @@ class DynamicsMixin:
             q12 += q1
             q123 += q12
             try:
-                g = _gravity_entries(p.constants.gravity, p.g0, p.e_g, (
+                g = _gravity_entries(p.constants.weights, (
                     math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12),
                     math.cos(q123), math.sin(q123)))
             except (TypeError, ValueError):  # not real numbers, or inf: checked below
@@ -239,7 +275,7 @@ class DynamicsMixin:
             if math.isfinite(sum(g)):
                 return np.array(g, dtype=float)
         q = checked("q", q)
-        return vector(_gravity_entries(p.constants.gravity, p.g0, p.e_g, _absolute_trig(q)),
+        return vector(_gravity_entries(p.constants.weights, _absolute_trig(q)),
                       _shape(q))
 
     def friction_torque(self, dq) -> np.ndarray:
@@ -292,35 +328,12 @@ class DynamicsMixin:
                 q1, q2, q3 = q.tolist()
                 d1, d2, d3 = dq.tolist()
                 t1, t2, t3 = tau.tolist()
-                r = self.single_state_dynamics(q1, q2, q3, d1, d2, d3, t1, t2, t3)
-                if math.isfinite(r[0] + r[1] + r[2]):
-                    return np.array(r, dtype=float)
+                a1, a2, a3 = r = self.single_state_dynamics(q1, q2, q3, d1, d2, d3, t1, t2, t3)
+                if _isfinite(a1 + a2 + a3):
+                    return _array(r, float)
             except (TypeError, ValueError):
                 pass
-        q, dq, tau = checked("q", q), checked("dq", dq), checked("tau", tau)
-        values = [q, dq, tau] if tau_ext is None else [q, dq, tau, checked("tau_ext", tau_ext)]
-        if type(q) is tuple and type(dq) is tuple and type(tau) is tuple:
-            if tau_ext is None:
-                return np.array(self.single_state_dynamics(*q, *dq, *tau))
-            e = values[3]
-            if type(e) is tuple:
-                return np.array(self.single_state_dynamics(
-                    *q, *dq, tau[0] + e[0], tau[1] + e[1], tau[2] + e[2]))
-        p = self.params
-        values, shape = combine(*values)
-        q, dq, tau = values[:3]
-        const = p.constants
-        c2, s2, c3, s3, c23, s23 = _relative_trig(q)
-        d1, d2, d3 = split(dq)
-        C = _coriolis_entries(const.zeta, s2, s3, s23, d1, d2, d3)
-        g = _gravity_entries(const.gravity, p.g0, p.e_g, _absolute_trig(q))
-        kf = p.friction
-        t = split(tau)
-        e = split(values[3]) if len(values) == 4 else (0.0, 0.0, 0.0)
-        b = [t[i] + e[i] - kf[i] * dq_i - (C[i][0] * d1 + C[i][1] * d2 + C[i][2] * d3) - g[i]
-             for i, dq_i in enumerate((d1, d2, d3))]
-        M = _symmetric(_mass_entries(const.zeta, c2, c3, c23), shape)
-        return np.linalg.solve(M, vector(b, shape)[..., None])[..., 0]
+        return _checked_forward_dynamics(self, q, dq, tau, tau_ext)
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
         r"""Joint torques that produce ``ddq``, friction included (no external torque).

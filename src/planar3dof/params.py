@@ -20,6 +20,7 @@ class _Constants(NamedTuple):
 
     zeta: tuple[float, ...]  # zeta[0] is the lab's zeta_1, ..., zeta[8] is zeta_9
     gravity: Triple  # first moments of mass seen by joints 1, 2 and 3 along their links
+    weights: tuple[Triple, Triple]  # gravity * g0 e_g[1] and gravity * g0 e_g[0], in N m
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,8 @@ class ArmParams:
 
         ``zeta`` are the nine inertia combinations of appendix A, eq. (21), with
         the corrected ``zeta_1 = I_1 + m_2 l_1^2``. ``gravity`` holds
-        ``m1 lc1 + (m2 + m3) l1``, ``m2 lc2 + m3 l2`` and ``m3 lc3``.
+        ``m1 lc1 + (m2 + m3) l1``, ``m2 lc2 + m3 l2`` and ``m3 lc3``; ``weights``
+        those times the components ``g0 e_g[1]`` and ``g0 e_g[0]`` of gravity.
         """
         l1, l2, _ = self.l
         lc1, lc2, lc3 = self.lc
@@ -134,7 +136,9 @@ class ArmParams:
             I3,
         )
         gravity = (m1 * lc1 + (m2 + m3) * l1, m2 * lc2 + m3 * l2, m3 * lc3)
-        return _Constants(zeta, gravity)
+        gy, gx = self.g0 * self.e_g[1], self.g0 * self.e_g[0]
+        weights = (tuple(k * gy for k in gravity), tuple(k * gx for k in gravity))
+        return _Constants(zeta, gravity, weights)
 
 
 def _triple(name: str, value: object) -> Triple:
