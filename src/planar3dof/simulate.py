@@ -23,8 +23,9 @@ with a :class:`~planar3dof.result.SimStatus` saying how the run ended. Two modes
   here, once per sample, before the controller. Between two samples the plant is
   integrated by an embedded Runge-Kutta pair, by default scipy's RK45 pair
   (Dormand-Prince 5(4)) with scipy's step-size control, written out on floats
-  (:func:`planar3dof.stepper.dp45_interval`): the same results as one
-  ``solve_ivp`` call per hold interval at a fraction of its fixed cost.
+  (:mod:`planar3dof.stepper`; written out for the arm's six states when no
+  disturbance acts): the same results as one ``solve_ivp`` call per hold
+  interval at a fraction of its fixed cost.
 
 The loop owns the memory: a block's memory of a run lives in the run, never on
 the block, so the same controller and blocks can be simulated again, or from

@@ -6,6 +6,8 @@
   integrated with the method of :class:`scipy.integrate.RK45`, step for step,
   written out on Python floats: for six states this avoids the fixed cost of a
   ``solve_ivp`` call, which dominates a hold interval of one millisecond.
+  :func:`dp45_held` is the same pair written out for the arm's six states under a
+  held torque (the loop without a disturbance), to the same floats.
 * :func:`lsoda_segment`, the continuous loop's default. It runs ODEPACK's LSODA,
   the solver behind ``solve_ivp(method="LSODA")``, through ODEPACK's own driver
   (:func:`scipy.integrate.odeint`): the steps and the interpolation to the
@@ -54,6 +56,44 @@ _B1, _B3, _B4, _B5, _B6 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 /
 _E1, _E3, _E4, _E5, _E6, _E7 = (-71.0 / 57600.0, 71.0 / 16695.0, -71.0 / 1920.0,
                                 17253.0 / 339200.0, -22.0 / 525.0, 1.0 / 40.0)
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR, _EXPONENT = 0.9, 0.2, 10.0, -0.2
+
+
+def _error_norm(h, components, rtol, atol, n) -> float:
+    """The RMS error estimate of one step (the formula of :func:`dp45_interval`).
+
+    ``components`` gives, per state entry, its old and new value and its derivative
+    at stages 1, 3, 4, 5, 6 and at the new state: ``(u, u_new, k1, k3, k4, k5, k6, k7)``.
+    """
+    total = 0.0
+    for u, un, p, s, v, w, x, z in components:
+        e = h * (_E1 * p + _E3 * s + _E4 * v + _E5 * w + _E6 * x + _E7 * z)
+        e /= atol + max(abs(u), abs(un)) * rtol
+        total += e * e
+    return math.sqrt(total / n)
+
+
+def _step_control(error, h_abs, rejected, t, t_new, min_step) -> tuple[bool, float]:
+    """scipy's RK45 step-size control: ``(accepted, next step)`` for the step ``t -> t_new``.
+
+    An accepted step (``error < 1``) grows the step by ``0.9 error^(-1/5)`` within 10x
+    (not at all right after a rejection); a rejected one shrinks it, down to 0.2x.
+
+    Raises
+    ------
+    StepFailure
+        When ``error`` is not finite (``diverged=True``), or the step would fall below
+        ``min_step``.
+    """
+    if error < 1.0:
+        factor = _MAX_FACTOR if error == 0.0 else min(_MAX_FACTOR, _SAFETY * error**_EXPONENT)
+        return True, h_abs * (min(1.0, factor) if rejected else factor)
+    if not math.isfinite(error):
+        raise StepFailure(t_new, "the integration step produced NaN or inf", diverged=True)
+    h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
+    if h_abs < min_step:
+        raise StepFailure(t, "the required step fell below the smallest step the time "
+                          "resolution allows")
+    return False, h_abs
 
 
 def dp45_interval(rhs, a, b, y, h, rtol, atol, max_step=math.inf, check=None):
@@ -128,24 +168,11 @@ def dp45_interval(rhs, a, b, y, h, rtol, atol, max_step=math.inf, check=None):
                      for u, p, s, v, w, x in zip(y, k1, k3, k4, k5, k6)]
             f_new = rhs(t_new, y_new)
             nfev += 6
-            total = 0.0
-            for u, un, p, s, v, w, x, z in zip(y, y_new, k1, k3, k4, k5, k6, f_new):
-                e = h * (_E1 * p + _E3 * s + _E4 * v + _E5 * w + _E6 * x + _E7 * z)
-                e /= atol + max(abs(u), abs(un)) * rtol
-                total += e * e
-            error = math.sqrt(total / n)
-            if error < 1.0:
-                factor = _MAX_FACTOR if error == 0.0 else min(_MAX_FACTOR,
-                                                              _SAFETY * error**_EXPONENT)
-                h_abs *= min(1.0, factor) if rejected else factor
+            error = _error_norm(h, zip(y, y_new, k1, k3, k4, k5, k6, f_new), rtol, atol, n)
+            accepted, h_abs = _step_control(error, h_abs, rejected, t, t_new, min_step)
+            if accepted:
                 break
-            if not math.isfinite(error):
-                raise StepFailure(t_new, "the integration step produced NaN or inf", diverged=True)
-            h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
             rejected = True
-            if h_abs < min_step:
-                raise StepFailure(t, "the required step fell below the smallest step the time "
-                                  "resolution allows")
         t, y, f = t_new, y_new, f_new
         if check is not None:
             check(t, y)
@@ -251,33 +278,20 @@ def dp45_held(fd, tau, a, b, y, h, rtol, atol, max_step=math.inf, check=None):
                 v7_3 = d3 + h * (_B1 * a1_3 + _B3 * a3_3 + _B4 * a4_3 + _B5 * a5_3 + _B6 * a6_3)
                 a7_1, a7_2, a7_3 = fd(nq1, nq2, nq3, v7_1, v7_2, v7_3, t1, t2, t3)
                 nfev += 6
-                total = 0.0
-                for u, un, p, r, v, w, x, z in (
-                        (q1, nq1, v1_1, v3_1, v4_1, v5_1, v6_1, v7_1),
-                        (q2, nq2, v1_2, v3_2, v4_2, v5_2, v6_2, v7_2),
-                        (q3, nq3, v1_3, v3_3, v4_3, v5_3, v6_3, v7_3),
-                        (d1, v7_1, a1_1, a3_1, a4_1, a5_1, a6_1, a7_1),
-                        (d2, v7_2, a1_2, a3_2, a4_2, a5_2, a6_2, a7_2),
-                        (d3, v7_3, a1_3, a3_3, a4_3, a5_3, a6_3, a7_3)):
-                    e = h * (_E1 * p + _E3 * r + _E4 * v + _E5 * w + _E6 * x + _E7 * z)
-                    e /= atol + max(abs(u), abs(un)) * rtol
-                    total += e * e
-                error = math.sqrt(total / 6)
+                error = _error_norm(h, ((q1, nq1, v1_1, v3_1, v4_1, v5_1, v6_1, v7_1),
+                                        (q2, nq2, v1_2, v3_2, v4_2, v5_2, v6_2, v7_2),
+                                        (q3, nq3, v1_3, v3_3, v4_3, v5_3, v6_3, v7_3),
+                                        (d1, v7_1, a1_1, a3_1, a4_1, a5_1, a6_1, a7_1),
+                                        (d2, v7_2, a1_2, a3_2, a4_2, a5_2, a6_2, a7_2),
+                                        (d3, v7_3, a1_3, a3_3, a4_3, a5_3, a6_3, a7_3)),
+                                    rtol, atol, 6)
             except (ValueError, OverflowError):
                 raise StepFailure(t_new, "the integration step produced NaN or inf",
                                   diverged=True) from None
-            if error < 1.0:
-                factor = _MAX_FACTOR if error == 0.0 else min(_MAX_FACTOR,
-                                                              _SAFETY * error**_EXPONENT)
-                h_abs *= min(1.0, factor) if rejected else factor
+            accepted, h_abs = _step_control(error, h_abs, rejected, t, t_new, min_step)
+            if accepted:
                 break
-            if not math.isfinite(error):
-                raise StepFailure(t_new, "the integration step produced NaN or inf", diverged=True)
-            h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
             rejected = True
-            if h_abs < min_step:
-                raise StepFailure(t, "the required step fell below the smallest step the time "
-                                  "resolution allows")
         t, q1, q2, q3, d1, d2, d3 = t_new, nq1, nq2, nq3, v7_1, v7_2, v7_3
         a1_1, a1_2, a1_3 = a7_1, a7_2, a7_3
         if check is not None:
