@@ -312,3 +312,32 @@ def test_the_pool_preloads_without_the_optional_site_packages():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env={**os.environ, "MPLBACKEND": "Agg"}, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_the_pre_imported_process_serves_the_next_grading_and_is_replaced_when_dead(
+        tmp_path, monkeypatch):
+    """A second grade() forks from the same pre-imported process; a dead one is replaced."""
+    from planar3dof.course.grading import pool
+
+    started = []
+    start = pool._Server.__init__
+
+    def counted(self, *args, **kwargs):
+        start(self, *args, **kwargs)
+        started.append(self.process.pid)
+
+    monkeypatch.setattr(pool._Server, "__init__", counted)
+    _student(tmp_path, "ok")
+    submissions = find_submissions([tmp_path / "ok"], ROOT, [TASK])
+    first = grade(submissions, ROOT, timeout=60.0)  # may reuse one of an earlier test
+    assert all(r.status == "pass" for r in first) and len(started) <= 1
+    before = len(started)
+    again = grade(submissions, ROOT, timeout=60.0)
+    assert len(started) == before  # no new process was started
+    assert [r.status for r in again] == [r.status for r in first]
+    for server in list(pool._Server._idle.values()):
+        server.process.kill()
+        server.process.wait()
+    third = grade(submissions, ROOT, timeout=60.0)
+    assert [r.status for r in third] == [r.status for r in first]
+    assert len(started) == before + 1  # the dead one was replaced

@@ -525,6 +525,50 @@ def test_save_figure_writes_a_small_png_and_closes_the_figure(tmp_path):
     assert not plt.fignum_exists(number)
 
 
+def _busy_figure():
+    fig, axs = task_figure(14, "Layout once", nrows=2, ncols=2, sharex=False)
+    t, q = motion(801)
+    plot_joint_angles(axs[0, 0], t, q)
+    plot_torques(axs[1, 1], t, np.sin(50 * q))
+    axs[0, 1].set_title(r"a long title with $\Lambda(q)$ and $\zeta$ to lay out")
+    return fig
+
+
+def test_save_figure_lays_out_once_and_writes_the_same_file_as_savefig(tmp_path):
+    """save_figure runs the layout engine itself and draws once; the PNG is the one that
+    matplotlib's own savefig (layout pass plus draw) writes, byte for byte."""
+    plain = tmp_path / "plain.png"
+    fig = _busy_figure()
+    fig.savefig(plain, dpi=120, format="png")
+    plt.close(fig)
+    fig = _busy_figure()
+    engine = fig.get_layout_engine()
+    draws = []
+    fig.canvas.mpl_connect("draw_event", lambda event: draws.append(event))
+    saved = save_figure(fig, tmp_path, "laid_out.png")
+    assert saved.read_bytes() == plain.read_bytes()
+    assert len(draws) == 1
+    assert fig.get_layout_engine() is engine and fig.get_dpi() == 100.0
+
+
+def test_save_figure_gives_the_figure_its_layout_back_when_the_write_fails(tmp_path,
+                                                                            monkeypatch):
+    import planar3dof.plotting.figures as figures
+
+    def full_disk(figure, path, **options):
+        assert figure.get_layout_engine() is None and figure.get_dpi() == 120.0
+        raise OSError("No space left on device")
+
+    monkeypatch.setattr(figures, "atomic_savefig", full_disk)
+    fig = _busy_figure()
+    engine = fig.get_layout_engine()
+    with pytest.raises(OSError, match="No space"):
+        save_figure(fig, tmp_path, "x.png")
+    assert fig.get_layout_engine() is engine and fig.get_dpi() == 100.0
+    assert plt.fignum_exists(fig.number)
+    plt.close(fig)
+
+
 @pytest.mark.parametrize("name", ["task07.pdf", "task07", ".png", "sub/task07.png", 7])
 def test_save_figure_refuses_bad_names(tmp_path, name):
     fig, _ = task_figure(7, "x")

@@ -1,6 +1,7 @@
 """Task-space layer: each quantity checked against its definition computed another way."""
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -256,6 +257,65 @@ def test_the_singular_band_is_thin_and_scale_free():
         assert np.isfinite(arm.cartesian_mass_matrix([0.2, 0.0, 0.7], POSITION)).all()
         with pytest.raises(SingularityError):
             arm.cartesian_mass_matrix([0.2, 1e-7, -1e-7], POSITION)
+
+
+def _exact(rows):
+    return [[Fraction(v) for v in row] for row in rows]
+
+
+def _product(A, B):
+    return [[sum(a * b for a, b in zip(row, col)) for col in zip(*B)] for row in A]
+
+
+def _transpose(A):
+    return [list(col) for col in zip(*A)]
+
+
+def _exact_inverse(A):
+    """Gauss-Jordan elimination in rational arithmetic (no rounding at all)."""
+    n = len(A)
+    rows = [row[:] + [Fraction(int(i == j)) for j in range(n)] for i, row in enumerate(A)]
+    for c in range(n):
+        pivot = next(r for r in range(c, n) if rows[r][c] != 0)
+        rows[c], rows[pivot] = rows[pivot], rows[c]
+        rows[c] = [v / rows[c][c] for v in rows[c]]
+        for r in range(n):
+            if r != c and rows[r][c] != 0:
+                rows[r] = [a - rows[r][c] * b for a, b in zip(rows[r], rows[c])]
+    return [row[n:] for row in rows]
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_inverses_near_the_singular_band_match_exact_arithmetic(task):
+    """Just outside the refused band Lambda and J+ stay accurate to about eps^(3/4).
+
+    The reference is computed from the same floats of J and M in exact rational arithmetic,
+    so the difference is the library's rounding alone. A factorisation of the Gram matrix
+    itself (np.linalg.inv of J M^-1 J^T) is off by up to 2e-8 at these configurations.
+    """
+    rng = np.random.default_rng(11)
+    checked = 0
+    for seed in range(6):
+        arm = random_arm(seed)
+        for small in (4e-4, 1e-3, 3e-3):
+            q = rng.uniform(-3.0, 3.0, 3)
+            q[1] = small * rng.choice([-1.0, 1.0])
+            if task is POSITION:  # the position task is singular only with q3 = 0 as well
+                q[2] = small * rng.choice([-1.0, 1.0])
+            state = RobotState(arm, q, np.zeros(3)).task_state(task)
+            try:
+                Lam, J_pinv = state.Lambda, state.J_pinv
+            except SingularityError:
+                continue
+            J, M = _exact(state.J.tolist()), _exact(arm.mass_matrix(q).tolist())
+            exact_Lam = _exact_inverse(_product(_product(J, _exact_inverse(M)), _transpose(J)))
+            exact_pinv = _product(_transpose(J), _exact_inverse(_product(J, _transpose(J))))
+            for got, exact in ((Lam, exact_Lam), (J_pinv, exact_pinv)):
+                exact = np.array(exact, dtype=float)
+                error = np.abs(got - exact).max() / np.abs(exact).max()
+                assert error < 1e-11, (q, error)
+            checked += 1
+    assert checked >= 10  # most configurations lie outside the refused band
 
 
 def test_a_singular_state_in_a_batch_is_reported_by_its_configuration():

@@ -32,7 +32,7 @@ _REAL_KINDS = "biufO"  # bool, integer, float and object arrays (objects checked
 _SCALARS = (float, int)  # exact types: bool, str, complex and NumPy scalars take the long way
 
 __all__ = ["MAGNITUDE_LIMIT", "as_float", "checked", "combine", "split", "vector", "matrix",
-           "batch_shape"]
+           "batch_shape", "dot3", "cross3"]
 
 
 def as_float(value: object, copy: bool = False) -> np.ndarray:
@@ -160,3 +160,13 @@ def matrix(rows, shape: tuple[int, ...] | None) -> np.ndarray:
         for j, e in enumerate(row):
             out[..., i, j] = e
     return out
+
+
+def dot3(a, b):
+    """Dot product of two 3-vectors given by their entries (floats or arrays)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross3(a, b):
+    """Cross product ``a x b`` of two 3-vectors given by their entries, as a tuple."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])

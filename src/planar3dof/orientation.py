@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._arrays import cross3, dot3
 from .angles import _wrap
 from .validation import finite_array, label
 
@@ -388,11 +389,18 @@ def check_rotation_matrix(R, name: str = "R") -> np.ndarray:
     if R.shape[-2:] != (3, 3):
         raise ValueError(f"{name} must be a rotation matrix of shape (3, 3) or (..., 3, 3), "
                          f"got shape {R.shape}")
-    deviation = float(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(initial=0.0))
+    if R.ndim == 2:  # one matrix (controllers, at every call): the same checks on floats
+        a, b, c = zip(*R.tolist())  # the columns
+        deviation = max(abs(dot3(a, a) - 1.0), abs(dot3(b, b) - 1.0), abs(dot3(c, c) - 1.0),
+                        abs(dot3(a, b)), abs(dot3(a, c)), abs(dot3(b, c)))
+        reflection = dot3(a, cross3(b, c)) < 0.0
+    else:
+        deviation = float(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(initial=0.0))
+        reflection = (np.linalg.det(R) < 0.0).any()
     if deviation > ORTHONORMAL_TOL:
         raise ValueError(f"{name} must be a rotation matrix, but it is not orthonormal: "
                          f"|{name}^T {name} - I| reaches {deviation:.3g} > {ORTHONORMAL_TOL:g}")
-    if (np.linalg.det(R) < 0.0).any():
+    if reflection:
         raise ValueError(f"{name} must be a rotation matrix, but det {name} = -1 "
                          "(a reflection)")
     return R
@@ -436,6 +444,8 @@ def _planar_pose_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
     e = x_d - x
     e[..., 2] = _wrap(e[..., 2])
     return e
+
+
 
 
 def _rotation_z(phi: np.ndarray) -> np.ndarray:

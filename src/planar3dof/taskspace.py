@@ -45,26 +45,32 @@ it is 1 for decoupled coordinates and grows without bound at a singularity. It
 does not change when a task coordinate is measured in other units or when the
 arm is scaled in size or mass. With :math:`\hat G` the matrix :math:`G` scaled to
 a unit diagonal, :math:`\max_i \kappa_i \le \operatorname{cond}(\hat G) \le k^2
-\max_i \kappa_i`, and the relative rounding error of the inverse is about
-:math:`\varepsilon \operatorname{cond}(\hat G)` (the rounding errors of solving a
-positive definite system hardly depend on a diagonal scaling). The limit
-:math:`1/\sqrt{\varepsilon} \approx 6.7 \cdot 10^7` thus bounds that error by
-about :math:`k^2 \sqrt{\varepsilon} \approx 10^{-7}` (against exact rational
-arithmetic, about :math:`10^{-8}` was seen just outside the refused band), and
-only a thin band around the singular configurations is refused (for the pose
-task of the default arm, :math:`|\sin q_2| \lesssim 2 \cdot 10^{-4}`, where
-:math:`\Lambda` is already :math:`10^6` times its typical size).
+\max_i \kappa_i`. Both Gram matrices are products :math:`G = B B^T` of a ``k x 3``
+matrix (:math:`B = J` and :math:`B = J L^{-T} D^{-1/2}` with :math:`M = L D L^T`), and
+the inverse is formed from the minors of ``B`` (Cauchy-Binet: the determinant of
+:math:`G` is the sum of the squared ``k x k`` minors of ``B``), not by factorising
+:math:`G`: its relative rounding error is then about :math:`\varepsilon
+\operatorname{cond}(\hat B) = \varepsilon \operatorname{cond}(\hat G)^{1/2}` instead of
+:math:`\varepsilon \operatorname{cond}(\hat G)`. The limit :math:`1/\sqrt{\varepsilon}
+\approx 6.7 \cdot 10^7` thus bounds that error by about :math:`k \varepsilon^{3/4}`,
+a few :math:`10^{-12}` (against exact rational arithmetic, at most
+:math:`1.4 \cdot 10^{-12}` was seen just outside the refused band, where an LU
+factorisation of :math:`G` is off by up to :math:`2 \cdot 10^{-8}`), and only a thin
+band around the singular configurations is refused (for the pose task of the
+default arm, :math:`|\sin q_2| \lesssim 2 \cdot 10^{-4}`, where :math:`\Lambda` is
+already :math:`10^6` times its typical size).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 from enum import Enum
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._arrays import State, checked, split, vector
+from ._arrays import State, checked, cross3, dot3, matrix, split, vector
 from .errors import SingularityError
 from .validation import check_arm, check_state
 
@@ -329,10 +335,7 @@ class TaskState:
 
     @_cached
     def J_pinv(self) -> np.ndarray:  # noqa: N802
-        J = self.J
-        Jt = np.swapaxes(J, -1, -2)
-        return Jt @ _checked_inverse(J @ Jt, "the pseudo-inverse", self._state.arm, self.q,
-                                     self.task)
+        return _pseudo_inverse(self.J, self._state.arm, self.q, self.task)
 
     @_cached
     def N_mp(self) -> np.ndarray:  # noqa: N802
@@ -372,41 +375,138 @@ def _minors(lengths, q: State, task: Task):
 
 
 def _operational_space(J, M, arm, q, task: Task):
-    r"""Cartesian inertia :math:`\Lambda` and :math:`\bar J = M^{-1} J^T \Lambda` (one solve)."""
-    mobility = np.linalg.solve(M, np.swapaxes(J, -1, -2))  # M^-1 J^T, no inverse of M
-    Lam = _checked_inverse(J @ mobility, "the Cartesian inertia", arm, q, task)
-    return Lam, mobility @ Lam
+    r"""Cartesian inertia :math:`\Lambda` and :math:`\bar J = M^{-1} J^T \Lambda`.
+
+    ``J`` is ``(..., k, 3)``, ``M`` ``(..., 3, 3)``. With :math:`M = L D L^T` (no
+    inverse of ``M``), :math:`J M^{-1} J^T = B B^T` for the rows
+    :math:`B_i = D^{-1/2} L^{-1} J_i^T`, and the rows of :math:`J M^{-1}` are
+    :math:`L^{-T} D^{-1/2} B_i`; :math:`\Lambda` is the inverse of :math:`B B^T`
+    (:func:`_gram_inverse`).
+    """
+    shape = _batch(J, M)
+    (m11, m12, m13), (_, m22, m23), (_, _, m33) = _entries(M, shape)
+    sqrt = math.sqrt if shape is None else np.sqrt
+    l21, l31 = m12 / m11, m13 / m11
+    d2 = m22 - l21 * m12
+    e = m23 - l31 * m12
+    l32 = e / d2
+    d3 = m33 - l31 * m13 - l32 * e
+    r1, r2, r3 = 1.0 / sqrt(m11), 1.0 / sqrt(d2), 1.0 / sqrt(d3)
+    B, X = [], []
+    for a, b, c in _entries(J, shape):
+        y2 = b - l21 * a
+        b1, b2, b3 = a * r1, y2 * r2, (c - l31 * a - l32 * y2) * r3
+        x3 = b3 * r3
+        x2 = b2 * r2 - l32 * x3
+        B.append((b1, b2, b3))
+        X.append((b1 * r1 - l21 * x2 - l31 * x3, x2, x3))
+    Lam = _gram_inverse(B, "the Cartesian inertia", arm, q, task)
+    return matrix(Lam, shape), matrix(_times_rows(X, Lam), shape)
 
 
-def _checked_inverse(G, what: str, arm, q, task: Task) -> np.ndarray:
-    r"""Inverse of the Gram matrix ``G`` (``(..., k, k)``), or SingularityError (module notes)."""
+def _pseudo_inverse(J, arm, q, task: Task) -> np.ndarray:
+    r"""Moore-Penrose pseudo-inverse :math:`J^T (J J^T)^{-1}`, ``(..., 3, k)``."""
+    shape = _batch(J)
+    rows = _entries(J, shape)
+    return matrix(_times_rows(rows, _gram_inverse(rows, "the pseudo-inverse", arm, q, task)),
+                  shape)
+
+
+def _gram_inverse(B, what: str, arm, q, task: Task):
+    r"""Entries of the inverse of the Gram matrix :math:`G = B B^T` of ``k`` rows (k = 2, 3).
+
+    The determinant comes from the minors of ``B`` (Cauchy-Binet), so that it carries
+    a rounding error of about :math:`\varepsilon \operatorname{cond}(B)`, not the
+    :math:`\varepsilon \operatorname{cond}(G) = \varepsilon \operatorname{cond}(B)^2`
+    of a factorisation of ``G``:
+
+    * ``k = 2``: :math:`\det G = |b_1 \times b_2|^2` (Lagrange's identity), and
+      :math:`G^{-1}` is the adjugate of the dot products over it;
+    * ``k = 3``: :math:`B^{-1}` has the columns :math:`c_1 = b_2 \times b_3 / \det B`
+      (and cyclically), and :math:`G^{-1} = B^{-T} B^{-1}` has the entries
+      :math:`c_i \cdot c_j`.
+
+    Refused with :class:`~planar3dof.SingularityError` as the module notes say
+    (:math:`\kappa_i = G_{ii} (G^{-1})_{ii}`), for the first singular state of a batch.
+    """
+    single = isinstance(B[0][0], float)
     try:
-        G_inv = np.linalg.inv(G)
-    except np.linalg.LinAlgError:  # an exactly zero pivot somewhere in the batch
-        G_inv = np.array([_inverse_or_nan(g) for g in G.reshape((-1,) + G.shape[-2:])]
-                         ).reshape(G.shape)
-    # kappa_i >= 1 for a positive definite G; rounding can leave a singular G
-    # indefinite, with a negative kappa_i. The comparisons are False for NaN.
-    kappa = G.diagonal(0, -2, -1) * G_inv.diagonal(0, -2, -1)
-    if kappa.ndim == 1:  # one state: a loop over k floats is faster than array reductions
-        if all(0.0 < k <= CONDITION_LIMIT for k in kappa.tolist()):
+        with _quiet(single):
+            diagonal, G_inv = (_inverse_2 if len(B) == 2 else _inverse_3)(B)
+    except ZeroDivisionError:  # one state, exactly singular
+        _refuse(what, arm, q, task)
+    kappa = [g * G_inv[i][i] for i, g in enumerate(diagonal)]
+    if single:
+        if all(0.0 < k <= CONDITION_LIMIT for k in kappa):
             return G_inv
-        index: tuple = ()
-    else:
-        regular = ((kappa > 0.0) & (kappa <= CONDITION_LIMIT)).all(-1)
-        if regular.all():
-            return G_inv
-        index = np.unravel_index(np.argmin(regular), regular.shape)  # the first singular one
-    q_bad = np.broadcast_to(np.asarray(q, dtype=float), kappa.shape[:-1] + (3,))[index]
-    raise SingularityError(f"{what} of the {task.value} task", q_bad,
-                           manipulability(arm, q_bad, task))
+        _refuse(what, arm, q, task)
+    regular = np.logical_and.reduce([(k > 0.0) & (k <= CONDITION_LIMIT) for k in kappa])
+    if regular.all():
+        return G_inv
+    index = np.unravel_index(np.argmin(regular), regular.shape)  # the first singular one
+    _refuse(what, arm, np.broadcast_to(np.asarray(q, dtype=float), regular.shape + (3,))[index],
+            task)
 
 
-def _inverse_or_nan(g: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(g)
-    except np.linalg.LinAlgError:
-        return np.full_like(g, np.nan)
+def _inverse_2(B):
+    """``(diag G, G^-1)`` for two rows (see :func:`_gram_inverse`)."""
+    a, b = B
+    n1, n2, n3 = cross3(a, b)
+    g11, g12, g22 = dot3(a, a), dot3(a, b), dot3(b, b)
+    det = n1 * n1 + n2 * n2 + n3 * n3
+    i12 = -g12 / det
+    return (g11, g22), ((g22 / det, i12), (i12, g11 / det))
+
+
+def _inverse_3(B):
+    """``(diag G, G^-1)`` for three rows (see :func:`_gram_inverse`)."""
+    a, b, c = B
+    u, v, w = cross3(b, c), cross3(c, a), cross3(a, b)
+    det = dot3(a, u)
+    u, v, w = [(x / det, y / det, z / det) for x, y, z in (u, v, w)]
+    i12, i13, i23 = dot3(u, v), dot3(u, w), dot3(v, w)
+    return ((dot3(a, a), dot3(b, b), dot3(c, c)),
+            ((dot3(u, u), i12, i13), (i12, dot3(v, v), i23), (i13, i23, dot3(w, w))))
+
+
+def _quiet(single: bool):
+    """No context for floats (a division by zero raises); NumPy's warnings off for arrays."""
+    return contextlib.nullcontext() if single else np.errstate(all="ignore")
+
+
+def _refuse(what: str, arm, q, task: Task):
+    """Raise the SingularityError of ``what`` at the configuration ``q`` (one state)."""
+    q = np.asarray(q, dtype=float)
+    raise SingularityError(f"{what} of the {task.value} task", q, manipulability(arm, q, task))
+
+
+def _batch(*arrays: np.ndarray) -> tuple[int, ...] | None:
+    """Broadcast batch shape of ``(..., r, c)`` arrays, ``None`` for one state."""
+    if all(a.ndim == 2 for a in arrays):
+        return None
+    return np.broadcast_shapes(*(a.shape[:-2] for a in arrays))
+
+
+def _entries(a: np.ndarray, shape):
+    """Nested rows of the entries of ``a`` (..., r, c): floats for one state, else arrays."""
+    if shape is None:
+        return a.tolist()
+    return [[a[..., i, j] for j in range(a.shape[-1])] for i in range(a.shape[-2])]
+
+
+
+
+def _times_rows(X, G):
+    """Entries of :math:`X^T G` (3 x k) for ``k`` rows ``X`` (3 entries each), ``G`` k x k."""
+    if len(X) == 2:
+        (x1, x2, x3), (y1, y2, y3) = X
+        (g11, g12), (g21, g22) = G
+        return ((x1 * g11 + y1 * g21, x1 * g12 + y1 * g22),
+                (x2 * g11 + y2 * g21, x2 * g12 + y2 * g22),
+                (x3 * g11 + y3 * g21, x3 * g12 + y3 * g22))
+    (x1, x2, x3), (y1, y2, y3), (z1, z2, z3) = X
+    return [[a * g1 + b * g2 + c * g3 for g1, g2, g3 in zip(*G)]
+            for a, b, c in ((x1, y1, z1), (x2, y2, z2), (x3, y3, z3))]
 
 
 def _projector(J, J_inverse) -> np.ndarray:

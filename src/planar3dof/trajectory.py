@@ -19,6 +19,8 @@ side you want the move to take (from 170 deg to 190 deg, not to -170 deg).
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -62,6 +64,7 @@ class MinimumJerk:
         self.x_start, self.x_end = _endpoints(x_start, x_end)
         self.t_start = finite_number("t_start", t_start, "s")
         self.duration = positive("duration", duration, "s")
+        self._delta = self.x_end - self.x_start
 
     @property
     def t_end(self) -> float:
@@ -82,13 +85,13 @@ class MinimumJerk:
         return (self.t_start, self.t_end)
 
     def __call__(self, t):
-        t = _times(t)
-        T = self.duration
-        s = np.clip((t - self.t_start) / T, 0.0, 1.0)
-        p = s**3 * (10.0 + s * (-15.0 + 6.0 * s))
-        dp = 30.0 * s**2 * (1.0 - s) ** 2 / T
-        ddp = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / T**2
-        delta = self.x_end - self.x_start
+        T, delta = self.duration, self._delta
+        if _one_time(t):  # the controllers' hot path: the same arithmetic on a float
+            s = min(max((t - self.t_start) / T, 0.0), 1.0)
+            p, dp, ddp = _profile(s, T)
+            return self.x_start + p * delta, dp * delta, ddp * delta
+        s = np.clip((_times(t) - self.t_start) / T, 0.0, 1.0)
+        p, dp, ddp = _profile(s, T)
         return (self.x_start + np.multiply.outer(p, delta), np.multiply.outer(dp, delta),
                 np.multiply.outer(ddp, delta))
 
@@ -118,6 +121,9 @@ class Step:
     def __init__(self, x_start, x_end, t_switch: float) -> None:
         self.x_start, self.x_end = _endpoints(x_start, x_end)
         self.t_switch = finite_number("t_switch", t_switch, "s")
+        self._zero = np.zeros_like(self.x_start)
+        for a in (self.x_start, self.x_end, self._zero):  # returned as they are for one time
+            a.flags.writeable = False
 
     @property
     def t_start(self) -> float:
@@ -133,6 +139,8 @@ class Step:
         return (self.t_switch,)
 
     def __call__(self, t):
+        if _one_time(t):
+            return (self.x_end if t >= self.t_switch else self.x_start), self._zero, self._zero
         t = _times(t)
         after = np.asarray(t >= self.t_switch, dtype=float)
         x = self.x_start + np.multiply.outer(after, self.x_end - self.x_start)
@@ -179,7 +187,8 @@ class Sequence:
                     before.x_end, after.x_start, rtol=1e-12, atol=1e-12):
                 raise ValueError(f"pieces[{i}] starts at {after.x_start.tolist()}, not where "
                                  f"pieces[{i - 1}] ends ({before.x_end.tolist()})")
-        self._starts = np.array([p.t_start for p in self.pieces])
+        self._start_times = [p.t_start for p in self.pieces]
+        self._starts = np.array(self._start_times)
 
     @property
     def x_start(self) -> np.ndarray:
@@ -203,6 +212,8 @@ class Sequence:
         return tuple(sorted({s for p in self.pieces for s in p.switch_times}))
 
     def __call__(self, t):
+        if _one_time(t):
+            return self.pieces[max(bisect.bisect_right(self._start_times, t) - 1, 0)](t)
         t = _times(t)
         index = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0,
                         len(self.pieces) - 1)
@@ -359,6 +370,10 @@ class Reference:
     def __init__(self, name: str, value, size: int, what: str = "real numbers") -> None:
         self.name, self.size = label("name", name), count("size", size)
         self.what = label("what", what)
+        self._known = isinstance(value, (MinimumJerk, Step, Sequence))
+        if self._known and value.x_start.shape != (self.size,):
+            raise ValueError(f"{name} must be {self.size} {self.what}, got a trajectory of "
+                             f"{value.x_start.size} values: {value!r}")
         if callable(value):
             self.function = value
             self._constant = None
@@ -386,6 +401,8 @@ class Reference:
         """``(x, dx, ddx)`` at time ``t`` in s, each of shape ``(size,)`` and finite."""
         if self._constant is not None:
             return self._constant, self._zero, self._zero
+        if self._known and _one_time(t):  # checked when built: finite, of the right size
+            return self.function(t)
         out = self.function(t)
         if isinstance(out, tuple):
             if not 1 <= len(out) <= 3:
@@ -418,6 +435,18 @@ def _endpoints(x_start, x_end) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"x_start and x_end must have the same length, got {out[0].size} "
                          f"and {out[1].size}")
     return out[0], out[1]
+
+
+def _one_time(t) -> bool:
+    """Whether ``t`` is one finite float (the fast path of the trajectories)."""
+    return isinstance(t, float) and -math.inf < t < math.inf
+
+
+def _profile(s, T):
+    """``p(s)``, ``dp/dt`` and ``d2p/dt2`` of the minimum-jerk polynomial (:class:`MinimumJerk`)."""
+    s2, r = s * s, 1.0 - s
+    return (s2 * s * (10.0 + s * (-15.0 + 6.0 * s)), 30.0 * s2 * r * r / T,
+            60.0 * s * r * (1.0 - 2.0 * s) / (T * T))
 
 
 def _times(t) -> float | np.ndarray:

@@ -159,7 +159,10 @@ class DampingDesign:
 
     def __call__(self, M) -> np.ndarray:
         """Damping matrix ``D`` (n, n) for the symmetric positive definite inertia ``M`` (n, n)."""
-        M = symmetric_matrix("M", M, size=self.K.shape[0])
+        return self._unchecked(symmetric_matrix("M", M, size=self.K.shape[0]))
+
+    def _unchecked(self, M: np.ndarray) -> np.ndarray:
+        """:meth:`__call__` for an ``M`` the caller built symmetric, of the right size."""
         if self.method == "factorization":
             return _factorization(_spd_sqrt("M", M), self._K_sqrt, self.zeta)
         return _double_diagonalization(M, self.K, self.zeta)

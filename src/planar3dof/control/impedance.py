@@ -22,6 +22,8 @@ is :math:`-K` times it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._arrays import as_float
@@ -296,14 +298,17 @@ class CartesianImpedance:
         self._planar_K = np.zeros((3, 3))
         self._planar_K[:2, :2] = self._K_t[:2, :2]
         self._planar_K[2, 2] = self._K_r[2, 2]
+        self._K_xy, self._K_rz = self._K_t[:2, :2].tolist(), float(self._K_r[2, 2])
         if zeta is None:
             self._D = _pose_damping(D)
             self.design = None
+            self._undamped = not self._D.any()  # D = 0: the springs alone (Tasks 20, 21)
         else:
             method = "factorization" if method is None else method
             if method not in DAMPING_METHODS:
                 raise ValueError(f"method must be one of {DAMPING_METHODS}, got {method!r}")
             self._D = None
+            self._undamped = False
             self.design = DampingDesign(self._planar_K, zeta, method,
                                         name="the planar stiffness diag(K_t, K_r[2, 2])")
 
@@ -363,23 +368,44 @@ class CartesianImpedance:
         if self.design is None:
             return P @ self._D @ P.T
         Lam = state.pose.Lambda
-        return P @ self.design(P.T @ Lam @ P) @ P.T
+        return P @ self.design._unchecked(P.T @ Lam @ P) @ P.T
 
     def elastic_wrench(self, t: float, state: RobotState) -> np.ndarray:
         r"""Wrench ``[F_x, F_y, m_z]`` of the springs in the base frame (N, N, N m), shape (3,).
 
-        Computed in 3-D, in TCP coordinates, and turned to the base frame: the
-        force :math:`R \hat f` and the moment :math:`R(\hat p \times \hat f + \hat m_r)`.
+        The 3-D wrench of the class notes, :math:`R \hat f` and
+        :math:`R(\hat p \times \hat f + \hat m_r)`, keeps three planar components, which
+        are evaluated in closed form: with :math:`\hat p = [\hat p_x, \hat p_y, 0]` only
+        the x-y block :math:`K_{xy}` of :math:`K_t` enters :math:`\hat p \times \hat f`
+        about z, and the quaternion of a rotation by :math:`\theta = \phi - \phi_d` about
+        z is :math:`\pm[\cos\frac\theta2, 0, 0, \sin\frac\theta2]`, whose moment about z
+        is :math:`-K_{r,zz}\, 2 \sin\frac\theta2 \cos\frac\theta2 = -K_{r,zz} \sin\theta`
+        (:func:`rotational_spring`):
+
+        .. math::
+            F = R K_{xy} \hat p_{xy}, \qquad
+            m_z = \hat p_x \hat f_y - \hat p_y \hat f_x - K_{r,zz} \sin(\phi - \phi_d)
+
+        ``test_impedance`` checks it against the negative gradient of :meth:`potential`,
+        which is computed from the 3-D transform and quaternion.
         """
-        R, p_hat, R_e = self._offset(t, state)
-        f_hat = self._K_t @ p_hat
-        q_e = _quaternion_from_matrix(R_e.T)
-        m_hat = _cross(p_hat, f_hat) + _spring_moment(q_e[0], q_e[1:], self._K_r)
-        force, moment = R @ f_hat, R @ m_hat
-        return np.array((force[0], force[1], moment[2]))
+        x, x_d = state.x, self.reference(t)[0]
+        if x.ndim != 1:
+            raise ValueError(f"CartesianImpedance evaluates one state at a time, got a batch of "
+                             f"shape {x.shape[:-1]}")
+        (x1, x2, phi), (d1, d2, phi_d) = x.tolist(), x_d.tolist()
+        c, s = math.cos(phi), math.sin(phi)
+        e1, e2 = d1 - x1, d2 - x2
+        p1, p2 = c * e1 + s * e2, c * e2 - s * e1  # p_hat = R^T (p_d - p), TCP coordinates
+        (k11, k12), (k21, k22) = self._K_xy
+        f1, f2 = k11 * p1 + k12 * p2, k21 * p1 + k22 * p2  # f_hat = K_t p_hat
+        m = p1 * f2 - p2 * f1 - self._K_rz * math.sin(phi - phi_d)
+        return np.array((c * f1 - s * f2, s * f1 + c * f2, m))
 
     def wrench(self, t: float, state: RobotState) -> np.ndarray:
         """Total wrench ``[F_x, F_y, m_z]`` (3,) in the base frame: springs and damper."""
+        if self._undamped:
+            return self.elastic_wrench(t, state)
         dx_d = self.reference(t)[1]
         return self.elastic_wrench(t, state) - self.damping(state) @ (state.dx - dx_d)
 

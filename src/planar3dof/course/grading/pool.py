@@ -9,20 +9,25 @@ forks a fresh worker (:func:`~planar3dof.course.grading.worker.run_job`)
 for every job it is sent. That process never reads a reference solution,
 so neither do the copies of it that run students' code.
 
-Each worker runs in a process group of its own and is killed with it when
-it overruns its job's limit. Where the platform cannot fork, each job
+That process is kept for the next :meth:`Pool.run` with the same modules
+(see :class:`_Server`). Each worker runs in a process group of its own and
+is killed with it when it overruns its job's limit. Where the platform cannot fork, each job
 runs in a fresh interpreter instead (slower, the same results).
 """
 
 from __future__ import annotations
 
+import atexit
 import gc
 import json
 import os
 import select
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -80,33 +85,20 @@ class Pool:
             self._run_spawned(list(jobs), done)
 
     def _run_forked(self, jobs: list[Job], done) -> None:
-        log = self.workdir / "pool.log"
-        with open(log, "wb") as errors, subprocess.Popen(
-                [sys.executable, "-m", __name__, *self.modules], stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE, stderr=errors, cwd=self.workdir,
-                env=worker_env()) as server:
+        server = _Server.take(self.modules)
+        try:
             pending, active = deque(enumerate(jobs)), {}
-            try:
-                while pending or active:
-                    while pending and len(active) < self.jobs:
-                        number, job = pending.popleft()
-                        line = json.dumps({"id": number, "job": str(job.file),
-                                           "limit": job.limit})
-                        server.stdin.write(line.encode() + b"\n")
-                        server.stdin.flush()
-                        active[number] = job
-                    answer = server.stdout.readline()
-                    if not answer:
-                        tail = log.read_text(encoding="utf-8", errors="replace")[-2000:]
-                        raise RuntimeError(f"the grader's process pool ended unexpectedly:"
-                                           f"\n{tail}")
-                    report = json.loads(answer)
-                    done(active.pop(report["id"]), report)
-            except BaseException:  # Ctrl-C or an error here: stop every worker now
-                server.terminate()
-                raise
-            server.stdin.close()
-            server.wait()
+            while pending or active:
+                while pending and len(active) < self.jobs:
+                    number, job = pending.popleft()
+                    server.send({"id": number, "job": str(job.file), "limit": job.limit})
+                    active[number] = job
+                report = server.receive()
+                done(active.pop(report["id"]), report)
+        except BaseException:  # Ctrl-C or an error here: stop every worker now
+            server.stop()
+            raise
+        server.give_back()
 
     def _run_spawned(self, jobs: list[Job], done) -> None:
         from concurrent.futures import ThreadPoolExecutor
@@ -125,6 +117,84 @@ class Pool:
         with ThreadPoolExecutor(max_workers=self.jobs) as pool:
             for job, report in pool.map(one, jobs):
                 done(job, report)
+
+
+class _Server:
+    """One pre-imported process (:func:`_serve`), kept for the next :meth:`Pool.run`.
+
+    Starting it costs about as much as grading a task file, so a grader that
+    calls :func:`~planar3dof.course.grading.grade` several times (a test suite,
+    a notebook grading one student after another) starts it once. It is reused
+    only for the same modules and the same environment, and only between runs:
+    while one run uses it, another starts its own. It never runs students'
+    code itself (each job is a forked copy), so nothing of one run reaches the
+    next. It ends when the grader does (its stdin closes).
+    """
+
+    _idle: dict[tuple, _Server] = {}
+    _lock = threading.Lock()
+
+    def __init__(self, key: tuple, modules: Sequence[str], env: dict[str, str]) -> None:
+        self.key = key
+        self.folder = Path(tempfile.mkdtemp(prefix="planar3dof-pool-"))
+        self.log = self.folder / "pool.log"
+        with open(self.log, "wb") as errors:
+            self.process = subprocess.Popen(
+                [sys.executable, "-m", __name__, *modules], stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, stderr=errors, cwd=self.folder, env=env)
+        atexit.register(self.close)
+
+    @classmethod
+    def take(cls, modules: Sequence[str]) -> _Server:
+        """An idle server for ``modules`` and the current environment, or a new one."""
+        env = worker_env()
+        key = (tuple(modules), tuple(sorted(env.items())))
+        with cls._lock:
+            server = cls._idle.pop(key, None)
+        if server is not None and server.process.poll() is None:
+            return server
+        if server is not None:
+            server.close()
+        return cls(key, modules, env)
+
+    def give_back(self) -> None:
+        """Keep this server for the next run (or end it, if one is already kept)."""
+        with self._lock:
+            kept = self._idle.setdefault(self.key, self)
+        if kept is not self:
+            self.close()
+
+    def send(self, request: dict) -> None:
+        self.process.stdin.write(json.dumps(request).encode() + b"\n")
+        self.process.stdin.flush()
+
+    def receive(self) -> dict:
+        answer = self.process.stdout.readline()
+        if not answer:
+            tail = self.log.read_text(encoding="utf-8", errors="replace")[-2000:]
+            raise RuntimeError(f"the grader's process pool ended unexpectedly:\n{tail}")
+        return json.loads(answer)
+
+    def stop(self) -> None:
+        """End the server and every worker of it now."""
+        self.process.terminate()
+        self.close()
+
+    def close(self) -> None:
+        """End the server once its workers are done (EOF on its stdin), and remove its folder."""
+        if self.process.stdin and not self.process.stdin.closed:
+            try:
+                self.process.stdin.close()
+            except OSError:
+                pass
+        try:
+            self.process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        self.process.stdout.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+        atexit.unregister(self.close)
 
 
 def _fork_worker(job_file: str) -> int:

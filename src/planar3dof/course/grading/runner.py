@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..checkout import display_path, task_file_number
-from ..tasks import solution_path
+from ..tasks import find_tasks, solution_path
 from .checks import CheckResult
 from .points import hidden_label, score_checks
 from .pool import Job, Pool
@@ -393,7 +393,10 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
     with tempfile.TemporaryDirectory(prefix="planar3dof-grade-") as base:
         base = Path(base)
         os.chmod(base, 0o711)
-        pool = Pool(jobs, _script_imports(root, tasks), base, fork=fork)
+        # the imports of every task's script, not only these: one pre-imported process
+        # then serves every call of grade() (see pool._Server)
+        pool = Pool(jobs, _script_imports(root, [t.number for t in find_tasks(root)]), base,
+                    fork=fork)
         references = _references(tasks, root, timeout, pool, base)
         work = []
         for i, submission in enumerate(submissions):
