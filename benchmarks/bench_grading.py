@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from planar3dof.course.grading import find_submissions, grade, tasks_with_blanks
+from planar3dof.course.grading.pool import close_idle_servers
 from planar3dof.course.tasks import solution_path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,9 +46,13 @@ def _class(folder: Path, students: int) -> None:
 
 
 def _timed(folder: Path, jobs: int) -> tuple[float, float, int, int]:
+    """Grade as ``planar3dof check`` does, from a fresh pre-imported process, and count the
+    CPU time of that process and its workers (it is waited for at the end)."""
     submissions = find_submissions([folder], ROOT)
+    close_idle_servers()
     cpu, wall = _cpu(), time.perf_counter()
     results = grade(submissions, ROOT, jobs=jobs)
+    close_idle_servers()
     passed = sum(r.passed for r in results)
     return time.perf_counter() - wall, _cpu() - cpu, passed, len(results)
 

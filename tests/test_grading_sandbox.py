@@ -341,3 +341,25 @@ def test_the_pre_imported_process_serves_the_next_grading_and_is_replaced_when_d
     third = grade(submissions, ROOT, timeout=60.0)
     assert [r.status for r in third] == [r.status for r in first]
     assert len(started) == before + 1  # the dead one was replaced
+
+
+def test_graded_runs_neither_lay_out_nor_draw_their_figures(tmp_path, monkeypatch):
+    """Inside the grader's block, save_figure costs neither the layout nor a draw."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    from planar3dof.course.grading.sandbox import _figures_not_drawn
+    from planar3dof.plotting import save_figure, task_figure
+
+    layouts = []
+    execute = ConstrainedLayoutEngine.execute
+    monkeypatch.setattr(ConstrainedLayoutEngine, "execute",
+                        lambda self, fig: layouts.append(fig) or execute(self, fig))
+    with _figures_not_drawn():
+        fig, axes = task_figure(3, "not drawn", nrows=2)
+        axes[0].plot([0.0, 1.0], [1.0, 0.0], label="a line")
+        axes[0].legend()
+        save_figure(fig, tmp_path, "task03.png")
+    assert layouts == []
+    fig, _ = task_figure(3, "drawn")
+    save_figure(fig, tmp_path, "task03.png")  # outside the block: laid out and written
+    assert len(layouts) == 1 and (tmp_path / "task03.png").stat().st_size > 0

@@ -34,7 +34,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Job", "Pool"]
+__all__ = ["Job", "Pool", "close_idle_servers"]
 
 
 @dataclass
@@ -195,6 +195,19 @@ class _Server:
         self.process.stdout.close()
         shutil.rmtree(self.folder, ignore_errors=True)
         atexit.unregister(self.close)
+
+
+def close_idle_servers() -> None:
+    """End the pre-imported processes kept for the next run (each after its workers).
+
+    For a caller that wants the next :func:`~planar3dof.course.grading.grade` to
+    start afresh, or the processes' CPU time counted (a benchmark).
+    """
+    with _Server._lock:
+        idle = list(_Server._idle.values())
+        _Server._idle.clear()
+    for server in idle:
+        server.close()
 
 
 def _fork_worker(job_file: str) -> int:

@@ -190,12 +190,17 @@ def _not_world_readable(path: str) -> str:
 # the student's side
 
 
-def preload(modules: Sequence[str] = ()) -> None:
-    """Import the library, the grader and ``modules``, and draw one figure.
+#: The course site's builders: no task script uses them, and Sphinx alone costs about a
+#: tenth of the pre-import.
+_NOT_PRELOADED = frozenset({"planar3dof.course.site", "planar3dof.course.site_sphinx"})
 
-    A module whose optional dependencies are not installed (the course site
-    without the ``docs`` extra, say) is left out, as is one of ``modules``
-    that is not there.
+
+def preload(modules: Sequence[str] = ()) -> None:
+    """Import the library (but the site builders), the grader and ``modules``, and draw
+    one figure.
+
+    A module whose optional dependencies are not installed is left out, as is
+    one of ``modules`` that is not there.
     """
     import io
     import pkgutil
@@ -208,7 +213,7 @@ def preload(modules: Sequence[str] = ()) -> None:
     import planar3dof
 
     library = [i.name for i in pkgutil.walk_packages(planar3dof.__path__, "planar3dof.")
-               if not i.name.endswith("__main__")]
+               if not i.name.endswith("__main__") and i.name not in _NOT_PRELOADED]
     for name in [*library, *modules]:
         try:
             importlib.import_module(name)
@@ -521,19 +526,27 @@ def _figures_not_drawn():
     The grader compares the numbers ``main()`` returns; drawing its figures
     would cost about half of a quick run. The code that builds them still
     runs, up to the drawing (the student sees them by running the script).
+    :func:`~planar3dof.plotting.save_figure` also leaves out the layout it
+    runs before saving.
     """
     from matplotlib.figure import Figure
 
-    saved = Figure.savefig
-    Figure.savefig = _not_drawn
+    from ...plotting import figures
+
+    saved, laid_out = Figure.savefig, figures._laid_out_for_saving
+    Figure.savefig, figures._laid_out_for_saving = _not_drawn, _not_laid_out
     try:
         yield
     finally:
-        Figure.savefig = saved
+        Figure.savefig, figures._laid_out_for_saving = saved, laid_out
 
 
 def _not_drawn(self, *args, **kwargs) -> None:
     return None
+
+
+def _not_laid_out(fig, dpi):
+    return contextlib.nullcontext()
 
 
 def _sendable(value):
