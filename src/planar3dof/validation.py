@@ -380,13 +380,19 @@ def symmetric_matrix(name: str, value: object, size: int | None = None, *,
             size is not None and A.shape[0] != size):
         raise ValueError(f"{name} must be {expected}, got shape {A.shape}")
     _check_range(name, A)
-    scale = float(np.abs(A).max())
-    difference = A - A.T
-    asymmetry = float(np.abs(difference).max())
+    if A.shape[0] <= 3:  # an inertia or a gain, at every controller call: on floats
+        rows = A.tolist()
+        scale = max(abs(x) for row in rows for x in row)
+        asymmetry = max((abs(rows[i][j] - rows[j][i]) for i in range(len(rows))
+                         for j in range(i)), default=0.0)
+        if asymmetry == 0.0:
+            return A
+    else:
+        scale, asymmetry = float(np.abs(A).max()), float(np.abs(A - A.T).max())
     if asymmetry > SYMMETRY_RTOL * scale:
         raise ValueError(f"{name} must be symmetric, but |{name} - {name}^T| reaches "
                          f"{asymmetry:.3g}")
-    return A if asymmetry == 0.0 else A - 0.5 * difference
+    return A if asymmetry == 0.0 else A - 0.5 * (A - A.T)
 
 
 def unit_interval(name: str, value: object) -> float:

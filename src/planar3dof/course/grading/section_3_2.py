@@ -64,7 +64,7 @@ CHECKS = {
         FunctionCheck("joint_gains", _gains_case, cases=8,
                       hint="solve the frequency and damping factor of one mass on a spring "
                            "with a damper for the gains; both are (3, 3) diagonal matrices"),
-        FunctionCheck("pd_controller", _pd_case, call=_controller_at,
+        FunctionCheck("pd_controller", _pd_case, call=_controller_at, output="tau",
                       name="pd_controller(): torque at a state", cases=8,
                       hint="the spring pulls towards q_d, the damper opposes the velocity",
                       hints_for={"sign": "both terms have the wrong sign: the spring pulls "
@@ -88,7 +88,7 @@ CHECKS = {
                       hints_for={"symmetry": "M and Kp do not commute: the design needs both "
                                              "orders of the square roots to come out "
                                              "symmetric"}),
-        FunctionCheck("damped_pd_controller", _damped_pd_case, call=_controller_at,
+        FunctionCheck("damped_pd_controller", _damped_pd_case, call=_controller_at, output="tau",
                       name="damped_pd_controller(): torque at a state", cases=6,
                       hint="the damping matrix is redesigned from M(q) at the current state"),
     )),

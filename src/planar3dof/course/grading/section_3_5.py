@@ -66,7 +66,7 @@ CHECKS = {
         FunctionCheck("nullspace_damping_torque", _damping_case, cases=9,
                       hint="the joint damping torque against dq, projected with the projector "
                            "of the given kind"),
-        FunctionCheck("closed_loop", _complete_case, call=_complete_torque,
+        FunctionCheck("closed_loop", _complete_case, call=_complete_torque, output="tau",
                       name="closed_loop(): torque at a state", cases=8, hint=_IN_THE_LOOP),
     )),
     16: TaskChecks(functions=(
@@ -79,12 +79,12 @@ CHECKS = {
                       hint="minus the gradient of the potential, projected into the nullspace",
                       hints_for={"sign": "the torque pushes away from the singularity: down "
                                          "the potential, towards larger m"}),
-        FunctionCheck("avoidance_in_the_loop", _complete_case, call=_complete_torque,
+        FunctionCheck("avoidance_in_the_loop", _complete_case, call=_complete_torque, output="tau",
                       name="avoidance_in_the_loop(): torque at a state", cases=8,
                       hint=_IN_THE_LOOP),
     )),
     17: TaskChecks(functions=(
-        FunctionCheck("complete_controller", _complete_case, call=_complete_torque,
+        FunctionCheck("complete_controller", _complete_case, call=_complete_torque, output="tau",
                       name="complete_controller(): torque at a state", cases=8,
                       hint="impedance, nullspace damping and gravity compensation, and the "
                            "avoidance only when asked"),
