@@ -8,6 +8,8 @@ from .validation import finite_array
 
 __all__ = ["wrap_angle"]
 
+_PI, _TWO_PI = np.pi, 2.0 * np.pi
+
 
 def wrap_angle(angle):
     r"""Wrap angles to the interval (-pi, pi].
@@ -35,6 +37,13 @@ def wrap_angle(angle):
 
 
 def _wrap(a: np.ndarray):
-    """:func:`wrap_angle` of a checked float array (the library's inner loops)."""
-    wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-    return float(wrapped) if wrapped.ndim == 0 else wrapped
+    """:func:`wrap_angle` of a checked float array (the library's inner loops).
+
+    Up to three angles (one configuration) are wrapped on floats: Python's ``%``
+    takes the sign of the divisor as ``np.mod`` does, with the same steps, so the
+    results are the same floats.
+    """
+    if a.size <= 3:
+        wrapped = [_PI - (_PI - v) % _TWO_PI for v in a.ravel().tolist()]
+        return wrapped[0] if a.ndim == 0 else np.array(wrapped).reshape(a.shape)
+    return _PI - np.mod(_PI - a, _TWO_PI)

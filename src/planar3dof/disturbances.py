@@ -35,6 +35,8 @@ class Pulse:
         duration = validation.positive("duration", duration, "s")
         value = validation.finite_array("value", value)
         self.start, self.stop, self.value = start, start + duration, value
+        self._zero = np.zeros_like(value)
+        self._zero.flags.writeable = False  # returned as it is outside the pulse
 
     @property
     def switch_times(self) -> tuple[float, float]:
@@ -42,7 +44,7 @@ class Pulse:
         return (self.start, self.stop)
 
     def __call__(self, t: float) -> np.ndarray:
-        return self.value if self.start <= t < self.stop else np.zeros_like(self.value)
+        return self.value if self.start <= t < self.stop else self._zero
 
     def __repr__(self) -> str:
         return (f"Pulse(start={self.start}, duration={self.stop - self.start}, "
