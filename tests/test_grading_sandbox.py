@@ -331,6 +331,7 @@ def test_the_pre_imported_process_serves_the_next_grading_and_is_replaced_when_d
     submissions = find_submissions([tmp_path / "ok"], ROOT, [TASK])
     first = grade(submissions, ROOT, timeout=60.0)  # may reuse one of an earlier test
     assert all(r.status == "pass" for r in first) and len(started) <= 1
+    assert len(pool._Server._idle) == 1  # the one kept; others are ended
     before = len(started)
     again = grade(submissions, ROOT, timeout=60.0)
     assert len(started) == before  # no new process was started

@@ -126,9 +126,9 @@ class _Server:
     calls :func:`~planar3dof.course.grading.grade` several times (a test suite,
     a notebook grading one student after another) starts it once. It is reused
     only for the same modules and the same environment, and only between runs:
-    while one run uses it, another starts its own. It never runs students'
-    code itself (each job is a forked copy), so nothing of one run reaches the
-    next. It ends when the grader does (its stdin closes).
+    while one run uses it, another starts its own. At most one is kept. It
+    never runs students' code itself (each job is a forked copy), so nothing of
+    one run reaches the next. It ends when the grader does (its stdin closes).
     """
 
     _idle: dict[tuple, _Server] = {}
@@ -158,11 +158,14 @@ class _Server:
         return cls(key, modules, env)
 
     def give_back(self) -> None:
-        """Keep this server for the next run (or end it, if one is already kept)."""
+        """Keep this server for the next run, as the only one kept: a server kept for
+        other modules or another environment (which a later run is unlikely to have
+        again) is ended, and so is this one if another for its key is kept already."""
         with self._lock:
             kept = self._idle.setdefault(self.key, self)
-        if kept is not self:
-            self.close()
+            others = [self._idle.pop(key) for key in list(self._idle) if key != self.key]
+        for server in others + ([self] if kept is not self else []):
+            server.close()
 
     def send(self, request: dict) -> None:
         self.process.stdin.write(json.dumps(request).encode() + b"\n")
