@@ -158,7 +158,8 @@ def test_an_interrupt_while_the_exercises_are_written_leaves_the_folder_as_it_wa
 
 @POSIX
 def test_an_interrupt_while_the_files_are_put_in_place_is_held_until_all_are(tmp_path,
-                                                                             monkeypatch, capsys):
+                                                                             monkeypatch, capsys,
+                                                                             request):
     root, solutions, exercises = exercises_checkout(tmp_path)
     real_replace = os.replace
 
@@ -169,6 +170,9 @@ def test_an_interrupt_while_the_files_are_put_in_place_is_held_until_all_are(tmp
         real_replace(source, destination)
 
     replaced: list[str] = []
+    # Ctrl-C as in a terminal: pytest-xdist starts its workers with SIGINT ignored
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    request.addfinalizer(lambda: signal.signal(signal.SIGINT, previous))
     handler = signal.getsignal(signal.SIGINT)
     monkeypatch.setattr(os, "replace", replace)
     assert main(["make-exercises", "--root", str(root)]) == 130
