@@ -373,7 +373,7 @@ def test_check_grades_a_class_and_survives_every_kind_of_failure(tmp_path, capsy
     before = {p: p.read_bytes() for p in (tmp_path / "class").rglob("*") if p.is_file()}
     report = tmp_path / "grades.json"
     status = cli.main(["--root", str(ROOT), "check", str(tmp_path / "class"), "--task", "5",
-                       "--timeout", "8", "--json", str(report), "--jobs", "2"])
+                       "--timeout", "5", "--json", str(report), "--jobs", "2"])
     out = capsys.readouterr().out
     assert status == 1
     grades = json.loads(report.read_text(encoding="utf-8"))

@@ -108,7 +108,7 @@ def hostile_class(tmp_path_factory):
     os.environ[SECRET] = "1"
     try:
         submissions = find_submissions([klass], ROOT, [TASK])
-        results = grade(submissions, ROOT, jobs=2, timeout=8.0, hidden_seed=HIDDEN_SEED)
+        results = grade(submissions, ROOT, jobs=2, timeout=5.0, hidden_seed=HIDDEN_SEED)
     finally:
         del os.environ[SECRET]
     by_student: dict[str, list] = {}

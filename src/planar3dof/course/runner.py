@@ -33,7 +33,6 @@ from pathlib import Path
 from types import ModuleType
 
 from ..errors import SimulationFailed
-from ..simulate import PROGRESS_ENV
 from .checkout import QUICK_FIGURES, display_path, is_reference_script, task_file_number
 from .numbers import numbers_table
 
@@ -344,6 +343,8 @@ def progress_on_terminal():
     terminal (a log file, a notebook, a grader) or if the variable is set already (the
     user's own choice, ``0`` or ``1``, wins).
     """
+    from ..simulate import PROGRESS_ENV  # here: the command line starts without SciPy
+
     try:
         terminal = sys.stderr.isatty()
     except (AttributeError, OSError, ValueError):
@@ -364,6 +365,8 @@ def no_progress() -> None:
     For worker processes that run tasks side by side, whose lines on the one
     terminal would interleave (``planar3dof run`` with several jobs).
     """
+    from ..simulate import PROGRESS_ENV
+
     os.environ[PROGRESS_ENV] = "0"
 
 

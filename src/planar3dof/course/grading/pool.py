@@ -119,14 +119,19 @@ class Pool:
                 done(job, report)
 
 
+#: Variables that change between two runs of one grader but that nothing in the
+#: pre-imported process reads: pytest names the running test in ``PYTEST_CURRENT_TEST``.
+_NOT_KEYED = frozenset({"PYTEST_CURRENT_TEST"})
+
+
 class _Server:
     """One pre-imported process (:func:`_serve`), kept for the next :meth:`Pool.run`.
 
     Starting it costs about as much as grading a task file, so a grader that
     calls :func:`~planar3dof.course.grading.grade` several times (a test suite,
     a notebook grading one student after another) starts it once. It is reused
-    only for the same modules and the same environment, and only between runs:
-    while one run uses it, another starts its own. At most one is kept. It
+    only for the same modules and the same environment (``_NOT_KEYED`` aside), and
+    only between runs: while one run uses it, another starts its own. At most one is kept. It
     never runs students' code itself (each job is a forked copy), so nothing of
     one run reaches the next. It ends when the grader does (its stdin closes).
     """
@@ -148,7 +153,8 @@ class _Server:
     def take(cls, modules: Sequence[str]) -> _Server:
         """An idle server for ``modules`` and the current environment, or a new one."""
         env = worker_env()
-        key = (tuple(modules), tuple(sorted(env.items())))
+        key = (tuple(modules), tuple(sorted((name, value) for name, value in env.items()
+                                            if name not in _NOT_KEYED)))
         with cls._lock:
             server = cls._idle.pop(key, None)
         if server is not None and server.process.poll() is None:
