@@ -167,3 +167,37 @@ def test_one_run_class_in_the_code_base():
     holders = [path.relative_to(PACKAGE).as_posix() for path in PACKAGE.rglob("*.py")
                if "class _Run:" in path.read_text() or "class _Run(" in path.read_text()]
     assert holders == ["simulate.py"]
+
+
+def test_the_package_names_load_on_first_use_and_the_command_line_starts_without_scipy(
+        tmp_path):
+    """``import planar3dof`` and the ``planar3dof`` command import neither SciPy nor
+    Matplotlib; each public name is the object of its own module, and ``simulate`` stays the
+    function when the submodule of that name is imported."""
+    code = (
+        "import sys, importlib\n"
+        "import planar3dof\n"
+        "import planar3dof.course.cli\n"
+        "heavy = [m for m in ('scipy', 'matplotlib') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+        "import planar3dof.simulate\n"
+        "from planar3dof import simulate\n"
+        "assert callable(simulate) and simulate is planar3dof.simulate\n"
+        "assert simulate is sys.modules['planar3dof.simulate'].simulate\n"
+        "for name in planar3dof.__all__:\n"
+        "    value = getattr(planar3dof, name)\n"
+        "    module = sys.modules[f'planar3dof.{planar3dof._HOME[name]}']\n"
+        "    assert getattr(module, name) is value, name\n"
+        "assert set(planar3dof.__all__) == set(planar3dof._HOME) <= set(dir(planar3dof))\n"
+        "try:\n"
+        "    planar3dof.simulat\n"
+        "except AttributeError as exc:\n"
+        "    assert 'simulat' in str(exc)\n"
+        "else:\n"
+        "    raise AssertionError('no AttributeError')\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120, env={"MPLBACKEND": "Agg", "PATH": ""})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"
