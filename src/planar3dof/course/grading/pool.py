@@ -130,10 +130,11 @@ class _Server:
     Starting it costs about as much as grading a task file, so a grader that
     calls :func:`~planar3dof.course.grading.grade` several times (a test suite,
     a notebook grading one student after another) starts it once. It is reused
-    only for the same modules and the same environment (``_NOT_KEYED`` aside), and
-    only between runs: while one run uses it, another starts its own. At most one is kept. It
-    never runs students' code itself (each job is a forked copy), so nothing of
-    one run reaches the next. It ends when the grader does (its stdin closes).
+    only for the same modules and the same environment (``_NOT_KEYED`` aside),
+    and only between runs: while one run uses it, another starts its own. At
+    most one is kept. It never runs students' code itself (each job is a forked
+    copy), so nothing of one run reaches the next. It ends when the grader does
+    (its stdin closes).
     """
 
     _idle: dict[tuple, _Server] = {}
