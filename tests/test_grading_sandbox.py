@@ -364,3 +364,31 @@ def test_graded_runs_neither_lay_out_nor_draw_their_figures(tmp_path, monkeypatc
     fig, _ = task_figure(3, "drawn")
     save_figure(fig, tmp_path, "task03.png")  # outside the block: laid out and written
     assert len(layouts) == 1 and (tmp_path / "task03.png").stat().st_size > 0
+
+
+def test_graded_runs_move_an_animation_through_its_frames_without_drawing_them(
+        tmp_path, monkeypatch):
+    """Inside the grader's block, animate_motion still updates the arm for every frame (its
+    code runs) but renders and writes nothing; outside it, the GIF is written."""
+    from PIL import Image
+
+    from planar3dof import Arm, plotting
+    from planar3dof.animation import animate_motion, frame_times
+    from planar3dof.course.grading.sandbox import _figures_not_drawn
+
+    t = np.linspace(0.0, 1.3, 27)
+    q = np.column_stack([np.sin(2.0 * t), 0.4 * t, -0.7 * t])
+    moved = []
+    update = plotting.update_arm
+    monkeypatch.setattr("planar3dof.animation.update_arm",
+                        lambda artists, arm, q_frame: moved.append(q_frame)
+                        or update(artists, arm, q_frame))
+    with _figures_not_drawn():
+        path = animate_motion(Arm(), t, q, tmp_path / "swing.gif", fps=10)
+    assert len(moved) == len(frame_times(t, 10)) == 14
+    assert not path.exists() and list(tmp_path.iterdir()) == []
+    moved.clear()
+    path = animate_motion(Arm(), t, q, tmp_path / "swing.gif", fps=10)
+    assert len(moved) == 14
+    with Image.open(path) as gif:
+        assert gif.n_frames == 14

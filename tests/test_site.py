@@ -16,6 +16,8 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
 import time
 import xml.etree.ElementTree as ET
 import zipfile
@@ -165,6 +167,16 @@ def test_canonical_candidates_name_where_the_object_is_defined():
     assert "planar3dof.arm.Arm.forward_dynamics" in names
     assert canonical_candidates("planar3dof.no_such_thing") == []
     assert canonical_candidates("numpy.linalg") == []
+
+
+def test_canonical_candidates_load_the_packages_names_on_first_use():
+    """In a fresh interpreter (``import planar3dof`` loads its names on first use), a name
+    the package has not loaded yet still resolves."""
+    code = ("from planar3dof.course.site import canonical_candidates as c; "
+            "print(c('planar3dof.Arm.forward_dynamics'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert "'planar3dof.arm.Arm.forward_dynamics'" in out
 
 
 def test_problem_and_task_references_of_the_solution_blocks():

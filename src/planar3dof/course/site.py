@@ -444,8 +444,11 @@ def canonical_candidates(dotted: str) -> list[str]:
         return []
     chain = [owner]
     for attribute in parts[size:]:
+        # a module's names through getattr (the package loads them on first use), a class's
+        # statically (the descriptor, not what it gives)
+        lookup = getattr if inspect.ismodule(chain[-1]) else inspect.getattr_static
         try:
-            chain.append(inspect.getattr_static(chain[-1], attribute))
+            chain.append(lookup(chain[-1], attribute))
         except AttributeError:
             return []
     names = []

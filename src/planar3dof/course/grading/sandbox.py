@@ -521,24 +521,28 @@ def serve(requests: int, replies: int, task: int, student_file: str,
 
 @contextlib.contextmanager
 def _figures_not_drawn():
-    """``Figure.savefig`` writes nothing for the time of the block.
+    """``Figure.savefig`` and the GIFs of :func:`~planar3dof.animation.animate_motion`
+    write nothing for the time of the block.
 
     The grader compares the numbers ``main()`` returns; drawing its figures
     would cost about half of a quick run. The code that builds them still
-    runs, up to the drawing (the student sees them by running the script).
+    runs, up to the drawing (the student sees them by running the script):
+    an animation still moves its artists through every frame.
     :func:`~planar3dof.plotting.save_figure` also leaves out the layout it
     runs before saving.
     """
     from matplotlib.figure import Figure
 
+    from ... import animation
     from ...plotting import figures
 
-    saved, laid_out = Figure.savefig, figures._laid_out_for_saving
-    Figure.savefig, figures._laid_out_for_saving = _not_drawn, _not_laid_out
+    saved = Figure.savefig, figures._laid_out_for_saving, animation._write_gif
+    Figure.savefig, figures._laid_out_for_saving, animation._write_gif = (
+        _not_drawn, _not_laid_out, _gif_not_drawn)
     try:
         yield
     finally:
-        Figure.savefig, figures._laid_out_for_saving = saved, laid_out
+        Figure.savefig, figures._laid_out_for_saving, animation._write_gif = saved
 
 
 def _not_drawn(self, *args, **kwargs) -> None:
@@ -547,6 +551,11 @@ def _not_drawn(self, *args, **kwargs) -> None:
 
 def _not_laid_out(fig, dpi):
     return contextlib.nullcontext()
+
+
+def _gif_not_drawn(path, ax, moving, frames, fps) -> None:
+    for _ in frames:
+        pass
 
 
 def _sendable(value):
