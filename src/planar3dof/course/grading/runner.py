@@ -26,7 +26,7 @@ from ..tasks import find_tasks, solution_path
 from .checks import CheckResult
 from .points import hidden_label, score_checks
 from .pool import Job, Pool
-from .registry import check_labels, checks_for, tasks_with_blanks
+from .registry import block_hints, check_labels, checks_for, tasks_with_blanks
 from .sandbox import OUTPUT_LIMIT
 
 __all__ = ["Submission", "find_submissions", "grade", "report", "summary",
@@ -398,6 +398,7 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
         pool = Pool(jobs, _script_imports(root, [t.number for t in find_tasks(root)]), base,
                     fork=fork)
         references = _references(tasks, root, timeout, pool, base)
+        hints = {}  # each reference's block hints, read once for all its students
         work = []
         for i, submission in enumerate(submissions):
             labels = _labels(submission.task, hidden_seed is not None)
@@ -407,7 +408,10 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
                 continue
             job = {"task": submission.task, "student": str(submission.path),
                    "timeout": timeout, "fork": pool.fork, "modules": pool.modules}
-            secret = {"reference": str(solution_path(submission.task, root)),
+            reference = solution_path(submission.task, root)
+            if submission.task not in hints:
+                hints[submission.task] = block_hints(reference.read_text(encoding="utf-8"))
+            secret = {"reference": str(reference), "hints": hints[submission.task],
                       "expected": str(expected), "seed": seed, "hidden_seed": hidden_seed,
                       "cases": dict((hidden_cases or {}).get(submission.task, {}))}
             folder = _job_folder(base, i, job, secret)

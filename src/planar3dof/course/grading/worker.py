@@ -5,7 +5,7 @@ pre-imported process (or, where the platform cannot fork, starts
 ``python -m planar3dof.course.grading.worker JOB.json``). The job file names
 the task, the student's file and the time limit; a second file, read only
 once the student's process runs, names the reference script, the file of the
-reference's numbers and the seeds.
+reference's numbers, the hints of its solution blocks and the seeds.
 
 For a task file the worker first starts the student's process
 (:func:`~planar3dof.course.grading.sandbox.start_student`), and only then
@@ -345,16 +345,17 @@ def _grade_file(job: dict, folder: Path) -> int:
 
 
 def _run_checks(job: dict, task: int, student: RemoteStudent, events: _Events) -> None:
-    """The checks of one file; ``job`` is the secret part of the job (reference, seeds)."""
+    """The checks of one file; ``job`` is the secret part of the job (reference, hints,
+    seeds)."""
     from ..runner import load_task
     from .checks import LOOP_LABEL, run_function_checks, run_loop_check
     from .points import hidden_label, with_cases
-    from .registry import block_hints, checks_for
+    from .registry import checks_for
 
     spec = checks_for(task)
     reference = load_task(job["reference"])
     student.reference = reference
-    hints = block_hints(Path(job["reference"]).read_text(encoding="utf-8"))
+    hints = job["hints"]  # read from the reference by the grader, once per task
     events.send("start", check="import")
     started = time.perf_counter()
     try:
