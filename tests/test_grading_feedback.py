@@ -162,6 +162,34 @@ def test_the_first_failing_case_shows_its_inputs_and_names_the_output(tmp_path):
     assert len(result.detail) < 700
 
 
+def test_every_check_names_what_it_compares():
+    """No check's message falls back to "the result": a check with a ``call`` names its output
+    (the reference's own functions name theirs in their docstring or return statement)."""
+    unnamed = [f"task {task}: {check.label}" for task, spec in CHECKS.items()
+               for check in spec.functions
+               if output_names(check, load_task(solution_path(task, ROOT))) == "the result"]
+    assert unnamed == []
+
+
+@pytest.mark.parametrize("task, function, old, new, named", [
+    (2, "run", "np.deg2rad(Q_I_DEG)", "np.array(Q_I_DEG)", "q_end[0] is "),
+    (12, "desired_path", "t0 = t_start + i * (move + pause)", "t0 = t_start + i * move", "x_d["),
+])
+def test_a_check_with_a_call_names_the_entry_that_differs(tmp_path, task, function, old, new,
+                                                          named):
+    path = solution_path(task, ROOT)
+    source = path.read_text(encoding="utf-8")
+    if old not in source:
+        pytest.skip(f"the reference of task {task} no longer has {old!r}")
+    wrong = tmp_path / path.name
+    wrong.write_text(source.replace(old, new, 1), encoding="utf-8")
+    check = next(c for c in CHECKS[task].functions if c.function == function)
+    result = run_function_check(check, load_task(wrong), load_task(path), task=task)
+    assert result.status == "fail", result.detail
+    assert "result" not in result.detail
+    assert named in result.detail
+
+
 def test_short_values_are_rounded_and_elided():
     rng = np.random.default_rng(3)
     text = short_value(rng.normal(size=(500, 3)))

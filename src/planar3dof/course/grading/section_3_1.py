@@ -34,6 +34,7 @@ CHECKS = {
         functions=(
             FunctionCheck("run", lambda rng: (float(rng.uniform(0.2, 0.5)),), call=_end_of_run,
                           name="run(): pose and rates at the end", cases=2, rtol=1e-3, atol=1e-4,
+                          output=("q_end", "dq_end"),
                           hint="the arm starts at rest at Q_I_DEG (degrees: convert them) and "
                                "no torque acts"),
         ),

@@ -27,8 +27,8 @@ def _reachable_case(rng):
 def _solved(solve, arm, x_d, q0):
     """The end point and success of both methods (joint angles wrapped, as the library does)."""
     runs = solve(arm, x_d, q0)
-    return {name: (np.angle(np.exp(1j * np.asarray(runs[name].q))), bool(runs[name].success))
-            for name in ("newton", "gradient")}
+    return {name: {"q": np.angle(np.exp(1j * np.asarray(runs[name].q))),
+                   "success": bool(runs[name].success)} for name in ("newton", "gradient")}
 
 
 def _branch_case(rng):
@@ -49,10 +49,15 @@ def _path_case(rng):
 
 
 def _path_samples(desired_path, poses, t_start, move, pause, interpolate):
+    """``x_d``, ``dx_d`` and ``ddx_d`` of the path at 23 times, each a list over the times."""
     x_d = desired_path(poses, t_start, move, pause, interpolate)
     t_end = t_start + (len(poses) - 1) * (move + pause)
-    samples = [x_d(t) for t in np.linspace(0.0, t_end + 0.2, 23)]
-    return [tuple(np.asarray(v, dtype=float) for v in sample) for sample in samples]
+    samples = [tuple(x_d(t)) for t in np.linspace(0.0, t_end + 0.2, 23)]
+    for sample in samples:
+        if len(sample) != 3:
+            raise ValueError(f"the path x_d(t) returned {len(sample)} values, expected three: "
+                             "(x_d, dx_d, ddx_d)")
+    return tuple([np.asarray(sample[k], dtype=float) for sample in samples] for k in range(3))
 
 
 def _controller_case(rng):
@@ -80,6 +85,7 @@ CHECKS = {
     11: TaskChecks(functions=(
         FunctionCheck("solve", _reachable_case, call=_solved,
                       name="solve(): both methods from a guess", cases=4, rtol=1e-6, atol=1e-7,
+                      output="runs",
                       hint="run both iterative methods with the script's gains and tolerance"),
         FunctionCheck("which_solution", _branch_case, cases=8,
                       hint="compare with both closed-form solutions, angles wrapped"),
@@ -87,13 +93,14 @@ CHECKS = {
     12: TaskChecks(functions=(
         FunctionCheck("desired_path", _path_case, call=_path_samples,
                       name="desired_path(): x_d, dx_d, ddx_d", cases=4, rtol=1e-9, atol=1e-9,
+                      output=("x_d", "dx_d", "ddx_d"),
                       hint="one move (or step) per pair of waypoints, each starting a move plus "
                            "a pause after the last"),
         FunctionCheck("make_controller",
                       lambda rng: _controller_case(rng), call=lambda f, arm, q0, x_d, ff:
                       _controlled_motion(f, arm, q0, x_d, ff),
                       name="make_controller(): 0.1 s of control", cases=3, rtol=1e-6,
-                      atol=1e-7, hint="the IK block feeds the joint PD with gravity "
+                      atol=1e-7, output=("q_end", "tau_end"), hint="the IK block feeds the joint PD with gravity "
                                       "compensation; feed-forward only when asked"),
     )),
 }

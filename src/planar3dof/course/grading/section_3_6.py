@@ -85,6 +85,7 @@ CHECKS = {
                                     "when they coincide"),
         FunctionCheck("quaternion_from_rotation", lambda rng: (_rotation(rng),),
                       call=_canonical_quaternion, cases=16, rtol=1e-7, atol=1e-8,
+                      output="quaternion",
                       hint="a unit quaternion, scalar first, eta >= 0, for every rotation: at "
                            "a half turn eta = 0 and a formula that divides by eta fails"),
     )),
