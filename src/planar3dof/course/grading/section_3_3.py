@@ -100,7 +100,8 @@ CHECKS = {
                       lambda rng: _controller_case(rng), call=lambda f, arm, q0, x_d, ff:
                       _controlled_motion(f, arm, q0, x_d, ff),
                       name="make_controller(): 0.1 s of control", cases=3, rtol=1e-6,
-                      atol=1e-7, output=("q_end", "tau_end"), hint="the IK block feeds the joint PD with gravity "
-                                      "compensation; feed-forward only when asked"),
+                      atol=1e-7, output=("q_end", "tau_end"),
+                      hint="the IK block feeds the joint PD with gravity compensation; "
+                           "feed-forward only when asked"),
     )),
 }
