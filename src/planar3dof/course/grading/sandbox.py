@@ -554,6 +554,7 @@ def _not_laid_out(fig, dpi):
 
 
 def _gif_not_drawn(path, ax, moving, frames, fps) -> None:
+    """Step through ``frames`` (each step moves the artists); draw and write nothing."""
     for _ in frames:
         pass
 
