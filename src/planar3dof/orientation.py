@@ -446,8 +446,6 @@ def _planar_pose_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
     return e
 
 
-
-
 def _rotation_z(phi: np.ndarray) -> np.ndarray:
     """``rotation_z`` on a checked float array."""
     c, s = np.cos(phi), np.sin(phi)

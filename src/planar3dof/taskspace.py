@@ -494,8 +494,6 @@ def _entries(a: np.ndarray, shape):
     return [[a[..., i, j] for j in range(a.shape[-1])] for i in range(a.shape[-2])]
 
 
-
-
 def _times_rows(X, G):
     """Entries of :math:`X^T G` (3 x k) for ``k`` rows ``X`` (3 entries each), ``G`` k x k."""
     if len(X) == 2:
