@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import html
 import importlib
+import inspect
 import json
 import os
 import re
@@ -43,6 +44,7 @@ from planar3dof.course.site import (
 )
 from planar3dof.course.tasks import tasks_in
 from planar3dof.course.units import unit_of
+from planar3dof.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSING = missing_site_packages()
@@ -54,6 +56,11 @@ CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/ch
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]
+# Sphinx processes for the builds of the student site: one. The suite keeps both cores busy
+# with its two workers, so a second Sphinx process gains no time here and costs CPU: forking,
+# and sending the doctrees back (a cold build: about 5 CPU-s more with -j 2). The small
+# instructor build keeps the default -j 2, which so stays tested.
+_JOBS = 1
 # elements whose src or href the browser loads by itself (an <a> is only followed on a click)
 LOADED = {"script": "src", "img": "src", "link": "href", "source": "src", "iframe": "src",
           "video": "src", "audio": "src", "embed": "src", "object": "data", "track": "src"}
@@ -65,7 +72,7 @@ def student_site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site") / "student"
     start = time.perf_counter()
     started = time.time()
-    built = build_site(ROOT, out, "student", work=work)
+    built = build_site(ROOT, out, "student", work=work, jobs=_JOBS)
     print(f"\ncold build of the student site: {time.perf_counter() - start:.1f} s")
     return built, work, started
 
@@ -73,6 +80,12 @@ def student_site(tmp_path_factory):
 @pytest.fixture(scope="module")
 def site(student_site) -> Path:
     return student_site[0].out
+
+
+@pytest.fixture(scope="module")
+def parsed_pages(site) -> dict[Path, _Page]:
+    """Every HTML page of the student site, parsed once for the tests that read them all."""
+    return {path.resolve(): _parse(path) for path in _pages(site)}
 
 
 class _Page(HTMLParser):
@@ -266,6 +279,36 @@ def test_marked_explanations_become_a_solution_box_where_they_stand():
     assert "BEGIN SOLUTION" not in tree.astext()
 
 
+def test_numpydoc_renders_as_its_own_way_with_one_template_compiled(monkeypatch):
+    """The site's numpydoc hook gives the text numpydoc's own get_doc_object gives, and
+    compiles the docstring template once for all the docstrings, not once for each."""
+    from types import SimpleNamespace
+
+    import numpydoc.numpydoc as numpydoc_sphinx
+    from jinja2.sandbox import SandboxedEnvironment
+    from numpydoc.docscrape_sphinx import get_doc_object
+
+    from planar3dof.arm import Arm
+    from planar3dof.course import site_sphinx
+    from planar3dof.observer import MomentumObserver
+
+    monkeypatch.setattr(numpydoc_sphinx, "get_doc_object", get_doc_object)  # put back after
+    site_sphinx._numpydoc_template_once(SimpleNamespace(setup_extension=lambda name: None))
+    hooked = numpydoc_sphinx.get_doc_object
+    assert hooked is not get_doc_object
+    objects = [simulate, Arm, MomentumObserver, MomentumObserver.update]
+    config = {"show_class_members": False}
+    expected = [str(get_doc_object(obj, config=dict(config))) for obj in objects]
+    assert all("Parameters" in text for text in expected[:2])
+    compiled = []
+    get_template = SandboxedEnvironment.get_template
+    monkeypatch.setattr(SandboxedEnvironment, "get_template",
+                        lambda self, *a, **k: compiled.append(a) or get_template(self, *a, **k))
+    assert [str(hooked(obj, config=dict(config))) for obj in objects] == expected
+    assert [str(hooked(obj, config=dict(config))) for obj in objects] == expected
+    assert compiled == [("numpydoc_docstring.rst",)]
+
+
 def test_api_modules_are_the_public_modules_without_the_grader():
     modules = api_modules()
     assert "planar3dof" in modules and "planar3dof.control.joint" in modules
@@ -303,12 +346,18 @@ def test_the_site_has_a_page_per_task_and_theory_section_and_the_api(site, stude
     theory = sorted(p.name for p in (site / "theory").glob("section-*.html"))
     assert theory == [f"section-2.{n}.html" for n in range(2, 8)]
     assert (site / "api" / "index.html").is_file()
+    api = (site / "api" / "planar3dof.simulate.html").read_text(encoding="utf-8")
+    for section in ("Parameters", "Returns", "Raises"):  # numpydoc's sections, as field lists
+        assert re.search(rf'<dt class="field-(odd|even)">{section}', api), section
+    named = {name.strip("* ") for group in re.findall(r"<dt><strong>([^<]+)</strong>", api)
+             for name in group.split(",")}  # each parameter, named in bold
+    assert set(inspect.signature(simulate).parameters) <= named
     assert (site / "index.html").is_file() and (site / "search.html").is_file()
     assert not [w for w in student_site[0].warnings if "planar3dof" in w or "math" in w]
 
 
-def test_every_local_link_and_image_resolves(site):
-    parsed = {path.resolve(): _parse(path) for path in _pages(site)}
+def test_every_local_link_and_image_resolves(site, parsed_pages):
+    parsed = parsed_pages
     broken = []
     for path, page in parsed.items():
         for tag, attribute, value in page.links:
@@ -325,17 +374,17 @@ def test_every_local_link_and_image_resolves(site):
     assert not broken, "\n".join(broken[:20])
 
 
-def test_nothing_is_loaded_from_another_host(site):
+def test_nothing_is_loaded_from_another_host(site, parsed_pages):
     remote = []
     external_pages = set()
-    for path in _pages(site):
-        for tag, attribute, value in _parse(path).links:
+    for path, page in parsed_pages.items():
+        for tag, attribute, value in page.links:
             if not (urlsplit(value).scheme in {"http", "https"} or value.startswith("//")):
                 continue
             if tag == "a":
                 external_pages.add(value)
             elif LOADED.get(tag) == attribute or tag == "link":
-                remote.append(f"{path.relative_to(site)}: <{tag} {attribute}={value}>")
+                remote.append(f"{path.relative_to(site.resolve())}: <{tag} {attribute}={value}>")
     for css in site.rglob("*.css"):
         for found in re.findall(r"@import\s+(?:url\()?['\"]?(https?:)?//|url\(['\"]?(https?://)",
                                 css.read_text(encoding="utf-8", errors="replace")):
@@ -344,14 +393,14 @@ def test_nothing_is_loaded_from_another_host(site):
     assert len(external_pages) <= 10, sorted(external_pages)  # links to docs pages: a few
 
 
-def test_no_raw_tex_in_the_visible_text(site):
+def test_no_raw_tex_in_the_visible_text(site, parsed_pages):
     raw = []
-    for path in _pages(site):
-        text = _normal(" ".join(_parse(path).text))
+    for path, page in parsed_pages.items():
+        text = _normal(" ".join(page.text))
         for token in ("$$", r"\frac", r"\mathbf", r"\begin{", r"\tilde"):
             if token in text:
-                at = text.index(token)
-                raw.append(f"{path.relative_to(site)}: ...{text[max(at - 40, 0):at + 40]}...")
+                at, name = text.index(token), path.relative_to(site.resolve())
+                raw.append(f"{name}: ...{text[max(at - 40, 0):at + 40]}...")
     assert not raw, "\n".join(raw[:20])
     theory = (site / "theory" / "section-2.2.html").read_text(encoding="utf-8")
     assert theory.count("<math") > 50 and 'display="block"' in theory
@@ -459,7 +508,7 @@ def test_a_rebuild_with_nothing_changed_reads_nothing(student_site):
     if changed:  # someone works in this checkout: the rebuild rightly reads those pages
         pytest.skip(f"{len(changed)} files of the checkout changed since the first build, "
                     f"e.g. {changed[0].relative_to(ROOT)}")
-    again = build_site(ROOT, built.out, "student", work=work)
+    again = build_site(ROOT, built.out, "student", work=work, jobs=_JOBS)
     assert again.read == 0
     assert again.pages == built.pages
     assert again.seconds < built.seconds
@@ -470,7 +519,7 @@ def test_an_instructor_notebook_runs_end_to_end(tmp_path):
     import nbformat
 
     built = build_site(ROOT, tmp_path / "instructor", "instructor", work=tmp_path / "work",
-                       tasks=[3], api=False)
+                       tasks=[3], api=False)  # Sphinx's default -j 2: its parallel path
     page = (built.out / "tasks" / "lab-3-1" / "task03_cartesian_pose.html").read_text(
         encoding="utf-8")
     assert "np.cos(a1)" in html.unescape(re.sub(r"<[^>]+>", "", page))  # the solution's code

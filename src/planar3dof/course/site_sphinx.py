@@ -345,8 +345,52 @@ def _thumbnails(app: Sphinx) -> None:
             shutil.copyfile(mine, thumb)
 
 
+def _numpydoc_template_once(app: Sphinx) -> None:
+    """Have numpydoc compile its docstring template once per build, not once per docstring.
+
+    numpydoc's ``get_doc_object`` makes a Jinja environment and compiles the
+    template ``numpydoc_docstring.rst`` anew for every docstring and every
+    signature it renders, about 700 times for the API pages. numpydoc's own
+    ``setup`` takes the function that makes its docstring objects (the
+    argument ``get_doc_object_``, kept in the module ``numpydoc.numpydoc``);
+    the one set there here does what numpydoc's does, with one template per
+    builder. A cold build of the student site with ``-j 1``, this and
+    numpydoc's own way alternated on one source tree: 20.3 and 21.6 CPU-s
+    against 23.1 and 25.6; the pages are the same byte for byte.
+    """
+    import numpydoc
+    import numpydoc.numpydoc as numpydoc_sphinx
+    from jinja2 import FileSystemLoader
+    from jinja2.sandbox import SandboxedEnvironment
+    from numpydoc import docscrape, docscrape_sphinx
+    from sphinx.jinja2glue import BuiltinTemplateLoader
+
+    app.setup_extension("numpydoc")  # first, so that its setup does not undo this one
+    folder = str(Path(numpydoc.__file__).parent / "templates")
+    templates: dict = {}  # builder (None for the signatures) -> the compiled template
+
+    def doc_object(obj, what=None, doc=None, config=None, builder=None):
+        if builder not in templates:
+            if builder is None:
+                loader = FileSystemLoader([folder])
+            else:
+                loader = BuiltinTemplateLoader()
+                loader.init(builder, dirs=[folder])
+            templates[builder] = SandboxedEnvironment(loader=loader).get_template(
+                "numpydoc_docstring.rst")
+        config = {} if config is None else config
+        config["template"] = templates[builder]
+        return docscrape.get_doc_object(obj, what=what, doc=doc, config=config,
+                                        class_doc=docscrape_sphinx.SphinxClassDoc,
+                                        func_doc=docscrape_sphinx.SphinxFunctionDoc,
+                                        obj_doc=docscrape_sphinx.SphinxObjDoc)
+
+    numpydoc_sphinx.get_doc_object = doc_object
+
+
 def setup(app: Sphinx) -> dict:
     """Register the math renderer, the mermaid directive, the code pointers and the task pages."""
+    _numpydoc_template_once(app)
     app.add_config_value("planar3dof_audience", "student", "env", types=[str])
     app.add_config_value("planar3dof_builder", "", "env", types=[str])
     app.add_html_math_renderer("mathml", inline_renderers=(_visit_math, None),
