@@ -4,6 +4,7 @@ imports, and the public import paths that users' code relies on."""
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import subprocess
 import sys
@@ -54,6 +55,7 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
     return {m for m in found if m != name and not name.startswith(m + ".")}
 
 
+@functools.cache  # read, never changed, by the tests of this file: parsed once
 def _graph() -> dict[str, set[str]]:
     modules = _modules()
     return {name: _imports(name, path, modules) for name, path in modules.items()}

@@ -109,6 +109,30 @@ def test_exercise_replaces_every_block_keeps_hints_and_indentation():
     assert "# BEGIN SOLUTION (Problem 9.9.9) not a block" in text  # the docstring is untouched
 
 
+def test_an_exercise_is_converted_once_per_text_and_bad_arguments_are_refused():
+    """make_exercise keeps its results (it is pure): the same text again is not converted
+    again, any other text, number or name is; arguments that are not strings are named."""
+    from planar3dof.course.exercises import _exercise
+
+    script = PD_SCRIPT.replace("np.diag([50", "np.diag([51")  # a text no other test uses
+    first = make_exercise(script, 5, source_name="task05_pd.py")
+    before = _exercise.cache_info()
+    assert make_exercise(script, 5, source_name="task05_pd.py") == first
+    assert _exercise.cache_info().hits == before.hits + 1
+    assert make_exercise(script, 6, source_name="task05_pd.py") != first  # the task number
+    assert make_exercise(script, 5, source_name="task06_pd.py") != first  # the header's name
+    changed = make_exercise(script.replace("stiffness matrix", "the stiffness"), 5,
+                            source_name="task05_pd.py")
+    assert "Task 5 (Task 4): the stiffness" in raised_messages(changed)
+    assert _exercise.cache_info().hits == before.hits + 1
+    for bad, message in (([script], "source_text must be the script's text"),
+                         (script.encode(), "source_text must be the script's text")):
+        with pytest.raises(ValueError, match=message):
+            make_exercise(bad, 5)
+    with pytest.raises(ValueError, match="source_name must be a file name"):
+        make_exercise(script, 5, source_name=["task05_pd.py"])
+
+
 def test_header_follows_the_docstring_and_names_the_source():
     text = make_exercise(PD_SCRIPT, 5, source_name="task05_pd.py")
     tree = ast.parse(text)

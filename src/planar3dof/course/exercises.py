@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import functools
 import hashlib
 import io
 import json
@@ -218,11 +219,30 @@ def make_exercise(source_text: str, task_number: int, *, source_name: str | None
     Raises
     ------
     ValueError
-        For a bad ``task_number``, the marker errors of :func:`solution_blocks`
-        (with line numbers), or if the exercise would not be valid Python.
+        For a bad ``task_number``, a ``source_text`` or ``source_name`` that is
+        not a string, the marker errors of :func:`solution_blocks` (with line
+        numbers), or if the exercise would not be valid Python.
+
+    Notes
+    -----
+    The function is pure, so the last 128 results are kept: the site, the
+    autograder and a test suite that each generate the exercises of one
+    checkout in one process convert each script once (about 35 ms of
+    tokenizing and parsing per script).
     """
     if isinstance(task_number, bool) or not isinstance(task_number, int) or task_number < 1:
         raise ValueError(f"task_number must be a positive integer, got {task_number!r}")
+    if not isinstance(source_text, str):
+        raise ValueError(f"source_text must be the script's text (str), got "
+                         f"{type(source_text).__name__}")
+    if source_name is not None and not isinstance(source_name, str):
+        raise ValueError(f"source_name must be a file name (str) or None, got {source_name!r}")
+    return _exercise(source_text, task_number, source_name)
+
+
+@functools.lru_cache(maxsize=128)
+def _exercise(source_text: str, task_number: int, source_name: str | None) -> str:
+    """:func:`make_exercise` for checked arguments."""
     blocks = solution_blocks(source_text)
     lines = source_text.splitlines()
     header_at = _docstring_end(source_text, lines)
