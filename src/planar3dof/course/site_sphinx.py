@@ -26,6 +26,7 @@ file from another host:
   the titles of the ``# %%`` cells (which sphinx-gallery drops) head their
   code, ``|x|`` in the prose stays text, and the gallery's thumbnails are
   replaced by the task's first figure.
+* **numpydoc's template compiled once per build**, not once per docstring.
 
 Enabled by the site's ``conf.py`` (``extensions = [..., "planar3dof.course.site_sphinx"]``).
 Needs Sphinx and latex2mathml (the ``docs`` extra); nothing else in the
@@ -353,10 +354,10 @@ def _numpydoc_template_once(app: Sphinx) -> None:
     signature it renders, about 700 times for the API pages. numpydoc's own
     ``setup`` takes the function that makes its docstring objects (the
     argument ``get_doc_object_``, kept in the module ``numpydoc.numpydoc``);
-    the one set there here does what numpydoc's does, with one template per
-    builder. A cold build of the student site with ``-j 1``, this and
-    numpydoc's own way alternated on one source tree: 20.3 and 21.6 CPU-s
-    against 23.1 and 25.6; the pages are the same byte for byte.
+    this puts there one that does the same with one template per builder.
+    A cold build of the student site with ``-j 1``, this and numpydoc's own
+    way alternated on one source tree: 20.3 and 21.6 CPU-s against 23.1 and
+    25.6; the pages are the same byte for byte.
     """
     import numpydoc
     import numpydoc.numpydoc as numpydoc_sphinx
