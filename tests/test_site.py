@@ -279,7 +279,7 @@ def test_marked_explanations_become_a_solution_box_where_they_stand():
     assert "BEGIN SOLUTION" not in tree.astext()
 
 
-def test_numpydoc_renders_as_its_own_way_with_one_template_compiled(monkeypatch):
+def test_the_numpydoc_hook_renders_as_numpydoc_does_with_one_template_compiled(monkeypatch):
     """The site's numpydoc hook gives the text numpydoc's own get_doc_object gives, and
     compiles the docstring template once for all the docstrings, not once for each."""
     from types import SimpleNamespace
@@ -357,9 +357,8 @@ def test_the_site_has_a_page_per_task_and_theory_section_and_the_api(site, stude
 
 
 def test_every_local_link_and_image_resolves(site, parsed_pages):
-    parsed = parsed_pages
     broken = []
-    for path, page in parsed.items():
+    for path, page in parsed_pages.items():
         for tag, attribute, value in page.links:
             parts = urlsplit(value)
             if parts.scheme or value.startswith("//") or value.startswith("#") and not value[1:]:
@@ -368,8 +367,8 @@ def test_every_local_link_and_image_resolves(site, parsed_pages):
             if not target.exists():
                 broken.append(f"{path.relative_to(site.resolve())}: <{tag} {attribute}={value}>")
                 continue
-            if parts.fragment and target in parsed and \
-                    unquote(parts.fragment) not in parsed[target].ids:
+            if parts.fragment and target in parsed_pages and \
+                    unquote(parts.fragment) not in parsed_pages[target].ids:
                 broken.append(f"{path.relative_to(site.resolve())}: {value} (no such id)")
     assert not broken, "\n".join(broken[:20])
 
