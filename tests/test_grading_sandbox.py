@@ -366,6 +366,42 @@ def test_graded_runs_neither_lay_out_nor_draw_their_figures(tmp_path, monkeypatc
     assert len(layouts) == 1 and (tmp_path / "task03.png").stat().st_size > 0
 
 
+def test_a_stocked_task_figure_is_current_sized_and_drawn_as_a_new_one(tmp_path):
+    """The pool's blank figures: task_figure takes one while the stock lasts (and only for its
+    layout), pyplot manages it and makes it current, and filled in like a figure made anew it
+    draws to the same pixels."""
+    import matplotlib.pyplot as plt
+
+    from planar3dof.course.grading import sandbox
+    from planar3dof.plotting import save_figure, task_figure
+
+    def filled(fig, axes, name):
+        for k, ax in enumerate(axes):
+            ax.plot([0.0, 1.0, 2.5], [k, -1.5 * k, 0.3], label=f"$q_{k + 1}$")
+            ax.set_ylabel("angle [rad]")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        axes[-1].set_xlabel("time [s]")
+        return save_figure(fig, tmp_path, name).read_bytes()
+
+    sandbox.stock_figures({(2, 1, True): 1})
+    stocked = sandbox._stock[(2, 1, True)][0][0]
+    try:
+        with sandbox._figures_not_drawn():
+            taken, axes = task_figure(4, "stocked", nrows=2, figsize=(5.2, 3.9))
+            assert taken is stocked and plt.gcf() is taken and taken.canvas.manager is not None
+            assert taken.get_size_inches().tolist() == [5.2, 3.9]
+            assert axes.shape == (2,) and axes[0].get_shared_x_axes().joined(*axes)
+            other, _ = task_figure(4, "stock used up", nrows=2, figsize=(5.2, 3.9))
+            columns, _ = task_figure(4, "another layout", ncols=2)
+        assert other is not taken and columns is not taken and sandbox._stock[(2, 1, True)] == []
+        plt.close(other)
+        plt.close(columns)
+        made, made_axes = task_figure(4, "stocked", nrows=2, figsize=(5.2, 3.9))
+        assert filled(taken, axes, "a.png") == filled(made, made_axes, "b.png")
+    finally:
+        sandbox._stock.clear()
+
+
 def test_graded_runs_move_an_animation_through_its_frames_without_drawing_them(
         tmp_path, monkeypatch):
     """Inside the grader's block, animate_motion still updates the arm for every frame (its

@@ -76,11 +76,20 @@ def task_figure(
         if not (width > 0 and height > 0 and np.isfinite(width) and np.isfinite(height)):
             raise ValueError(f"figsize must be positive and finite, got {figsize!r}")
         figsize = (width, height)
-    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, sharex=sharex,
-                             layout="constrained")
+    fig, axes = _new_figure(nrows, ncols, figsize, sharex)
     heading = f"Task {str(task).strip()} \N{EN DASH} {title}" if title else f"Task {task}"
     fig.suptitle(heading, fontsize=12, fontweight="bold")
     return fig, axes
+
+
+def _new_figure(nrows: int, ncols: int, figsize: tuple[float, float], sharex: bool):
+    """A new pyplot figure of ``figsize`` inches with constrained layout and its grid of
+    axes, as ``plt.subplots`` returns them: the one place task figures are made.
+
+    The grader hands out figures it built before forking here (see
+    ``planar3dof.course.grading.sandbox.stock_figures``).
+    """
+    return plt.subplots(nrows, ncols, figsize=figsize, sharex=sharex, layout="constrained")
 
 
 def save_figure(fig: Figure, out_dir, name: str) -> Path:

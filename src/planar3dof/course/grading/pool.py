@@ -4,8 +4,10 @@ Starting an interpreter that imports NumPy, SciPy and Matplotlib costs about
 a second; a task file's checks often cost less. :class:`Pool` therefore
 starts one process (``python -m planar3dof.course.grading.pool MODULES``)
 that imports the library, the grader and the modules the task scripts use,
-draws one figure (so that fonts and the Agg renderer are loaded), and then
-forks a fresh worker (:func:`~planar3dof.course.grading.worker.run_job`)
+draws one figure (so that fonts and the Agg renderer are loaded), builds the
+blank task figures the quick runs take
+(:func:`~planar3dof.course.grading.sandbox.stock_figures`), and then forks a
+fresh worker (:func:`~planar3dof.course.grading.worker.run_job`)
 for every job it is sent. That process never reads a reference solution,
 so neither do the copies of it that run students' code.
 
@@ -259,9 +261,10 @@ def _fork_worker(job_file: str) -> int:
 
 def _serve(modules: Sequence[str]) -> None:
     """The pre-imported process: fork a worker per job line on stdin, report each end."""
-    from .sandbox import preload
+    from .sandbox import preload, stock_figures
 
     preload(modules)
+    stock_figures()  # blank task figures, for every fork to take from
     gc.freeze()  # the forked copies' garbage collector leaves the pre-imported objects alone
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the grader in front stops it by EOF
     running: dict[int, list] = {}

@@ -46,8 +46,8 @@ from pathlib import Path
 
 from . import wire
 
-__all__ = ["Limits", "StudentPipes", "start_student", "preload", "confine", "serve",
-           "read_roots",
+__all__ = ["Limits", "StudentPipes", "start_student", "preload", "stock_figures", "confine",
+           "serve", "read_roots",
            "unprivileged_user", "UNPRIVILEGED_USER", "OUTPUT_LIMIT"]
 
 #: The user the student's code runs as when the grader runs as root.
@@ -227,6 +227,54 @@ def preload(modules: Sequence[str] = ()) -> None:
     figure.savefig(io.BytesIO(), format="png")
     plt.close(figure)
 
+
+#: The layouts ``(nrows, ncols, sharex)`` of the task scripts' figures, each with the number
+#: of figures one script makes of it at most (see :func:`stock_figures`). Only a cache: a
+#: layout that is not here, or one asked for more often, is built when it is asked for.
+STOCKED_LAYOUTS = {(3, 1, True): 2, (2, 1, True): 2, (1, 2, False): 2, (2, 1, False): 2,
+                   (1, 1, True): 1, (2, 2, False): 1, (4, 1, True): 1, (4, 2, True): 1,
+                   (3, 1, False): 1, (1, 3, False): 1}
+
+_stock: dict[tuple[int, int, bool], list] = {}  # the blank figures of stock_figures()
+
+
+def stock_figures(layouts: dict[tuple[int, int, bool], int] | None = None) -> None:
+    """Build blank task figures, to be handed out by the ``main()`` runs of the processes
+    forked from this one (:data:`STOCKED_LAYOUTS` by default).
+
+    Making a figure and its axes is about a tenth of a quick run; a forked
+    process that takes a blank one from this stock pays only for the memory
+    it changes. The grader never draws a quick run's figures, but a stocked
+    figure is the same as a new one: :func:`_figures_not_drawn` hands it to
+    :func:`~planar3dof.plotting.task_figure` sized, current and managed by
+    pyplot, and it draws to the same pixels (``tests/test_grading_sandbox.py``).
+    Worth it only in a process that forks many times: the forking pool calls it.
+    """
+    from matplotlib.figure import Figure
+
+    for (nrows, ncols, sharex), count in (STOCKED_LAYOUTS if layouts is None
+                                          else layouts).items():
+        blanks = _stock.setdefault((nrows, ncols, sharex), [])
+        for _ in range(count):
+            figure = Figure(layout="constrained")
+            blanks.append((figure, figure.subplots(nrows, ncols, sharex=sharex)))
+
+
+def _stocked(make):
+    """:func:`~planar3dof.plotting.figures._new_figure` taking from the stock, else ``make``."""
+
+    def new_figure(nrows, ncols, figsize, sharex):
+        blanks = _stock.get((nrows, ncols, sharex)) if type(sharex) is bool else None
+        if not blanks:
+            return make(nrows, ncols, figsize, sharex)
+        import matplotlib.pyplot as plt
+
+        figure, axes = blanks.pop()
+        figure.set_size_inches(figsize)
+        plt.figure(figure)  # now managed by pyplot and current, as a new figure is
+        return figure, axes
+
+    return new_figure
 
 
 def _run(settings: dict) -> None:
@@ -529,20 +577,24 @@ def _figures_not_drawn():
     runs, up to the drawing (the student sees them by running the script):
     an animation still moves its artists through every frame.
     :func:`~planar3dof.plotting.save_figure` also leaves out the layout it
-    runs before saving.
+    runs before saving, and :func:`~planar3dof.plotting.task_figure` takes
+    its blank figure from :func:`stock_figures`' stock while there is one.
     """
     from matplotlib.figure import Figure
 
     from ... import animation
     from ...plotting import figures
 
-    saved = Figure.savefig, figures._laid_out_for_saving, animation._write_gif
-    Figure.savefig, figures._laid_out_for_saving, animation._write_gif = (
-        _not_drawn, _not_laid_out, _gif_not_drawn)
+    saved = (Figure.savefig, figures._laid_out_for_saving, animation._write_gif,
+             figures._new_figure)
+    (Figure.savefig, figures._laid_out_for_saving, animation._write_gif,
+     figures._new_figure) = (_not_drawn, _not_laid_out, _gif_not_drawn,
+                             _stocked(figures._new_figure))
     try:
         yield
     finally:
-        Figure.savefig, figures._laid_out_for_saving, animation._write_gif = saved
+        (Figure.savefig, figures._laid_out_for_saving, animation._write_gif,
+         figures._new_figure) = saved
 
 
 def _not_drawn(self, *args, **kwargs) -> None:
