@@ -169,7 +169,7 @@ def main(out_dir=None, quick=False) -> dict:
     axes[0].set_title(f"TCP position; K = diag{K_DIAG} N/m, D = diag{D_DIAG} N s/m", fontsize=10)
     error = np.linalg.norm(e, axis=1)  # m; a wrong answer's larger error stays in the panel
     plotting.plot_cases(axes[1], r.t, {r"$|x - x_d|$": error}, unit="m", quantity="TCP error",
-                        colors=["k"], log=True, ylim=(1e-5, max(2.0, 1.5 * error.max())),
+                        colors=["k"], log=True, ylim=(1e-5, max(2.0, 1.5 * error.max(initial=0.0))),
                         title=f"late at [0, 1.5] m up to {1e3 * singular['late_max_error']:.0f} mm")
     plotting.plot_cases(axes[2], r.t, {r"$\sqrt{\det(J_t J_t^T)}$": m}, unit="m$^2$",
                         quantity="manipulability", colors=["k"], ylim=(0.0, None),

@@ -262,13 +262,12 @@ def stock_figures(layouts: dict[tuple[int, int, bool], int] | None = None) -> No
 
 def _stocked(make):
     """:func:`~planar3dof.plotting.figures._new_figure` taking from the stock, else ``make``."""
+    import matplotlib.pyplot as plt
 
     def new_figure(nrows, ncols, figsize, sharex):
         blanks = _stock.get((nrows, ncols, sharex)) if type(sharex) is bool else None
         if not blanks:
             return make(nrows, ncols, figsize, sharex)
-        import matplotlib.pyplot as plt
-
         figure, axes = blanks.pop()
         figure.set_size_inches(figsize)
         plt.figure(figure)  # now managed by pyplot and current, as a new figure is
