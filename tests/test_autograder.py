@@ -101,7 +101,7 @@ def graded(built, tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     cache = base / "source" / "build" / "grader"  # what setup.sh's warm-up would compute:
     cache.mkdir(parents=True)  # this checkout's reference runs, if any (their key is checked)
     for number in POINTS:
-        for done in (ROOT / "build" / "grader").glob(f"task{number:02d}-reference.json"):
+        for done in (ROOT / "build" / "grader").glob(f"task{number:02d}-*.json"):
             shutil.copy(done, cache)
     submission = base / "submission" / "my_labs"  # the files may sit one folder down
     submission.mkdir(parents=True)
@@ -335,5 +335,6 @@ def test_setup_installs_the_wheel_and_warms_the_cache_of_the_reference_runs(buil
     calls = (fakes / "calls.log").read_text().splitlines()
     wheel = next(source.glob("planar3dof-*.whl"))
     assert f"python3 -m pip install --no-cache-dir {wheel}" in calls
-    warm = f"planar3dof check --root {source} {source}/exercises --jobs "
+    warm = (f"planar3dof check --root {source} {source}/exercises --points "
+            f"{source}/points.toml --jobs ")  # the hidden seed's cases are cached too
     assert [line for line in calls if line.startswith(warm)] in ([warm + "1"], [warm + "2"])

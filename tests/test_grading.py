@@ -29,12 +29,14 @@ from planar3dof.course.grading import (
     checks_for,
     compare,
     find_submissions,
+    grade,
     is_registered,
     tasks_with_blanks,
 )
 from planar3dof.course.grading.checks import (
     _Mismatch,
     loop_numbers,
+    reference_cases,
     run_function_check,
     run_loop_check,
 )
@@ -283,28 +285,40 @@ def test_the_loop_check_reports_a_changed_number(tmp_path):
 
 
 def test_each_call_gets_the_same_case_afresh():
-    """The student's function cannot change the reference's inputs, nor the other way round;
-    inputs need not be copyable (a generator here)."""
+    """The student's function cannot change the reference's inputs, nor the other way round,
+    nor the case that a failure shows or that a second run of the check uses."""
     seen = []
 
     def inputs(rng):
         values = rng.normal(size=3)
-        return [float(v) for v in values], (v for v in values)  # a list and a generator
+        return [float(v) for v in values], values  # a list and an array
 
-    def theirs(values, stream):
-        seen.append((list(values), list(stream)))
+    def theirs(values, array):
+        seen.append((list(values), array.tolist()))
         values.clear()  # change the inputs: the other call must not see it
+        array[:] = 0.0
         return 1.0
 
-    mine = lambda values, stream: seen.append((list(values), list(stream))) or 1.0  # noqa: E731
+    def mine(values, array):
+        seen.append((list(values), array.tolist()))
+        values.append(5.0)
+        array *= 2.0
+        return 1.0
+
     student, reference = type("S", (), {"f": staticmethod(mine)}), \
         type("R", (), {"f": staticmethod(theirs)})
-    result = run_function_check(FunctionCheck("f", inputs, cases=3), student, reference, task=1)
+    check = FunctionCheck("f", inputs, cases=3)
+    result = run_function_check(check, student, reference, task=1)
     assert result.status == "pass", result.detail
     assert len(seen) == 6
-    for (ref_values, ref_stream), (my_values, my_stream) in zip(seen[::2], seen[1::2]):
-        assert ref_values == my_values == ref_stream == my_stream and len(my_values) == 3
-    assert seen[0] != seen[2]  # each case is a new draw
+    for (ref_values, ref_array), (my_values, my_array) in zip(seen[:3], seen[3:]):
+        assert ref_values == my_values == ref_array == my_array and len(my_values) == 3
+    assert seen[0] != seen[1]  # each case is a new draw
+    cases = reference_cases(check, reference, task=1)
+    again = run_function_check(check, student, reference, task=1, cases=cases)
+    assert again.status == "pass" and seen[-3:] == seen[:3]  # the cases as they were drawn
+    first = cases.inputs[0]
+    assert first[0] == seen[0][0] and first[1].tolist() == seen[0][1]
 
 
 def test_a_function_check_reports_errors_and_exits_of_the_students_code(references):
@@ -433,3 +447,27 @@ def test_check_usage_errors_are_one_line(argv, words, capsys, monkeypatch):
     assert len(err.strip().splitlines()) == 1
     for word in words:
         assert word in err
+
+
+def test_a_class_reuses_the_reference_results_cached_for_its_seeds(tmp_path):
+    """The reference's numbers and its checks' cases are computed once per seed, then read."""
+    root, student = tmp_path / "checkout", tmp_path / "class" / "ada"
+    for folder in (root / "solutions", student):
+        folder.mkdir(parents=True)
+        shutil.copy(solution_path(1, ROOT), folder)
+    submissions = find_submissions([tmp_path / "class"], root)
+    cache = root / "build" / "grader"
+
+    def graded(hidden_seed):
+        results = grade(submissions, root, jobs=1, hidden_seed=hidden_seed)
+        assert results and all(r.passed for r in results), [r.detail for r in results]
+        stamps = {p.name: p.stat().st_mtime_ns for p in cache.iterdir()}
+        return [(r.check, r.status, r.worst_error) for r in results], stamps
+
+    first, files = graded(5)
+    assert "task01-reference.json" in files and len(files) == 3  # and two seeds' cases
+    again, unchanged = graded(5)
+    assert again == first and unchanged == files  # nothing computed again
+    other, more = graded(6)
+    assert [r[:2] for r in other] == [r[:2] for r in first]
+    assert len(more) == 4 and {n: more[n] for n in files} == files  # only the new seed's cases

@@ -8,6 +8,7 @@ names the output, and a library error in a script run is a few lines.
 
 from __future__ import annotations
 
+import json
 import types
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from planar3dof.course.grading.checks import (
     short_value,
 )
 from planar3dof.course.grading.inputs import random_arm, random_state
+from planar3dof.course.grading.worker import _book, _LazyReference, _read_book
 from planar3dof.course.runner import load_task, run_script
 from planar3dof.course.tasks import solution_path
 
@@ -345,3 +347,51 @@ def test_run_script_prints_a_library_error_in_a_few_lines(tmp_path, capsys):
     assert "--traceback" in lines[2]
     with pytest.raises(ValueError, match="q must be finite"):  # the full traceback on request
         run_script(module.main, ["--traceback"])
+
+
+
+# ---------------------------------------------------------------- the class's cases, cached
+
+
+def _book_of(task: int, reference, folder: Path) -> dict:
+    """The cases the grader computes once for a class, through its JSON cache file."""
+    book = folder / "cases.json"
+    book.write_text(json.dumps({"key": "", "book": _book(task, reference, 0, {})}),
+                    encoding="utf-8")
+    return _read_book(str(book))
+
+
+def _as_seen(results) -> list[dict]:
+    return [{k: v for k, v in r.as_dict().items() if k != "seconds"} for r in results]
+
+
+@pytest.mark.parametrize("task, changes", [
+    (13, [(JOINT_TORQUE, "    tau = np.linalg.pinv(J_t) @ F\n"),
+          ("F = -K @ (state.position.x - x_d)", "F = K @ (state.position.x - x_d)")]),
+    (13, [(JOINT_TORQUE, "    tau = -J_t.T @ F\n")]),
+    (11, []),
+])
+def test_the_cached_cases_of_a_class_judge_as_cases_drawn_afresh(task, changes, tmp_path):
+    """Verdicts, messages (the inputs shown) and the blame are those of a live run."""
+    path = solution_path(task, ROOT)
+    source = path.read_text(encoding="utf-8")
+    for old, new in changes:
+        assert old in source, old
+        source = source.replace(old, new)
+    student_file = tmp_path / path.name
+    student_file.write_text(source, encoding="utf-8")
+    reference, hints = load_task(path), block_hints(path.read_text(encoding="utf-8"))
+    book = _book_of(task, reference, tmp_path)
+    assert set(book) == {c.label for c in CHECKS[task].functions}
+
+    def judged(**options):
+        return _as_seen(run_function_checks(CHECKS[task].functions, load_task(student_file),
+                                            options.pop("reference", reference), task=task,
+                                            hints=hints, **options))
+
+    live = judged()
+    assert live == judged(book=book)
+    lazy = _LazyReference(str(path))
+    assert live == judged(book=book, reference=lazy)
+    assert all(r["passed"] for r in live) == (not changes)
+    assert (lazy._module is None) == (not changes)  # a right student needs only the book

@@ -22,7 +22,7 @@ settling time of a step response) is measured with :mod:`planar3dof.analysis`.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import lapack
 
 from ..validation import count, finite_array, label, symmetric_matrix
 
@@ -30,6 +30,8 @@ __all__ = ["damping_matrix", "DampingDesign", "damping_factors", "symmetric_sqrt
            "DAMPING_METHODS"]
 
 DAMPING_METHODS = ("factorization", "double_diagonalization")
+
+_EPS = float(np.finfo(float).eps)
 
 
 def damping_matrix(M, K, zeta, method: str = "factorization") -> np.ndarray:
@@ -199,10 +201,12 @@ def _factorization(M_sqrt: np.ndarray, K_sqrt: np.ndarray, z: np.ndarray) -> np.
 
 def _double_diagonalization(M: np.ndarray, K: np.ndarray, z: np.ndarray) -> np.ndarray:
     """``2 Q^T diag(z sqrt(lambda)) Q`` from the generalised eigenproblem ``K v = lambda M v``."""
-    try:
-        lam, V = scipy.linalg.eigh(K, M, check_finite=False)
-    except np.linalg.LinAlgError:
-        raise ValueError(_not_positive_definite("M", np.linalg.eigvalsh(M).min())) from None
+    lam, V, info = lapack.dsygvd(K, M)  # LAPACK's driver, without scipy.linalg.eigh's overhead
+    if info > len(lam):  # the factorisation of M failed
+        raise ValueError(_not_positive_definite("M", np.linalg.eigvalsh(M).min()))
+    if info:
+        raise ValueError(f"the eigenvalue solver did not converge for M = {M.tolist()} and "
+                         f"K = {K.tolist()}")
     if lam[0] <= _singular_level(lam):
         raise ValueError(_not_positive_definite("K", np.linalg.eigvalsh(K).min()))
     Q = V.T @ M  # = V^-1, because V^T M V = I
@@ -235,18 +239,20 @@ def symmetric_sqrt(A, name: str = "A") -> np.ndarray:
 def _spd_sqrt(name: str, A: np.ndarray) -> np.ndarray:
     """:func:`symmetric_sqrt` of a checked symmetric matrix (the controllers' fast path).
 
-    NumPy's ``eigh`` (the same LAPACK routine as SciPy's) is used for its lower
-    overhead on small matrices: this runs at every controller evaluation.
+    LAPACK's ``dsyevd`` (what ``numpy.linalg.eigh`` calls) is called directly, for its
+    lower overhead on small matrices: this runs at every controller evaluation.
     """
-    w, V = np.linalg.eigh(A)
+    w, V, info = lapack.dsyevd(A, compute_v=1, lower=0)
+    if info:
+        raise ValueError(f"the eigenvalue solver did not converge for {name} = {A.tolist()}")
     if w[0] <= _singular_level(w):
         raise ValueError(_not_positive_definite(name, w[0]))
     return (V * np.sqrt(w)) @ V.T
 
 
 def _singular_level(eigenvalues: np.ndarray) -> float:
-    """Eigenvalues at or below this are zero to rounding (or negative)."""
-    return len(eigenvalues) * np.finfo(float).eps * float(np.abs(eigenvalues).max())
+    """Eigenvalues (sorted ascending) at or below this are zero to rounding (or negative)."""
+    return len(eigenvalues) * _EPS * max(-float(eigenvalues[0]), float(eigenvalues[-1]))
 
 
 def _not_positive_definite(name: str, smallest: float) -> str:

@@ -147,7 +147,7 @@ class DampedJointPD:
 
     def damping(self, state: RobotState) -> np.ndarray:
         """The damping matrix :math:`K_d(q)` in N m s/rad used at ``state``, shape (3, 3)."""
-        return self.design(state.M)
+        return self.design._unchecked(state.M)  # the model's M: symmetric, 3 x 3
 
     def __call__(self, t: float, state: RobotState) -> np.ndarray:
         return self.Kp @ (self.q_d - state.q) - self.damping(state) @ state.dq

@@ -9,8 +9,9 @@ results are read from ``/autograder/results/results.json``. The zip that
 * ``setup.sh``: installs planar3dof from the wheel in the zip (numpy, scipy
   and matplotlib come from the package index), and ``tomli`` on Python 3.10;
   then runs ``planar3dof check`` once on the untouched exercises, which fail,
-  to compute and cache the reference's quick-run numbers under
-  ``build/grader/``;
+  with the points of ``points.toml``, to compute and cache under
+  ``build/grader/`` the reference's quick-run numbers and its function
+  checks' cases for both seeds (every submission's container starts with them);
 * ``run_autograder``: makes ``source/`` readable by root only (the
   student's code runs as an unprivileged user and must not read the
   reference solutions or the points file with its hidden seed), grades
@@ -75,10 +76,11 @@ fi
 
 JOBS="$(nproc 2>/dev/null || echo 1)"
 if [ "$JOBS" -gt 2 ]; then JOBS=2; fi
-# compute and cache the reference's numbers (build/grader/) once; the untouched
-# exercises fail their checks, as they should
-planar3dof check --root "$SOURCE" "$SOURCE/exercises" --jobs "$JOBS" || true
-echo "setup.sh: $(planar3dof --version) installed; reference runs cached:" \
+# compute and cache the reference's numbers and its checks' cases, for the seeds of
+# points.toml (build/grader/), once; the untouched exercises fail, as they should
+planar3dof check --root "$SOURCE" "$SOURCE/exercises" --points "$SOURCE/points.toml" \
+    --jobs "$JOBS" > /dev/null || true
+echo "setup.sh: $(planar3dof --version) installed; reference results cached:" \
      "$(ls "$SOURCE"/build/grader 2>/dev/null | wc -l)"
 """
 

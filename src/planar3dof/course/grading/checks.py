@@ -36,11 +36,12 @@ from types import ModuleType
 import numpy as np
 
 from ..numbers import LABELS, is_records, walk_numbers
+from . import wire
 from .wire import Opaque
 
-__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "STATUSES", "PATTERNS", "LOOP_LABEL",
-           "StudentRaised", "LocalStudent", "student_of", "compare", "run_function_check",
-           "run_function_checks", "blame_dependencies",
+__all__ = ["FunctionCheck", "TaskChecks", "CheckResult", "Cases", "STATUSES", "PATTERNS",
+           "LOOP_LABEL", "StudentRaised", "LocalStudent", "student_of", "compare",
+           "reference_cases", "run_function_check", "run_function_checks", "blame_dependencies",
            "calls_of", "output_names", "short_value", "run_loop_check", "loop_numbers"]
 
 #: Name of the loop check in the table.
@@ -66,8 +67,11 @@ class FunctionCheck:
     inputs : callable ``inputs(rng) -> tuple``
         One random case: the positional arguments, drawn from the seeded
         ``numpy.random.Generator``. Each case is drawn twice from the same
-        generator state, once for each call, so that neither function can
-        change the other's inputs (and the inputs need not be copyable).
+        generator state, once for the reference's call and once for the
+        student's (:func:`reference_cases`), so that neither function can
+        change the other's inputs. The student's function gets them through
+        :mod:`~planar3dof.course.grading.wire` (a copy), so they must be
+        values it can send.
     call : callable ``call(function, *args) -> output``, optional
         How to call it, e.g. build a controller and evaluate it at a state;
         default ``function(*args)``.
@@ -144,6 +148,45 @@ class TaskChecks:
     loop_hint: str = ("the functions pass on their own: look at how main() uses them, and at "
                       "anything you changed in main()")
     loop: bool = True
+
+
+@dataclass(frozen=True)
+class Cases:
+    """The cases of one function check as drawn, with the reference's outputs on them.
+
+    They depend only on the check, the task, the seed and the reference script,
+    so the grader computes them once per class (:func:`reference_cases`) and
+    every student's check compares with the same ones.
+
+    Attributes
+    ----------
+    names : str or tuple of str
+        What the outputs are called in the messages (:func:`output_names`).
+    inputs : tuple of tuple
+        The positional arguments of each case.
+    expected : tuple
+        The reference's output for each case.
+    """
+
+    names: str | tuple[str, ...]
+    inputs: tuple[tuple, ...]
+    expected: tuple
+
+
+def reference_cases(check: FunctionCheck, reference: ModuleType, *, task: int,
+                    seed: int = 0) -> Cases:
+    """The seeded cases of ``check`` and what the reference's function returns for them.
+
+    The generator is seeded with ``[seed, task, crc32(check.label)]``: the same
+    cases in every process and for every student.
+    """
+    rng = np.random.default_rng([seed, task, _stable_hash(check.label)])
+    function = getattr(reference, check.function)
+    inputs, expected = [], []
+    for _ in range(check.cases):
+        expected.append(_call(check, function, _draw(check, rng, again=True)))
+        inputs.append(_draw(check, rng))
+    return Cases(output_names(check, reference), tuple(inputs), tuple(expected))
 
 
 @dataclass
@@ -430,18 +473,26 @@ class LocalStudent:
         Where the functions named by ``reference_for`` come from. It may flag
         a stand-in that could not work by setting its ``unavailable`` to a
         text.
+    copy_inputs : bool
+        Call the function on a copy of the inputs (sent through
+        :mod:`~planar3dof.course.grading.wire` and back, as they reach a
+        student's process), so that what it does to them stays with it.
+        The student's process, which gets them from the wire already, passes
+        False.
     """
 
-    def __init__(self, module, reference=None):
-        self.module, self.reference = module, reference
+    def __init__(self, module, reference=None, *, copy_inputs: bool = True):
+        self.module, self.reference, self.copy_inputs = module, reference, copy_inputs
 
     def has(self, name: str) -> bool:
         """Whether the script has a function ``name``."""
         return callable(getattr(self.module, name, None))
 
     def call(self, check: FunctionCheck, args: tuple, reference_for: Sequence[str] = ()):
-        """``check.function`` called as the check calls it, on ``args``; with the
+        """``check.function`` called as the check calls it, on a copy of ``args``; with the
         reference's versions of the functions ``reference_for`` in the script."""
+        if self.copy_inputs:  # what the student's code does to them stays with it
+            args = wire.decode(wire.encode(list(args)))
         with _patched(self.module, self.reference, reference_for):
             try:
                 value = _call(check, getattr(self.module, check.function), args)
@@ -451,12 +502,12 @@ class LocalStudent:
             except SystemExit as exc:
                 raise StudentRaised("exit", repr(exc.code)) from None
             except Exception as exc:  # noqa: BLE001 - whatever the student's code raises
-                unavailable = getattr(self.reference, "unavailable", "")
-                if reference_for and unavailable:
+                unavailable = reference_for and getattr(self.reference, "unavailable", "")
+                if unavailable:
                     raise StudentRaised("unavailable", unavailable) from None
                 raise StudentRaised("error", _error_line(exc, self.module)) from None
-            unavailable = getattr(self.reference, "unavailable", "")
-            if reference_for and unavailable:  # the student's code caught the stand-in's error
+            unavailable = reference_for and getattr(self.reference, "unavailable", "")
+            if unavailable:  # the student's code caught the stand-in's error
                 raise StudentRaised("unavailable", unavailable)
             return value
 
@@ -495,7 +546,8 @@ def student_of(student, reference=None):
 
 def run_function_check(check: FunctionCheck, student, reference: ModuleType, *,
                        task: int, seed: int = 0, hint: str = "",
-                       reference_for: Sequence[str] = ()) -> CheckResult:
+                       reference_for: Sequence[str] = (),
+                       cases: Cases | None = None) -> CheckResult:
     """Call ``check.function`` of both scripts on ``check.cases`` seeded random inputs.
 
     ``hint`` is the lab problem and description of the function's blank
@@ -507,7 +559,10 @@ def run_function_check(check: FunctionCheck, student, reference: ModuleType, *,
     ``student`` is a module or a :class:`LocalStudent`-like view of one;
     ``reference_for`` names functions of the student's script that the
     reference's versions replace for the time of the check (see
-    :func:`blame_dependencies`).
+    :func:`blame_dependencies`). ``cases`` are the check's
+    :func:`reference_cases` for ``seed``, if the caller has them already; the
+    reference is then only used to name the inputs of a failing case and to
+    stand in for the student's functions.
 
     Never raises for what the student's code does (exceptions, ``SystemExit``);
     an error of the reference or of the inputs is the grader's own and raises.
@@ -519,14 +574,10 @@ def run_function_check(check: FunctionCheck, student, reference: ModuleType, *,
         return CheckResult(task, label, "missing", detail=f"the script has no function "
                            f"{check.function}() (renamed or deleted?)",
                            hint=_joined(where, check.hint))
-    theirs = getattr(reference, check.function)
-    names = output_names(check, reference)
-    rng = np.random.default_rng([seed, task, _stable_hash(check.label)])
+    if cases is None:
+        cases = reference_cases(check, reference, task=task, seed=seed)
     worst = 0.0
-    for case in range(check.cases):
-        expected = _call(check, theirs, _draw(check, rng, again=True))
-        pristine = _draw(check, rng, again=True)  # for the message: the case as drawn
-        args = _draw(check, rng)
+    for case, (args, expected) in enumerate(zip(cases.inputs, cases.expected)):
         try:
             got = student.call(check, args, reference_for)
         except StudentRaised as raised:
@@ -546,19 +597,19 @@ def run_function_check(check: FunctionCheck, student, reference: ModuleType, *,
                 return CheckResult(task, label, "error", detail=f"called exit({raised.text}); "
                                    f"a function should return its result",
                                    hint=_joined(where, check.hint))
-            shown = _inputs_text(check, theirs, pristine)  # the student's code failed: go on
+            shown = _inputs_text(check, getattr(reference, check.function), args)
             return CheckResult(task, label, "error",
-                               detail=f"case {case + 1} of {check.cases}: {raised.text}; "
+                               detail=f"case {case + 1} of {len(cases.inputs)}: {raised.text}; "
                                       f"{shown}",
                                hint=_joined(where, check.hint))
         try:
-            worst = max(worst, _compare_output(expected, got, names, check))
+            worst = max(worst, _compare_output(expected, got, cases.names, check))
         except _Mismatch as exc:
             error = exc.args[1] if len(exc.args) > 1 else None
-            shown = _inputs_text(check, theirs, pristine)
+            shown = _inputs_text(check, getattr(reference, check.function), args)
             specific = check.hints_for.get(exc.pattern, "") if exc.pattern else ""
             return CheckResult(task, label, "fail", error,
-                               detail=f"case {case + 1} of {check.cases}: {exc.args[0]}; "
+                               detail=f"case {case + 1} of {len(cases.inputs)}: {exc.args[0]}; "
                                       f"{shown}",
                                hint=_joined(where, specific or check.hint), pattern=exc.pattern)
     return CheckResult(task, label, "pass", worst)
@@ -771,7 +822,7 @@ _BLAMABLE = ("fail", "error", "not implemented")
 
 def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Sequence[str],
                        student, reference: ModuleType, *, task: int, seed: int = 0,
-                       hint: str = "") -> CheckResult | None:
+                       hint: str = "", cases: Cases | None = None) -> CheckResult | None:
     """Whether ``check`` fails only because a function it calls fails its own check.
 
     ``failing`` names the functions of the script whose checks did not pass.
@@ -788,7 +839,8 @@ def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Seque
     passed, calls none of ``failing``, or raised in its own blank. If the
     reference's functions cannot stand in (a value they take or return cannot
     be sent to the student's process), the result says that the function
-    calls ones that fail, without a verdict on its own code.
+    calls ones that fail, without a verdict on its own code. ``cases`` as for
+    :func:`run_function_check`.
     """
     if result.passed or result.status not in _BLAMABLE:
         return None
@@ -803,7 +855,7 @@ def blame_dependencies(check: FunctionCheck, result: CheckResult, failing: Seque
 
     def run(names: Sequence[str]) -> CheckResult:
         return run_function_check(check, student, reference, task=task, seed=seed, hint=hint,
-                                  reference_for=names)
+                                  reference_for=names, cases=cases)
 
     try:
         outcome = run(suspects)
@@ -844,6 +896,7 @@ def run_function_checks(checks: Sequence[FunctionCheck], student,
                         hints: Mapping[str, str] | None = None,
                         started: Callable[[str], None] | None = None,
                         finished: Callable[[CheckResult], None] | None = None,
+                        book: Mapping[str, Cases] | None = None,
                         ) -> list[CheckResult]:
     """Run every function check of a task, then blame the right function.
 
@@ -852,9 +905,17 @@ def run_function_checks(checks: Sequence[FunctionCheck], student,
     :func:`blame_dependencies`, which replaces its result. ``started(label)``
     and ``finished(result)`` are called around every run (a check judged
     again is reported twice: the second result counts); ``hints`` maps a
-    function name to its lab reference.
+    function name to its lab reference. ``book`` maps a check's label to its
+    :func:`reference_cases` for ``seed``, computed once for a class; a check
+    it lacks (or holds with another number of cases) draws its own.
     """
     hints = {} if hints is None else hints
+    book = {} if book is None else book
+
+    def cases_of(check: FunctionCheck) -> Cases | None:
+        found = book.get(check.label)
+        return found if found is not None and len(found.inputs) == check.cases else None
+
     student = student_of(student, reference)
     started = started or (lambda label: None)
     finished = finished or (lambda result: None)
@@ -863,7 +924,7 @@ def run_function_checks(checks: Sequence[FunctionCheck], student,
         started(check.label)
         start = time.perf_counter()
         result = run_function_check(check, student, reference, task=task, seed=seed,
-                                    hint=hints.get(check.function, ""))
+                                    hint=hints.get(check.function, ""), cases=cases_of(check))
         result.seconds = time.perf_counter() - start
         finished(result)
         results.append(result)
@@ -879,7 +940,8 @@ def run_function_checks(checks: Sequence[FunctionCheck], student,
         started(check.label)
         start = time.perf_counter()
         judged = blame_dependencies(check, result, order, student, reference, task=task,
-                                    seed=seed, hint=hints.get(check.function, ""))
+                                    seed=seed, hint=hints.get(check.function, ""),
+                                    cases=cases_of(check))
         if judged is not None:
             judged.seconds = result.seconds + time.perf_counter() - start
             results[i] = judged

@@ -198,7 +198,8 @@ def _read_run(folder: Path, report: Mapping, seconds: float) -> _WorkerRun:
 
 
 # --------------------------------------------------------------------------------------
-# reference numbers, computed once per task and cached under build/
+# what the reference gives, computed once per task and cached under build/: the numbers
+# of its quick run, and its function checks' cases for each seed ("books")
 
 
 def _package_digest() -> str:
@@ -214,32 +215,100 @@ def _package_digest() -> str:
     return digest.hexdigest()
 
 
-def _cached_reference(task: int, root: Path, package: str) -> tuple[Path | None, str, str]:
-    """``(cache file or None, problem, key)`` of the reference numbers of ``task``."""
-    script = solution_path(task, root)
-    if script is None:
-        return None, f"there is no reference script for task {task} in {root / 'solutions'}", ""
-    key = hashlib.sha256(script.read_bytes() + package.encode()).hexdigest()
-    target = root / "build" / "grader" / f"task{task:02d}-reference.json"
+@dataclass
+class _Reference:
+    """Where one task's reference results are: ``numbers`` (the quick run's) and ``books``
+    (seed name to the file of the cases), or ``problem``, why there are none."""
+
+    numbers: Path | None = None
+    books: dict[str, Path] = field(default_factory=dict)
+    problem: str = ""
+
+
+def _cache_file(task: int, root: Path, what: str) -> Path:
+    return root / "build" / "grader" / f"task{task:02d}-{what}.json"
+
+
+def _cached(target: Path, key: str) -> bool:
     try:
-        if json.loads(target.read_text(encoding="utf-8"))["key"] == key:
-            return target, "", key
+        return json.loads(target.read_text(encoding="utf-8"))["key"] == key
     except (OSError, ValueError, KeyError, TypeError):
-        pass
-    return None, "", key
+        return False
 
 
-def _store_reference(task: int, root: Path, key: str, run: _WorkerRun) -> tuple[Path | None, str]:
-    numbers = next((e["numbers"] for e in run.events if e.get("event") == "numbers"), None)
-    if numbers is None:
-        why = "timed out" if run.timed_out else f"failed: {run.output_tail.strip()[-300:]}"
-        return None, f"the reference run of task {task} {why}"
-    target = root / "build" / "grader" / f"task{task:02d}-reference.json"
+def _store(target: Path, key: str, name: str, value) -> None:
+    """Write ``{"key": key, name: value}`` to ``target`` whole (a temporary file, renamed)."""
     target.parent.mkdir(parents=True, exist_ok=True)
     temporary = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    temporary.write_text(json.dumps({"key": key, "numbers": numbers}), encoding="utf-8")
+    temporary.write_text(json.dumps({"key": key, name: value}), encoding="utf-8")
     os.replace(temporary, target)
-    return target, ""
+
+
+def _book_file(task: int, root: Path, key: str, seed: int,
+               cases: Mapping[str, int]) -> tuple[Path, str]:
+    """``(file, key)`` of the cached cases of one seed (and numbers of cases per check):
+    one file per seed, its content's key that of the reference as well."""
+    seeded = json.dumps([int(seed), sorted(dict(cases).items())])
+    name = hashlib.sha256(seeded.encode()).hexdigest()[:16]
+    return (_cache_file(task, root, f"cases-{name}"),
+            hashlib.sha256(f"{key} {seeded}".encode()).hexdigest())
+
+
+def _references(tasks: Sequence[int], root: Path, timeout: float, pool: Pool, base: Path,
+                seeds: Mapping[str, tuple[int, Mapping[int, Mapping[str, int]]]],
+                ) -> dict[int, _Reference]:
+    """Every task's reference results: from the cache, or computed now (in parallel).
+
+    ``seeds`` maps a name (``"seed"``, ``"hidden"``) to the seed and, per task,
+    the numbers of cases of the checks that have other than their own.
+    """
+    package = _package_digest()
+    found: dict[int, _Reference] = {}
+    work = []
+    for task in tasks:
+        script = solution_path(task, root)
+        if script is None:
+            found[task] = _Reference(problem=f"there is no reference script for task {task} "
+                                             f"in {root / 'solutions'}")
+            continue
+        key = hashlib.sha256(script.read_bytes() + package.encode()).hexdigest()
+        found[task] = reference = _Reference()
+        numbers = _cache_file(task, root, "reference")
+        if _cached(numbers, key):
+            reference.numbers = numbers
+        books = []
+        for name, (seed, cases) in seeds.items():
+            target, book_key = _book_file(task, root, key, seed, cases.get(task, {}))
+            if _cached(target, book_key):
+                reference.books[name] = target
+            else:
+                books.append([name, seed, dict(cases.get(task, {})), str(target), book_key])
+        if reference.numbers is None or books:
+            job = {"task": task, "student": None, "reference": str(script),
+                   "numbers": reference.numbers is None,
+                   "books": [[name, seed, cases] for name, seed, cases, _, _ in books]}
+            folder = _job_folder(base, 90000 + task, job)
+            work.append(Job(folder / "job.json", max(timeout, 300.0),
+                            (task, key, books, time.monotonic())))
+
+    def finished(job: Job, report: Mapping) -> None:
+        task, key, books, started = job.tag
+        run = _read_run(job.file.parent, report, time.monotonic() - started)
+        reference = found[task]
+        for event in run.events:
+            if event.get("event") == "numbers":
+                reference.numbers = _cache_file(task, root, "reference")
+                _store(reference.numbers, key, "numbers", event["numbers"])
+            elif event.get("event") == "book":
+                name, _, _, target, book_key = next(b for b in books if b[0] == event["name"])
+                _store(Path(target), book_key, "book", event["book"])
+                reference.books[name] = Path(target)
+        if reference.numbers is None or len(reference.books) < len(seeds):
+            why = "timed out" if run.timed_out else f"failed: {run.output_tail.strip()[-300:]}"
+            reference.problem = f"the reference run of task {task} {why}"
+
+    pool.run(work, finished)
+    return found
 
 
 # --------------------------------------------------------------------------------------
@@ -397,14 +466,17 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
         # then serves every call of grade() (see pool._Server)
         pool = Pool(jobs, _script_imports(root, [t.number for t in find_tasks(root)]), base,
                     fork=fork)
-        references = _references(tasks, root, timeout, pool, base)
+        seeds = {"seed": (seed, {})}
+        if hidden_seed is not None:
+            seeds["hidden"] = (hidden_seed, dict(hidden_cases or {}))
+        references = _references(tasks, root, timeout, pool, base, seeds)
         hints = {}  # each reference's block hints, read once for all its students
         work = []
         for i, submission in enumerate(submissions):
             labels = _labels(submission.task, hidden_seed is not None)
-            expected, problem = references.get(submission.task, (None, ""))
-            if submission.path is None or expected is None:
-                results[i] = _not_graded(submission, labels, problem)
+            found = references.get(submission.task, _Reference())
+            if submission.path is None or found.problem:
+                results[i] = _not_graded(submission, labels, found.problem)
                 continue
             job = {"task": submission.task, "student": str(submission.path),
                    "timeout": timeout, "fork": pool.fork, "modules": pool.modules}
@@ -412,8 +484,9 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
             if submission.task not in hints:
                 hints[submission.task] = block_hints(reference.read_text(encoding="utf-8"))
             secret = {"reference": str(reference), "hints": hints[submission.task],
-                      "expected": str(expected), "seed": seed, "hidden_seed": hidden_seed,
-                      "cases": dict((hidden_cases or {}).get(submission.task, {}))}
+                      "expected": str(found.numbers), "seed": seed, "hidden_seed": hidden_seed,
+                      "cases": dict((hidden_cases or {}).get(submission.task, {})),
+                      "books": {name: str(path) for name, path in found.books.items()}}
             folder = _job_folder(base, i, job, secret)
             work.append(Job(folder / "job.json", timeout + 60.0, (i, labels, time.monotonic())))
 
@@ -440,30 +513,6 @@ def _not_graded(submission: Submission, labels: Sequence[str], problem: str) -> 
     return [CheckResult(task, label, "error", None, f"cannot grade: {problem}",
                         "a problem of the grader's installation, not of the student", student,
                         display_path(submission.path)) for label in labels]
-
-
-def _references(tasks: Sequence[int], root: Path, timeout: float, pool: Pool,
-                base: Path) -> dict[int, tuple[Path | None, str]]:
-    """The file of every task's reference numbers: from the cache, or run now (in parallel)."""
-    package = _package_digest()
-    found: dict[int, tuple[Path | None, str]] = {}
-    work = []
-    for task in tasks:
-        target, problem, key = _cached_reference(task, root, package)
-        if target is not None or problem:
-            found[task] = (target, problem)
-            continue
-        folder = _job_folder(base, 90000 + task, {"task": task, "student": None,
-                                                  "reference": str(solution_path(task, root))})
-        work.append(Job(folder / "job.json", max(timeout, 300.0), (task, key, time.monotonic())))
-
-    def finished(job: Job, report: Mapping) -> None:
-        task, key, started = job.tag
-        run = _read_run(job.file.parent, report, time.monotonic() - started)
-        found[task] = _store_reference(task, root, key, run)
-
-    pool.run(work, finished)
-    return found
 
 
 # --------------------------------------------------------------------------------------

@@ -545,7 +545,7 @@ def serve(requests: int, replies: int, task: int, student_file: str,
                 except BaseException as exc:  # noqa: BLE001 - any failure at import
                     reply({"raised": ["error", _error_line(exc, student_file)]})
                     continue
-                student = LocalStudent(module, stand_in)
+                student = LocalStudent(module, stand_in, copy_inputs=False)  # decoded
                 reply({"functions": sorted(n for n, v in vars(module).items()
                                            if callable(v) and isinstance(n, str))})
             elif op == "call":

@@ -4,14 +4,17 @@
 pre-imported process (or, where the platform cannot fork, starts
 ``python -m planar3dof.course.grading.worker JOB.json``). The job file names
 the task, the student's file and the time limit; a second file, read only
-once the student's process runs, names the reference script, the file of the
-reference's numbers, the hints of its solution blocks and the seeds.
+once the student's process runs, names the reference script, the files of the
+reference's numbers and of its checks' cases (computed once for a class by a
+reference job, :func:`_book`), the hints of its solution blocks and the seeds.
 
 For a task file the worker first starts the student's process
 (:func:`~planar3dof.course.grading.sandbox.start_student`), and only then
-loads the reference: the student's process is a copy of a worker that has
-never seen it. Every check then runs here, in the trusted process: the
-inputs are drawn here and sent, the student's process sends back what its
+reads the secret part of the job: the student's process is a copy of a worker
+that has never seen it. The reference script itself is loaded only if a check
+needs it (to stand in for a student's function, or to name the inputs of a
+failing case). Every check then runs here, in the trusted process: the
+inputs are sent from here, the student's process sends back what its
 functions return (:class:`RemoteStudent`), and the comparison with the
 reference and the verdict happen here. What happened goes to the job's
 ``events.jsonl``, one JSON line at a time, flushed, so that the grader knows
@@ -302,15 +305,65 @@ def run_job(job_file: str | Path) -> int:
 
 
 def _reference_run(job: dict, folder: Path) -> int:
+    """The reference's quick-run numbers (if ``job["numbers"]``) and, for each
+    ``[name, seed, cases]`` of ``job["books"]``, its function checks' cases."""
     from ..runner import load_task
     from .checks import loop_numbers
 
     events = _Events(folder / "events.jsonl")
     reference = load_task(job["reference"])
-    result = reference.main(out_dir=str(folder / "figures"), quick=True)
-    events.send("numbers", numbers=loop_numbers(result))
+    if job.get("numbers", True):
+        result = reference.main(out_dir=str(folder / "figures"), quick=True)
+        events.send("numbers", numbers=loop_numbers(result))
+    for name, seed, cases in job.get("books", ()):
+        events.send("book", name=name, book=_book(int(job["task"]), reference, int(seed), cases))
     events.send("done")
     return 0
+
+
+def _book(task: int, reference, seed: int, cases) -> list:
+    """``[[label, cases], ...]``: :func:`~planar3dof.course.grading.checks.reference_cases`
+    of every function check of ``task``, wire-encoded. A check whose inputs or outputs
+    cannot be encoded is left out (its students' checks draw their own cases)."""
+    from .checks import reference_cases
+    from .points import with_cases
+    from .registry import checks_for
+
+    book = []
+    for check in with_cases(checks_for(task).functions, cases):
+        found = reference_cases(check, reference, task=task, seed=seed)
+        try:
+            book.append([check.label, wire.encode((found.names, found.inputs, found.expected))])
+        except wire.WireError:
+            continue
+    return book
+
+
+def _read_book(path: str | None) -> dict:
+    """The book of ``path`` (see :func:`_book`) as ``{label: Cases}``; empty without one."""
+    from .checks import Cases
+
+    if not path:
+        return {}
+    entries = json.loads(Path(path).read_text(encoding="utf-8"))["book"]
+    return {label: Cases(*wire.decode(value, objects=True)) for label, value in entries}
+
+
+class _LazyReference:
+    """The reference script, loaded on first use: a student whose checks pass needs only
+    the cases of the book, not the reference's functions."""
+
+    def __init__(self, path: str):
+        self._path, self._module = path, None
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if self._module is None:
+            from ..runner import load_task
+
+            self._module = load_task(self._path)
+        return getattr(self._module, name)
 
 
 def _grade_file(job: dict, folder: Path) -> int:
@@ -347,13 +400,13 @@ def _grade_file(job: dict, folder: Path) -> int:
 def _run_checks(job: dict, task: int, student: RemoteStudent, events: _Events) -> None:
     """The checks of one file; ``job`` is the secret part of the job (reference, hints,
     seeds)."""
-    from ..runner import load_task
     from .checks import LOOP_LABEL, run_function_checks, run_loop_check
     from .points import hidden_label, with_cases
     from .registry import checks_for
 
     spec = checks_for(task)
-    reference = load_task(job["reference"])
+    reference = _LazyReference(job["reference"])
+    books = job.get("books", {})
     student.reference = reference
     hints = job["hints"]  # read from the reference by the grader, once per task
     events.send("start", check="import")
@@ -371,14 +424,16 @@ def _run_checks(job: dict, task: int, student: RemoteStudent, events: _Events) -
     results = run_function_checks(
         spec.functions, student, reference, task=task, seed=int(job.get("seed", 0)),
         hints=hints, started=lambda label: events.send("start", check=label),
-        finished=lambda outcome: events.send("result", **outcome.as_dict()))
+        finished=lambda outcome: events.send("result", **outcome.as_dict()),
+        book=_read_book(books.get("seed")))
     if job.get("hidden_seed") is not None and spec.functions:  # the instructor's cases
         run_function_checks(
             with_cases(spec.functions, job.get("cases")), student, reference, task=task,
             seed=int(job["hidden_seed"]), hints=hints,
             started=lambda label: events.send("start", check=hidden_label(label)),
             finished=lambda outcome: events.send(
-                "result", **{**outcome.as_dict(), "check": hidden_label(outcome.check)}))
+                "result", **{**outcome.as_dict(), "check": hidden_label(outcome.check)}),
+            book=_read_book(books.get("hidden")))
     if spec.loop:
         events.send("start", check=LOOP_LABEL)
         started = time.perf_counter()
