@@ -201,7 +201,7 @@ def _factorization(M_sqrt: np.ndarray, K_sqrt: np.ndarray, z: np.ndarray) -> np.
 
 def _double_diagonalization(M: np.ndarray, K: np.ndarray, z: np.ndarray) -> np.ndarray:
     """``2 Q^T diag(z sqrt(lambda)) Q`` from the generalised eigenproblem ``K v = lambda M v``."""
-    lam, V, info = lapack.dsygvd(K, M)  # LAPACK's driver, without scipy.linalg.eigh's overhead
+    lam, V, info = lapack.dsygvd(K, M)  # lower triangles, as scipy.linalg.eigh; less overhead
     if info > len(lam):  # the factorisation of M failed
         raise ValueError(_not_positive_definite("M", np.linalg.eigvalsh(M).min()))
     if info:
@@ -242,7 +242,7 @@ def _spd_sqrt(name: str, A: np.ndarray) -> np.ndarray:
     LAPACK's ``dsyevd`` (what ``numpy.linalg.eigh`` calls) is called directly, for its
     lower overhead on small matrices: this runs at every controller evaluation.
     """
-    w, V, info = lapack.dsyevd(A, compute_v=1, lower=0)
+    w, V, info = lapack.dsyevd(A, compute_v=1, lower=1)
     if info:
         raise ValueError(f"the eigenvalue solver did not converge for {name} = {A.tolist()}")
     if w[0] <= _singular_level(w):
