@@ -4,8 +4,8 @@ Run from a checkout:  python benchmarks/bench_grading.py [--students 20] [--jobs
 
 Every student hands in the reference solutions of every graded task (the
 most expensive case: every check runs to the end, the closed loop included).
-The reference numbers are computed once first (the grader caches them) and
-not counted. Printed:
+The reference's results (its quick-run numbers and its function checks'
+cases) are computed once first (the grader caches them) and not counted. Printed:
 
 * one student, graded alone with ``--jobs 1``: wall time, and the CPU time of
   the grader and all the processes it started (``RUSAGE_CHILDREN`` counts a
@@ -67,8 +67,8 @@ def main() -> None:
         _class(one, 1)
         _class(many, args.students)
         warm = time.perf_counter()
-        _timed(one, args.jobs)  # computes and caches the reference numbers
-        print(f"reference numbers, if not cached yet: {time.perf_counter() - warm:.1f} s wall")
+        _timed(one, args.jobs)  # computes and caches the reference's results
+        print(f"reference results, if not cached yet: {time.perf_counter() - warm:.1f} s wall")
         wall1, cpu1, passed, total = _timed(one, 1)
         print(f"one student, --jobs 1: {wall1:.1f} s wall, {cpu1:.1f} CPU-s "
               f"({passed} of {total} checks passed)")
