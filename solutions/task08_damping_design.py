@@ -176,7 +176,8 @@ def main(out_dir=None, quick=False) -> dict:
                          r"$\zeta$", reference=100.0 * deviation[METHODS[1]],
                          reference_label="double diagonalization")
     axes[1].set_title(r"at $q_d$, over the designed $\zeta$: deviation from the design"
-                      f"\n(factorization: up to {100 * shortfall:.1f} % below)", fontsize=10)
+                      f"\n(factorization: {100 * deviation['factorization'].min():+.1f} % to "
+                      f"{100 * deviation['factorization'].max():+.1f} %)", fontsize=10)
     figures.append(plotting.save_figure(fig, out, "task08_damping_ratios.png"))
 
     return {  # per design: the damping factor of each mode at ZETA, slowest first
