@@ -357,3 +357,25 @@ def test_the_same_observer_and_detector_give_identical_runs_twice_and_from_two_t
         np.testing.assert_array_equal(a.q, b.q)
     assert detection_of(serial[0]).time != detection_of(serial[1]).time or not np.array_equal(
         serial[0].q, serial[1].q)
+
+
+def test_an_observer_on_the_loops_own_model_gives_the_run_of_one_on_a_copy_of_it():
+    """On the loop's model the observers take M, C and g from the state (computed once per
+    sample for all of them); on an equal model of their own they compute them: the same run,
+    to the last bit, in sampled and in continuous mode."""
+    arm = Arm(ArmParams(l=(0.45, 0.55, 0.3), m=(2.5, 1.5, 0.7), friction=(0.2, 0.1, 0.05)))
+    twin = Arm(arm.params)
+    controller, _ = moving(arm)
+    push = JointTorque(Pulse(0.3, 0.6, [0.0, 1.5, -0.5]))
+    for rate in (1000.0, None):
+        blocks = {"own": MomentumObserver(arm, 40.0), "own_no_friction":
+                  MomentumObserver(arm, 40.0, friction="ignore"),
+                  "twin": MomentumObserver(twin, 40.0), "twin_no_friction":
+                  MomentumObserver(twin, 40.0, friction="ignore")}
+        result = simulate(arm, controller, np.zeros(3), t_final=0.8, sample_rate=rate,
+                          tau_ext=push, blocks=blocks)
+        assert result.success, result.message
+        for kind in ("", "_no_friction"):
+            np.testing.assert_array_equal(result.signals["own" + kind],
+                                          result.signals["twin" + kind])
+        assert np.abs(result.signals["own"]).max() > 0.5  # the push shows

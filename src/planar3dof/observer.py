@@ -163,12 +163,21 @@ class MomentumObserver:
         return self.gain * (self._momentum(state) - p_hat)
 
     def _momentum(self, state: RobotState) -> np.ndarray:
-        return self.model.mass_matrix(state.q) @ state.dq
+        M = state.M if state.arm is self.model else self.model.mass_matrix(state.q)
+        return M @ state.dq
 
     def _known(self, state: RobotState) -> np.ndarray:
-        r""":math:`C^T \dot q - g (+ \tau_f)` at a measured state."""
+        r""":math:`C^T \dot q - g (+ \tau_f)` at a measured state.
+
+        On the state's own model, ``M``, ``C`` and ``g`` are the state's, computed
+        once for every block and controller that uses them at this sample.
+        """
         m, q, dq = self.model, state.q, state.dq
-        beta = m.coriolis_matrix(q, dq).T @ dq - m.gravity(q)
+        if state.arm is m:
+            C, g = state.C, state.g
+        else:
+            C, g = m.coriolis_matrix(q, dq), m.gravity(q)
+        beta = C.T @ dq - g
         if self.friction == "model":
             beta = beta + m.friction_torque(dq)
         return beta
