@@ -349,7 +349,6 @@ def test_run_script_prints_a_library_error_in_a_few_lines(tmp_path, capsys):
         run_script(module.main, ["--traceback"])
 
 
-
 # ---------------------------------------------------------------- the class's cases, cached
 
 
