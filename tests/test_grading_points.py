@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import statistics
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ import pytest
 from planar3dof.course import cli
 from planar3dof.course.exercises import generated_exercises
 from planar3dof.course.grading import CheckResult, checks_for, find_submissions, tasks_with_blanks
-from planar3dof.course.grading.checks import LOOP_LABEL
+from planar3dof.course.grading.checks import LOOP_LABEL, reference_cases
 from planar3dof.course.grading.gradebook import (
     atomic_write_text,
     class_summary,
@@ -38,6 +39,8 @@ from planar3dof.course.grading.points import (
     with_cases,
 )
 from planar3dof.course.grading.registry import check_labels
+from planar3dof.course.runner import load_task
+from planar3dof.course.tasks import solution_path
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "solutions"
@@ -96,6 +99,29 @@ def test_with_cases_sets_the_cases_of_the_named_checks_only():
     assert changed[0].cases == 17 and changed[0].function == first.function
     assert changed[1] is second
     assert with_cases(functions, None) == tuple(functions)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_reference_works_on_the_cases_of_an_instructors_seed(task):
+    """Any hidden seed gives cases on which the reference's functions work: a case the
+    reference refuses would make the task ungradable for the whole class."""
+    reference = load_task(solution_path(task, ROOT))
+    for seed in (12345, 2026):
+        for check in checks_for(task).functions:
+            reference_cases(check, reference, task=task, seed=seed)
+
+
+def test_the_damped_pd_cases_give_a_positive_definite_design_for_every_seed():
+    """Task 8's factorization design is not positive definite for every pair of M(q) and
+    Kp that do not commute; the check's cases are drawn among those for which it is."""
+    reference = load_task(solution_path(8, ROOT))
+    check, = (replace(c, cases=30) for c in checks_for(8).functions
+              if c.function == "damped_pd_controller")
+    for seed in (0, 7, 12345, 2026, 424242):
+        cases = reference_cases(check, reference, task=8, seed=seed)
+        for Kp, zeta, _, state in cases.inputs:
+            Kd = reference.factorization_damping(state.M, Kp, zeta)
+            assert np.linalg.eigvalsh(Kd)[0] > 0.0
 
 
 def _write(tmp_path, text, name="points.toml"):
