@@ -471,3 +471,22 @@ def test_a_class_reuses_the_reference_results_cached_for_its_seeds(tmp_path):
     other, more = graded(6)
     assert [r[:2] for r in other] == [r[:2] for r in first]
     assert len(more) == 4 and {n: more[n] for n in files} == files  # only the new seed's cases
+
+
+def test_a_reference_that_fails_makes_its_task_ungradable_with_the_reason(tmp_path):
+    """Every check of the task says the grader cannot grade it, and why, in one line."""
+    root, student = tmp_path / "checkout", tmp_path / "class" / "ada"
+    for folder in (root / "solutions", student):
+        folder.mkdir(parents=True)
+        shutil.copy(solution_path(1, ROOT), folder)
+    script = root / "solutions" / solution_path(1, ROOT).name
+    text = script.read_text(encoding="utf-8")
+    script.write_text(text.replace("\nimport numpy as np\n", "\nimport numpy as np\n"
+                                   "raise RuntimeError('a broken reference')\n", 1),
+                      encoding="utf-8")
+    results = grade(find_submissions([tmp_path / "class"], root), root, jobs=1)
+    assert results and all(r.status == "error" for r in results)
+    for r in results:
+        assert r.detail == ("cannot grade: the reference run of task 1 failed: RuntimeError: "
+                            "a broken reference"), r.detail
+        assert "grader's installation" in r.hint

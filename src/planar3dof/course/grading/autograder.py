@@ -77,9 +77,10 @@ fi
 JOBS="$(nproc 2>/dev/null || echo 1)"
 if [ "$JOBS" -gt 2 ]; then JOBS=2; fi
 # compute and cache the reference's numbers and its checks' cases, for the seeds of
-# points.toml (build/grader/), once; the untouched exercises fail, as they should
+# points.toml (build/grader/), once; the untouched exercises fail, as they should, so
+# only a task that cannot be graded (a reference that failed) is shown
 planar3dof check --root "$SOURCE" "$SOURCE/exercises" --points "$SOURCE/points.toml" \
-    --jobs "$JOBS" > /dev/null || true
+    --jobs "$JOBS" | grep "cannot grade" || true
 echo "setup.sh: $(planar3dof --version) installed; reference results cached:" \
      "$(ls "$SOURCE"/build/grader 2>/dev/null | wc -l)"
 """

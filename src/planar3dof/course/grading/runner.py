@@ -304,7 +304,7 @@ def _references(tasks: Sequence[int], root: Path, timeout: float, pool: Pool, ba
                 _store(Path(target), book_key, "book", event["book"])
                 reference.books[name] = Path(target)
         if reference.numbers is None or len(reference.books) < len(seeds):
-            why = "timed out" if run.timed_out else f"failed: {run.output_tail.strip()[-300:]}"
+            why = "timed out" if run.timed_out else f"failed: {_last_line(run.output_tail)}"
             reference.problem = f"the reference run of task {task} {why}"
 
     pool.run(work, finished)
