@@ -224,14 +224,22 @@ def test_not_implemented_names_the_function_whose_blank_raises(tmp_path):
 JOINT_TORQUE = "    tau = J_t.T @ F\n"
 
 
-def _judged(task, tmp_path, *changes):
+def _changed_solution(task, folder: Path, changes) -> Path:
+    """The reference script of ``task`` with each ``(old, new)`` of ``changes`` made, in
+    ``folder`` (a student's file)."""
     path = solution_path(task, ROOT)
     source = path.read_text(encoding="utf-8")
     for old, new in changes:
         assert old in source, old
         source = source.replace(old, new)
-    wrong = tmp_path / path.name
-    wrong.write_text(source, encoding="utf-8")
+    changed = folder / path.name
+    changed.write_text(source, encoding="utf-8")
+    return changed
+
+
+def _judged(task, tmp_path, *changes):
+    path = solution_path(task, ROOT)
+    wrong = _changed_solution(task, tmp_path, changes)
     reference = load_task(path)
     seen = []
     results = run_function_checks(CHECKS[task].functions, load_task(wrong), reference,
@@ -373,12 +381,7 @@ def _as_seen(results) -> list[dict]:
 def test_the_cached_cases_of_a_class_judge_as_cases_drawn_afresh(task, changes, tmp_path):
     """Verdicts, messages (the inputs shown) and the blame are those of a live run."""
     path = solution_path(task, ROOT)
-    source = path.read_text(encoding="utf-8")
-    for old, new in changes:
-        assert old in source, old
-        source = source.replace(old, new)
-    student_file = tmp_path / path.name
-    student_file.write_text(source, encoding="utf-8")
+    student_file = _changed_solution(task, tmp_path, changes)
     reference, hints = load_task(path), block_hints(path.read_text(encoding="utf-8"))
     book = _book_of(task, reference, tmp_path)
     assert set(book) == {c.label for c in CHECKS[task].functions}

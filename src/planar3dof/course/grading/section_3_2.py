@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...control.damping import symmetric_sqrt
+from ...control.damping import damping_matrix
 from ...state import RobotState
 from .checks import FunctionCheck, TaskChecks
 from .inputs import random_angles, random_arm, random_spd
@@ -51,13 +51,12 @@ def _damping_case(rng):
 def _damped_pd_case(rng):
     arm = random_arm(rng)
     state = RobotState(arm, random_angles(rng), rng.uniform(-2.0, 2.0, 3))
-    M1 = symmetric_sqrt(state.M)
     for _ in range(100):  # a stiffness for which the design gives a usable damping matrix
         Kp = random_spd(rng, low=5.0, high=300.0)
-        K1 = symmetric_sqrt(Kp)
-        # M1 K1 + K1 M1 (times zeta) is not positive definite for every pair that does not
-        # commute, and a PD law refuses an indefinite Kd: draw such a pair again
-        if np.linalg.eigvalsh(M1 @ K1 + K1 @ M1)[0] > 0.0:
+        # the factorization design is not positive definite for every pair of M and Kp
+        # that do not commute (zeta only scales it), and a PD law refuses an indefinite
+        # Kd: draw such a pair again
+        if np.linalg.eigvalsh(damping_matrix(state.M, Kp, 1.0))[0] > 0.0:
             return Kp, float(rng.uniform(0.2, 1.5)), random_angles(rng), state
     raise RuntimeError("no stiffness with a positive definite factorization damping in 100 draws")
 
