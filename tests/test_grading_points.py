@@ -124,6 +124,22 @@ def test_the_damped_pd_cases_give_a_positive_definite_design_for_every_seed():
             assert np.linalg.eigvalsh(Kd)[0] > 0.0
 
 
+def test_the_observer_gain_cases_have_an_admissible_candidate_for_every_seed():
+    """Task 24's rule picks the fastest gain whose thresholds are at most ``ratio * tau_min``
+    and that does not overshoot (K_I T <= 1); the reference refuses candidates of which none
+    is admissible, so the check's cases have at least one (seed 49157 drew one that had none)."""
+    reference = load_task(solution_path(24, ROOT))
+    check, = (replace(c, cases=30) for c in checks_for(24).functions
+              if c.function == "select_gain")
+    for seed in (0, 7, 12345, 2026, 49157, 424242):
+        cases = reference_cases(check, reference, task=24, seed=seed)
+        for (gains, thresholds, tau_min, ratio, period), gain in zip(cases.inputs,
+                                                                     cases.expected):
+            admissible = [g for g, row in zip(gains, thresholds)
+                          if max(row) <= ratio * tau_min and g * period <= 1.0]
+            assert admissible and gain == max(admissible), (seed, gains, tau_min, period)
+
+
 def _write(tmp_path, text, name="points.toml"):
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")

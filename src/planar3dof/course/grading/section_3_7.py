@@ -51,12 +51,19 @@ def _noise_case(rng):
 
 
 def _gain_case(rng):
-    gains = np.sort(rng.uniform(5.0, 900.0, 6))
-    thresholds = np.outer(np.sqrt(gains), rng.uniform(0.01, 0.05, 3))
-    worst = thresholds.max(axis=1)
     ratio = 0.5
-    tau_min = float(worst[int(rng.integers(0, 4))] / ratio * rng.uniform(1.0, 1.3))
-    return gains, thresholds, tau_min, ratio, float(rng.choice([1e-3, 2e-3]))
+    for _ in range(100):  # candidates of which at least one is admissible
+        gains = np.sort(rng.uniform(5.0, 900.0, 6))
+        thresholds = np.outer(np.sqrt(gains), rng.uniform(0.01, 0.05, 3))
+        worst = thresholds.max(axis=1)  # grows with the gain
+        # the thresholds of the slowest one to four candidates are small enough
+        tau_min = float(worst[int(rng.integers(0, 4))] / ratio * rng.uniform(1.0, 1.3))
+        period = float(rng.choice([1e-3, 2e-3]))
+        # and the slowest of them must not overshoot (K_I T <= 1), else the reference (rightly)
+        # finds no gain: draw the candidates again
+        if gains[0] * period <= 1.0:
+            return gains, thresholds, tau_min, ratio, period
+    raise RuntimeError("no candidates with an admissible gain in 100 draws")
 
 
 def _delay_case(rng):
