@@ -9,7 +9,9 @@ names the output, and a library error in a script run is a few lines.
 from __future__ import annotations
 
 import json
+import re
 import types
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +78,35 @@ def test_an_unrelated_mismatch_claims_no_pattern(values):
     # a sign flipped in one term only (gravity in Task 22) is not "a sign" of the whole
     first, second = np.array([1.0, -2.0, 0.5]), np.array([0.3, 4.0, -1.2])
     assert _mismatch(first + second, first - second).pattern == ""
+
+
+def test_a_value_just_beyond_a_tight_tolerance_is_close_and_shown_to_its_differing_digits(
+        values):
+    """Equal to 7 digits where a check asks for 9: neither "1 times the expected value" nor
+    two numbers that print the same."""
+    error = _mismatch(values, values * (1.0 + 3e-8), where="dx_d", rtol=1e-9)
+    assert error.pattern == "close"
+    assert "relative 3e-08" in error.args[0] and "approximation" in error.args[0]
+    assert "times" not in error.args[0]
+    shown, expected = (float(x) for x in
+                       re.search(r" is (\S+), expected (\S+) ", error.args[0]).groups())
+    assert shown != expected  # printed with the digits that differ
+    assert shown == pytest.approx(expected, rel=1e-7)
+
+
+def test_a_factor_near_one_is_written_with_the_digits_that_make_it_one_no_longer(values):
+    """A rounded constant (g = 9.81 for 9.80665) scales by 1.00035: not "1 times"."""
+    error = _mismatch(values, values * (9.81 / 9.80665), where="g")
+    assert error.pattern == "factor"
+    assert "is 1.0003 times the expected value" in error.args[0]
+
+
+def test_infinite_entries_equal_in_both_are_compared_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert compare(np.array([np.inf, 1.0, -np.inf]), np.array([np.inf, 1.0, -np.inf])) == 0
+        error = _mismatch(np.array([np.inf, 1.0]), np.array([np.inf, 2.0]), where="delay")
+    assert error.args[0].startswith("delay[1] is 2, expected 1")
 
 
 @pytest.mark.parametrize("got, expected, pattern, words", [

@@ -52,8 +52,10 @@ STATUSES = ("pass", "fail", "depends", "not implemented", "error", "timeout", "c
 #: What :func:`compare` can recognise in a mismatch (the keys of ``FunctionCheck.hints_for``):
 #: ``sign`` (-1 times the expected value), ``factor`` (a constant factor, e.g. 2 or 1/2),
 #: ``degrees`` (180/pi or pi/180), ``transpose`` (the transposed matrix or shape), ``zero``
-#: (all zeros), ``shape`` (another shape), ``symmetry`` (not symmetric), ``none`` (no value).
-PATTERNS = ("sign", "factor", "degrees", "transpose", "zero", "shape", "symmetry", "none")
+#: (all zeros), ``close`` (equal to a relative 1e-6, but a check asks for more), ``shape``
+#: (another shape), ``symmetry`` (not symmetric), ``none`` (no value).
+PATTERNS = ("sign", "factor", "degrees", "transpose", "zero", "close", "shape", "symmetry",
+            "none")
 
 
 @dataclass(frozen=True)
@@ -346,7 +348,8 @@ def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) ->
             (np.isinf(expected) & (np.sign(expected) != np.sign(value))).any():
         raise _Mismatch(f"{where} is infinite where the reference is not, or the other way "
                         f"round")
-    deviation = np.abs(value - expected)[finite & ~np.isnan(expected)]
+    compared = finite & ~np.isnan(expected)
+    deviation = np.abs(value[compared] - expected[compared])
     worst = float(deviation.max()) if deviation.size else 0.0
     if symmetric and value.ndim >= 2 and value.shape[-1] == value.shape[-2] \
             and np.isfinite(value).all():  # the more telling message comes first
@@ -354,16 +357,27 @@ def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) ->
         if asymmetry > atol + rtol * float(np.abs(value).max()):
             raise _Mismatch(f"{where} is not symmetric (largest |A - A^T| = {asymmetry:.3g})",
                             worst, pattern="symmetry")
-    allowed = atol + rtol * np.abs(expected[finite & ~np.isnan(expected)])
+    allowed = atol + rtol * np.abs(expected[compared])
     if deviation.size and (deviation > allowed).any():
         index = int(np.argmax(deviation - allowed))
-        at = np.argwhere(finite & ~np.isnan(expected))[index]
+        at = np.argwhere(compared)[index]
         position = "" if expected.ndim == 0 else f"[{', '.join(str(int(i)) for i in at)}]"
         pattern, seen = _value_pattern(expected, value, rtol, atol)
         seen = f" ({where} {seen})" if seen else ""
-        raise _Mismatch(f"{where}{position} is {value[tuple(at)]:.6g}, expected "
-                        f"{expected[tuple(at)]:.6g}{seen}", worst, pattern=pattern)
+        shown, wanted = _distinct(float(value[tuple(at)]), float(expected[tuple(at)]))
+        raise _Mismatch(f"{where}{position} is {shown}, expected {wanted}{seen}", worst,
+                        pattern=pattern)
     return worst
+
+
+def _distinct(value: float, expected: float) -> tuple[str, str]:
+    """Both numbers with 6 significant digits, or with as many more as it takes to tell
+    them apart (a value just beyond a tight tolerance)."""
+    for digits in range(6, 18):
+        shown, wanted = f"{value:.{digits}g}", f"{expected:.{digits}g}"
+        if shown != wanted:
+            break
+    return shown, wanted
 
 
 def _shape_difference(got: tuple, expected: tuple) -> tuple[str, str]:
@@ -387,7 +401,8 @@ def _value_pattern(expected: np.ndarray, value: np.ndarray, rtol: float,
 
     Tested on the finite entries: ``value`` equal (to the check's tolerance, at
     least a relative 1e-6) to -1, 2, 1/2, 180/pi or pi/180 times ``expected``,
-    to some other constant times it, to its transpose, or all zero.
+    to ``expected`` itself (a check with a tighter tolerance: ``close``), to
+    some other constant times it, to its transpose, or all zero.
     """
     finite = np.isfinite(expected) & np.isfinite(value)
     e, v = expected[finite], value[finite]
@@ -417,10 +432,17 @@ def _value_pattern(expected: np.ndarray, value: np.ndarray, rtol: float,
                                    "where degrees belong", "degrees")):
         if near(factor * e):
             return pattern, f"is {text}"
+    if near(e):  # only where the check asks for more than a relative 1e-6
+        relative = float(np.abs(v - e).max()) / scale
+        return "close", (f"agrees with the expected value to a relative {relative:.1g}, but "
+                         "not to the check's tolerance: an approximation (a finite difference, "
+                         "a rounded constant) where the exact value is expected")
     if e.size > 1:
         factor = float(np.dot(v, e) / np.dot(e, e))
         if abs(factor) > 1e-9 and near(factor * e):
-            return "factor", f"is {factor:.4g} times the expected value: a constant factor"
+            shown = next(text for digits in range(4, 18)  # 1.00034, not 1
+                         if float(text := f"{factor:.{digits}g}") != 1.0)
+            return "factor", f"is {shown} times the expected value: a constant factor"
     return "", ""
 
 
