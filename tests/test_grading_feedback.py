@@ -21,6 +21,7 @@ from planar3dof import validation
 from planar3dof.course.grading import CHECKS, FunctionCheck, block_hints, compare
 from planar3dof.course.grading.checks import (
     _Mismatch,
+    _parameter_names,
     calls_of,
     output_names,
     run_function_check,
@@ -202,6 +203,24 @@ def test_every_check_names_what_it_compares():
                for check in spec.functions
                if output_names(check, load_task(solution_path(task, ROOT))) == "the result"]
     assert unnamed == []
+
+
+def test_every_check_names_its_inputs():
+    """A failing case never shows ``arg1 = ...``: a check whose call builds a controller from
+    the first inputs and evaluates it at the last names the parameters and the state."""
+    unnamed = []
+    for task, spec in CHECKS.items():
+        reference = load_task(solution_path(task, ROOT))
+        for check in spec.functions:
+            args = tuple(check.inputs(np.random.default_rng(task)))
+            names = _parameter_names(check, getattr(reference, check.function), args)
+            if len(names) != len(args) or any(re.fullmatch(r"arg\d+", n) for n in names):
+                unnamed.append(f"task {task}: {check.label}: {names}")
+    assert unnamed == []
+    pd = next(c for c in CHECKS[5].functions if c.function == "pd_controller")
+    args = tuple(pd.inputs(np.random.default_rng(5)))
+    assert _parameter_names(pd, load_task(solution_path(5, ROOT)).pd_controller, args) == [
+        "Kp", "Kd", "q_d", "state"]
 
 
 @pytest.mark.parametrize("task, function, old, new, named", [

@@ -732,16 +732,18 @@ def _raising_function(exc: BaseException, module: ModuleType) -> str | None:
 
 def _inputs_text(check: FunctionCheck, function, args: tuple) -> str:
     """``inputs: J_t = [[0.1, ...]], F = [3.2, -1.1]``, each value shortened."""
-    names = _parameter_names(check, function, len(args))
+    names = _parameter_names(check, function, args)
     text = ", ".join(f"{n} = {short_value(a)}" for n, a in zip(names, args))
     if len(text) > 600:
         text = text[:597] + "..."
     return f"inputs: {text}" if text else "no inputs"
 
 
-def _parameter_names(check: FunctionCheck, function, n: int) -> list[str]:
-    """Names of the ``n`` inputs: the parameters of ``check.call`` after the function,
-    else of the function itself, else ``arg1``, ``arg2`` ..."""
+def _parameter_names(check: FunctionCheck, function, args: tuple) -> list[str]:
+    """Names of the inputs ``args``: the parameters of ``check.call`` after the function,
+    else those of the function itself, then, for inputs past them (a ``call`` that
+    builds a controller from the first ones and evaluates it at the last), ``state``
+    for an arm state and ``arg3``, ``arg4`` ... for anything else."""
     def positional(target, skip: int) -> list[str] | None:
         try:
             parameters = list(inspect.signature(target).parameters.values())[skip:]
@@ -749,14 +751,15 @@ def _parameter_names(check: FunctionCheck, function, n: int) -> list[str]:
             return None
         if any(p.kind is p.VAR_POSITIONAL for p in parameters):
             return None
-        names = [p.name for p in parameters if p.kind in (p.POSITIONAL_ONLY,
-                                                           p.POSITIONAL_OR_KEYWORD)]
-        return names[:n] if len(names) >= n else None
+        return [p.name for p in parameters if p.kind in (p.POSITIONAL_ONLY,
+                                                          p.POSITIONAL_OR_KEYWORD)]
 
     found = positional(check.call, 1) if check.call is not None else None
-    if found is None:
-        found = positional(function, 0)
-    return found or [f"arg{i + 1}" for i in range(n)]
+    if found is None or len(found) < len(args):
+        found = positional(function, 0) or []
+    names = found[:len(args)]
+    return names + ["state" if hasattr(a, "q") and hasattr(a, "dq") else f"arg{i}"
+                    for i, a in enumerate(args[len(names):], len(names) + 1)]
 
 
 def short_value(value, limit: int = 160) -> str:
