@@ -370,11 +370,11 @@ def _compare_numbers(expected: np.ndarray, got, rtol, atol, symmetric, where) ->
     return worst
 
 
-def _distinct(value: float, expected: float) -> tuple[str, str]:
-    """Both numbers with 6 significant digits, or with as many more as it takes to tell
-    them apart (a value just beyond a tight tolerance)."""
-    for digits in range(6, 18):
-        shown, wanted = f"{value:.{digits}g}", f"{expected:.{digits}g}"
+def _distinct(value: float, expected: float, digits: int = 6) -> tuple[str, str]:
+    """Both numbers with ``digits`` significant digits, or with as many more as it takes
+    to tell them apart (a value just beyond a tight tolerance, a factor of 1.0003)."""
+    for shown_digits in range(digits, 18):
+        shown, wanted = f"{value:.{shown_digits}g}", f"{expected:.{shown_digits}g}"
         if shown != wanted:
             break
     return shown, wanted
@@ -440,8 +440,7 @@ def _value_pattern(expected: np.ndarray, value: np.ndarray, rtol: float,
     if e.size > 1:
         factor = float(np.dot(v, e) / np.dot(e, e))
         if abs(factor) > 1e-9 and near(factor * e):
-            shown = next(text for digits in range(4, 18)  # 1.00034, not 1
-                         if float(text := f"{factor:.{digits}g}") != 1.0)
+            shown = _distinct(factor, 1.0, digits=4)[0]  # 1.0003, not 1
             return "factor", f"is {shown} times the expected value: a constant factor"
     return "", ""
 
