@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planar3dof import validation
+from planar3dof import control, validation
 from planar3dof.course.grading import CHECKS, FunctionCheck, block_hints, compare
 from planar3dof.course.grading.checks import (
     _Mismatch,
@@ -253,6 +253,13 @@ def test_short_values_are_rounded_and_elided():
     assert short_value(random_arm(rng)).startswith("Arm(l=[")
     assert short_value("x" * 100).endswith("...")
     assert len(short_value(list(range(1000)))) <= 160
+    # a library block that a case hands over (Task 21's damping design) shows its parameters
+    K = np.diag(rng.uniform(30.0, 400.0, 3))
+    design = control.DampingDesign(K, 1.2582451970047, "double_diagonalization")
+    text = short_value(design)
+    assert text.startswith(f"DampingDesign(K=[[{K[0, 0]:.4g}, 0, 0], ") and len(text) <= 160
+    assert "zeta=[1.258, 1.258, 1.258], method='double_diagonalization')" in text
+    assert short_value(lambda t, state: 0.0) == "a function <lambda>"
 
 
 def test_not_implemented_names_the_function_whose_blank_raises(tmp_path):

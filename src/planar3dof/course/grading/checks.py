@@ -23,6 +23,7 @@ from __future__ import annotations
 import ast
 import contextlib
 import inspect
+import re
 import sys
 import textwrap
 import time
@@ -767,10 +768,14 @@ def short_value(value, limit: int = 160) -> str:
     Numbers as ``%.4g``; arrays and lists of numbers with
     :func:`numpy.array2string` (at most 10 entries shown, the shape given for
     more); an arm state as its ``q`` and ``dq``; an arm as its link lengths and
-    masses; other objects by their type. At most ``limit`` characters.
+    masses; a callable object with a ``repr`` of its own (a controller, a damping
+    design) by it; other objects by their type. At most ``limit`` characters.
     """
     text = _short(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+_FLOAT_TEXT = re.compile(r"-?\d+\.\d*(?:e[-+]?\d+)?")  # a float as repr writes it
 
 
 def _short(value) -> str:
@@ -795,6 +800,9 @@ def _short(value) -> str:
         return (f"{type(value).__name__}(l={_short(tuple(params.l))} m, "
                 f"m={_short(tuple(params.m))} kg)")
     if callable(value):
+        if not inspect.isroutine(value) and type(value).__repr__ is not object.__repr__:
+            # a library block with its parameters, rounded: DampingDesign(K=[[149.4, 0, ...
+            return _FLOAT_TEXT.sub(lambda m: f"{float(m[0]):.4g}", repr(value))
         return f"a function {getattr(value, '__name__', '')}".rstrip()
     return f"a {type(value).__name__}"
 
