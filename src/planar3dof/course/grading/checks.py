@@ -758,7 +758,7 @@ def _parameter_names(check: FunctionCheck, function, args: tuple) -> list[str]:
     if found is None or len(found) < len(args):
         found = positional(function, 0) or []
     names = found[:len(args)]
-    return names + ["state" if hasattr(a, "q") and hasattr(a, "dq") else f"arg{i}"
+    return names + ["state" if _is_state(a) else f"arg{i}"
                     for i, a in enumerate(args[len(names):], len(names) + 1)]
 
 
@@ -773,6 +773,11 @@ def short_value(value, limit: int = 160) -> str:
     """
     text = _short(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _is_state(value) -> bool:
+    """Whether ``value`` is an arm state (a ``RobotState``, or its copy from the wire)."""
+    return hasattr(value, "q") and hasattr(value, "dq")
 
 
 _FLOAT_TEXT = re.compile(r"-?\d+\.\d*(?:e[-+]?\d+)?")  # a float as repr writes it
@@ -793,7 +798,7 @@ def _short(value) -> str:
     if isinstance(value, (list, tuple)):
         inner = ", ".join(_short(v) for v in value[:4]) + (", ..." if len(value) > 4 else "")
         return f"({inner})" if isinstance(value, tuple) else f"[{inner}]"
-    if hasattr(value, "q") and hasattr(value, "dq"):
+    if _is_state(value):
         return f"state(q={_short(value.q)} rad, dq={_short(value.dq)} rad/s)"
     params = getattr(value, "params", None)
     if params is not None and hasattr(params, "l") and hasattr(params, "m"):
