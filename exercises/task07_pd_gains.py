@@ -87,7 +87,7 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams())
     q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
     inertias = np.diag(arm.mass_matrix(q_d))
-    t_final = 3.0 if quick else T_FINAL
+    t_final, rtol = (3.0, 1e-6) if quick else (T_FINAL, 1e-9)
     t = np.linspace(0.0, t_final, int((200 if quick else 500) * t_final) + 1)
 
     fig, axes = task_figure(7, "Joint angles and torques for four pairs of PD gains",
@@ -96,7 +96,7 @@ def main(out_dir=None, quick=False) -> dict:
     for row, (name, (kp_factor, kd_factor)) in enumerate(CASES.items()):
         Kp, Kd = kp_factor * np.asarray(KP_DIAG), kd_factor * np.asarray(KD_DIAG)
         controller = ControllerSum(pd=JointPD(Kp, Kd, q_d), gravity=gravity_compensation)
-        r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=1e-9, atol=1e-11)
+        r = simulate(arm, controller, q_i, t_final=t_final, t_eval=t, rtol=rtol, atol=rtol * 1e-2)
         if not r.success:
             raise RuntimeError(f"case {name}: {r.message}")
         omega, zeta = joint_frequency_and_damping(Kp, Kd, inertias)

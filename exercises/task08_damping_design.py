@@ -105,7 +105,7 @@ def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm(ArmParams(friction=FRICTION))
     q_i, q_d, Kp = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG), np.diag(KP_DIAG)
-    t_final = 2.5 if quick else T_FINAL
+    t_final, rtol = (2.5, 1e-6) if quick else (T_FINAL, 1e-9)
     t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
 
     def design(M, method):  # Kd of either design for the inertia M, at ZETA
@@ -127,7 +127,7 @@ def main(out_dir=None, quick=False) -> dict:
         return modes(linearize(arm, closed_loop(zeta, method), q_d)).damping
 
     runs = simulate_cases(arm, {m: closed_loop(ZETA, m) for m in METHODS}, q_i, t_final=t_final,
-                          t_eval=t, rtol=1e-9, atol=1e-11)
+                          t_eval=t, rtol=rtol, atol=rtol * 1e-2)
     fact, ddiag = runs["factorization"], runs["double_diagonalization"]
     # the damping matrices along each motion, and the modal damping of the loop frozen in the
     # configurations of the run (quasi-stationary, eq. 8), every 4th sample

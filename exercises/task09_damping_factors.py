@@ -99,15 +99,15 @@ def main(out_dir=None, quick=False) -> dict:
     omegas, shapes = normal_modes(M_d, Kp)
     omega, v = float(omegas[0]), shapes[:, 0]
     a = np.deg2rad(SMALL_STEP_DEG) / np.abs(v).max()  # modal amplitude of the small step
-    t_final = 1.4 if quick else T_FINAL
+    t_final, rtol = (1.4, 1e-6) if quick else (T_FINAL, 1e-8)
     t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
 
     controllers = {zeta: ControllerSum(pd=DampedJointPD(Kp, zeta, q_d, method=METHOD),
                                        gravity=gravity_compensation) for zeta in ZETAS}
 
     def run(q0):  # every zeta from q0, with tolerances relative to the size of the step
-        return list(simulate_cases(arm, controllers, q0, t_final=t_final, t_eval=t, rtol=1e-8,
-                                   atol=1e-9 * float(np.abs(q0 - q_d).max())).values())
+        return list(simulate_cases(arm, controllers, q0, t_final=t_final, t_eval=t, rtol=rtol,
+                                   atol=rtol * 0.1 * float(np.abs(q0 - q_d).max())).values())
 
     large, small = run(q_i), run(q_d + a * v)  # the step of Tasks 5-8; one along the mode
     # modal coordinate z = v^T M (q - q_d) (the amount of the mode in the deflection), over a

@@ -142,14 +142,14 @@ def impedance_controller(x_d, K, D) -> ControllerSum:
 def main(out_dir=None, quick=False) -> dict:
     out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     K, D, q_i = np.diag(K_DIAG), np.diag(D_DIAG), np.deg2rad(Q_I_DEG)
-    hold, hold_singular = (1.2, 2.5) if quick else (HOLD, HOLD_SINGULAR)
+    hold, hold_singular, rtol = (1.2, 2.5, 1e-7) if quick else (HOLD, HOLD_SINGULAR, 1e-9)
     targets = np.array([arm.forward_kinematics(q_i)[:2], *TARGETS, SINGULAR_TARGET])
     jumps = T_FIRST + hold * np.arange(len(targets) - 1)
     x_d = sequence(*(step(a, b, t) for a, b, t in zip(targets[:-1], targets[1:], jumps)))
     t_final = jumps[-1] + hold_singular
     t = np.linspace(0.0, t_final, int(round((50 if quick else 200) * t_final)) + 1)
     r = simulate(arm, impedance_controller(x_d, K, D), q_i, t_final=t_final, t_eval=t,
-                 rtol=1e-9, atol=1e-11)
+                 rtol=rtol, atol=rtol * 1e-2)
     r.ensure_success()
 
     # one record per hold (the last runs to the end); settling to 1 % of the step, angles in deg

@@ -169,11 +169,11 @@ def main(out_dir=None, quick=False) -> dict:
     # figure 3: the avoidance in the loop, the TCP held on its target
     q0 = np.deg2rad(Q0_DEG)
     x_d = arm.forward_kinematics(q0)[:2]
-    t_final = 1.0 if quick else T_FINAL
+    t_final, rtol = (1.0, 1e-6) if quick else (T_FINAL, 1e-8)
     t = np.linspace(0.0, t_final, int((50 if quick else 100) * t_final) + 1)
     runs = simulate_cases(arm, {name: avoidance_in_the_loop(x_d, projector) for name, projector
                                 in list(CASES.items())[:2 if quick else 3]}, q0, None, t_final,
-                          t_eval=t, rtol=1e-8, atol=1e-10)
+                          t_eval=t, rtol=rtol, atol=rtol * 1e-2)
     m_runs = {name: arm.manipulability(r.q, "position") for name, r in runs.items()}
     deviation = {name: np.linalg.norm(r.x[:, :2] - x_d, axis=1) for name, r in runs.items()}
 

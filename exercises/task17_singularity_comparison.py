@@ -162,7 +162,7 @@ def summary(arm, r, x_d, phases) -> dict:
 def main(out_dir=None, quick=False) -> dict:
     out, arm = output_dir(__file__, out_dir), Arm(ArmParams(friction=FRICTION))
     q0 = np.deg2rad(Q0_DEG)
-    x0, rtol = arm.forward_kinematics(q0)[:2], 1e-7 if quick else 1e-8
+    x0, rtol = arm.forward_kinematics(q0)[:2], 1e-6 if quick else 1e-8
     # scenario 1: into the shoulder and out, logged at 200 Hz (the dips of m are sharp)
     x_in = R_IN * x0 / np.linalg.norm(x0)
     hold = 0.3 if quick else HOLD  # s, each pause (shorter in the quick run)

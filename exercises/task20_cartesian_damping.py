@@ -190,11 +190,11 @@ def main(out_dir=None, quick=False) -> dict:
     q_i = np.deg2rad(Q_I_DEG)
     x_d = np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     q_d = ik.nearest_equivalent(ik.solutions(arm, x_d)[0], q_i)  # on the start's elbow branch
-    t_final = 1.5 if quick else T_FINAL
+    t_final, rtol = (1.5, 1e-6) if quick else (T_FINAL, 1e-9)
     t = np.linspace(0.0, t_final, int((50 if quick else 200) * t_final) + 1)
     runs = simulate_cases(arm, {m: closed_loop(x_d, ZETA, m) for m in ("factorization",
                                 "double_diagonalization")}, q_i, t_final=t_final, t_eval=t,
-                          rtol=1e-9, atol=1e-11)  # a failure: check the signs and symmetry of D
+                          rtol=rtol, atol=rtol * 1e-2)  # failed? check the signs and symmetry of D
     fact, ddiag = runs.values()
 
     # Lambda at q_d: of the pose (square J) and of the position (2x3 J), and pinv(J)^T M pinv(J)

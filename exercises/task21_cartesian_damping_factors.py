@@ -119,7 +119,7 @@ def main(out_dir=None, quick=False) -> dict:
     q_i, x_d = np.deg2rad(Q_I_DEG), np.array([*X_D, np.deg2rad(PHI_D_DEG)])
     x_i, q_d = arm.forward_kinematics(q_i), ik.solution_on_branch(arm, x_d, q_i)
     # quick: the large step for 1.4 s, the small step and the mode release for 0.9 s
-    t_final, t_short = (1.4, 0.9) if quick else (T_FINAL, T_FINAL)
+    t_final, t_short, rtol = (1.4, 0.9, 1e-6) if quick else (T_FINAL, T_FINAL, 1e-7)
     t = np.linspace(0.0, t_final, int((100 if quick else 200) * t_final) + 1)
 
     # the undamped modes at x_d (K v = omega^2 Lambda v, base coordinates, v^T Lambda v = 1)
@@ -136,7 +136,7 @@ def main(out_dir=None, quick=False) -> dict:
 
     def runs(q0, scale, duration=t_final):  # one run per zeta, atol scaled to the motion
         return list(simulate_cases(arm, controllers, q0, t_final=duration, t_eval=t[t <= duration],
-                                   rtol=1e-7, atol=1e-9 * scale).values())
+                                   rtol=rtol, atol=rtol * 1e-2 * scale).values())
 
     # the large step, the same step scaled down (linear), and a release along the slowest mode
     large = runs(q_i, 1.0)

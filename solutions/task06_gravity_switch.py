@@ -89,12 +89,12 @@ def main(out_dir=None, quick=False) -> dict:
     arm = Arm(ArmParams())
     q_i, q_d = np.deg2rad(Q_I_DEG), np.deg2rad(Q_D_DEG)
     Kp, Kd = np.diag(KP_DIAG), np.diag(KD_DIAG)
-    t_off, t_final = (1.0, 4.0) if quick else (T_OFF, T_FINAL)
+    t_off, t_final, rtol = (1.0, 4.0, 1e-6) if quick else (T_OFF, T_FINAL, 1e-10)
     t = np.linspace(0.0, t_final, int(200 * t_final) + 1)
 
     def run(**parts):
         r = simulate(arm, ControllerSum(pd=JointPD(Kp, Kd, q_d), **parts), q_i,
-                     t_final=t_final, t_eval=t, rtol=1e-10, atol=1e-12)
+                     t_final=t_final, t_eval=t, rtol=rtol, atol=rtol * 1e-2)
         r.ensure_success()
         return r
 

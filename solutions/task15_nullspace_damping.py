@@ -158,10 +158,12 @@ def closed_loop(x_d, projector) -> control.ControllerSum:
 
 
 # %% Simulation and figures
-def run(arm, x_d, q0, dq0, t):
-    """Simulate every case; a dict name -> SimulationResult (all on the grid ``t``)."""
+def run(arm, x_d, q0, dq0, t, rtol=1e-8):
+    """Simulate every case to the relative tolerance ``rtol``; a dict name -> SimulationResult
+    (all on the grid ``t``)."""
     return simulate_cases(arm, {name: closed_loop(x_d, projector) for name, projector in
-                                CASES.items()}, q0, dq0, t[-1], t_eval=t, rtol=1e-8, atol=1e-10)
+                                CASES.items()}, q0, dq0, t[-1], t_eval=t, rtol=rtol,
+                          atol=rtol * 1e-2)
 
 
 def main(out_dir=None, quick=False) -> dict:
@@ -170,16 +172,16 @@ def main(out_dir=None, quick=False) -> dict:
     q0 = np.deg2rad(Q0_DEG)
     x0 = arm.forward_kinematics(q0)[:2]
     n0 = analysis.self_motion_direction(arm.jacobian(q0)[:2])  # J_t n0 = 0, |n0| = 1
-    rate = 100 if quick else 200  # Hz, logging
+    rate, rtol = (100, 1e-6) if quick else (200, 1e-8)  # logging in Hz, integration tolerance
     t, t2 = (np.linspace(0.0, T, int(rate * T) + 1) for T in ((1.1, 0.7) if quick else
                                                               (T_FINAL, T_MOVE)))
     # scenario 1: pure self-motion at the start, the target fixed; scenario 2: from rest, the
     # target moves (how far is each TCP path from that of the arm without nullspace damping?)
-    runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t)
+    runs = run(arm, x0, q0, SELF_MOTION_SPEED * n0, t, rtol)
     # quick: a shorter, earlier move, logged until it ends (the paths differ most during it)
     start, duration = (0.1, 0.6) if quick else (MOVE_START, MOVE_DURATION)
     x_d = trajectory.minimum_jerk(x0, x0 + np.asarray(TARGET_MOVE), start, duration)
-    moving = run(arm, x_d, q0, np.zeros(3), t2)
+    moving = run(arm, x_d, q0, np.zeros(3), t2, rtol)
     # the closed loop linearised at rest at q0: the nullspace mode and the TCP modes
     A = {name: analysis.linearize(arm, closed_loop(x0, p), q0) for name, p in CASES.items()}
     inertia_along_n = float(n0 @ arm.mass_matrix(q0) @ n0)  # kg m^2

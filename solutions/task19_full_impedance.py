@@ -159,12 +159,13 @@ def impedance_controller(x_d, K_t, K_r, D) -> control.ControllerSum:
         gravity=control.gravity_compensation)
 
 
-def run(arm, x_d, q0, t_final, tau_ext=None, every=None):
-    """From rest at q0, with the gains of the parameters; a sample every 10 ms (or every s)."""
+def run(arm, x_d, q0, t_final, tau_ext=None, every=None, rtol=1e-7):
+    """From rest at q0, with the gains of the parameters; a sample every 10 ms (or every
+    ``every`` s); the integration to the relative tolerance ``rtol``."""
     gains = np.diag(K_T_DIAG), np.diag(K_R_DIAG), np.diag(D_DIAG)
     t_eval = None if every is None else np.linspace(0.0, t_final, round(t_final / every) + 1)
-    return simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final,
-                    tau_ext=tau_ext, t_eval=t_eval).ensure_success()
+    return simulate(arm, impedance_controller(x_d, *gains), q0, t_final=t_final, tau_ext=tau_ext,
+                    t_eval=t_eval, rtol=rtol, atol=rtol * 1e-2).ensure_success()
 
 
 def pose_errors(result, x_d) -> dict:
@@ -180,14 +181,15 @@ def main(out_dir=None, quick=False) -> dict:
     out = output_dir(__file__, out_dir)
     arm = Arm()
     # quick: shorter runs, a sample every 20 ms, the pushes one right after the other
-    t_final, t_turn, every = (2.0, 1.5, 0.02) if quick else (T_FINAL, T_FINAL, None)
+    t_final, t_turn, every, rtol = ((2.0, 1.5, 0.02, 1e-6) if quick else
+                                    (T_FINAL, T_FINAL, None, 1e-7))
     x_d = np.array([X_D[0], X_D[1], np.deg2rad(X_D[2])])
-    move = run(arm, x_d, np.deg2rad(Q_START_DEG), t_final, every=every)
+    move = run(arm, x_d, np.deg2rad(Q_START_DEG), t_final, every=every, rtol=rtol)
     numbers = {"move": {**pose_errors(move, x_d),
                         "orientation_change_deg": float(np.rad2deg(x_d[2] - move.x[0, 2]))}}
     x_turn = arm.forward_kinematics(np.deg2rad(Q_TURN_DEG))
     x_d_turn = x_turn + [0.0, 0.0, np.deg2rad(TURN_DEG)]  # the same pose as x_turn - 10 deg
-    turn = run(arm, x_d_turn, np.deg2rad(Q_TURN_DEG), t_turn, every=every)
+    turn = run(arm, x_d_turn, np.deg2rad(Q_TURN_DEG), t_turn, every=every, rtol=rtol)
     turned = np.rad2deg(turn.x[:, 2] - x_turn[2])  # continuous: the turn actually made
     numbers["turn"] = {**pose_errors(turn, x_d_turn), "commanded_turn_deg": TURN_DEG,
                        "turn_made_deg": float(turned[-1]),
@@ -203,7 +205,8 @@ def main(out_dir=None, quick=False) -> dict:
     F_tcp = PUSH * np.column_stack([np.cos(directions), np.sin(directions)])  # one push per row
     pushes = Pulses(*[Pulse(start + i * (length + pause), length, R_hold @ F)  # base frame
                       for i, F in enumerate(F_tcp)])
-    hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes), every)
+    hold = run(arm, x_hold, q_hold, start + len(names) * (length + pause), TcpForce(pushes), every,
+               rtol)
     # the deflection p - p_d in the current TCP frame: [along, across] the tool
     R = orientation.rotation_z(hold.x[:, 2])[:, :2, :2]
     deflection = np.einsum("nji,nj->ni", R, hold.x[:, :2] - x_hold[:2])

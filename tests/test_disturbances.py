@@ -74,3 +74,71 @@ def test_a_force_maps_through_the_transposed_jacobian_and_no_force_gives_zero_to
     for disturbance in (TcpForce([0.0, 0.0, 0.0]), LinkForce(2, 0.1, [0.0, 0.0])):
         tau = disturbance(0.0, state)
         assert tau.shape == (3,) and not tau.any()
+
+
+def test_a_pulse_force_says_where_it_is_zero_and_other_forces_never_do():
+    """``zero_during(a, b)`` against the force evaluated by hand across the interval: true
+    exactly for the intervals between switches where no pulse acts."""
+    from planar3dof.disturbances import JointTorque, LinkForce
+
+    rng = np.random.default_rng(7)
+    pushes = Pulses(Pulse(0.2, 0.3, rng.normal(size=2)), Pulse(0.9, 0.25, rng.normal(size=2)))
+    cuts = [0.0, *pushes.switch_times, 1.6]
+    for disturbance in (TcpForce(pushes), LinkForce(1, 0.2, pushes)):
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            inside = np.linspace(a, b, 50, endpoint=False)
+            zero = not any(np.any(pushes(t)) for t in inside)
+            assert disturbance.zero_during(a, b) is zero
+            if b < cuts[-1]:  # an interval reaching over a switch is never said to be quiet
+                assert not disturbance.zero_during(a, b + 0.05)
+    assert JointTorque(Pulse(1.0, 0.5, [1.0, 0.0, 0.0])).zero_during(0.0, 1.0)
+    # forces the disturbance cannot see into: a constant (even zero) and a function
+    assert not TcpForce([0.0, 0.0]).zero_during(0.0, 1.0)
+    assert not TcpForce(lambda t: np.zeros(2)).zero_during(0.0, 1.0)
+
+
+class _Opaque:
+    """The same force as ``function``, with its switches, behind a plain callable."""
+
+    def __init__(self, function):
+        self.function, self.switch_times = function, function.switch_times
+
+    def __call__(self, t):
+        return self.function(t)
+
+
+@pytest.mark.parametrize("sample_rate", [None, 400.0])
+def test_a_run_with_a_quiet_disturbance_is_the_run_that_evaluates_it_everywhere(sample_rate):
+    """The plant alone where the pushes say they are zero, against the same pushes behind a
+    callable that cannot say so (evaluated at every stage): the same run, with far fewer
+    evaluations of the disturbance."""
+    from planar3dof import ArmParams
+    from planar3dof.control import ControllerSum, JointPD
+    from planar3dof.disturbances import LinkForce
+
+    class Counted(ControllerSum):
+        calls = 0
+
+        def __call__(self, t, state):
+            self.calls += 1
+            return super().__call__(t, state)
+
+    arm = Arm(ArmParams(l=(0.6, 0.5, 0.35), lc=(0.25, 0.2, 0.15), m=(2.3, 1.6, 0.7),
+                        I=(0.2, 0.08, 0.03)))
+    q0 = np.array([0.3, 0.8, -0.5])
+    controller = ControllerSum(pd=JointPD(np.diag([60.0, 45.0, 20.0]), np.diag([8.0, 6.0, 2.0]),
+                                          q0), gravity=gravity_compensation)
+    tcp = Pulses(Pulse(0.1, 0.08, [5.0, -3.0]), Pulse(0.5, 0.1, [0.0, 4.0]))
+    link = Pulse(0.3, 0.05, [-6.0, 2.0])
+    runs = {}
+    for name, wrap in (("quiet", lambda f: f), ("everywhere", _Opaque)):
+        tau_ext = Counted(tcp=TcpForce(wrap(tcp)), link=LinkForce(2, 0.2, wrap(link)))
+        runs[name] = simulate(arm, controller, q0, t_final=0.8, sample_rate=sample_rate,
+                              tau_ext=tau_ext), tau_ext.calls
+    (quiet, few), (everywhere, many) = runs["quiet"], runs["everywhere"]
+    assert quiet.success and everywhere.success
+    np.testing.assert_allclose(quiet.q, everywhere.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(quiet.tau_ext, everywhere.tau_ext, rtol=0, atol=1e-12)
+    assert np.abs(quiet.tau_ext).max() > 1.0  # the pushes did act
+    assert quiet.nfev == everywhere.nfev  # the same steps
+    assert few < many / 2

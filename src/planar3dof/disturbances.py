@@ -114,6 +114,20 @@ class _Disturbance:
     def switch_times(self) -> tuple[float, ...]:
         return tuple(getattr(self._function, "switch_times", ()))
 
+    def zero_during(self, a: float, b: float) -> bool:
+        """Whether the torque is zero throughout ``[a, b)`` in s, in every state.
+
+        True only where that is known without the state: the time function is a
+        :class:`Pulse` or :class:`Pulses` (constant between its switching times),
+        none of them lies inside ``(a, b)``, and it is zero in the middle. The
+        simulation then integrates the plant alone over the interval.
+        """
+        function = self._function
+        if not isinstance(function, (Pulse, Pulses)) or any(
+                a < s < b for s in function.switch_times):
+            return False
+        return not np.any(function(0.5 * (a + b)))
+
 
 class JointTorque(_Disturbance):
     r"""An external torque applied directly at the joints, :math:`\tau_{ext}(t)`.

@@ -448,6 +448,16 @@ class _Run:
         return self.plant.single_state_dynamics(*y[:6], tau[0] + e[0], tau[1] + e[1],
                                                 tau[2] + e[2])
 
+    def _disturbed(self, a: float, b: float) -> bool:
+        """Whether a disturbance may act during ``[a, b)``: there is one, and it does not say
+        it is zero throughout (``zero_during`` of :mod:`~planar3dof.disturbances`, of each
+        part of a :class:`~planar3dof.control.ControllerSum` of them)."""
+        tau_ext = self.tau_ext
+        if tau_ext is None:
+            return False
+        parts = tau_ext.parts.values() if isinstance(tau_ext, ControllerSum) else (tau_ext,)
+        return not all(hasattr(p, "zero_during") and p.zero_during(a, b) for p in parts)
+
     def _check(self, t: float, y: list[float]) -> None:
         """Stop the run if the state is not finite or a joint is faster than ``max_speed``."""
         if not math.isfinite(sum(y)):
@@ -466,7 +476,7 @@ class _Run:
         t_hold = math.nextafter(b, a)
         model, controller, check = self.model, self.controller, self._check
         fd = self.plant.single_state_dynamics
-        disturbed = self.tau_ext is not None
+        disturbed = self._disturbed(a, b)
         same = model is self.plant
         isfinite, ndarray = math.isfinite, np.ndarray
         max_speed = self.max_speed
@@ -534,6 +544,7 @@ class _Run:
     def _controlled_with_blocks(self, a: float, b: float):
         """Right-hand side of plant and continuous blocks, ``y = [q, dq, x_1, x_2, ...]``."""
         t_hold = math.nextafter(b, a)
+        disturbed = self._disturbed(a, b)
 
         def rhs(t, y):
             yl = y.tolist()
@@ -549,7 +560,7 @@ class _Run:
             except SingularityError as err:
                 raise _singular(t, err) from None
             tau = tau.tolist()
-            if self.tau_ext is not None:
+            if disturbed:
                 acc = self._accelerations(t, yl, tau, state if self.model is self.plant else None)
             else:
                 acc = self.plant.single_state_dynamics(*yl[:6], *tau)
@@ -565,14 +576,15 @@ class _Run:
             signals[name] = _output(name, block.output(t, state, y[self.slices[name]]))
         return state
 
-    def _held(self, held: list[float], b: float):
-        """Right-hand side for a torque held constant until ``b`` (sampled-data mode)."""
+    def _held(self, held: list[float], a: float, b: float):
+        """Right-hand side on ``[a, b]`` for a torque held constant until ``b`` (sampled-data
+        mode)."""
         t_hold = math.nextafter(b, -math.inf)
         fd = self.plant.single_state_dynamics
         t1, t2, t3 = held
         isfinite = math.isfinite
 
-        if self.tau_ext is not None:
+        if self._disturbed(a, b):
             def rhs(t, y):
                 if not isfinite(sum(y)):
                     raise _diverged(t, "the state became NaN or infinite")
@@ -762,7 +774,7 @@ class _Run:
                                              max_step)
                         self.nfev += nfev
                     else:
-                        rhs = self._held(held, b)
+                        rhs = self._held(held, a, b)
                         _, states = self._solve_ivp(lambda t, u, rhs=rhs: rhs(t, u.tolist()), a,
                                                     b, np.array(y), np.array([b]),
                                                     first_step=True)
@@ -777,12 +789,12 @@ class _Run:
     def _dp45(self, held, a, b, y, h, rtol, atol, max_step):
         """One hold interval of the built-in pair, with its failures as the run's stops:
         :func:`~planar3dof.stepper.dp45_held` on the plant's dynamics, or
-        :func:`~planar3dof.stepper.dp45_interval` when a disturbance acts."""
+        :func:`~planar3dof.stepper.dp45_interval` when a disturbance may act."""
         try:
-            if self.tau_ext is None:
+            if not self._disturbed(a, b):
                 return dp45_held(self.plant.single_state_dynamics, held, a, b, y, h, rtol, atol,
                                  max_step, self._check)
-            return dp45_interval(self._held(held, b), a, b, y, h, rtol, atol, max_step,
+            return dp45_interval(self._held(held, a, b), a, b, y, h, rtol, atol, max_step,
                                  self._check)
         except StepFailure as failure:
             if failure.diverged:

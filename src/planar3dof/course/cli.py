@@ -155,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", metavar="DIR", default=None,
                      help="folder for the figures and numbers.json (default: <root>/figures)")
     run.add_argument("--quick", action="store_true", help="short runs (fewer cases, shorter "
-                     "simulations)")
+                     "simulations, integrated to plotting accuracy)")
     run.add_argument("--jobs", "-j", metavar="J", type=_positive_int, default=2,
                      help="number of worker processes (default: 2)")
     run.add_argument("--verbose", "-v", action="store_true",

@@ -175,7 +175,7 @@ def run_script(main: Callable[..., dict], argv: Sequence[str] | None = None) -> 
                         "(default: figures/ of the checkout for solutions, figures/ next to "
                         "the script otherwise)")
     parser.add_argument("--quick", action="store_true", help="short run (fewer cases, "
-                        "shorter simulations)")
+                        "shorter simulations, integrated to plotting accuracy)")
     parser.add_argument("--show", action="store_true", help="also show the figures on screen")
     parser.add_argument("--traceback", action="store_true", help="print the full traceback of "
                         "an error raised inside the library (default: a few lines)")
