@@ -4,7 +4,9 @@ A disturbance is a callable ``(t, state) -> tau_ext`` returning the external
 joint torque (shape ``(3,)``, N m) that enters the dynamics,
 ``M ddq + C dq + g = tau + tau_f + tau_ext``. It sees the *true* state of the
 arm, never the measured one. Forces are given as functions of time; the
-classes here map them to joint torques with the transposed Jacobian.
+classes here map them to joint torques with the transposed Jacobian. A force
+of :class:`Pulse` or :class:`Pulses` also tells the simulation where it is zero
+(``zero_during``); the simulation leaves it out over those intervals.
 """
 
 from __future__ import annotations

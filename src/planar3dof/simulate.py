@@ -197,7 +197,9 @@ def simulate(
     tau_ext : callable ``(t, state) -> tau_ext``, optional
         External joint torque, given the *true* state on the plant (see
         :mod:`planar3dof.disturbances`: joint torques, TCP forces, forces on a
-        link).
+        link). Between the switches of a disturbance of that module that says it
+        is zero there (``zero_during``: a pulse that does not act), the plant is
+        integrated alone, without calling it.
     sample_rate : float, optional
         Controller rate in Hz; switches to sampled-data mode with zero-order hold.
     noise_std : (float or (3,), float or (3,)), optional
