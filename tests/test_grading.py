@@ -450,7 +450,8 @@ def test_check_usage_errors_are_one_line(argv, words, capsys, monkeypatch):
 
 
 def test_a_class_reuses_the_reference_results_cached_for_its_seeds(tmp_path):
-    """The reference's numbers and its checks' cases are computed once per seed, then read."""
+    """The reference's numbers and its checks' cases are computed once per seed, then read;
+    so are the hints of its blocks and the imports of the scripts."""
     root, student = tmp_path / "checkout", tmp_path / "class" / "ada"
     for folder in (root / "solutions", student):
         folder.mkdir(parents=True)
@@ -465,12 +466,34 @@ def test_a_class_reuses_the_reference_results_cached_for_its_seeds(tmp_path):
         return [(r.check, r.status, r.worst_error) for r in results], stamps
 
     first, files = graded(5)
-    assert "task01-reference.json" in files and len(files) == 3  # and two seeds' cases
+    assert {"task01-reference.json", "task01-hints.json", "imports.json"} <= set(files)
+    assert len(files) == 5  # and two seeds' cases
     again, unchanged = graded(5)
     assert again == first and unchanged == files  # nothing computed again
     other, more = graded(6)
     assert [r[:2] for r in other] == [r[:2] for r in first]
-    assert len(more) == 4 and {n: more[n] for n in files} == files  # only the new seed's cases
+    assert len(more) == 6 and {n: more[n] for n in files} == files  # only the new seed's cases
+
+
+def test_what_the_grader_remembers_is_computed_again_when_its_key_changes(tmp_path):
+    """``_remembered``: computed once per key, read back while the key stays, computed again
+    for another key or when the file is damaged."""
+    from planar3dof.course.grading.runner import _remembered
+
+    calls = []
+
+    def compute(x):
+        calls.append(x)
+        return {"twice": 2 * x}
+
+    target = tmp_path / "build" / "thing.json"
+    assert _remembered(target, "k1", "value", compute, 3) == {"twice": 6}
+    assert _remembered(target, "k1", "value", compute, 4) == {"twice": 6}  # read, not computed
+    assert _remembered(target, "k2", "value", compute, 4) == {"twice": 8}
+    target.write_text("{not json", encoding="utf-8")
+    assert _remembered(target, "k2", "value", compute, 5) == {"twice": 10}
+    assert calls == [3, 4, 5]
+    assert json.loads(target.read_text(encoding="utf-8")) == {"key": "k2", "value": {"twice": 10}}
 
 
 def test_a_reference_that_fails_makes_its_task_ungradable_with_the_reason(tmp_path):

@@ -218,11 +218,13 @@ def _package_digest() -> str:
 @dataclass
 class _Reference:
     """Where one task's reference results are: ``numbers`` (the quick run's) and ``books``
-    (seed name to the file of the cases), or ``problem``, why there are none."""
+    (seed name to the file of the cases), or ``problem``, why there are none; ``hints``,
+    the :func:`~planar3dof.course.grading.registry.block_hints` of its script."""
 
     numbers: Path | None = None
     books: dict[str, Path] = field(default_factory=dict)
     problem: str = ""
+    hints: dict[str, str] = field(default_factory=dict)
 
 
 def _cache_file(task: int, root: Path, what: str) -> Path:
@@ -234,6 +236,21 @@ def _cached(target: Path, key: str) -> bool:
         return json.loads(target.read_text(encoding="utf-8"))["key"] == key
     except (OSError, ValueError, KeyError, TypeError):
         return False
+
+
+def _remembered(target: Path, key: str, name: str, compute, *args):
+    """``compute(*args)``, stored in ``target`` with ``key`` (see :func:`_store`); read from
+    there while the key is the same. For what parsing the task scripts would cost every
+    grading command (about half a second for all of them)."""
+    try:
+        stored = json.loads(target.read_text(encoding="utf-8"))
+        if stored["key"] == key:
+            return stored[name]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    value = compute(*args)
+    _store(target, key, name, value)
+    return value
 
 
 def _store(target: Path, key: str, name: str, value) -> None:
@@ -272,7 +289,9 @@ def _references(tasks: Sequence[int], root: Path, timeout: float, pool: Pool, ba
                                              f"in {root / 'solutions'}")
             continue
         key = hashlib.sha256(script.read_bytes() + package.encode()).hexdigest()
-        found[task] = reference = _Reference()
+        found[task] = reference = _Reference(hints=_remembered(
+            _cache_file(task, root, "hints"), key, "hints", block_hints,
+            script.read_text(encoding="utf-8")))
         numbers = _cache_file(task, root, "reference")
         if _cached(numbers, key):
             reference.numbers = numbers
@@ -386,15 +405,22 @@ def _labels(task: int, hidden: bool) -> list[str]:
 
 
 def _script_imports(root: Path, tasks: Sequence[int]) -> list[str]:
-    """The modules the reference scripts of ``tasks`` import (for the pool to pre-import)."""
+    """The modules the reference scripts of ``tasks`` import (for the pool to pre-import),
+    cached under ``build/grader/`` with the scripts' digest."""
+    sources = [path.read_text(encoding="utf-8") for path in
+               (solution_path(task, root) for task in tasks) if path is not None]
+    key = hashlib.sha256("\0".join(sources).encode()).hexdigest()
+    return _remembered(root / "build" / "grader" / "imports.json", key, "modules",
+                       _imported_modules, sources)
+
+
+def _imported_modules(sources: Sequence[str]) -> list[str]:
+    """The modules the Python ``sources`` import, sorted."""
     import ast
 
     modules: set[str] = set()
-    for task in tasks:
-        script = solution_path(task, root)
-        if script is None:
-            continue
-        for node in ast.walk(ast.parse(script.read_text(encoding="utf-8"))):
+    for source in sources:
+        for node in ast.walk(ast.parse(source)):
             if isinstance(node, ast.Import):
                 modules.update(alias.name for alias in node.names)
             elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
@@ -470,7 +496,6 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
         if hidden_seed is not None:
             seeds["hidden"] = (hidden_seed, dict(hidden_cases or {}))
         references = _references(tasks, root, timeout, pool, base, seeds)
-        hints = {}  # each reference's block hints, read once for all its students
         work = []
         for i, submission in enumerate(submissions):
             labels = _labels(submission.task, hidden_seed is not None)
@@ -481,9 +506,7 @@ def grade(submissions: Sequence[Submission], root: Path, *, jobs: int = 2,
             job = {"task": submission.task, "student": str(submission.path),
                    "timeout": timeout, "fork": pool.fork, "modules": pool.modules}
             reference = solution_path(submission.task, root)
-            if submission.task not in hints:
-                hints[submission.task] = block_hints(reference.read_text(encoding="utf-8"))
-            secret = {"reference": str(reference), "hints": hints[submission.task],
+            secret = {"reference": str(reference), "hints": found.hints,
                       "expected": str(found.numbers), "seed": seed, "hidden_seed": hidden_seed,
                       "cases": dict((hidden_cases or {}).get(submission.task, {})),
                       "books": {name: str(path) for name, path in found.books.items()}}

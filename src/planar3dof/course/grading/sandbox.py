@@ -196,19 +196,19 @@ _NOT_PRELOADED = frozenset({"planar3dof.course.site", "planar3dof.course.site_sp
 
 
 def preload(modules: Sequence[str] = ()) -> None:
-    """Import the library (but the site builders), the grader and ``modules``, and draw
-    one figure.
+    """Import the library (but the site builders), the grader and ``modules``.
 
     A module whose optional dependencies are not installed is left out, as is
-    one of ``modules`` that is not there.
+    one of ``modules`` that is not there. Nothing is drawn: a graded run never
+    draws (:func:`_figures_not_drawn`), and the reference's runs, which do, are
+    cached.
     """
-    import io
     import pkgutil
 
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot  # noqa: F401 (pre-imported for the forked processes)
 
     import planar3dof
 
@@ -219,13 +219,6 @@ def preload(modules: Sequence[str] = ()) -> None:
             importlib.import_module(name)
         except ImportError:  # an optional dependency, or a module that is not here
             pass
-    figure, axes = plt.subplots()
-    axes.plot([0.0, 1.0], [0.0, 1.0], label="$q_1$")
-    axes.set(title="Task 0 - warm-up", xlabel="time [s]", ylabel=r"$\tau$ [N m]")
-    axes.legend()
-    figure.suptitle("warm-up", fontweight="bold")
-    figure.savefig(io.BytesIO(), format="png")
-    plt.close(figure)
 
 
 #: The layouts ``(nrows, ncols, sharex)`` of the task scripts' figures, each with the number
