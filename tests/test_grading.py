@@ -494,6 +494,9 @@ def test_what_the_grader_remembers_is_computed_again_when_its_key_changes(tmp_pa
     assert _remembered(target, "k2", "value", compute, 5) == {"twice": 10}
     assert calls == [3, 4, 5]
     assert json.loads(target.read_text(encoding="utf-8")) == {"key": "k2", "value": {"twice": 10}}
+    blocked = tmp_path / "a file" / "thing.json"  # its folder cannot be made
+    blocked.parent.write_text("", encoding="utf-8")
+    assert _remembered(blocked, "k1", "value", compute, 6) == {"twice": 12}
 
 
 def test_a_reference_that_fails_makes_its_task_ungradable_with_the_reason(tmp_path):

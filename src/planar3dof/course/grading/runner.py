@@ -241,7 +241,8 @@ def _cached(target: Path, key: str) -> bool:
 def _remembered(target: Path, key: str, name: str, compute, *args):
     """``compute(*args)``, stored in ``target`` with ``key`` (see :func:`_store`); read from
     there while the key is the same. For what parsing the task scripts would cost every
-    grading command (about half a second for all of them)."""
+    grading command (about half a second for all of them); where ``target`` cannot be
+    written, computed every time."""
     try:
         stored = json.loads(target.read_text(encoding="utf-8"))
         if stored["key"] == key:
@@ -249,7 +250,10 @@ def _remembered(target: Path, key: str, name: str, compute, *args):
     except (OSError, ValueError, KeyError, TypeError):
         pass
     value = compute(*args)
-    _store(target, key, name, value)
+    try:
+        _store(target, key, name, value)
+    except OSError:  # a read-only checkout: only slower
+        pass
     return value
 
 
