@@ -578,15 +578,15 @@ class _Run:
             signals[name] = _output(name, block.output(t, state, y[self.slices[name]]))
         return state
 
-    def _held(self, held: list[float], a: float, b: float):
-        """Right-hand side on ``[a, b]`` for a torque held constant until ``b`` (sampled-data
-        mode)."""
+    def _held(self, held: list[float], b: float, disturbed: bool):
+        """Right-hand side for a torque held constant until ``b`` (sampled-data mode), with
+        the disturbance if it may act on the interval (:meth:`_disturbed`)."""
         t_hold = math.nextafter(b, -math.inf)
         fd = self.plant.single_state_dynamics
         t1, t2, t3 = held
         isfinite = math.isfinite
 
-        if self._disturbed(a, b):
+        if disturbed:
             def rhs(t, y):
                 if not isfinite(sum(y)):
                     raise _diverged(t, "the state became NaN or infinite")
@@ -776,7 +776,7 @@ class _Run:
                                              max_step)
                         self.nfev += nfev
                     else:
-                        rhs = self._held(held, a, b)
+                        rhs = self._held(held, b, self._disturbed(a, b))
                         _, states = self._solve_ivp(lambda t, u, rhs=rhs: rhs(t, u.tolist()), a,
                                                     b, np.array(y), np.array([b]),
                                                     first_step=True)
@@ -796,7 +796,7 @@ class _Run:
             if not self._disturbed(a, b):
                 return dp45_held(self.plant.single_state_dynamics, held, a, b, y, h, rtol, atol,
                                  max_step, self._check)
-            return dp45_interval(self._held(held, a, b), a, b, y, h, rtol, atol, max_step,
+            return dp45_interval(self._held(held, b, True), a, b, y, h, rtol, atol, max_step,
                                  self._check)
         except StepFailure as failure:
             if failure.diverged:
